@@ -1,0 +1,55 @@
+"""The generic rigid-body dynamics interface every other layer consumes.
+
+``H(q) ddq + C(q, dq) dq + g(q) = tau`` (SPEC section 1), all arrays in model
+joint order, SI units (N, N m, rad, m).
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+
+import numpy as np
+
+
+class SingularInertiaError(FloatingPointError):
+    """Forward dynamics met an inertia matrix that is not positive definite."""
+
+
+class Dynamics(ABC):
+    """Inertia, Coriolis and gravity terms of a fixed-base robot with ``n`` joints."""
+
+    #: Joint names in model order.
+    joint_names: list[str]
+
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joint_names)
+
+    @abstractmethod
+    def inertia(self, q: np.ndarray) -> np.ndarray:
+        """Inertia matrix ``H(q)``, shape (n, n), symmetric."""
+
+    @abstractmethod
+    def coriolis(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
+        """Christoffel Coriolis matrix ``C(q, dq)`` (paper eq. 2), shape (n, n)."""
+
+    @abstractmethod
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Generalized gravity ``g(q)``, shape (n,)."""
+
+    def inverse_dynamics(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """``tau = H ddq + C dq + g``, shape (n,)."""
+        return self.inertia(q) @ ddq + self.coriolis(q, dq) @ dq + self.gravity(q)
+
+    def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """``ddq = H^-1 (tau - C dq - g)``, shape (n,).
+
+        Raises :class:`SingularInertiaError` when ``H(q)`` is singular.
+        """
+        rhs = tau - self.coriolis(q, dq) @ dq - self.gravity(q)
+        try:
+            ddq = np.linalg.solve(self.inertia(q), rhs)
+        except np.linalg.LinAlgError:
+            raise SingularInertiaError(f"singular inertia matrix at q={q}") from None
+        return ddq

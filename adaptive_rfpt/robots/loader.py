@@ -1,0 +1,303 @@
+"""Load a robot (bundled name, URDF path, URDF string or example-robot-data name).
+
+The result is a :class:`Robot`: a Pinocchio model (fixed base, ``nq == nv``),
+its visual geometry, the joint names in model order and a JSON-able
+description (:attr:`Robot.spec`) from which :func:`load_robot` rebuilds it.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import os
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .cart_beam_hamper import CartBeamHamperParameters, cart_beam_hamper_urdf
+
+#: Gravity of robots other than the paper plant [m/s^2].
+DEFAULT_GRAVITY = 9.81
+
+#: Bundled robots: name -> (URDF file, default gravity [m/s^2]).
+BUNDLED = {"cart_beam_hamper": ("cart_beam_hamper.urdf", 10.0)}
+
+#: Fixed-base example-robot-data arms, as named by ``example_robot_data``.
+STANDARD_ARMS = ("ur5", "panda", "double_pendulum", "talos_arm", "z1", "xarm7")
+
+#: example-robot-data robots whose loader needs joints locked to make a
+#: controllable fixed-base arm: name -> joints locked at the neutral position.
+DEFAULT_LOCKED_JOINTS = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
+
+
+class RobotLoadError(ValueError):
+    """A robot could not be loaded; the message names the input and the fix."""
+
+
+@dataclass
+class Robot:
+    """A fixed-base robot model with its visual geometry.
+
+    ``model`` is a ``pinocchio.Model`` whose gravity is set; ``visual_model`` a
+    ``pinocchio.GeometryModel`` (may be empty); ``spec`` the JSON-able
+    description that :func:`load_robot` accepts to build the same robot again.
+    """
+
+    name: str
+    model: Any
+    visual_model: Any
+    spec: dict[str, Any] = field(default_factory=dict)
+    mesh_dirs: list[str] = field(default_factory=list)
+
+    @property
+    def n(self) -> int:
+        """Number of joints (``nq == nv``)."""
+        return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> list[str]:
+        """Joint names in model order (universe excluded)."""
+        return [str(self.model.names[i]) for i in range(1, self.model.njoints)]
+
+    @property
+    def gravity(self) -> np.ndarray:
+        """Gravity vector of the model [m/s^2], shape (3,)."""
+        return np.array(self.model.gravity.linear)
+
+    @property
+    def lower_limits(self) -> np.ndarray:
+        """Lower position limits, shape (n,)."""
+        return np.array(self.model.lowerPositionLimit)
+
+    @property
+    def upper_limits(self) -> np.ndarray:
+        """Upper position limits, shape (n,)."""
+        return np.array(self.model.upperPositionLimit)
+
+    @property
+    def effort_limits(self) -> np.ndarray:
+        """Effort limits [N or N m], shape (n,)."""
+        return np.array(self.model.effortLimit)
+
+    def neutral(self) -> np.ndarray:
+        """Neutral configuration, shape (n,)."""
+        return np.array(pin.neutral(self.model))
+
+
+def bundled_urdf_path(name: str) -> Path:
+    """Path of a bundled URDF file (works from a checkout and from a wheel)."""
+    filename, _ = BUNDLED[name]
+    return Path(str(resources.files("adaptive_rfpt._robot_files").joinpath(filename)))
+
+
+def example_robot_data_names() -> list[str]:
+    """Names that ``example_robot_data.load`` knows."""
+    import example_robot_data
+
+    return sorted(example_robot_data.ROBOTS.keys())
+
+
+def available_robots() -> list[str]:
+    """Bundled names first, then the example-robot-data names."""
+    return list(BUNDLED) + [n for n in example_robot_data_names() if n not in BUNDLED]
+
+
+def load_robot(
+    source: str | os.PathLike | dict,
+    *,
+    gravity: float | None = None,
+    lock_joints: list[str] | tuple[str, ...] | None = None,
+    **plant_parameters: float,
+) -> Robot:
+    """Load a fixed-base robot.
+
+    ``source`` is a bundled name (``"cart_beam_hamper"``), a URDF file path, a
+    URDF string (starting with ``<``), an example-robot-data name (``"ur5"``,
+    ``"panda"``, ...) or a :attr:`Robot.spec` dictionary. ``gravity`` is the
+    magnitude [m/s^2] along -z (10 for the paper plant, 9.81 otherwise by
+    default). ``lock_joints`` names joints fixed at the neutral position
+    (default for ``panda``: its fingers). Keyword ``plant_parameters``
+    (``M, m, theta, L, g``) build the cart-beam-hamper with other values.
+    """
+    if isinstance(source, dict):
+        spec = dict(source)
+        kind = spec.pop("kind", None)
+        value = spec.pop("source", None)
+        if kind is None or value is None:
+            raise RobotLoadError(f"robot spec {source!r} needs the keys 'kind' and 'source'")
+        gravity = spec.pop("gravity", gravity)
+        lock_joints = spec.pop("lock_joints", lock_joints)
+        plant_parameters = {**spec.pop("parameters", {}), **plant_parameters}
+        if spec:
+            raise RobotLoadError(f"robot spec has unknown keys {sorted(spec)}")
+        if kind == "urdf_string":
+            return _from_urdf_string(value, "<string>", gravity, lock_joints)
+        source = value
+    if not isinstance(source, (str, os.PathLike)):
+        raise RobotLoadError(
+            f"a robot is a name, a URDF path or a URDF string, not {type(source).__name__}"
+        )
+    text = os.fspath(source)
+    if plant_parameters and text != "cart_beam_hamper":
+        raise RobotLoadError(
+            f"plant parameters {sorted(plant_parameters)} apply only to 'cart_beam_hamper'"
+        )
+    if text in BUNDLED:
+        return _bundled(text, gravity, lock_joints, plant_parameters)
+    if text.lstrip().startswith("<"):
+        return _from_urdf_string(text, "<string>", gravity, lock_joints)
+    path = Path(text).expanduser()
+    if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
+        return _from_urdf_file(path, gravity, lock_joints)
+    names = example_robot_data_names()
+    if text in names:
+        return _from_example_robot_data(text, gravity, lock_joints)
+    raise RobotLoadError(
+        f"unknown robot {text!r}: give a URDF path or one of the names "
+        f"{', '.join(available_robots())}"
+    )
+
+
+def _gravity_vector(gravity: float | None, default: float) -> np.ndarray:
+    value = default if gravity is None else float(gravity)
+    if not np.isfinite(value):
+        raise RobotLoadError(f"gravity must be finite, got {gravity!r}")
+    return np.array([0.0, 0.0, -value])
+
+
+def _bundled(name, gravity, lock_joints, plant_parameters) -> Robot:
+    _, default_gravity = BUNDLED[name]
+    if plant_parameters:
+        try:
+            params = CartBeamHamperParameters(**{k: float(v) for k, v in plant_parameters.items()})
+        except TypeError as exc:
+            raise RobotLoadError(
+                f"cart_beam_hamper takes the parameters M, m, theta, L, g: {exc}"
+            ) from None
+        except ValueError as exc:
+            raise RobotLoadError(str(exc)) from None
+        g = params.g if gravity is None else gravity
+        robot = _from_urdf_string(cart_beam_hamper_urdf(params), name, g, lock_joints)
+        robot.spec = {
+            "kind": "bundled",
+            "source": name,
+            "gravity": float(g),
+            "parameters": {k: float(v) for k, v in plant_parameters.items()},
+        }
+    else:
+        path = bundled_urdf_path(name)
+        g = default_gravity if gravity is None else gravity
+        robot = _from_urdf_file(path, g, lock_joints)
+        robot.spec = {"kind": "bundled", "source": name, "gravity": float(g)}
+    robot.name = name
+    if lock_joints:
+        robot.spec["lock_joints"] = list(lock_joints)
+    return robot
+
+
+def _from_urdf_file(path: Path, gravity, lock_joints) -> Robot:
+    if not path.is_file():
+        raise RobotLoadError(f"URDF file not found: {path}")
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as exc:
+        raise RobotLoadError(f"cannot read URDF file {path}: {exc}") from None
+    robot = _from_urdf_string(text, str(path), gravity, lock_joints, mesh_dirs=[str(path.parent)])
+    robot.name = path.stem
+    robot.spec = {"kind": "urdf_file", "source": str(path.resolve())}
+    if gravity is not None:
+        robot.spec["gravity"] = float(gravity)
+    if lock_joints:
+        robot.spec["lock_joints"] = list(lock_joints)
+    return robot
+
+
+def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robot:
+    if not text.strip():
+        raise RobotLoadError(f"URDF {where} is empty")
+    mesh_dirs = list(mesh_dirs or [])
+    parser_output = io.StringIO()
+    try:
+        with contextlib.redirect_stderr(parser_output):
+            model = pin.buildModelFromXML(text)
+    except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++
+        raise RobotLoadError(f"malformed URDF {where}: {exc}".strip()) from None
+    try:
+        visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, None, mesh_dirs)
+    except Exception:
+        # Meshes that cannot be found make the visual model empty, not the
+        # dynamics unusable.
+        visual = pin.GeometryModel()
+    name = str(model.name) or "robot"
+    robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs)
+    robot.spec = {"kind": "urdf_string", "source": text}
+    return _finish(robot, where, gravity, lock_joints)
+
+
+def _from_example_robot_data(name, gravity, lock_joints) -> Robot:
+    import example_robot_data
+
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):
+            wrapper = example_robot_data.load(name)
+    except Exception as exc:
+        raise RobotLoadError(f"example-robot-data could not load {name!r}: {exc}") from None
+    if lock_joints is None:
+        lock_joints = DEFAULT_LOCKED_JOINTS.get(name)
+    mesh_dirs = []
+    with contextlib.suppress(Exception):
+        mesh_dirs = [str(Path(example_robot_data.getModelPath(name)).parent)]
+    robot = Robot(name=name, model=wrapper.model, visual_model=wrapper.visual_model,
+                  mesh_dirs=mesh_dirs)
+    robot = _finish(robot, f"example-robot-data {name!r}", gravity, lock_joints)
+    robot.spec = {"kind": "example_robot_data", "source": name, "gravity": -robot.gravity[2]}
+    if lock_joints:
+        robot.spec["lock_joints"] = list(lock_joints)
+    return robot
+
+
+def _finish(robot: Robot, where: str, gravity, lock_joints) -> Robot:
+    model = robot.model
+    if model.njoints > 1 and "FreeFlyer" in model.joints[1].shortname():
+        raise RobotLoadError(
+            f"{where} has a floating base; adaptive_rfpt supports only fixed-base robots "
+            "(fix the base in the URDF, or choose an arm such as ur5 or panda)"
+        )
+    if lock_joints:
+        robot = _lock(robot, where, lock_joints)
+        model = robot.model
+    if model.nq != model.nv:
+        odd = [
+            str(model.names[i])
+            for i in range(1, model.njoints)
+            if model.joints[i].nq != model.joints[i].nv
+        ]
+        raise RobotLoadError(
+            f"{where} has joints with nq != nv ({', '.join(odd)}: continuous or spherical joints); "
+            "adaptive_rfpt needs one coordinate per degree of freedom: make them 'revolute' with "
+            "limits in the URDF, or lock them with lock_joints"
+        )
+    if model.nv == 0:
+        raise RobotLoadError(f"{where} has no moving joint")
+    model.gravity.linear = _gravity_vector(gravity, DEFAULT_GRAVITY)
+    return robot
+
+
+def _lock(robot: Robot, where: str, lock_joints) -> Robot:
+    model = robot.model
+    ids = []
+    for joint in lock_joints:
+        if not model.existJointName(joint):
+            raise RobotLoadError(
+                f"cannot lock joint {joint!r}: {where} has the joints "
+                f"{', '.join(robot.joint_names)}"
+            )
+        ids.append(model.getJointId(joint))
+    q0 = pin.neutral(model)
+    reduced, visual = pin.buildReducedModel(model, robot.visual_model, ids, q0)
+    return Robot(name=robot.name, model=reduced, visual_model=visual, spec=robot.spec,
+                 mesh_dirs=robot.mesh_dirs)
