@@ -201,7 +201,10 @@ class BaseSpace(ParameterSpace):
         self.dynamics = parent.dynamics
         self.samples, self.tolerance, self.seed = samples, tolerance, seed
         W = np.vstack(
-            [parent.regressor(q, dq, ddq) for q, dq, ddq in random_states(self.dynamics, samples, seed)]
+            [
+                parent.regressor(q, dq, ddq)
+                for q, dq, ddq in random_states(self.dynamics, samples, seed)
+            ]
         )
         self.independent = pivoted_independent_columns(W, tolerance)
         dependent = np.setdiff1d(np.arange(parent.dim), self.independent)
@@ -338,7 +341,9 @@ def make_parameter_space(name: str, dynamics: Dynamics) -> ParameterSpace:
             return ClosedFormPaperSpace(dynamics)
         return paper_space(dynamics)
     if not isinstance(dynamics, RigidBodyDynamics):
-        raise ValueError(f"parameter space {name!r} needs a URDF model, not {type(dynamics).__name__}")
+        raise ValueError(
+            f"parameter space {name!r} needs a URDF model, not {type(dynamics).__name__}"
+        )
     if name == "full":
         return FullSpace(dynamics)
     if name == "split-gravity":

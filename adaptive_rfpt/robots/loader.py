@@ -10,6 +10,8 @@ from __future__ import annotations
 import contextlib
 import io
 import os
+import sys
+import tempfile
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -91,7 +93,13 @@ class Robot:
 def bundled_urdf_path(name: str) -> Path:
     """Path of a bundled URDF file (works from a checkout and from a wheel)."""
     filename, _ = BUNDLED[name]
-    return Path(str(resources.files("adaptive_rfpt._robot_files").joinpath(filename)))
+    try:
+        path = Path(str(resources.files("adaptive_rfpt._robot_files").joinpath(filename)))
+    except ModuleNotFoundError:
+        # The source tree shadows the installed package (e.g. running from the
+        # repository root): the files are in the top-level robots/ folder.
+        path = Path(__file__).resolve().parents[2] / "robots" / filename
+    return path
 
 
 def example_robot_data_names() -> list[str]:
@@ -142,6 +150,11 @@ def load_robot(
             f"a robot is a name, a URDF path or a URDF string, not {type(source).__name__}"
         )
     text = os.fspath(source)
+    if not text.strip():
+        raise RobotLoadError(
+            "the robot source is empty: give a bundled or example-robot-data name, "
+            "a URDF path or a URDF string"
+        )
     if plant_parameters and text != "cart_beam_hamper":
         raise RobotLoadError(
             f"plant parameters {sorted(plant_parameters)} apply only to 'cart_beam_hamper'"
@@ -220,12 +233,16 @@ def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robo
     if not text.strip():
         raise RobotLoadError(f"URDF {where} is empty")
     mesh_dirs = list(mesh_dirs or [])
-    parser_output = io.StringIO()
+    parser_output: list[str] = []
     try:
-        with contextlib.redirect_stderr(parser_output):
+        with _native_stderr_captured(parser_output):
             model = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++
-        raise RobotLoadError(f"malformed URDF {where}: {exc}".strip()) from None
+        details = "".join(parser_output).strip()
+        message = f"malformed URDF {where}: {exc}".strip()
+        if details:
+            message += f"\nURDF parser output:\n{details}"
+        raise RobotLoadError(message) from None
     try:
         visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, None, mesh_dirs)
     except Exception:
@@ -234,8 +251,36 @@ def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robo
         visual = pin.GeometryModel()
     name = str(model.name) or "robot"
     robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs)
+    robot = _finish(robot, where, gravity, lock_joints)
+    # Callers loading from a name or a file replace this spec with their own.
     robot.spec = {"kind": "urdf_string", "source": text}
-    return _finish(robot, where, gravity, lock_joints)
+    if gravity is not None:
+        robot.spec["gravity"] = float(gravity)
+    if lock_joints:
+        robot.spec["lock_joints"] = list(lock_joints)
+    return robot
+
+
+@contextlib.contextmanager
+def _native_stderr_captured(sink: list[str]):
+    """Collect into ``sink`` what C++ code (urdfdom's parser) writes to file
+    descriptor 2; ``contextlib.redirect_stderr`` only sees Python writes."""
+    try:
+        saved = os.dup(2)
+    except OSError:  # no file descriptor 2: nothing to capture
+        yield
+        return
+    with tempfile.TemporaryFile() as tmp:
+        with contextlib.suppress(Exception):
+            sys.stderr.flush()
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            sink.append(tmp.read().decode("utf-8", errors="replace"))
 
 
 def _from_example_robot_data(name, gravity, lock_joints) -> Robot:

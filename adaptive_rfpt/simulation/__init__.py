@@ -1,0 +1,32 @@
+"""Layer 5: the closed loop, integrators and the result object."""
+
+from .integrators import INTEGRATORS, explicit_euler, get_integrator, rk4, semi_implicit_euler
+from .loop import (
+    DIVERGENCE_BOUND,
+    DivergenceError,
+    Progress,
+    SimulationError,
+    SimulationInterrupted,
+    simulate,
+)
+from .plant import Plant
+from .result import ARRAYS, JOINT_ARRAYS, ResultFileError, SimulationResult
+
+__all__ = [
+    "ARRAYS",
+    "DIVERGENCE_BOUND",
+    "INTEGRATORS",
+    "JOINT_ARRAYS",
+    "DivergenceError",
+    "Plant",
+    "Progress",
+    "ResultFileError",
+    "SimulationError",
+    "SimulationInterrupted",
+    "SimulationResult",
+    "explicit_euler",
+    "get_integrator",
+    "rk4",
+    "semi_implicit_euler",
+    "simulate",
+]

@@ -1,0 +1,243 @@
+"""The closed loop: reference → control → plant → tuning → integration (SPEC section 5)."""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from ..dynamics import SingularInertiaError
+from .integrators import get_integrator
+from .result import JOINT_ARRAYS, SimulationResult
+
+#: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence.
+DIVERGENCE_BOUND = 1e4
+
+
+class SimulationError(RuntimeError):
+    """A run stopped early; ``result`` holds what was computed until then."""
+
+    def __init__(self, message: str, result: SimulationResult):
+        super().__init__(message)
+        self.result = result
+
+
+class DivergenceError(SimulationError):
+    """The state became non-finite or left the bound; the message says when and why."""
+
+
+class SimulationInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a run; ``result`` holds the partial result."""
+
+    def __init__(self, message: str, result: SimulationResult):
+        super().__init__(message)
+        self.result = result
+
+
+@dataclass
+class Progress:
+    """Passed to a progress callback: simulated time [s], its end [s], cycles
+    done, wall time [s] and the current max |e| over the joints."""
+
+    t: float
+    duration: float
+    cycles: int
+    wall_time: float
+    max_abs_error: float
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per wall-clock second."""
+        return self.t / self.wall_time if self.wall_time > 0 else math.inf
+
+
+class _Log:
+    """Preallocated log rows, one every ``every`` cycles."""
+
+    def __init__(self, cycles: int, every: int, n: int, p: int):
+        rows = (cycles - 1) // every + 1 if cycles > 0 else 0
+        self.every = every
+        self.rows = 0
+        self.t = np.empty(rows)
+        self.joint = {name: np.empty((rows, n)) for name in JOINT_ARRAYS}
+        self.theta_hat = np.empty((rows, p))
+
+    def record(self, k: int, t: float, values: dict[str, np.ndarray], theta: np.ndarray) -> None:
+        if k % self.every:
+            return
+        r = self.rows
+        self.t[r] = t
+        for name, arr in self.joint.items():
+            arr[r] = values[name]
+        self.theta_hat[r] = theta
+        self.rows = r + 1
+
+    def result(self, **kwargs: Any) -> SimulationResult:
+        r = self.rows
+        arrays = {name: arr[:r].copy() for name, arr in self.joint.items()}
+        return SimulationResult(
+            t=self.t[:r].copy(), theta_hat=self.theta_hat[:r].copy(), **arrays, **kwargs
+        )
+
+
+def simulate(
+    plant,
+    controller,
+    trajectory: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]],
+    *,
+    duration: float,
+    dt: float = 1e-4,
+    integrator: str = "euler",
+    q0: np.ndarray | None = None,
+    dq0: np.ndarray | None = None,
+    log_every: int = 1,
+    theta_true: np.ndarray | None = None,
+    metadata: dict[str, Any] | None = None,
+    progress: Callable[[Progress], None] | None = None,
+    progress_every: float = 0.1,
+    divergence_bound: float = DIVERGENCE_BOUND,
+) -> SimulationResult:
+    """Run ``controller`` on ``plant`` along ``trajectory`` for ``duration`` [s].
+
+    ``dt`` [s] is the control period and integration step; ``integrator`` one of
+    ``euler`` (normative for the paper), ``semi-implicit-euler``, ``rk4``;
+    ``q0, dq0`` default to the trajectory at t = 0; one log row every
+    ``log_every`` cycles; ``progress`` is called every ``progress_every``
+    seconds of wall time. Raises :class:`DivergenceError` (non-finite state,
+    a singular plant, or a state beyond ``divergence_bound``) and
+    :class:`SimulationInterrupted` (Ctrl-C), both carrying the partial result.
+    """
+    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
+        raise ValueError(f"duration must be a positive finite number of seconds, got {duration!r}")
+    if dt > duration:
+        raise ValueError(f"dt = {dt} s is longer than the duration {duration} s")
+    if int(log_every) != log_every or log_every < 1:
+        raise ValueError(f"log_every must be a whole number >= 1, got {log_every!r}")
+    log_every = int(log_every)
+    step = get_integrator(integrator)
+    n = plant.n
+    if controller.n != n:
+        raise ValueError(f"the controller has {controller.n} joints but the plant has {n}")
+    cycles = int(round(duration / dt))
+    qN, dqN, _ = trajectory(0.0)
+    q = np.array(qN if q0 is None else q0, dtype=float).reshape(n)
+    dq = np.array(dqN if dq0 is None else dq0, dtype=float).reshape(n)
+    z = plant.initial_state()
+    controller.reset(dt)
+    log = _Log(cycles, log_every, n, controller.theta.size)
+    names = list(getattr(plant.dynamics, "joint_names", [f"q{i}" for i in range(n)]))
+    meta: dict[str, Any] = {
+        "dt": float(dt),
+        "duration": float(duration),
+        "integrator": integrator,
+        "log_every": log_every,
+        "controller": getattr(controller, "name", type(controller).__name__),
+        "version": __version__,
+    }
+    robot = getattr(plant.dynamics, "robot", None)
+    if robot is not None:
+        meta["robot"] = robot.spec
+    if theta_true is not None:
+        meta["theta_true"] = np.asarray(theta_true, dtype=float).tolist()
+    meta.update(metadata or {})
+
+    status, message, error = "completed", "", None
+    wall0 = time.perf_counter()
+    next_report = wall0 + progress_every
+    k = 0
+    try:
+        for k in range(cycles):
+            t = k * dt
+            qN, dqN, ddqN = trajectory(t)
+            out = controller.step(q, dq, qN, dqN, ddqN)
+            tau = out.tau
+            if not np.all(np.isfinite(tau)):
+                raise _Diverged(t, f"the controller's torque is not finite ({tau})")
+            ddq, force, dz = plant.acceleration(t, q, dq, z, tau)
+            controller.update(ddq)
+            sig = out.signals
+            log.record(
+                k,
+                t,
+                {
+                    "q": q,
+                    "dq": dq,
+                    "ddq": ddq,
+                    "qN": qN,
+                    "dqN": dqN,
+                    "ddqN": ddqN,
+                    "e": sig.e,
+                    "S": sig.S,
+                    "tau": tau,
+                    "ddq_des": sig.ddq_des,
+                    "a": out.a,
+                    "friction": force,
+                },
+                out.theta,
+            )
+            q, dq, z = step(plant, t, dt, q, dq, z, tau, ddq, dz)
+            _check_state(t + dt, q, dq, z, divergence_bound)
+            if progress is not None and time.perf_counter() >= next_report:
+                progress(
+                    Progress(
+                        t + dt,
+                        duration,
+                        k + 1,
+                        time.perf_counter() - wall0,
+                        float(np.max(np.abs(sig.e))),
+                    )
+                )
+                next_report = time.perf_counter() + progress_every
+    except _Diverged as exc:
+        status, message, error = "diverged", str(exc), DivergenceError
+    except SingularInertiaError as exc:
+        status, error = "diverged", DivergenceError
+        message = f"diverged at t = {k * dt:.6g} s: {exc}"
+    except KeyboardInterrupt:
+        status, error = "interrupted", SimulationInterrupted
+        message = f"interrupted at t = {k * dt:.6g} s"
+    wall = time.perf_counter() - wall0
+    simulated = (k + 1) * dt if status == "completed" else k * dt
+    meta["wall_time"] = wall
+    meta["real_time_factor"] = simulated / wall if wall > 0 else math.inf
+    result = log.result(
+        joint_names=names,
+        parameter_names=list(controller.space.names),
+        metadata=meta,
+        status=status,
+        message=message,
+    )
+    if progress is not None and status == "completed":
+        progress(
+            Progress(
+                simulated,
+                duration,
+                cycles,
+                wall,
+                float(np.max(np.abs(result.e[-1]))) if len(result.t) else 0.0,
+            )
+        )
+    if error is not None:
+        raise error(message, result)
+    return result
+
+
+class _Diverged(Exception):
+    def __init__(self, t: float, cause: str):
+        super().__init__(f"diverged at t = {t:.6g} s: {cause}")
+
+
+def _check_state(t: float, q, dq, z, bound: float) -> None:
+    for name, x in (("q", q), ("dq", dq), ("friction state z", z)):
+        if not np.all(np.isfinite(x)):
+            raise _Diverged(t, f"{name} is not finite ({x})")
+    worst = max(float(np.max(np.abs(q))), float(np.max(np.abs(dq))))
+    if worst > bound:
+        raise _Diverged(t, f"|q| or |dq| reached {worst:.3g}, beyond the bound {bound:g}")

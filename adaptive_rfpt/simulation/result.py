@@ -1,0 +1,202 @@
+"""The result of a simulation: logged arrays in model joint order plus metadata.
+
+Row ``k`` holds the state at ``t[k]`` (before that cycle's integration step)
+and what that cycle computed from it (SPEC section 5, logging convention).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+import zipfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Per-joint arrays (K, n) of a result, in this order.
+JOINT_ARRAYS = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des", "a", "friction")
+#: All arrays saved to ``.npz``.
+ARRAYS = ("t", *JOINT_ARRAYS, "theta_hat")
+
+#: How a run ended.
+STATUSES = ("completed", "diverged", "interrupted")
+
+
+class ResultFileError(ValueError):
+    """A result file is missing, corrupt or not a result."""
+
+
+@dataclass
+class SimulationResult:
+    """Logged time series of one run.
+
+    ``t`` (K,) [s]; per-joint arrays (K, n) named in :data:`JOINT_ARRAYS`
+    (``a`` is the acceleration command the torque used, the RFPT's deformed
+    ``r`` where the RFPT is on; ``friction`` the disturbance force of the plant
+    [N or N m]); ``theta_hat`` (K, p) the estimate the torque used.
+    ``metadata`` holds the robot's spec, the scenario's settings, the true
+    parameters where known, and the package version.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    qN: np.ndarray
+    dqN: np.ndarray
+    ddqN: np.ndarray
+    e: np.ndarray
+    S: np.ndarray
+    tau: np.ndarray
+    ddq_des: np.ndarray
+    a: np.ndarray
+    friction: np.ndarray
+    theta_hat: np.ndarray
+    joint_names: list[str]
+    parameter_names: list[str]
+    metadata: dict[str, Any] = field(default_factory=dict)
+    status: str = "completed"
+    message: str = ""
+
+    # -- derived quantities -------------------------------------------------------
+    @property
+    def n(self) -> int:
+        """Number of joints."""
+        return len(self.joint_names)
+
+    @property
+    def dt(self) -> float:
+        """Control period [s] of the run."""
+        return float(self.metadata.get("dt", np.nan))
+
+    @property
+    def duration(self) -> float:
+        """Simulated time covered by the log [s]."""
+        return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
+
+    @property
+    def theta_true(self) -> np.ndarray | None:
+        """The plant's Θ in the controller's parameter space, when known."""
+        value = self.metadata.get("theta_true")
+        return None if value is None else np.asarray(value, dtype=float)
+
+    def window(self, start: float = 0.0, stop: float = np.inf) -> np.ndarray:
+        """Boolean mask of the rows with ``start <= t <= stop``."""
+        return (self.t >= start - 1e-12) & (self.t <= stop + 1e-12)
+
+    def max_abs_error(self, start: float = 0.0, stop: float = np.inf) -> np.ndarray:
+        """Per-joint max |e| over a time window, shape (n,)."""
+        mask = self.window(start, stop)
+        if not mask.any():
+            return np.full(self.n, np.nan)
+        return np.max(np.abs(self.e[mask]), axis=0)
+
+    def rms_error(self, start: float = 0.0, stop: float = np.inf) -> np.ndarray:
+        """Per-joint RMS of e over a time window, shape (n,)."""
+        mask = self.window(start, stop)
+        if not mask.any():
+            return np.full(self.n, np.nan)
+        return np.sqrt(np.mean(self.e[mask] ** 2, axis=0))
+
+    def parameter_error(self) -> np.ndarray | None:
+        """Relative parameter error ``‖Θ^(t) − Θ‖ / ‖Θ‖`` over time, (K,), when Θ is known."""
+        true = self.theta_true
+        if true is None:
+            return None
+        return np.linalg.norm(self.theta_hat - true, axis=1) / np.linalg.norm(true)
+
+    def joint(self, name: str) -> int:
+        """Column index of a joint by name."""
+        try:
+            return self.joint_names.index(name)
+        except ValueError:
+            raise KeyError(f"no joint {name!r}; joints are {self.joint_names}") from None
+
+    # -- files --------------------------------------------------------------------
+    def save(self, path: str | os.PathLike) -> Path:
+        """Write one ``.npz`` (arrays by name plus ``metadata`` as JSON), atomically."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        header = {
+            "joint_names": list(self.joint_names),
+            "parameter_names": list(self.parameter_names),
+            "status": self.status,
+            "message": self.message,
+            "metadata": self.metadata,
+        }
+        arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
+        arrays["metadata"] = np.array(json.dumps(header, default=_json_default))
+        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
+        try:
+            with os.fdopen(fd, "wb") as handle:
+                np.savez(handle, **arrays)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+        return path
+
+    @classmethod
+    def load(cls, path: str | os.PathLike) -> SimulationResult:
+        """Read a file written by :meth:`save`."""
+        path = Path(path)
+        if not path.is_file():
+            raise ResultFileError(f"result file not found: {path}")
+        try:
+            with np.load(path, allow_pickle=False) as data:
+                missing = [name for name in (*ARRAYS, "metadata") if name not in data.files]
+                if missing:
+                    raise ResultFileError(
+                        f"{path} is not an adaptive_rfpt result: it lacks {', '.join(missing)}"
+                    )
+                arrays = {name: data[name] for name in ARRAYS}
+                header = json.loads(str(data["metadata"]))
+        except ResultFileError:
+            raise
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as exc:
+            raise ResultFileError(f"cannot read result file {path}: {exc}") from None
+        return cls(
+            **arrays,
+            joint_names=list(header["joint_names"]),
+            parameter_names=list(header["parameter_names"]),
+            metadata=header.get("metadata", {}),
+            status=header.get("status", "completed"),
+            message=header.get("message", ""),
+        )
+
+    def summary(self, transient: float = 2.0) -> dict[str, Any]:
+        """Headline numbers: per-joint max and RMS |e| after ``transient`` [s],
+        final parameter error, status and timing (JSON-able)."""
+        start = min(transient, self.t[-1]) if len(self.t) else 0.0
+        out: dict[str, Any] = {
+            "status": self.status,
+            "message": self.message,
+            "simulated_time": float(self.t[-1]) if len(self.t) else 0.0,
+            "transient": float(start),
+            "joint_names": list(self.joint_names),
+            "max_abs_error": self.max_abs_error(start).tolist(),
+            "rms_error": self.rms_error(start).tolist(),
+            "max_abs_error_transient": self.max_abs_error(0.0, start).tolist(),
+            "theta_final": self.theta_hat[-1].tolist() if len(self.t) else [],
+        }
+        perr = self.parameter_error()
+        if perr is not None and len(perr):
+            out["parameter_error_initial"] = float(perr[0])
+            out["parameter_error_final"] = float(perr[-1])
+        for key in ("wall_time", "real_time_factor"):
+            if key in self.metadata:
+                out[key] = self.metadata[key]
+        return out
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    raise TypeError(f"cannot store {type(value).__name__} in result metadata")

@@ -1,0 +1,59 @@
+"""The RFPT deformation of SPEC section 4 (paper eq. 9)."""
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.controllers import GainError, RFPTDeformation, sigmoid
+
+
+def test_sigmoid():
+    assert sigmoid(0.0) == 0.0
+    assert sigmoid(1.0) == pytest.approx(0.5)
+    assert sigmoid(-3.0) == pytest.approx(-0.75)
+
+
+def test_first_command_is_desired_and_step_formula(rng):
+    rfpt = RFPTDeformation(K_c=-1e3, B_c=0.7, A_c=1e-2)
+    d0, d1, f0 = rng.standard_normal((3, 4))
+    r0 = rfpt.command(d0)
+    np.testing.assert_array_equal(r0, d0)  # r_0 = ddq_des_0
+    rfpt.observe(f0)
+    r1 = rfpt.command(d1)
+    h = f0 - d1
+    B = 0.7 * sigmoid(1e-2 * np.linalg.norm(h))
+    np.testing.assert_allclose(r1, (1 + B) * d0 + B * (-1e3) * h / np.linalg.norm(h), rtol=1e-14)
+    assert rfpt.h_norm == pytest.approx(np.linalg.norm(h))
+
+
+def test_fixed_point_keeps_command(rng):
+    """If the response equals the desired value (h = 0), r_{n+1} = r_n."""
+    rfpt = RFPTDeformation()
+    d = rng.standard_normal(3)
+    r0 = rfpt.command(d).copy()
+    rfpt.observe(d)
+    np.testing.assert_array_equal(rfpt.command(d), r0)
+
+
+def test_converges_on_a_scalar_linear_plant():
+    """On f(r) = 0.5 r + 1 the iteration finds the r with f(r) = desired."""
+    rfpt = RFPTDeformation(K_c=-100.0, B_c=1.0, A_c=1e-3)
+    desired = np.array([3.0])
+    for _ in range(20000):
+        r = rfpt.command(desired)
+        rfpt.observe(0.5 * r + 1.0)
+    np.testing.assert_allclose(0.5 * r + 1.0, desired, atol=1e-6)
+
+
+@pytest.mark.parametrize(
+    "kwargs, match",
+    [
+        ({"A_c": 0.0}, "A_c"),
+        ({"A_c": -1e-8}, "A_c"),
+        ({"K_c": 0.0}, "K_c"),
+        ({"B_c": np.inf}, "B_c"),
+        ({"K_c": "x"}, "K_c"),
+    ],
+)
+def test_invalid_parameters(kwargs, match):
+    with pytest.raises(GainError, match=match):
+        RFPTDeformation(**kwargs)
