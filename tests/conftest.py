@@ -1,0 +1,84 @@
+"""Shared fixtures: robots and dynamics are loaded once per session (loading an
+example-robot-data arm takes about half a second)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.dynamics import CartBeamHamperDynamics, RigidBodyDynamics
+from adaptive_rfpt.robots import load_robot
+
+
+@pytest.fixture(scope="session")
+def cbh_robot():
+    """The bundled cart-beam-hamper (true plant of the paper, g = 10)."""
+    return load_robot("cart_beam_hamper")
+
+
+@pytest.fixture(scope="session")
+def cbh_dyn(cbh_robot):
+    """Pinocchio dynamics of the bundled cart-beam-hamper URDF."""
+    return RigidBodyDynamics(cbh_robot)
+
+
+@pytest.fixture(scope="session")
+def cbh_closed_form():
+    """The closed-form paper model (SPEC section 2) with the true values."""
+    return CartBeamHamperDynamics()
+
+
+@pytest.fixture(scope="session")
+def ur5_robot():
+    return load_robot("ur5")
+
+
+@pytest.fixture(scope="session")
+def ur5_dyn(ur5_robot):
+    return RigidBodyDynamics(ur5_robot)
+
+
+@pytest.fixture(scope="session")
+def panda_robot():
+    return load_robot("panda")
+
+
+@pytest.fixture(scope="session")
+def panda_dyn(panda_robot):
+    return RigidBodyDynamics(panda_robot)
+
+
+@pytest.fixture(params=["ur5", "panda"])
+def arm_dyn(request):
+    """Each of the two example-robot-data arms in turn."""
+    return request.getfixturevalue(f"{request.param}_dyn")
+
+
+@pytest.fixture(params=["ur5", "panda", "cart_beam_hamper"])
+def any_dyn(request):
+    """The two arms and the cart-beam-hamper URDF in turn."""
+    name = "cbh" if request.param == "cart_beam_hamper" else request.param
+    return request.getfixturevalue(f"{name}_dyn")
+
+
+@pytest.fixture
+def rng():
+    """A seeded generator, fresh for every test."""
+    return np.random.default_rng(20240611)
+
+
+@pytest.fixture
+def draw_state(rng):
+    """``draw_state(dyn)`` -> (q, dq, ddq): q uniform in [-π, π] (narrowed to the
+    position limits where they are tighter), dq and ddq standard normal."""
+
+    def draw(dyn):
+        n = dyn.n
+        lower, upper = np.full(n, -np.pi), np.full(n, np.pi)
+        robot = getattr(dyn, "robot", None)
+        if robot is not None:
+            lower = np.maximum(lower, np.nan_to_num(robot.lower_limits, nan=-np.pi))
+            upper = np.minimum(upper, np.nan_to_num(robot.upper_limits, nan=np.pi))
+        return rng.uniform(lower, upper), rng.standard_normal(n), rng.standard_normal(n)
+
+    return draw
