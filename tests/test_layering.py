@@ -1,0 +1,80 @@
+"""The layering of SPEC section 7, checked on the source's import statements."""
+
+import ast
+from pathlib import Path
+
+import pytest
+
+PACKAGE = Path(__file__).resolve().parents[1] / "adaptive_rfpt"
+
+#: Layer of each top-level module/subpackage (lower number = lower layer).
+LAYERS = {
+    "robots": 1,
+    "_robot_files": 1,
+    "dynamics": 2,
+    "trajectories": 3,
+    "disturbances": 3,
+    "sensors": 3,
+    "controllers": 4,
+    "simulation": 5,
+}
+#: Everything else (plotting, visualization, cli, scenarios, sweeps, ...) is layer 6.
+TOP = 6
+#: Where Pinocchio (or another dynamics engine) may be imported.
+ENGINE_USERS = {"robots", "dynamics", "visualization"}
+
+
+def _unit(path: Path) -> str:
+    rel = path.relative_to(PACKAGE)
+    return rel.parts[0].removesuffix(".py")
+
+
+def _imports(path: Path):
+    tree = ast.parse(path.read_text())
+    package_parts = ["adaptive_rfpt", *path.relative_to(PACKAGE).parts[:-1]]
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            for alias in node.names:
+                yield alias.name, node.lineno
+        elif isinstance(node, ast.ImportFrom):
+            if node.level:
+                base = package_parts[: len(package_parts) - node.level + 1]
+                module = ".".join(base + ([node.module] if node.module else []))
+                if not node.module:
+                    for alias in node.names:
+                        yield f"{module}.{alias.name}", node.lineno
+                    continue
+            else:
+                module = node.module or ""
+            yield module, node.lineno
+
+
+SOURCES = sorted(p for p in PACKAGE.rglob("*.py") if p.name != "__main__.py")
+
+
+@pytest.mark.parametrize("path", SOURCES, ids=lambda p: str(p.relative_to(PACKAGE)))
+def test_imports_respect_layers(path):
+    unit = _unit(path)
+    if unit == "__init__":
+        return
+    layer = LAYERS.get(unit, TOP)
+    for module, line in _imports(path):
+        parts = module.split(".")
+        if parts[0] in ("pinocchio", "mujoco"):
+            assert unit in ENGINE_USERS, f"{path.name}:{line} imports {module} in layer {unit}"
+        if parts[0] != "adaptive_rfpt" or len(parts) < 2:
+            continue
+        target = parts[1]
+        if target in ("__version__",) or target == unit:
+            continue
+        target_layer = LAYERS.get(target, TOP)
+        assert target_layer < layer or (target_layer == layer == TOP), (
+            f"{path.relative_to(PACKAGE)}:{line} (layer {layer}, {unit}) imports {module} "
+            f"(layer {target_layer})"
+        )
+
+
+def test_controllers_never_import_pinocchio():
+    for path in (PACKAGE / "controllers").rglob("*.py"):
+        for module, line in _imports(path):
+            assert not module.startswith("pinocchio"), f"{path.name}:{line}"
