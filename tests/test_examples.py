@@ -12,6 +12,7 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 RUNS = {
     "reproduce_paper.py": (["0.5"], "RFPT improves tracking"),
     "urdf_arm.py": (["0.3"], "base-parameter error"),
+    "replay.py": (["0.5", "replay.html"], "wrote replay.html"),
 }
 
 
