@@ -1,0 +1,330 @@
+"""Running a sweep: points to a backend, outcomes to the table, then the figure.
+
+The output folder holds:
+
+- ``results.csv`` — one row per finished point (see :mod:`.table`), appended as
+  points finish and sorted by point at the end;
+- ``sweep.json`` — the sweep as read (base scenario, axes, every point's key
+  and values);
+- ``summary.png`` — the summary figure (see :mod:`.figure`);
+- ``points/<key>.npz`` — each point's :class:`SimulationResult` with
+  ``keep_results``;
+- ``results.parquet`` — the table again, when pyarrow is installed;
+- ``results.previous.csv`` — the former table, when re-running a changed sweep
+  in the folder would drop rows of points that are no longer in it.
+
+Running the same sweep into the same folder again resumes it: points with a
+``completed`` or ``diverged`` row (and their ``.npz`` with ``keep_results``)
+are not run again; ``failed`` points are.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import datetime
+import json
+import math
+import os
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .. import __version__
+from .backends import SweepError, make_backend
+from .progress import SweepProgress
+from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
+from .table import (
+    DONE_STATUSES,
+    ResultsTable,
+    outcome_values,
+    parse_metric,
+    table_columns,
+    to_structured_array,
+    write_atomic,
+    write_parquet,
+)
+from .worker import PointTask
+
+RESULTS_CSV = "results.csv"
+PREVIOUS_CSV = "results.previous.csv"
+RESULTS_PARQUET = "results.parquet"
+SPEC_JSON = "sweep.json"
+FIGURE_PNG = "summary.png"
+POINTS_DIR = "points"
+LOCK_FILE = ".sweep.lock"
+
+
+@dataclass
+class SweepResult:
+    """What a sweep produced: the table (``rows``, one dict per finished point,
+    by point index), the best point and the files written."""
+
+    spec: SweepSpec
+    out_dir: Path
+    columns: list[str]
+    rows: list[dict[str, Any]]
+    resumed: int = 0
+    run: int = 0
+    best: dict[str, Any] | None = None
+    table_path: Path | None = None
+    figure_path: Path | None = None
+    parquet_path: Path | None = None
+    wall_time: float = 0.0
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def total(self) -> int:
+        """Points in the sweep."""
+        return len(self.spec.points)
+
+    @property
+    def remaining(self) -> int:
+        """Points without a row yet (``max_points`` or an interruption)."""
+        return self.total - len(self.rows)
+
+    def count(self, status: str) -> int:
+        """Rows with this status (``completed``, ``diverged``, ``failed``)."""
+        return sum(1 for row in self.rows if row["status"] == status)
+
+    @property
+    def complete(self) -> bool:
+        """Every point has a row and none failed."""
+        return self.remaining == 0 and self.count("failed") == 0
+
+    def column(self, name: str) -> list[Any]:
+        """One column over the rows."""
+        if name not in self.columns:
+            raise KeyError(f"no column {name!r}; the columns are {', '.join(self.columns)}")
+        return [row.get(name) for row in self.rows]
+
+    def to_array(self) -> np.ndarray:
+        """The table as a numpy structured array (one field per column)."""
+        return to_structured_array(self.rows, self.columns)
+
+
+class SweepInterrupted(KeyboardInterrupt):
+    """Ctrl-C during a sweep; ``result`` holds what was done (all of it is on disk)."""
+
+    def __init__(self, message: str, result: SweepResult):
+        super().__init__(message)
+        self.result = result
+
+
+def as_spec(spec_or_path) -> SweepSpec:
+    """A :class:`SweepSpec` from a spec, a sweep TOML path, or sweep data (a mapping)."""
+    if isinstance(spec_or_path, SweepSpec):
+        return spec_or_path
+    if isinstance(spec_or_path, Mapping):
+        return sweep_from_dict(spec_or_path)
+    if isinstance(spec_or_path, (str, os.PathLike)):
+        return load_sweep(spec_or_path)
+    raise TypeError(f"run_sweep needs a SweepSpec, a sweep file path or sweep data, not "
+                    f"{type(spec_or_path).__name__}")
+
+
+def run_sweep(
+    spec_or_path,
+    out_dir: str | os.PathLike,
+    *,
+    workers: int | None = None,
+    executor: str = "local",
+    scheduler: str | None = None,
+    keep_results: bool = False,
+    max_points: int | None = None,
+    progress: bool | None = None,
+    figure: bool = True,
+) -> SweepResult:
+    """Run every point of a sweep not done yet in ``out_dir``; returns the table.
+
+    ``executor``: ``local`` (``workers`` processes, default one per core;
+    ``workers=1`` runs in this process) or ``dask`` (the cluster at the
+    ``scheduler`` address, or a local Dask cluster of ``workers`` processes).
+    ``keep_results`` saves each point's result as ``points/<key>.npz``;
+    ``max_points`` runs at most that many new points (the rest on a later call);
+    ``progress``: report on stderr (``None``: live on a terminal, else only a
+    final line; ``False``: nothing). Raises :class:`SweepFileError` for an
+    invalid sweep and :class:`SweepInterrupted` on Ctrl-C.
+    """
+    spec = as_spec(spec_or_path)
+    backend = make_backend(executor, workers=workers, scheduler=scheduler)
+    if max_points is not None and (isinstance(max_points, bool)
+                                   or not isinstance(max_points, int) or max_points < 0):
+        raise ValueError(f"max_points must be a whole number >= 0, got {max_points!r}")
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with _lock(out):
+        return _run(spec, out, backend, keep_results, max_points, progress, figure)
+
+
+def _run(spec, out, backend, keep_results, max_points, progress, figure) -> SweepResult:
+    wall0 = time.perf_counter()
+    joint_names = probe_joint_names(spec)
+    columns = table_columns(spec.axis_paths, spec.metrics, joint_names)
+    store = ResultsTable(out / RESULTS_CSV, columns)
+    done = _resume(spec, store, out, keep_results)
+    write_atomic(out / SPEC_JSON, json.dumps({**spec.to_dict(), "version": __version__},
+                                             indent=1) + "\n")
+    pending = [p for p in spec.points if p.key not in done]
+    if max_points is not None:
+        pending = pending[:max_points]
+    tasks = [PointTask(p.index, p.key, p.scenario, spec.transient, keep_results)
+             for p in pending]
+    points = {p.key: p for p in spec.points}
+    reporter = SweepProgress(
+        len(spec.points), len(done), len(tasks), enabled=progress, label=spec.name,
+        resumed_diverged=sum(1 for r in done.values() if r["status"] == "diverged"),
+    ) if progress is not False else None
+    rows = dict(done)
+    run = 0
+    interrupted = False
+    try:
+        with contextlib.closing(backend.run(tasks)) as outcomes:
+            for task, outcome in outcomes:
+                point = points[task.key]
+                row = make_row(point, outcome, spec.metrics, joint_names)
+                simulation = outcome.get("result")
+                if keep_results and simulation is not None:
+                    relative = f"{POINTS_DIR}/{point.key}.npz"
+                    simulation.save(out / relative)
+                    row["result_file"] = relative
+                store.append(row)
+                rows[point.key] = row
+                run += 1
+                if reporter is not None:
+                    reporter.update(row["status"])
+    except KeyboardInterrupt:
+        interrupted = True
+    ordered = sorted(rows.values(), key=lambda r: r["point"])
+    store.rewrite(ordered)
+    result = SweepResult(spec=spec, out_dir=out, columns=columns, rows=ordered,
+                         resumed=len(done), run=run, table_path=store.path)
+    result.best = best_row(ordered, spec.objective)
+    if write_parquet(out / RESULTS_PARQUET, ordered, columns):
+        result.parquet_path = out / RESULTS_PARQUET
+    if figure and ordered:
+        from .figure import summary_figure
+
+        try:
+            result.figure_path = summary_figure(ordered, spec, out / FIGURE_PNG,
+                                                objective=spec.objective, best=result.best)
+        except Exception as exc:  # noqa: BLE001 - the table matters more than the figure
+            result.extra["figure_error"] = f"{type(exc).__name__}: {exc}"
+    result.wall_time = time.perf_counter() - wall0
+    if reporter is not None:
+        note = ("interrupted: re-run to resume" if interrupted
+                else f"{result.remaining} points left: re-run to continue"
+                if result.remaining else "")
+        reporter.close(note)
+    if interrupted:
+        raise SweepInterrupted(
+            f"sweep interrupted with {len(ordered)} of {len(spec.points)} points done; "
+            "re-run the same sweep into the same folder to resume", result)
+    return result
+
+
+def probe_joint_names(spec: SweepSpec) -> list[str]:
+    """Build the first point (catching what the file check cannot, before any run)
+    and return its joint names (the per-joint columns of the table)."""
+    point = spec.points[0]
+    try:
+        built = point.build_scenario().build()
+    except Exception as exc:  # noqa: BLE001 - reported as a sweep file error
+        label = ", ".join(f"{k} = {v!r}" for k, v in point.params.items()) or "the base"
+        raise SweepFileError(f"{spec.source}: sweep point 0 ({label}) cannot be built: "
+                             f"{type(exc).__name__}: {exc}") from None
+    return list(built.plant.dynamics.joint_names)
+
+
+def make_row(point, outcome: dict[str, Any], metrics: list[str],
+             joint_names: list[str]) -> dict[str, Any]:
+    """The table row of one point's outcome."""
+    return {
+        "point": point.index,
+        "key": point.key,
+        **point.params,
+        **outcome_values(outcome, metrics, joint_names),
+        "status": outcome["status"],
+        "message": outcome.get("message", ""),
+        "finished_at": datetime.datetime.now(datetime.timezone.utc).isoformat(
+            timespec="microseconds"),
+        "result_file": "",
+    }
+
+
+def best_row(rows: list[dict[str, Any]], objective: str) -> dict[str, Any] | None:
+    """The completed row with the lowest objective (first by point on ties)."""
+    candidates = [r for r in rows if r["status"] == "completed"
+                  and isinstance(r.get(objective), float) and math.isfinite(r[objective])]
+    return min(candidates, key=lambda r: (r[objective], r["point"])) if candidates else None
+
+
+def _resume(spec, store: ResultsTable, out: Path, keep_results: bool) -> dict[str, dict]:
+    """Rows of the existing table that are still valid for this sweep, by key; the
+    table is rewritten with just those (the old one kept if rows are dropped)."""
+    header, old = store.read()
+    if not header:
+        return {}
+    points = {p.key: p for p in spec.points}
+    compatible = set(store.columns) <= set(header)
+    done: dict[str, dict] = {}
+    for cells in old:
+        point = points.get(cells.get("key", ""))
+        if point is None or not compatible or cells.get("status") not in DONE_STATUSES:
+            continue
+        if keep_results and not (cells.get("result_file")
+                                 and (out / cells["result_file"]).is_file()):
+            continue
+        try:
+            row = _typed_row(point, cells, store.columns, spec.axis_paths)
+        except ValueError:
+            continue
+        done[point.key] = row  # a later row of the same point wins
+    lost = any(cells.get("key") not in points for cells in old) or \
+        bool(set(header) - set(store.columns))
+    if lost:
+        write_atomic(out / PREVIOUS_CSV, store.path.read_bytes())
+    store.rewrite(sorted(done.values(), key=lambda r: r["point"]))
+    return done
+
+
+def _typed_row(point, cells: dict[str, str], columns: list[str],
+               axis_paths: list[str]) -> dict[str, Any]:
+    row: dict[str, Any] = {}
+    for column in columns:
+        text = cells.get(column, "")
+        if column == "point":
+            row[column] = point.index
+        elif column == "key":
+            row[column] = point.key
+        elif column in axis_paths:
+            row[column] = point.params[column]
+        elif column in ("status", "message", "finished_at", "result_file"):
+            row[column] = text
+        else:
+            row[column] = parse_metric(column, text)
+    return row
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """One sweep at a time per output folder (released when the process ends)."""
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX
+        yield
+        return
+    handle = open(out / LOCK_FILE, "a+")
+    try:
+        try:
+            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SweepError(f"another sweep is running into {out} (it holds "
+                                 f"{out / LOCK_FILE}); wait for it or use another folder") \
+                from None
+        yield
+    finally:
+        handle.close()
