@@ -21,6 +21,16 @@ def _joint_indices(joints: Sequence[int], n: int, what: str) -> np.ndarray:
     return idx
 
 
+def _cached_indices(model, n: int, what: str) -> np.ndarray:
+    """:func:`_joint_indices` of ``model.joints``, checked once per (joints, n)."""
+    key = (tuple(model.joints), n)
+    cache = model.__dict__.get("_index_cache")
+    if cache is None or cache[0] != key:
+        cache = (key, _joint_indices(model.joints, n, what))
+        model.__dict__["_index_cache"] = cache
+    return cache[1]
+
+
 @dataclass
 class LuGreFriction:
     """LuGre friction (Canudas de Wit et al. 1995) at ``joints`` (model indices).
@@ -55,7 +65,7 @@ class LuGreFriction:
 
     def evaluate(self, dq: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Friction (n,) and ``dz`` (state_size,) at joint velocities ``dq``."""
-        idx = _joint_indices(self.joints, dq.size, "LuGre")
+        idx = _cached_indices(self, dq.size, "LuGre")
         v = dq[idx]
         G = self.Fc + (self.Fs - self.Fc) * np.exp(-((v / self.vs) ** 2))
         dz = v - self.sigma0 * np.abs(v) * z / G
@@ -98,7 +108,7 @@ class ViscousCoulombFriction:
     state_size = 0
 
     def evaluate(self, dq: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        idx = _joint_indices(self.joints, dq.size, "friction")
+        idx = _cached_indices(self, dq.size, "friction")
         v = dq[idx]
         force = np.zeros(dq.size)
         force[idx] = self.viscous * v + self.coulomb * np.tanh(v / self.v_eps)

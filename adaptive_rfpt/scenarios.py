@@ -4,7 +4,8 @@ A :class:`Scenario` names the plant's robot, the controller's model, the
 controller and its gains, the parameter space, the trajectory, the
 disturbances and the integration settings; :meth:`Scenario.build` turns it
 into objects and :meth:`Scenario.run` into a result. The four paper scenarios
-of SPEC section 6 are in :data:`BUILTIN_SCENARIOS`.
+of SPEC section 6 are in :data:`BUILTIN_SCENARIOS`, with scenarios for the
+ur5 and the panda (:data:`ARM_GAINS` explains their gains).
 """
 
 from __future__ import annotations
@@ -16,12 +17,14 @@ from typing import Any
 import numpy as np
 
 from .controllers import CONTROLLERS, make_controller
+from .controllers.safeguard import InertiaSafeguard
 from .disturbances import LuGreFriction, ViscousCoulombFriction
 from .dynamics import CartBeamHamperDynamics, RigidBodyDynamics, make_parameter_space
 from .robots import CartBeamHamperParameters, load_robot
-from .robots.perturbation import perturbed
+from .robots.perturbation import perturbed_from_spec
 from .simulation import Plant, simulate
-from .trajectories import SumOfSines, paper_trajectory
+from .simulation.sensors import SensorModel
+from .trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 
 #: Gains of SPEC section 6 (common to the paper scenarios).
 PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0, "K_c": -1e7, "B_c": 1.0, "A_c": 1e-8}
@@ -29,6 +32,63 @@ PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0, "K_c": -1e7, "B_c": 1
 PAPER_MODEL = {"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0, "L": 2.5, "g": 8.0}}
 #: LuGre at the cart (model joint 0, paper axle 3) with the SPEC section 5 values.
 PAPER_LUGRE = {"type": "lugre", "joints": ["cart"]}
+
+#: Gains of the arm scenarios (ur5, panda; any fixed-base URDF at δt = 1e-4 s).
+#:
+#: - ``Lambda = 10 /s``: the error relaxes in ~0.1-0.3 s, slow next to the
+#:   1 ms of the RFPT's inner iteration and far below the Nyquist rate.
+#: - ``K_D = {"relative": 200}``: ``K_D = 200/s · H^_0(q_home)``, the initial
+#:   model's inertia matrix at the trajectory's start, so ``K_D S`` is an
+#:   acceleration ``≈ 200/s · S``: with Λ = 10 /s a stiffness 2Λκ = 4000 /s²
+#:   (~10 Hz) and damping κ = 200 /s on every joint. An absolute K_D (the
+#:   paper's 100) is an acceleration gain ``K_D / H`` of 1e2-1e6 /s on arm
+#:   joints whose inertias are 1e-4-5 kg m² (the xarm7's last joint:
+#:   1.4e-4), and explicit Euler needs ``δt · eig(H^-1 K_D) < 2``; relative to
+#:   H^_0 the eigenvalues stay below 200 · 16 /s on the six example-robot-data
+#:   arms along their excitation motions (``δt ·`` that = 0.32).
+#: - ``alpha = 1 /s`` (the paper's): larger rates learn faster but drive
+#:   H^ towards indefiniteness sooner (the safeguard then works harder).
+#: - ``K_c = -1e7, B_c = 1, A_c = 1e-8``: for ``‖h‖ ≪ 1/A_c`` the RFPT step is
+#:   ``r_n − r_{n−1} ≈ B_c A_c K_c h + B_c A_c ‖h‖ r_{n−1}``, a fixed-point
+#:   iteration with per-cycle gain ``B_c A_c |K_c| = 0.1`` on the response
+#:   error (the second term is ~1e-8 ‖h‖ r: negligible). It contracts while
+#:   ``0.1 λ < 2`` for the eigenvalues λ of the response's sensitivity
+#:   ``H^-1 H^`` (1.5 for a 1.5× model; up to 20× model errors), and it
+#:   settles in ~10/λ cycles = ~1 ms at δt = 1e-4 s, 100× faster than Λ. The
+#:   product, not the factors, matters and it does not depend on the
+#:   robot's units, so the paper's values carry over; ``|K_c|`` must stay
+#:   far above the commanded accelerations (rad/s²) so that the fixed point
+#:   is the one of the response, not of the sigmoid.
+ARM_GAINS = {
+    "Lambda": 10.0,
+    "alpha": 1.0,
+    "K_D": {"relative": 200.0},
+    "K_c": -1e7,
+    "B_c": 1.0,
+    "A_c": 1e-8,
+}
+#: The safeguard of new scenarios (``Scenario.safeguard``; None: off), see
+#: :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard`.
+DEFAULT_SAFEGUARD = {"relative": 0.1, "every": 10}
+#: LuGre at the ur5's elbow [N m, rad]: the paper's shape with torques of the
+#: elbow's size (its gravity torque is ~16 N m) and a bristle stiffness that
+#: explicit Euler at δt = 1e-4 s integrates stably (σ0 |v| / G δt < 0.3).
+UR5_LUGRE = {
+    "type": "lugre",
+    "joints": ["elbow_joint"],
+    "sigma0": 1e4,
+    "sigma1": 100.0,
+    "sigma2": 0.4,
+    "Fc": 3.0,
+    "Fs": 4.5,
+    "vs": 0.01,
+}
+#: Parameter spaces chosen by ``parameter_space = "auto"``.
+AUTO_SPACE = {"cart_beam_hamper": "paper"}
+#: ... for every other robot.
+AUTO_SPACE_DEFAULT = "base"
+#: Plant engines of :attr:`Scenario.plant_engine`.
+PLANT_ENGINES = ("pinocchio", "closed-form", "mujoco")
 
 
 @dataclass
@@ -39,11 +99,33 @@ class Scenario:
     path) with optional ``parameters`` (cart-beam-hamper ``M, m, theta, L, g``),
     ``gravity`` [m/s^2], ``lock_joints``. ``model``: the controller's model,
     one of ``{"parameters": {...}}`` (cart-beam-hamper values),
-    ``{"urdf": path}``, ``{"mass_scale": f}`` (the plant's URDF with masses
-    and inertias scaled by f), ``{"theta": [...]}`` (explicit Θ^_0), or ``{}``
-    (the plant's own model). ``disturbances``: dicts with ``type`` =
-    ``lugre`` or ``viscous-coulomb`` and ``joints`` (names or indices).
-    ``plant_engine``: ``pinocchio`` or ``closed-form`` (cart-beam-hamper only).
+    ``{"urdf": path}`` (a second URDF with the plant's joints),
+    ``{"mass_scale": f}`` (the plant's URDF with masses and inertias scaled
+    by f), ``{"perturbation": {...}}`` (the plant's URDF perturbed: keys
+    ``mass_scale, com_shift, com_shift_fraction, sigma, com_sigma, seed`` of
+    :func:`~adaptive_rfpt.robots.perturbation.perturbed`), ``{"theta": [...]}``
+    (explicit Θ^_0), or ``{}`` (the plant's own model).
+    ``gains``: see :data:`PAPER_GAINS`, :data:`ARM_GAINS`; ``K_D`` may be
+    ``{"relative": κ}`` for ``κ [1/s] · H^_0(q_0)``.
+    ``parameter_space``: a name of ``make_parameter_space`` or ``auto`` (the
+    default: ``paper`` for the cart-beam-hamper, ``base`` for other robots;
+    resolved on construction). ``trajectory``: ``{"type": "paper"}``,
+    ``{"type": "sines", amplitudes, frequencies, phases, offsets}`` or
+    ``{"type": "excitation", ...}`` (the robot's default excitation, options of
+    :func:`~adaptive_rfpt.trajectories.excitation_trajectory`).
+    ``disturbances``: dicts with ``type`` = ``lugre`` or ``viscous-coulomb``
+    and ``joints`` (names or indices).
+    ``plant_engine``: ``pinocchio``, ``closed-form`` (cart-beam-hamper only)
+    or ``mujoco`` (the optional MuJoCo plant on the same URDF).
+    ``safeguard``: settings of the inertia safeguard (keys of
+    :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard`: ``mu,
+    relative, every, halvings, bisections``), on by default
+    (:data:`DEFAULT_SAFEGUARD`; ``True``: those settings), ``False`` (or
+    None): off (the paper scenarios).
+    ``sensor``: ``False`` (the default; or None: the controller sees the true
+    state and ``ddq``) or the settings of a
+    :class:`~adaptive_rfpt.simulation.sensors.SensorModel` (``True`` or ``{}``:
+    an exact sensor that still estimates ``ddq`` by filtered differences).
     """
 
     name: str
@@ -52,7 +134,7 @@ class Scenario:
     model: dict[str, Any] = field(default_factory=dict)
     controller: str = "modified-slotine-li-rfpt"
     gains: dict[str, Any] = field(default_factory=lambda: dict(PAPER_GAINS))
-    parameter_space: str = "paper"
+    parameter_space: str = "auto"
     trajectory: dict[str, Any] = field(default_factory=lambda: {"type": "paper"})
     disturbances: list[dict[str, Any]] = field(default_factory=list)
     integrator: str = "euler"
@@ -60,6 +142,22 @@ class Scenario:
     dt: float = 1e-4
     log_every: int = 1
     plant_engine: str = "pinocchio"
+    safeguard: dict[str, Any] | bool = field(default_factory=lambda: dict(DEFAULT_SAFEGUARD))
+    sensor: dict[str, Any] | bool = False
+
+    def __post_init__(self) -> None:
+        if self.parameter_space == "auto":
+            name = str(self.robot.get("name", ""))
+            self.parameter_space = AUTO_SPACE.get(name, AUTO_SPACE_DEFAULT)
+        # Off is False (TOML has no null); None is accepted for it.
+        if self.safeguard is None:
+            self.safeguard = False
+        elif self.safeguard is True:
+            self.safeguard = dict(DEFAULT_SAFEGUARD)
+        if self.sensor is None:
+            self.sensor = False
+        elif self.sensor is True:
+            self.sensor = {}
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (the scenario's settings in a result's metadata)."""
@@ -86,11 +184,19 @@ class Scenario:
             plant_dynamics = CartBeamHamperDynamics(params)
         elif self.plant_engine == "pinocchio":
             plant_dynamics = RigidBodyDynamics(robot)
+        elif self.plant_engine == "mujoco":
+            from .dynamics.mujoco_dynamics import MuJoCoDynamics
+
+            plant_dynamics = MuJoCoDynamics(robot)
         else:
             raise ValueError(
-                f"unknown plant_engine {self.plant_engine!r}: pinocchio or closed-form"
+                f"unknown plant_engine {self.plant_engine!r}: {', '.join(PLANT_ENGINES)}"
             )
         model_dynamics = self._model_dynamics(robot, plant_dynamics)
+        # The controller's kinematics: the plant's own, unless the plant is
+        # MuJoCo (the space needs a Pinocchio or closed-form model).
+        if self.plant_engine == "mujoco" and model_dynamics is plant_dynamics:
+            model_dynamics = RigidBodyDynamics(robot)
         space = make_parameter_space(self.parameter_space, model_dynamics)
         if "theta" in self.model:
             theta0 = np.asarray(self.model["theta"], dtype=float)
@@ -102,19 +208,26 @@ class Scenario:
         else:
             theta0 = space.true_parameters()
         theta_true = space.parameters_of(plant_dynamics)
-        controller = make_controller(
-            self.controller, space, theta0, **_controller_gains(self.controller, self.gains)
-        )
+        trajectory = _trajectory(self.trajectory, plant_dynamics, robot)
+        gains = _controller_gains(self.controller, self.gains)
+        if isinstance(gains.get("K_D"), dict):
+            gains["K_D"] = _relative_gain(gains["K_D"], space, theta0, trajectory(0.0)[0])
+        controller = make_controller(self.controller, space, theta0, **gains)
+        if self.safeguard is not False and getattr(controller, "tuning", None) is not None:
+            controller.safeguard = InertiaSafeguard(**self.safeguard)
         friction = [_disturbance(d, plant_dynamics.joint_names) for d in self.disturbances]
         plant = Plant(plant_dynamics, friction=friction)
-        trajectory = _trajectory(self.trajectory, plant_dynamics)
-        return BuiltScenario(self, robot, plant, controller, trajectory, theta_true)
+        sensor = None if self.sensor is False else SensorModel(**self.sensor)
+        return BuiltScenario(self, robot, plant, controller, trajectory, theta_true, sensor)
 
     def _model_dynamics(self, robot, plant_dynamics):
         model = self.model
         keys = set(model) - {"theta"}
         if len(keys) > 1:
-            raise ValueError(f"model takes one of parameters, urdf, mass_scale; got {sorted(keys)}")
+            raise ValueError(
+                "model takes one of parameters, urdf, mass_scale, perturbation; "
+                f"got {sorted(keys)}"
+            )
         if "parameters" in model:
             params = CartBeamHamperParameters(**model["parameters"])
             if isinstance(plant_dynamics, CartBeamHamperDynamics):
@@ -129,14 +242,24 @@ class Scenario:
                     ),
                 )
             )
-        if "mass_scale" in model:
+        if "mass_scale" in model or "perturbation" in model:
+            spec = dict(model.get("perturbation", {"mass_scale": model.get("mass_scale")}))
             if isinstance(plant_dynamics, CartBeamHamperDynamics):
+                if set(spec) - {"mass_scale"}:
+                    raise ValueError(
+                        "the closed-form plant takes only mass_scale as a perturbation; "
+                        "use plant_engine = 'pinocchio' for the others"
+                    )
                 p = plant_dynamics.params
-                f = float(model["mass_scale"])
+                f = float(spec.get("mass_scale", 1.0))
                 return CartBeamHamperDynamics(
                     CartBeamHamperParameters(M=p.M * f, m=p.m * f, theta=p.theta * f, L=p.L, g=p.g)
                 )
-            return RigidBodyDynamics(perturbed(robot, mass_scale=float(model["mass_scale"])))
+            return RigidBodyDynamics(perturbed_from_spec(robot, spec))
+        if keys:
+            raise ValueError(
+                f"unknown model kind {sorted(keys)}: parameters, urdf, mass_scale, perturbation"
+            )
         return plant_dynamics
 
     def run(self, *, progress=None, **overrides: Any):
@@ -195,17 +318,46 @@ def _disturbance(spec: dict[str, Any], names: list[str]):
     raise ValueError(f"unknown disturbance type {kind!r}: lugre or viscous-coulomb")
 
 
-def _trajectory(spec: dict[str, Any], dynamics):
+def _relative_gain(spec: dict[str, Any], space, theta0: np.ndarray, q0: np.ndarray):
+    """``κ H^_0(q0)`` for a gain ``{"relative": κ}`` (κ [1/s]), from the space's
+    regressor (its eigenvalues floored at 1e-3 of the largest)."""
+    unknown = sorted(set(spec) - {"relative"})
+    if unknown or "relative" not in spec:
+        raise ValueError(f"a relative gain is {{'relative': κ}}, got {spec!r}")
+    kappa = float(spec["relative"])
+    if not (np.isfinite(kappa) and kappa > 0.0):
+        raise ValueError(f"a relative gain needs κ > 0, got {spec['relative']!r}")
+    n = q0.size
+    zero = np.zeros(n)
+    z0 = space.regressor(q0, zero, zero)
+    H = np.column_stack([(space.regressor(q0, zero, e) - z0) @ theta0 for e in np.eye(n)])
+    # A model whose H^_0 is not positive definite (e.g. a base-space fit of a
+    # plant with rotor armature, which no space can carry: talos_arm) still
+    # gets a positive-definite gain: eigenvalues floored at 1e-3 of the largest.
+    eig, vec = np.linalg.eigh(0.5 * (H + H.T))
+    eig = np.maximum(eig, 1e-3 * max(eig.max(), np.finfo(float).tiny))
+    return kappa * (vec * eig) @ vec.T
+
+
+def _trajectory(spec: dict[str, Any], dynamics, robot=None):
     kind = spec.get("type")
     if kind == "paper":
         return paper_trajectory()
+    if kind == "excitation":
+        options = {k: v for k, v in spec.items() if k != "type"}
+        if "band" in options:
+            options["band"] = tuple(options["band"])
+        source = robot if robot is not None else getattr(dynamics, "robot", None)
+        if source is None:
+            raise ValueError("an excitation trajectory needs the robot's limits")
+        return robot_excitation_trajectory(source, **options)
     if kind == "sines":
         args = {k: v for k, v in spec.items() if k != "type"}
         traj = SumOfSines(**args)
         if traj.n != dynamics.n:
             raise ValueError(f"the trajectory has {traj.n} joints, the robot {dynamics.n}")
         return traj
-    raise ValueError(f"unknown trajectory type {kind!r}: paper or sines")
+    raise ValueError(f"unknown trajectory type {kind!r}: paper, sines or excitation")
 
 
 @dataclass
@@ -218,10 +370,12 @@ class BuiltScenario:
     controller: Any
     trajectory: Any
     theta_true: np.ndarray
+    sensor: Any = None
 
     def run(self, *, progress=None):
         s = self.scenario
-        return simulate(
+        extra = {} if self.sensor is None else {"sensor": self.sensor}
+        result = simulate(
             self.plant,
             self.controller,
             self.trajectory,
@@ -232,16 +386,40 @@ class BuiltScenario:
             theta_true=self.theta_true,
             metadata={"scenario": s.to_dict(), "robot": self.robot.spec},
             progress=progress,
+            **extra,
         )
+        safeguard = getattr(self.controller, "safeguard", None)
+        if safeguard is not None:
+            result.metadata["safeguard"] = safeguard.diagnostics()
+        return result
 
 
 def _paper(name: str, controller: str, description: str, lugre: bool) -> Scenario:
+    # The paper as written: no safeguard.
     return Scenario(
         name=name,
         description=description,
         model=copy.deepcopy(PAPER_MODEL),
         controller=controller,
+        parameter_space="paper",
         disturbances=[dict(PAPER_LUGRE)] if lugre else [],
+        safeguard=False,
+    )
+
+
+def _arm(name: str, robot: str, description: str, *, lugre=None, duration=10.0) -> Scenario:
+    return Scenario(
+        name=name,
+        description=description,
+        robot={"name": robot},
+        model={"mass_scale": 1.5},
+        controller="modified-slotine-li-rfpt",
+        gains=copy.deepcopy(ARM_GAINS),
+        parameter_space="base",
+        trajectory={"type": "excitation"},
+        disturbances=[] if lugre is None else [copy.deepcopy(lugre)],
+        duration=duration,
+        log_every=10,
     )
 
 
@@ -272,6 +450,24 @@ BUILTIN_SCENARIOS: dict[str, Scenario] = {
             "modified-slotine-li-rfpt",
             "Paper Fig. 3-7 lower: modified Slotine-Li + RFPT, LuGre friction at the cart",
             True,
+        ),
+        _arm(
+            "ur5",
+            "ur5",
+            "UR5, modified Slotine-Li + RFPT, model with 1.5x masses and inertias, "
+            "base parameters, default excitation",
+        ),
+        _arm(
+            "ur5-lugre",
+            "ur5",
+            "UR5 as 'ur5' with LuGre friction at the elbow",
+            lugre=UR5_LUGRE,
+        ),
+        _arm(
+            "panda",
+            "panda",
+            "Panda (fingers locked), modified Slotine-Li + RFPT, model with 1.5x masses and "
+            "inertias, base parameters, default excitation",
         ),
     )
 }

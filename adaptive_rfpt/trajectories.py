@@ -51,12 +51,14 @@ class SumOfSines:
                 raise ValueError(f"trajectory {name} must be finite")
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        arg = self.frequencies * t + self.phases
-        s, c = np.sin(arg), np.cos(arg)
         A, w = self.amplitudes, self.frequencies
-        q = self.offsets + np.sum(A * s, axis=1)
-        dq = np.sum(A * w * c, axis=1)
-        ddq = -np.sum(A * w * w * s, axis=1)
+        arg = w * t + self.phases
+        s, c = np.sin(arg), np.cos(arg)
+        Aw = A * w
+        # np.add.reduce is np.sum without its Python-level overhead.
+        q = self.offsets + np.add.reduce(A * s, axis=1)
+        dq = np.add.reduce(Aw * c, axis=1)
+        ddq = -np.add.reduce(Aw * w * s, axis=1)
         return q, dq, ddq
 
     def to_dict(self) -> dict:
@@ -82,3 +84,119 @@ def paper_trajectory() -> SumOfSines:
     A = np.array([[0.3, 0.1], [0.5, 0.3], [0.5, 0.3]])
     w = np.array([[0.7, 2.3], [1.1, 3.1], [0.5, 1.7]])
     return SumOfSines(A[MODEL_FROM_PAPER], w[MODEL_FROM_PAPER])
+
+
+# -- a default excitation motion for any robot ----------------------------------------
+
+#: Joint ranges at most this wide [rad or m] count as "narrow": the home
+#: position is their middle (wider or unlimited joints use the neutral).
+NARROW_RANGE = 2.0 * np.pi
+#: Default total amplitude per joint [rad or m] and margin to the limits.
+EXCITATION_AMPLITUDE = 0.5
+EXCITATION_MARGIN = 0.1
+#: Default frequency band [rad/s] and number of sines per joint.
+EXCITATION_BAND = (0.3, 2.0)
+EXCITATION_SINES = 3
+#: Relative weights of the sines of one joint (largest at the lowest index).
+_WEIGHTS = (0.5, 0.3, 0.2, 0.12, 0.08)
+#: The golden ratio's fractional part: its multiples are spread evenly and
+#: never repeat, which gives incommensurate frequencies.
+_GOLDEN = (np.sqrt(5.0) - 1.0) / 2.0
+
+
+def _finite_limits(lower, upper):
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    # Pinocchio reports a missing limit as 0/0 or as ±inf/±max-float.
+    return np.isfinite(lower) & np.isfinite(upper) & (upper > lower) & (upper - lower < 1e6)
+
+
+def home_position(lower, upper, neutral, narrow: float = NARROW_RANGE) -> np.ndarray:
+    """Home configuration of an excitation motion, shape (n,).
+
+    Per joint: the middle of the range where the limits are finite and at
+    most ``narrow`` wide (e.g. the panda's fourth joint, whose neutral 0 lies
+    outside its limits, or the z1's second joint, whose neutral is at its
+    limit); the neutral otherwise (unlimited or wide joints such as the
+    ur5's ±2π); the neutral also where it is the middle anyway.
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    neutral = np.asarray(neutral, dtype=float)
+    finite = _finite_limits(lower, upper)
+    narrow_joint = finite & (upper - lower <= narrow)
+    middle = 0.5 * (np.where(finite, lower, 0.0) + np.where(finite, upper, 0.0))
+    home = np.where(narrow_joint, middle, neutral)
+    # A neutral outside wide limits is moved inside them.
+    return np.where(finite, np.clip(home, lower, upper), home)
+
+
+def excitation_trajectory(
+    lower,
+    upper,
+    neutral,
+    *,
+    amplitude: float = EXCITATION_AMPLITUDE,
+    margin: float = EXCITATION_MARGIN,
+    band: tuple[float, float] = EXCITATION_BAND,
+    sines: int = EXCITATION_SINES,
+    home=None,
+    phase_seed: int | None = None,
+) -> SumOfSines:
+    """A sum-of-sines excitation around a home configuration, inside the limits.
+
+    Each joint ``i`` gets ``sines`` incommensurate frequencies in ``band``
+    [rad/s] (``ω = lo + (hi − lo) frac((sines·i + k + 1) φ)``, φ the golden
+    ratio's fractional part, so no two joints share a frequency) with weights
+    0.5, 0.3, 0.2, ... of a total amplitude ``min(amplitude, reach − margin)``
+    where ``reach`` is the distance from home to the nearer finite limit. The
+    peak of the motion therefore stays ``margin`` inside the limits.
+    ``home`` overrides :func:`home_position`; ``phase_seed`` draws random
+    phases (default: zero phases, the motion starts at home).
+    Units follow the joints (rad for revolute, m for prismatic joints).
+    """
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    neutral = np.asarray(neutral, dtype=float)
+    n = neutral.size
+    if lower.shape != (n,) or upper.shape != (n,):
+        raise ValueError(f"limits must have {n} entries like the neutral configuration")
+    if not 1 <= int(sines) <= len(_WEIGHTS):
+        raise ValueError(f"sines must be between 1 and {len(_WEIGHTS)}, got {sines!r}")
+    sines = int(sines)
+    lo, hi = (float(b) for b in band)
+    if not (0.0 < lo <= hi and np.isfinite(hi)):
+        raise ValueError(f"band must be 0 < low <= high (rad/s), got {band!r}")
+    if not (amplitude > 0.0 and margin >= 0.0):
+        raise ValueError("amplitude must be > 0 and margin >= 0")
+    center = (
+        home_position(lower, upper, neutral)
+        if home is None
+        else np.asarray(home, dtype=float).reshape(n)
+    )
+    finite = _finite_limits(lower, upper)
+    reach = np.where(finite, np.minimum(center - lower, upper - center), np.inf)
+    total = np.minimum(amplitude, reach - margin)
+    if np.any(total <= 0.0):
+        bad = [i for i in range(n) if total[i] <= 0.0]
+        raise ValueError(
+            f"joints {bad} have no room for an excitation with margin {margin} "
+            f"(home {center[bad]}, limits {lower[bad]} .. {upper[bad]})"
+        )
+    weights = np.array(_WEIGHTS[:sines])
+    weights = weights / weights.sum()
+    k = np.arange(n)[:, None] * sines + np.arange(sines)[None, :] + 1
+    frequencies = lo + (hi - lo) * np.mod(k * _GOLDEN, 1.0)
+    amplitudes = total[:, None] * weights[None, :]
+    phases = (
+        np.zeros((n, sines))
+        if phase_seed is None
+        else np.random.default_rng(phase_seed).uniform(0.0, 2.0 * np.pi, (n, sines))
+    )
+    return SumOfSines(amplitudes, frequencies, phases, center)
+
+
+def robot_excitation_trajectory(robot, **options) -> SumOfSines:
+    """:func:`excitation_trajectory` from a robot's limits and neutral
+    configuration (any object with ``lower_limits``, ``upper_limits`` and
+    ``neutral()``, e.g. a :class:`~adaptive_rfpt.robots.Robot`)."""
+    return excitation_trajectory(
+        robot.lower_limits, robot.upper_limits, robot.neutral(), **options
+    )

@@ -14,6 +14,7 @@ from .adaptive import (
 from .error_metric import ErrorMetric, ErrorSignals
 from .gains import GainError
 from .rfpt import RFPTDeformation, sigmoid
+from .safeguard import InertiaSafeguard
 from .tuning import GeometricTuning, LyapunovTuning, TuningLaw, gram_schmidt_step
 
 __all__ = [
@@ -23,6 +24,7 @@ __all__ = [
     "ErrorSignals",
     "GainError",
     "GeometricTuning",
+    "InertiaSafeguard",
     "LyapunovTuning",
     "RFPTDeformation",
     "RobotController",

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .error_metric import ErrorMetric, ErrorSignals
-from .gains import gain_matrix, positive_scalar
+from .gains import diagonal_or_none, gain_matrix, positive_scalar
 from .rfpt import RFPTDeformation
 from .tuning import GeometricTuning, LyapunovTuning, TuningLaw
 
@@ -40,7 +40,10 @@ class RobotController:
 
     ``space``: a parameter space (``regressor``, ``slotine_li_regressor``,
     ``dim``); ``theta0``: initial estimate Θ^_0; ``Lambda`` [1/s] and
-    ``K_D`` [N s/m or N m s/rad]: scalars, per-joint vectors or matrices.
+    ``K_D`` [N s/m or N m s/rad]: scalars, per-joint vectors or matrices;
+    ``safeguard``: an optional
+    :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard` that limits
+    every tuning step (None: the tuning law's step as it is).
     """
 
     def __init__(
@@ -54,6 +57,7 @@ class RobotController:
         rfpt: RFPTDeformation | None = None,
         tuning: TuningLaw | None = None,
         name: str | None = None,
+        safeguard=None,
     ):
         if structure not in STRUCTURES:
             raise ValueError(f"unknown structure {structure!r}: choose one of {STRUCTURES}")
@@ -71,8 +75,13 @@ class RobotController:
         self.metric = ErrorMetric(Lambda, n)
         self.structure = structure
         self.K_D = gain_matrix(K_D, n, "K_D") if structure == "slotine-li" else None
+        # A diagonal K_D acts as a vector: K_D S == k * S to the last bit, and cheaper.
+        self._K_D_diag = diagonal_or_none(self.K_D) if self.K_D is not None else None
         self.rfpt = rfpt
         self.tuning = tuning
+        # Optional InertiaSafeguard (controllers/safeguard.py): limits the
+        # tuning steps so that H^(q) stays positive definite.
+        self.safeguard = safeguard
         self.name = name or _default_name(structure, rfpt, tuning)
         self.dt = np.nan
         self.theta = self.theta0.copy()
@@ -89,6 +98,8 @@ class RobotController:
             self.rfpt.reset()
         if self.tuning is not None:
             self.tuning.reset(self.theta0)
+        if self.safeguard is not None:
+            self.safeguard.reset(self.space, self.theta0)
         self._last = None
 
     def step(self, q, dq, qN, dqN, ddqN) -> ControlOutput:
@@ -102,7 +113,8 @@ class RobotController:
             a = sig.ddq_des
         if self.structure == "slotine-li":
             Y = self.space.slotine_li_regressor(q, dq, sig.v, a)
-            tau = Y @ self.theta + self.K_D @ sig.S
+            damping = self.K_D @ sig.S if self._K_D_diag is None else self._K_D_diag * sig.S
+            tau = Y @ self.theta + damping
         else:
             Y = self.space.regressor(q, dq, a)
             tau = Y @ self.theta
@@ -131,9 +143,15 @@ class RobotController:
             ):
                 Y = self.space.slotine_li_regressor(self._q, self._dq, sig.v, sig.dv)
             tau = out.tau if tau_applied is None else tau_applied
-            self.theta = self.theta + self.dt * self.tuning.step(
+            theta_next = self.theta + self.dt * self.tuning.step(
                 self.theta, Y=Y, S=sig.S, Z=Z, tau=tau
             )
+            # -- safeguard hook (controllers/safeguard.py) --
+            if self.safeguard is not None:
+                theta_next = self.safeguard.limit(
+                    self.theta, theta_next, q=self._q, dq=self._dq, dt=self.dt
+                )
+            self.theta = theta_next
         if self.rfpt is not None:
             self.rfpt.observe(ddq)
         self.metric.integrate(sig.e, self.dt)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .gains import gain_matrix
+from .gains import diagonal_or_none, gain_matrix
 
 
 @dataclass
@@ -36,6 +36,11 @@ class ErrorMetric:
     def __init__(self, Lambda, n: int):
         self.Lambda = gain_matrix(Lambda, n, "Lambda")
         self.Lambda2 = self.Lambda @ self.Lambda
+        # A diagonal Λ (the usual case) acts as vectors: the same numbers, fewer operations.
+        self._lam = diagonal_or_none(self.Lambda)
+        self._lam2 = None if self._lam is None else self._lam * self._lam
+        # 2 (Λ x) == (2 Λ) x exactly: doubling is exact in binary floating point.
+        self._two_lam = None if self._lam is None else 2.0 * self._lam
         self.n = n
         self.xi = np.zeros(n)
 
@@ -45,15 +50,27 @@ class ErrorMetric:
 
     def signals(self, q, dq, qN, dqN, ddqN) -> ErrorSignals:
         """The cycle's signals from the state and the nominal motion."""
-        L, L2 = self.Lambda, self.Lambda2
         e = qN - q
         de = dqN - dq
-        integral = L2 @ self.xi
-        two_le = 2.0 * (L @ e)
-        S = de + two_le + integral
-        v = dqN + two_le + integral
-        dv = ddqN + 2.0 * (L @ de) + L2 @ e
-        return ErrorSignals(e=e, de=de, S=S, v=v, dv=dv, ddq_des=dv + L @ S)
+        lam, lam2 = self._lam, self._lam2
+        if lam is None:
+            L, L2 = self.Lambda, self.Lambda2
+            integral = L2 @ self.xi
+            two_le = 2.0 * (L @ e)
+            S = de + two_le + integral
+            v = dqN + two_le + integral
+            dv = ddqN + 2.0 * (L @ de) + L2 @ e
+            return ErrorSignals(e=e, de=de, S=S, v=v, dv=dv, ddq_des=dv + L @ S)
+        two_lam = self._two_lam
+        integral = lam2 * self.xi
+        two_le = two_lam * e
+        S = de + two_le
+        S += integral
+        v = dqN + two_le
+        v += integral
+        dv = ddqN + two_lam * de
+        dv += lam2 * e
+        return ErrorSignals(e=e, de=de, S=S, v=v, dv=dv, ddq_des=dv + lam * S)
 
     def integrate(self, e: np.ndarray, dt: float) -> None:
         """``ξ += δt e`` (explicit Euler, SPEC section 5)."""

@@ -42,6 +42,16 @@ def gain_matrix(value, n: int, name: str, *, positive_definite: bool = True) -> 
     return M
 
 
+def diagonal_or_none(M: np.ndarray) -> np.ndarray | None:
+    """The diagonal of ``M`` (a copy) when ``M`` is diagonal, else None.
+
+    For a diagonal ``M``, ``M @ x`` equals ``d * x`` bit for bit (the other
+    terms are exact zeros), so callers may use the cheaper vector product.
+    """
+    d = np.diag(M).copy()
+    return d if np.array_equal(M, np.diag(d)) else None
+
+
 def positive_scalar(value, name: str, *, allow_zero: bool = False) -> float:
     """A finite positive scalar (or non-negative with ``allow_zero``)."""
     try:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .gains import finite_scalar, positive_scalar
@@ -46,7 +48,7 @@ class RFPTDeformation:
             self.h_norm = 0.0
             return self.r
         h = self.realized - ddq_des
-        norm = float(np.linalg.norm(h))
+        norm = math.sqrt(h.dot(h))  # what np.linalg.norm computes, without its overhead
         self.h_norm = norm
         if norm > self.h_min:
             B = self.B_c * sigmoid(self.A_c * norm)

@@ -64,16 +64,23 @@ def gram_schmidt_step(Z: np.ndarray, b: np.ndarray, epsilon: float = EPSILON) ->
     """
     n = Z.shape[0]
     zt = np.array(Z, dtype=float)
-    bt = np.array(b, dtype=float)
-    norms2 = np.empty(n)
+    # Row views and Python floats: the same arithmetic as indexing ``zt[i]`` and a
+    # NumPy ``bt`` every time, without the indexing overhead (n <= 7 rows here).
+    rows = list(zt)
+    bt = [float(x) for x in b]
+    norms2 = [0.0] * n
     for i in range(n):
+        zi = rows[i]
         for j in range(i):
-            if norms2[j] > epsilon:
-                c = (zt[i] @ zt[j]) / norms2[j]
-                zt[i] -= c * zt[j]
+            nj = norms2[j]
+            if nj > epsilon:
+                zj = rows[j]
+                c = zi.dot(zj) / nj
+                zi -= c * zj
                 bt[i] -= c * bt[j]
-        norms2[i] = zt[i] @ zt[i]
-    return zt.T @ (bt / (norms2 + epsilon))
+        norms2[i] = zi.dot(zi)
+    weights = [bi / (ni + epsilon) for bi, ni in zip(bt, norms2, strict=True)]
+    return zt.T @ np.array(weights)
 
 
 class GeometricTuning(TuningLaw):
@@ -113,5 +120,6 @@ class GeometricTuning(TuningLaw):
     def step(self, theta, *, Y, S, Z, tau):
         b = tau - Z @ theta
         if self.scale is None:
-            return self.alpha * gram_schmidt_step(Z, b, self.epsilon)
+            step = gram_schmidt_step(Z, b, self.epsilon)
+            return step if self.alpha == 1.0 else self.alpha * step  # 1 * x == x
         return self.alpha * self.scale * gram_schmidt_step(Z * self.scale, b, self.epsilon)

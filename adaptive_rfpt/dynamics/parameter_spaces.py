@@ -164,11 +164,21 @@ class SplitGravitySpace(ParameterSpace):
 
     def regressor(self, q, dq, ddq):
         d = self.dynamics
-        return np.hstack([d.inertial_regressor(q, dq, ddq), d.gravity_regressor(q)])
+        return self._stack(d._inertial_regressor_view(q, dq, ddq), d._gravity_regressor_memo(q))
 
     def slotine_li_regressor(self, q, dq, v, dv):
         d = self.dynamics
-        return np.hstack([d.inertial_slotine_li_regressor(q, dq, v, dv), d.gravity_regressor(q)])
+        inertial = d.inertial_slotine_li_regressor(q, dq, v, dv)
+        return self._stack(inertial, d._gravity_regressor_memo(q))
+
+    @staticmethod
+    def _stack(inertial: np.ndarray, gravity: np.ndarray) -> np.ndarray:
+        """``[inertial, gravity]`` side by side (what np.hstack gives, in one buffer)."""
+        n, p = inertial.shape
+        out = np.empty((n, 2 * p))
+        out[:, :p] = inertial
+        out[:, p:] = gravity
+        return out
 
     def parameters_of(self, model: Dynamics) -> np.ndarray:
         """``[φ, (g_model / g) φ]`` when the kinematics match and gravity is parallel."""
@@ -218,7 +228,10 @@ class BaseSpace(ParameterSpace):
         self.names = [_combination_name(K[i], parent.names) for i in range(K.shape[0])]
 
     def regressor(self, q, dq, ddq):
-        return self.parent.regressor(q, dq, ddq)[:, self.independent]
+        parent = self.parent
+        if type(parent) is FullSpace:  # Pinocchio's buffer: no copy before selecting columns
+            return parent.dynamics._regressor_view(q, dq, ddq)[:, self.independent]
+        return parent.regressor(q, dq, ddq)[:, self.independent]
 
     def slotine_li_regressor(self, q, dq, v, dv):
         return self.parent.slotine_li_regressor(q, dq, v, dv)[:, self.independent]

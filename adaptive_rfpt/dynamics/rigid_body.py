@@ -37,6 +37,10 @@ class RigidBodyDynamics(Dynamics):
         self._data_no_gravity = self._model_no_gravity.createData()
         self.joint_names = robot.joint_names
         self._zero = np.zeros(self.model.nv)
+        # One-entry memo of R(q, 0, 0): a control cycle needs it twice at the same q
+        # (split-gravity Y and Z); keyed by the bytes of q, so it is exact.
+        self._gravity_key: bytes | None = None
+        self._gravity_value: np.ndarray | None = None
 
     @property
     def gravity_vector(self) -> np.ndarray:
@@ -59,7 +63,7 @@ class RigidBodyDynamics(Dynamics):
     def forward_dynamics(self, q: np.ndarray, dq: np.ndarray, tau: np.ndarray) -> np.ndarray:
         ddq = pin.aba(self.model, self.data, q, dq, tau)
         # ABA returns NaN silently on a singular inertia matrix.
-        if not np.all(np.isfinite(ddq)):
+        if not np.isfinite(ddq).all():
             raise SingularInertiaError(
                 f"forward dynamics is not finite at q={np.asarray(q)}, dq={np.asarray(dq)}, "
                 f"tau={np.asarray(tau)}: singular inertia matrix or non-finite input"
@@ -83,19 +87,35 @@ class RigidBodyDynamics(Dynamics):
 
     def regressor(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """Joint-torque regressor ``R(q, dq, ddq)``, shape (n, 10 n)."""
-        return pin.computeJointTorqueRegressor(self.model, self.data, q, dq, ddq).copy()
+        return self._regressor_view(q, dq, ddq).copy()
 
     def inertial_regressor(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """``R(q, dq, ddq) - R(q, 0, 0)``: the regressor without gravity, (n, 10 n)."""
-        return pin.computeJointTorqueRegressor(
-            self._model_no_gravity, self._data_no_gravity, q, dq, ddq
-        ).copy()
+        return self._inertial_regressor_view(q, dq, ddq).copy()
 
     def gravity_regressor(self, q: np.ndarray) -> np.ndarray:
         """``R(q, 0, 0)``, shape (n, 10 n)."""
+        return self._gravity_regressor_memo(q).copy()
+
+    # Views for this layer's parameter spaces: Pinocchio's own buffer, valid until
+    # the next regressor call on the same data, so the caller uses it at once.
+    def _regressor_view(self, q, dq, ddq) -> np.ndarray:
+        return pin.computeJointTorqueRegressor(self.model, self.data, q, dq, ddq)
+
+    def _inertial_regressor_view(self, q, dq, ddq) -> np.ndarray:
         return pin.computeJointTorqueRegressor(
-            self.model, self.data, q, self._zero, self._zero
-        ).copy()
+            self._model_no_gravity, self._data_no_gravity, q, dq, ddq
+        )
+
+    def _gravity_regressor_memo(self, q) -> np.ndarray:
+        """``R(q, 0, 0)`` from the one-entry memo (do not modify the array)."""
+        key = np.ascontiguousarray(q, dtype=float).tobytes()
+        if key != self._gravity_key:
+            self._gravity_value = pin.computeJointTorqueRegressor(
+                self.model, self.data, q, self._zero, self._zero
+            ).copy()
+            self._gravity_key = key
+        return self._gravity_value
 
     def slotine_li_regressor(
         self, q: np.ndarray, dq: np.ndarray, v: np.ndarray, dv: np.ndarray

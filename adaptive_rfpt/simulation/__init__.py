@@ -11,6 +11,7 @@ from .loop import (
 )
 from .plant import Plant
 from .result import ARRAYS, JOINT_ARRAYS, ResultFileError, SimulationResult
+from .sensors import SensorModel
 
 __all__ = [
     "ARRAYS",
@@ -19,6 +20,7 @@ __all__ = [
     "JOINT_ARRAYS",
     "DivergenceError",
     "Plant",
+    "SensorModel",
     "Progress",
     "ResultFileError",
     "SimulationError",

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -14,6 +15,8 @@ from .. import __version__
 from ..dynamics import SingularInertiaError
 from .integrators import get_integrator
 from .result import JOINT_ARRAYS, SimulationResult
+
+_isfinite = np.isfinite
 
 #: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence.
 DIVERGENCE_BOUND = 1e4
@@ -67,10 +70,16 @@ class _Log:
         self.joint = {name: np.empty((rows, n)) for name in JOINT_ARRAYS}
         self.theta_hat = np.empty((rows, p))
 
+    def due(self, k: int) -> bool:
+        """Whether cycle ``k`` gets a row (the caller builds ``values`` only then)."""
+        return k % self.every == 0
+
     def record(self, k: int, t: float, values: dict[str, np.ndarray], theta: np.ndarray) -> None:
         if k % self.every:
             return
         r = self.rows
+        if r == self.t.size:
+            raise RuntimeError(f"log full: {r} rows preallocated, cycle {k} wants one more")
         self.t[r] = t
         for name, arr in self.joint.items():
             arr[r] = values[name]
@@ -78,11 +87,14 @@ class _Log:
         self.rows = r + 1
 
     def result(self, **kwargs: Any) -> SimulationResult:
+        """The rows written so far; a full log hands over its buffers without a copy."""
         r = self.rows
-        arrays = {name: arr[:r].copy() for name, arr in self.joint.items()}
-        return SimulationResult(
-            t=self.t[:r].copy(), theta_hat=self.theta_hat[:r].copy(), **arrays, **kwargs
-        )
+
+        def rows(arr: np.ndarray) -> np.ndarray:
+            return arr if r == len(arr) else arr[:r].copy()
+
+        arrays = {name: rows(arr) for name, arr in self.joint.items()}
+        return SimulationResult(t=rows(self.t), theta_hat=rows(self.theta_hat), **arrays, **kwargs)
 
 
 def simulate(
@@ -101,6 +113,7 @@ def simulate(
     progress: Callable[[Progress], None] | None = None,
     progress_every: float = 0.1,
     divergence_bound: float = DIVERGENCE_BOUND,
+    sensor=None,
 ) -> SimulationResult:
     """Run ``controller`` on ``plant`` along ``trajectory`` for ``duration`` [s].
 
@@ -108,7 +121,11 @@ def simulate(
     ``euler`` (normative for the paper), ``semi-implicit-euler``, ``rk4``;
     ``q0, dq0`` default to the trajectory at t = 0; one log row every
     ``log_every`` cycles; ``progress`` is called every ``progress_every``
-    seconds of wall time. Raises :class:`DivergenceError` (non-finite state,
+    seconds of wall time. ``sensor`` (a
+    :class:`~adaptive_rfpt.simulation.sensors.SensorModel`): the controller's
+    step sees the measured ``q, dq`` and its update the estimated ``ddq``;
+    the logged ``q, dq, ddq`` stay the plant's and ``e`` is the true
+    ``qN − q``. Raises :class:`DivergenceError` (non-finite state,
     a singular plant, or a state beyond ``divergence_bound``) and
     :class:`SimulationInterrupted` (Ctrl-C), both carrying the partial result.
     """
@@ -131,6 +148,8 @@ def simulate(
     dq = np.array(dqN if dq0 is None else dq0, dtype=float).reshape(n)
     z = plant.initial_state()
     controller.reset(dt)
+    if sensor is not None:  # -- sensor hook (simulation/sensors.py) --
+        sensor.reset(dt, q, dq)
     log = _Log(cycles, log_every, n, controller.theta.size)
     names = list(getattr(plant.dynamics, "joint_names", [f"q{i}" for i in range(n)]))
     meta: dict[str, Any] = {
@@ -146,8 +165,12 @@ def simulate(
         meta["robot"] = robot.spec
     if theta_true is not None:
         meta["theta_true"] = np.asarray(theta_true, dtype=float).tolist()
+    if sensor is not None:
+        meta["sensor"] = sensor.to_dict()
     meta.update(metadata or {})
 
+    # Finite, so that an infinite state fails the loop's fast test too.
+    fast_bound = min(float(divergence_bound), sys.float_info.max)
     status, message, error = "completed", "", None
     wall0 = time.perf_counter()
     next_report = wall0 + progress_every
@@ -156,34 +179,44 @@ def simulate(
         for k in range(cycles):
             t = k * dt
             qN, dqN, ddqN = trajectory(t)
-            out = controller.step(q, dq, qN, dqN, ddqN)
+            if sensor is None:
+                out = controller.step(q, dq, qN, dqN, ddqN)
+            else:  # -- sensor hook: the controller sees measurements --
+                out = controller.step(*sensor.measure(q, dq), qN, dqN, ddqN)
             tau = out.tau
-            if not np.all(np.isfinite(tau)):
+            if not _isfinite(tau).all():
                 raise _Diverged(t, f"the controller's torque is not finite ({tau})")
             ddq, force, dz = plant.acceleration(t, q, dq, z, tau)
-            controller.update(ddq)
+            controller.update(ddq if sensor is None else sensor.acceleration())
             sig = out.signals
-            log.record(
-                k,
-                t,
-                {
-                    "q": q,
-                    "dq": dq,
-                    "ddq": ddq,
-                    "qN": qN,
-                    "dqN": dqN,
-                    "ddqN": ddqN,
-                    "e": sig.e,
-                    "S": sig.S,
-                    "tau": tau,
-                    "ddq_des": sig.ddq_des,
-                    "a": out.a,
-                    "friction": force,
-                },
-                out.theta,
-            )
+            if log.due(k):
+                log.record(
+                    k,
+                    t,
+                    {
+                        "q": q,
+                        "dq": dq,
+                        "ddq": ddq,
+                        "qN": qN,
+                        "dqN": dqN,
+                        "ddqN": ddqN,
+                        "e": sig.e if sensor is None else qN - q,
+                        "S": sig.S,
+                        "tau": tau,
+                        "ddq_des": sig.ddq_des,
+                        "a": out.a,
+                        "friction": force,
+                    },
+                    out.theta,
+                )
             q, dq, z = step(plant, t, dt, q, dq, z, tau, ddq, dz)
-            _check_state(t + dt, q, dq, z, divergence_bound)
+            # Fast test first (NaN fails every comparison); the full one says why.
+            if not (
+                abs(q).max() <= fast_bound
+                and abs(dq).max() <= fast_bound
+                and (z.size == 0 or _isfinite(z).all())
+            ):
+                _check_state(t + dt, q, dq, z, divergence_bound)
             if progress is not None and time.perf_counter() >= next_report:
                 progress(
                     Progress(

@@ -1,0 +1,65 @@
+"""The default excitation motion of any robot: inside the limits, incommensurate."""
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.robots import STANDARD_ARMS, load_robot
+from adaptive_rfpt.scenarios import Scenario
+from adaptive_rfpt.trajectories import (
+    EXCITATION_BAND,
+    excitation_trajectory,
+    home_position,
+    robot_excitation_trajectory,
+)
+
+
+@pytest.mark.parametrize("name", ["cart_beam_hamper", *STANDARD_ARMS])
+def test_excitation_stays_inside_the_limits_with_margin(name):
+    robot = load_robot(name)
+    traj = robot_excitation_trajectory(robot, margin=0.1)
+    assert traj.n == robot.n
+    lo, hi = robot.lower_limits, robot.upper_limits
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    q = np.array([traj(t)[0] for t in np.linspace(0.0, 120.0, 1201)])
+    # the bound of the motion: offset ± sum of amplitudes
+    reach = np.sum(np.abs(traj.amplitudes), axis=1)
+    assert np.all(q.max(axis=0) <= traj.offsets + reach + 1e-12)
+    assert np.all(traj.offsets - reach >= np.where(finite, lo + 0.1 - 1e-12, -np.inf))
+    assert np.all(traj.offsets + reach <= np.where(finite, hi - 0.1 + 1e-12, np.inf))
+    # every joint moves, with frequencies in the band, none repeated
+    assert np.all(reach > 0.05)
+    w = traj.frequencies
+    assert w.min() >= EXCITATION_BAND[0] and w.max() <= EXCITATION_BAND[1]
+    assert len(np.unique(np.round(w, 12))) == w.size
+
+
+def test_home_is_the_middle_of_narrow_ranges_and_neutral_otherwise():
+    lower = np.array([-2 * np.pi, -3.07, 0.0, 0.0])
+    upper = np.array([2 * np.pi, -0.07, 2.97, 0.0])  # the last joint: no limits
+    home = home_position(lower, upper, np.zeros(4))
+    np.testing.assert_allclose(home, [0.0, -1.57, 1.485, 0.0])
+
+
+def test_excitation_options_and_errors():
+    traj = excitation_trajectory(
+        np.full(2, -1.0), np.full(2, 1.0), np.zeros(2), amplitude=0.3, sines=2,
+        band=(0.5, 1.0), phase_seed=1,
+    )
+    assert traj.amplitudes.shape == (2, 2)
+    np.testing.assert_allclose(traj.amplitudes.sum(axis=1), 0.3)
+    assert np.all(traj.phases != 0.0)
+    with pytest.raises(ValueError, match="no room"):
+        excitation_trajectory(np.full(1, -0.05), np.full(1, 0.05), np.zeros(1), margin=0.1)
+    with pytest.raises(ValueError, match="band"):
+        excitation_trajectory(np.full(1, -1.0), np.full(1, 1.0), np.zeros(1), band=(0.0, 1.0))
+
+
+def test_scenario_excitation_trajectory_and_auto_space():
+    s = Scenario(name="t", robot={"name": "z1"}, trajectory={"type": "excitation",
+                                                           "amplitude": 0.2})
+    assert s.parameter_space == "base"
+    built = s.build()
+    q0 = built.trajectory(0.0)[0]
+    robot = built.robot
+    assert np.all(q0 >= robot.lower_limits) and np.all(q0 <= robot.upper_limits)
+    assert np.sum(built.trajectory.amplitudes, axis=1).max() <= 0.2 + 1e-12

@@ -1,0 +1,123 @@
+"""Adaptive control of the example-robot-data arms and of a user URDF.
+
+The two long ur5 runs go to two worker processes.
+"""
+
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.controllers import CONTROLLERS, make_controller
+from adaptive_rfpt.controllers.safeguard import InertiaSafeguard
+from adaptive_rfpt.robots import STANDARD_ARMS
+from adaptive_rfpt.scenarios import ARM_GAINS, DEFAULT_SAFEGUARD, Scenario, get_scenario
+from adaptive_rfpt.simulation import simulate
+
+#: key -> (built-in scenario, overrides)
+RUNS = {
+    "ur5-rfpt": ("ur5", {"duration": 10.0}),
+    "ur5-no-rfpt": ("ur5", {"duration": 3.0, "controller": "modified-slotine-li"}),
+}
+
+
+def _run(key):
+    name, overrides = RUNS[key]
+    return key, get_scenario(name).run(log_every=10, **overrides)
+
+
+@pytest.fixture(scope="module")
+def ur5_runs():
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        return dict(pool.map(_run, RUNS))
+
+
+def test_ur5_tracks_precisely_with_a_wrong_model(ur5_runs):
+    r = ur5_runs["ur5-rfpt"]
+    assert r.status == "completed"
+    assert r.metadata["scenario"]["model"] == {"mass_scale": 1.5}
+    assert r.metadata["scenario"]["parameter_space"] == "base"
+    assert np.max(r.max_abs_error(1.0)) < 2e-3
+
+
+def test_ur5_learns_its_base_parameters(ur5_runs):
+    r = ur5_runs["ur5-rfpt"]
+    perr = r.parameter_error()
+    np.testing.assert_allclose(perr[0], 0.5, rtol=1e-6)  # the 1.5x model
+    assert perr[-1] <= 0.7 * perr[0], (perr[0], perr[-1])
+
+
+def test_ur5_rfpt_beats_the_plain_modified_slotine_li(ur5_runs):
+    with_rfpt = np.max(ur5_runs["ur5-rfpt"].max_abs_error(1.0, 3.0))
+    without = np.max(ur5_runs["ur5-no-rfpt"].max_abs_error(1.0, 3.0))
+    assert without > 3.0 * with_rfpt, (without, with_rfpt)
+
+
+def test_panda_with_locked_fingers_runs_without_divergence():
+    r = get_scenario("panda").run(duration=2.0)
+    assert r.status == "completed" and r.n == 7
+    assert np.max(r.max_abs_error(0.5)) < 2e-3
+    assert r.metadata["safeguard"]["failures"] == 0
+
+
+#: talos_arm: example-robot-data gives it rotor armature (0.1 kg m² on six
+#: joints) that Pinocchio's H includes but its joint-torque regressor does
+#: not, so the base-space fit of the model is not positive definite (λ_min <
+#: 0 at home) and the RFPT diverges on it; the full space takes the links'
+#: inertias as they are (H^ = 1.5 H_links, positive definite).
+SPACES = {"talos_arm": "full"}
+
+
+@pytest.fixture(scope="module", params=STANDARD_ARMS)
+def arm_build(request):
+    return Scenario(
+        name=request.param, robot={"name": request.param}, model={"mass_scale": 1.5},
+        gains=dict(ARM_GAINS), trajectory={"type": "excitation"}, duration=0.05,
+        parameter_space=SPACES.get(request.param, "base"),
+    ).build()
+
+
+@pytest.mark.parametrize("controller", list(CONTROLLERS))
+def test_every_controller_runs_on_every_arm(arm_build, controller):
+    from adaptive_rfpt.scenarios import _controller_gains
+
+    gains = {**ARM_GAINS, "K_D": arm_build.controller.K_D}
+    c = make_controller(
+        controller, arm_build.controller.space, arm_build.controller.theta0,
+        **_controller_gains(controller, gains),
+    )
+    if c.tuning is not None:
+        c.safeguard = InertiaSafeguard(**DEFAULT_SAFEGUARD)
+    r = simulate(arm_build.plant, c, arm_build.trajectory, duration=0.05, log_every=10,
+                 theta_true=arm_build.theta_true)
+    assert r.status == "completed"
+    assert np.all(np.isfinite(r.theta_hat))
+    assert np.max(np.abs(r.e)) < 0.05
+
+
+def test_a_user_urdf_path_gets_the_base_space(tmp_path):
+    from adaptive_rfpt.dynamics.mujoco_dynamics import _example_robot_data_urdf
+
+    path = tmp_path / "my_arm.urdf"
+    path.write_text(open(_example_robot_data_urdf("ur5")).read())
+    scenario = Scenario(
+        name="user", robot={"name": str(path)}, model={"perturbation": {
+            "mass_scale": 1.2, "sigma": 0.1, "com_sigma": 0.005, "seed": 2}},
+        gains=dict(ARM_GAINS), trajectory={"type": "excitation"}, duration=0.1, log_every=10,
+    )
+    assert scenario.parameter_space == "base"
+    built = scenario.build()
+    assert built.robot.spec["kind"] == "urdf_file"
+    r = built.run()
+    assert r.status == "completed"
+    np.testing.assert_allclose(r.theta_true, built.theta_true)
+    assert len(r.theta_true) == built.controller.space.dim
+    assert np.max(np.abs(r.e)) < 5e-3
+
+
+def test_ur5_lugre_builtin_feels_friction():
+    r = get_scenario("ur5-lugre").run(duration=0.5)
+    assert r.status == "completed"
+    elbow = r.joint("elbow_joint")
+    assert np.max(np.abs(r.friction[:, elbow])) > 1.0
+    assert np.max(r.max_abs_error(0.2)) < 5e-3
