@@ -187,12 +187,22 @@ def test_bundled_file_equals_generator_output():
 
 
 def test_bundled_urdf_path_points_into_the_package():
+    """Installed: the file of the package ``adaptive_rfpt._robot_files``; when the
+    source tree shadows the installation (``python -m pytest`` from the
+    repository root), the repository's ``robots/`` folder. (The wheel itself is
+    checked in tests/test_packaging.py.)"""
     path = bundled_urdf_path("cart_beam_hamper")
-    package = importlib.import_module("adaptive_rfpt._robot_files")
-    package_dir = next(iter(package.__path__))
     assert path.is_file()
     assert path.name == "cart_beam_hamper.urdf"
-    assert path.parent.resolve() == Path(package_dir).resolve()
+    try:
+        package = importlib.import_module("adaptive_rfpt._robot_files")
+    except ModuleNotFoundError:
+        import adaptive_rfpt
+
+        expected = Path(adaptive_rfpt.__file__).resolve().parents[1] / "robots"
+    else:
+        expected = Path(next(iter(package.__path__)))
+    assert path.parent.resolve() == expected.resolve()
 
 
 def test_generated_urdf_carries_the_values():
