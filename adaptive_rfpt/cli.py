@@ -4,6 +4,7 @@ Commands (``adaptive-rfpt COMMAND --help`` shows each one's options and an
 example)::
 
     adaptive-rfpt run [NAME | FILE.toml] [options]   simulate one scenario
+    adaptive-rfpt run --from-result RESULT.npz      re-run the scenario a result stored
     adaptive-rfpt paper [--out DIR] [--duration S]  the paper's Figures 1-7 and report
     adaptive-rfpt plot RESULT.npz [--out DIR]       figures of a saved result
     adaptive-rfpt replay RESULT.npz [--live] ...    Meshcat replay (HTML file or live)
@@ -24,8 +25,10 @@ import difflib
 import json
 import math
 import os
+import re
 import sys
 import time
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -229,11 +232,75 @@ def _apply_overrides(scenario, where: str, args):
     if args.model_error is not None:
         data["model"] = {"mass_scale": args.model_error}
         changed = True
+    if getattr(args, "saturation", None) is not None:
+        data["saturation"] = args.saturation
+        changed = True
     if args.friction is not None:
         data["disturbances"] = [d for specs in args.friction for d in specs]
         changed = True
     source = f"{where} with the command-line options" if changed else where
     return scenario_from_dict(data, source=source), source, notes
+
+
+def _scenario_of_result(path_text: str):
+    """``(scenario, where, notes)`` stored in a result file's metadata (``run --from-result``)."""
+    from .scenario_files import scenario_from_dict
+    from .simulation import SimulationResult
+
+    result = SimulationResult.load(path_text)  # ResultFileError -> exit 2
+    data = result.metadata.get("scenario")
+    if not isinstance(data, dict):
+        raise CLIError(f"{path_text} stores no scenario in its metadata (it was not written by "
+                       "adaptive-rfpt run or Scenario.run): run its scenario file instead")
+    notes = []
+    version = result.metadata.get("version")
+    if version != __version__:
+        notes.append(f"adaptive-rfpt: warning: {path_text} was written by adaptive-rfpt "
+                     f"{version}, this is {__version__}: the numbers may differ")
+    where = f"the scenario of {path_text}"
+    return scenario_from_dict(data, source=where), where, notes
+
+
+def _print_warnings(caught) -> None:
+    for w in caught:
+        print(f"adaptive-rfpt: warning: {w.message}", file=sys.stderr, flush=True)
+
+
+def reliability_lines(result) -> tuple[list[str], list[str]]:
+    """``(info, warnings)``: lines about saturation, sensor faults, plant events and
+    the RFPT's convergence monitor of a result (empty when none applies)."""
+    meta = result.metadata
+    info: list[str] = []
+    warn: list[str] = []
+    sat = meta.get("saturation")
+    if sat:
+        hits = [(name, count) for name, count in zip(result.joint_names,
+                                                     sat.get("saturated_cycles", []),
+                                                     strict=False) if count]
+        cycles = max(int(sat.get("cycles", 0)), 1)
+        if hits:
+            info.append("torque saturation (effort limits of the URDF): " + ", ".join(
+                f"{name} {count} cycles ({100 * count / cycles:.2g} %)" for name, count in hits)
+                + f"; first at t = {sat.get('first_time'):.4g} s")
+        else:
+            info.append("torque saturation: on, no joint reached its effort limit")
+    faults = meta.get("sensor_faults")
+    if faults:
+        detected = ", ".join(f"{k} {v}" for k, v in faults["detected"].items() if v)
+        info.append(f"sensor faults (joint-cycles): detected {detected or 'none'}, "
+                    f"held {sum(faults['held_cycles'])} ({faults['policy']}), "
+                    f"undetected {faults['undetected']}")
+    for event in meta.get("events", []):
+        info.append(f"plant event: {event.get('type')} of {event.get('mass'):g} kg at "
+                    f"t = {event.get('applied_at', event.get('time')):.4g} s")
+    monitor = meta.get("rfpt_monitor")
+    if monitor and monitor.get("count"):
+        warn.append(f"the RFPT left its convergence region {monitor['count']} time(s), first at "
+                    f"t = {monitor['first_time']:.4g} s (|h| rising for >= {monitor['window']} "
+                    f"cycles by >= {monitor['growth']:g}x); fallback: {monitor['fallback']}"
+                    + (" (set rfpt_monitor.fallback = 'off' or 'reset' to act on it)"
+                       if monitor["fallback"] == "none" else ""))
+    return info, warn
 
 
 # -- progress ----------------------------------------------------------------------
@@ -337,8 +404,9 @@ def _json_safe(value):
 
 
 def _write_json(path: Path, data) -> Path:
-    path.write_text(json.dumps(_json_safe(data), indent=2) + "\n", encoding="utf-8")
-    return path
+    from .atomic import write_atomic
+
+    return write_atomic(path, json.dumps(_json_safe(data), indent=2) + "\n")
 
 
 def _write_replay(result, path: Path, robot=None) -> Path:
@@ -352,19 +420,38 @@ def _write_replay(result, path: Path, robot=None) -> Path:
 
 
 def _cmd_run(args) -> int:
+    from .checks import OutputFolderError, check_output_folder
     from .plotting import transient_time, write_result_figures
     from .simulation import DivergenceError, SimulationInterrupted
 
-    scenario, where = _resolve_scenario(args.scenario)
+    rerun = getattr(args, "from_result", None) is not None
+    if rerun:
+        if args.scenario is not None:
+            raise CLIError(f"give a scenario ({args.scenario}) or --from-result RESULT.npz, "
+                           "not both")
+        scenario, where, warned = _scenario_of_result(args.from_result)
+        for line in warned:
+            print(line, file=sys.stderr)
+    else:
+        scenario, where = _resolve_scenario(args.scenario)
     scenario, source, notes = _apply_overrides(scenario, where, args)
     for note in notes:
         _say(args, note)
+    if args.out:
+        out = Path(args.out)
+    else:
+        out = Path("runs") / (f"{scenario.name}-rerun" if rerun else scenario.name)
     try:
-        built = scenario.build()
-    except ValueError as exc:  # RobotLoadError, GainError, unknown joints, ...
-        raise CLIError(f"{source}: {exc}") from None
-    out = Path(args.out) if args.out else Path("runs") / scenario.name
-    out.mkdir(parents=True, exist_ok=True)
+        check_output_folder(out)  # before simulating: never lose a run to an unwritable folder
+    except OutputFolderError as exc:
+        raise CLIError(str(exc)) from None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        try:
+            built = scenario.build()
+        except (ValueError, TypeError) as exc:  # RobotLoadError, GainError, unknown joints, ...
+            raise CLIError(f"{source}: {exc}") from None
+    _print_warnings(caught)
     _say(args, f"{scenario.name}: {scenario.controller} on {built.robot.name} "
                f"({built.robot.n} joints, {scenario.parameter_space} parameter space), "
                f"{scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")
@@ -378,6 +465,8 @@ def _cmd_run(args) -> int:
         path = exc.result.save(partial)
         print(f"adaptive-rfpt: {scenario.name} {exc}; the partial result "
               f"({len(exc.result.t)} logged rows) is in {path}", file=sys.stderr)
+        for line in reliability_lines(exc.result)[1]:
+            print(f"adaptive-rfpt: warning: {line}", file=sys.stderr)
         return EXIT_DIVERGED
     except SimulationInterrupted as exc:
         if bar:
@@ -393,6 +482,10 @@ def _cmd_run(args) -> int:
     transient = transient_time(scenario.duration)
     summary = result.summary(transient=transient)
     summary["scenario"] = scenario.to_dict()
+    for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
+                "safeguard", "version"):
+        if key in result.metadata:
+            summary[key] = result.metadata[key]
     if not args.no_figures:
         written += write_result_figures(result, out)
     if not args.no_replay:
@@ -406,6 +499,11 @@ def _cmd_run(args) -> int:
     summary["files"] = [p.name for p in written] + ["summary.json"]
     written.append(_write_json(out / "summary.json", summary))
     _say(args, format_summary(result, transient))
+    info, warned = reliability_lines(result)
+    for line in info:
+        _say(args, line)
+    for line in warned:
+        print(f"adaptive-rfpt: warning: {line}", file=sys.stderr)
     _say(args, f"wrote {out}{os.sep}: " + ", ".join(p.name for p in written))
     return EXIT_OK
 
@@ -464,7 +562,9 @@ def _cmd_paper(args) -> int:
     report = paper_report_markdown(results, {n: p.name for n, p in figures.items()},
                                    wall_time=elapsed)
     report_path = out / "report.md"
-    report_path.write_text(report, encoding="utf-8")
+    from .atomic import write_atomic
+
+    write_atomic(report_path, report)
     for claim in evaluate_claims(results):
         _say(args, f"claim {claim.number} holds: {claim.holds}  "
                    f"(criterion: {_ascii(claim.criterion)})")
@@ -540,7 +640,12 @@ def _cmd_scenarios(args) -> int:
     from .scenarios import BUILTIN_SCENARIOS
 
     if args.show is not None:
-        scenario, _ = _resolve_scenario(args.show)
+        if args.show.lower().endswith(".npz"):  # the scenario a result stored
+            scenario, _, warned = _scenario_of_result(args.show)
+            for line in warned:
+                print(line, file=sys.stderr)
+        else:
+            scenario, _ = _resolve_scenario(args.show)
         sys.stdout.write(scenario_to_toml(scenario))
         return EXIT_OK
     width = max(len(name) for name in BUILTIN_SCENARIOS)
@@ -555,6 +660,13 @@ def _cmd_replay(args) -> int:
     from .simulation import SimulationResult
 
     result = SimulationResult.load(args.result)  # ResultFileError -> exit 2
+    robot = None
+    if getattr(args, "robot", None) is not None:
+        from .robots import load_robot
+        from .visualization.replay_input import robot_for_result
+
+        robot = load_robot(_robot_argument(args.robot))  # RobotLoadError -> exit 2
+        robot_for_result(result, robot)  # joints must match: ValueError -> exit 2
     live = (args.live or args.zmq_url is not None or args.speed is not None or args.loop
             or args.port is not None)
     if args.zmq_url is not None and args.port is not None:
@@ -569,6 +681,8 @@ def _cmd_replay(args) -> int:
     if args.html is not None or not live:
         path = Path(args.html) if args.html else _default_html_path(Path(args.result))
         options = {} if args.fps is None else {"fps": args.fps}
+        if robot is not None:
+            options["robot"] = robot
         visualization.write_replay_html(result, path, ghost=not args.no_ghost, **options)
         _say(args, f"wrote {path} (open it in a browser; works offline)")
     if live:
@@ -577,8 +691,9 @@ def _cmd_replay(args) -> int:
                        "(Ctrl-C ends it)")
 
         try:
-            visualization.play_live(result, zmq_url=args.zmq_url, speed=args.speed or 1.0,
-                                    loop=args.loop, ghost=not args.no_ghost,
+            visualization.play_live(result, robot=robot, zmq_url=args.zmq_url,
+                                    speed=args.speed or 1.0, loop=args.loop,
+                                    ghost=not args.no_ghost,
                                     open_url_callback=show_url, wait_for_browser=True,
                                     web_port=args.port)
         except visualization.ViewerError as exc:
@@ -604,9 +719,17 @@ viscous:0,1:1.0:coulomb=0.5; 'none' removes all disturbances. LuGre keys:
 sigma0 sigma1 sigma2 Fc Fs vs; viscous keys: viscous coulomb v_eps"""
 
 
+#: What argparse takes for a negative number (its own pattern misses ``-1e-4`` and
+#: ``-inf``, so ``--dt -1e-4`` said "expected one argument" instead of the real problem).
+_NEGATIVE_NUMBER = re.compile(r"^-(\d+\.?\d*|\.\d+)([eE][+-]?\d+)?$|^-(inf|infinity|nan)$",
+                              re.IGNORECASE)
+
+
 def _subparser(subs, name: str, help_text: str, epilog: str):
-    return subs.add_parser(name, help=help_text, description=help_text, epilog=epilog,
-                           formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = subs.add_parser(name, help=help_text, description=help_text, epilog=epilog,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser._negative_number_matcher = _NEGATIVE_NUMBER  # no option of ours looks like one
+    return parser
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -636,6 +759,7 @@ def build_parser() -> argparse.ArgumentParser:
         "  adaptive-rfpt run my.toml --no-replay\n"
         "  adaptive-rfpt run --robot ur5 --model-error 1.2 --friction viscous:0:2 "
         "--duration 2\n\n"
+        "  adaptive-rfpt run --from-result runs/ur5/result.npz --duration 1\n\n"
         "writes into DIR: result.npz, summary.json, tracking_error.png, parameters.png,\n"
         "phase.png, tracking.png, acceleration.png, replay.html. A diverging run saves\n"
         "DIR/result.partial.npz and exits with 1; Ctrl-C saves it too and exits with 130.")
@@ -659,6 +783,12 @@ def build_parser() -> argparse.ArgumentParser:
     run.add_argument("--space", choices=[*SPACE_NAMES, "auto"],
                      help="parameter space (default: the scenario's; auto: paper for "
                           "cart_beam_hamper, base for other robots)")
+    run.add_argument("--saturation", action=argparse.BooleanOptionalAction, default=None,
+                     help="clip the torque to the URDF's effort limits (default: the "
+                          "scenario's saturation, auto: on except for cart_beam_hamper)")
+    run.add_argument("--from-result", metavar="RESULT.npz",
+                     help="re-run the exact scenario stored in a saved result (other options "
+                          "change it; default output folder runs/SCENARIO-rerun/)")
     run.add_argument("--out", metavar="DIR", help="output folder (default runs/SCENARIO/)")
     run.add_argument("--log-every", type=_positive_int, metavar="N",
                      help="log one row every N control cycles")
@@ -703,7 +833,9 @@ def build_parser() -> argparse.ArgumentParser:
                       "examples:\n  adaptive-rfpt scenarios\n"
                       "  adaptive-rfpt scenarios --show paper-lugre-rfpt > my.toml\n"
                       "  adaptive-rfpt run my.toml")
-    scen.add_argument("--show", metavar="NAME", help="print this scenario (or file) as TOML")
+    scen.add_argument("--show", metavar="NAME", help="print this scenario (a name, a .toml file, "
+                                                     "or the scenario a RESULT.npz stored) as "
+                                                     "TOML")
     scen.set_defaults(func=_cmd_scenarios)
 
     replay = _subparser(
@@ -726,6 +858,9 @@ def build_parser() -> argparse.ArgumentParser:
                              "(default 30)")
     replay.add_argument("--no-ghost", action="store_true",
                         help="hide the translucent robot following the nominal motion")
+    replay.add_argument("--robot", help="show the motion on this robot (name or URDF path) "
+                                        "instead of the one in the result's metadata; its "
+                                        "joints must be the result's")
     replay.add_argument("--quiet", "-q", action="store_true")
     replay.set_defaults(func=_cmd_replay)
 
@@ -761,6 +896,10 @@ def main(argv: list[str] | None = None) -> int:
         with contextlib.suppress(OSError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return EXIT_OK
+    except OSError as exc:  # a file that cannot be read or written
+        where = f"{exc.filename}: " if exc.filename else ""
+        _error(f"{where}{exc.strerror or exc}")
+        return EXIT_USAGE
 
 
 if __name__ == "__main__":  # pragma: no cover

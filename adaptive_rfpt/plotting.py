@@ -55,7 +55,9 @@ __all__ = [
     "draw_tracking",
     "draw_tracking_error",
     "paper_figure",
+    "parameter_error_to_current_plant",
     "plot_acceleration",
+    "plot_event_response",
     "plot_pair",
     "plot_parameters",
     "plot_phase",
@@ -493,14 +495,87 @@ def paper_figure(number: int, results: Mapping[str, SimulationResult]) -> Figure
                      titles=("modified tuning without RFPT", "modified tuning with RFPT"))
 
 
+# -- plant events ------------------------------------------------------------------
+
+
+def parameter_error_to_current_plant(result: SimulationResult) -> np.ndarray | None:
+    """``‖Θ^(t) − Θ(t)‖ / ‖Θ(t)‖`` with ``Θ(t)`` the plant's parameters at t: the
+    result's ``theta_true`` until its first event, then each event's (None when
+    the result does not know them)."""
+    true = result.theta_true
+    if true is None:
+        return None
+    truth = np.tile(true, (len(result.t), 1))
+    for event in result.metadata.get("events", []):
+        after = event.get("theta_true")
+        if after is None:
+            return None
+        truth[result.t >= float(event["applied_at"]) - 1e-12] = after
+    return np.linalg.norm(result.theta_hat - truth, axis=1) / np.linalg.norm(truth, axis=1)
+
+
+def plot_event_response(panels: Mapping[str, Mapping[str, SimulationResult]]) -> Figure:
+    """Tracking error and parameter error around plant events (a payload change).
+
+    ``panels``: column title -> {line label -> result}. Each column has two
+    charts: the largest |e| over the joints (log scale) and the parameter
+    error relative to the plant's parameters at each time
+    (:func:`parameter_error_to_current_plant`); the events are dotted lines.
+    """
+    if not panels:
+        raise ValueError("plot_event_response needs at least one panel")
+    cols = len(panels)
+    fig = Figure(figsize=(COLUMN_WIDTH * cols, PAIR_HEIGHT), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(2, cols, squeeze=False, sharex="col")
+    for c, (title, runs) in enumerate(panels.items()):
+        top, bottom = axes[0, c], axes[1, c]
+        floor = np.inf
+        for k, (label, result) in enumerate(runs.items()):
+            _check(result)
+            color, style = _COLORS[k % len(_COLORS)], JOINT_STYLES[k % len(JOINT_STYLES)]
+            ts, es = _decimate(result.t, np.abs(result.e).max(axis=1, keepdims=True))
+            top.semilogy(ts[:, 0], np.maximum(es[:, 0], 1e-12), color=color, linestyle=style,
+                         linewidth=0.8, label=label)
+            # The start (e = 0 exactly) would stretch the log axis: floor it at the
+            # smallest error after the first 2 % of the run.
+            later = es[ts[:, 0] > result.t[0] + 0.02 * (result.t[-1] - result.t[0]), 0]
+            later = later[later > 0]
+            if later.size:
+                floor = min(floor, float(later.min()))
+            perr = parameter_error_to_current_plant(result)
+            if perr is not None:
+                tp, pp = _decimate(result.t, perr[:, None])
+                bottom.plot(tp[:, 0], 100 * pp[:, 0], color=color, linestyle=style,
+                            linewidth=0.8, label=label)
+            for event in result.metadata.get("events", []):
+                for ax in (top, bottom):
+                    ax.axvline(float(event["applied_at"]), color="0.3", linestyle=":",
+                               linewidth=0.7)
+        if np.isfinite(floor):
+            top.set_ylim(bottom=0.5 * floor)
+        first = next(iter(runs.values()))
+        units = sorted(set(_joint_units(first)))
+        top.set_ylabel(f"max |e| [{' or '.join(units)}]")
+        bottom.set_ylabel("parameter error [%]")
+        _time_axis(bottom, first)
+        _style(top, title)
+        _style(bottom)
+        _legend(top, ncol=1)
+    return fig
+
+
 # -- files -------------------------------------------------------------------------
 
 
 def save_figure(fig: Figure, path: str | os.PathLike) -> Path:
-    """Save ``fig`` as a PNG at :data:`DPI` (pixel size = figure size x DPI)."""
+    """Save ``fig`` as a PNG at :data:`DPI` (pixel size = figure size x DPI),
+    atomically (a temporary file moved into place: never a truncated PNG)."""
+    from .atomic import atomic_path
+
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=DPI, format="png")
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=DPI, format="png")
     return path
 
 

@@ -12,7 +12,10 @@ A scenario file maps 1:1 onto the fields of :class:`Scenario`::
     dt = 1e-4                             # [s]
     log_every = 10                        # one logged row every N control cycles
     plant_engine = "pinocchio"            # or closed-form (cart_beam_hamper), mujoco
-    sensor = false                        # or a [sensor] table (q_noise, delay, ...)
+    sensor = false                        # or a [sensor] table (q_noise, delay, faults ...)
+    saturation = "auto"                   # torque limits of the URDF: true, false, auto
+                                          # (on except for cart_beam_hamper)
+    rfpt_monitor = { fallback = "none" }  # or false; window, growth, fallback none/reset/off
 
     [robot]
     name = "ur5"                          # bundled name, example-robot-data name or URDF path
@@ -37,12 +40,22 @@ A scenario file maps 1:1 onto the fields of :class:`Scenario`::
     joints = ["elbow_joint"]              # names or model indices
     Fc = 3.0
 
+    [[events]]                            # plant events, any number
+    type = "payload"                      # the end link gains a payload at `time`
+    time = 2.0                            # [s]
+    mass = 2.0                            # [kg]; optional com [m], inertia, joint
+
 Relative URDF paths (``robot.name``, ``model.urdf``) are resolved against the
 folder of the TOML file. :func:`load_scenario` validates everything it can
 without building the robot and raises :class:`ScenarioFileError` with a message
 that names the file and the key. :func:`scenario_to_toml` writes any scenario,
 and reading it back gives the identical scenario (floats are written with
 ``repr``, which round-trips exactly).
+
+A ``[sensor]`` table takes measurement faults as ``[[sensor.faults]]`` tables
+with ``type`` (``drop``, ``freeze`` or ``nan``), ``start`` [s], ``cycles``
+and optional ``joints`` (names or model indices; default all), e.g.
+``faults = [{type = "nan", start = 1.0, cycles = 20, joints = ["elbow_joint"]}]``.
 
 TOML has no writer in the standard library; :func:`dumps_toml` is a small
 emitter for plain data (tables, arrays of tables, arrays, strings, booleans,
@@ -69,6 +82,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 
 from . import scenarios as _scenarios
 from .controllers import CONTROLLERS
+from .controllers.rfpt import FALLBACKS
 from .controllers.safeguard import InertiaSafeguard
 from .disturbances import LuGreFriction, ViscousCoulombFriction
 from .dynamics import SPACE_NAMES
@@ -77,7 +91,8 @@ from .robots.cart_beam_hamper import CartBeamHamperParameters
 from .robots.perturbation import PERTURBATION_KEYS
 from .scenarios import Scenario
 from .simulation import INTEGRATORS
-from .simulation.sensors import SensorModel
+from .simulation.events import EVENT_TYPES
+from .simulation.sensors import FAULT_KEYS, FAULT_TYPES, SensorModel
 from .trajectories import excitation_trajectory
 
 __all__ = [
@@ -108,6 +123,9 @@ _EXCITATION_KEYS = tuple(
 #: Settings of :attr:`Scenario.safeguard` and :attr:`Scenario.sensor` tables.
 _SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
 _SENSOR_KEYS = tuple(f.name for f in dataclasses.fields(SensorModel) if not f.name.startswith("_"))
+#: Keys of a payload event and of the RFPT monitor table.
+_PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
+_MONITOR_KEYS = ("window", "growth", "fallback")
 #: Disturbance types -> the friction class whose fields are their keys.
 DISTURBANCE_TYPES = {"lugre": LuGreFriction, "viscous-coulomb": ViscousCoulombFriction}
 #: Every gain some controller takes (scenarios share one gain table).
@@ -276,7 +294,10 @@ class _Validator:
             "log_every": self.log_every,
             "plant_engine": lambda v: self.choice(v, "plant_engine", PLANT_ENGINES),
             "safeguard": lambda v: self.switch(v, "safeguard", _SAFEGUARD_KEYS),
-            "sensor": lambda v: self.switch(v, "sensor", _SENSOR_KEYS),
+            "sensor": self.sensor,
+            "saturation": self.saturation,
+            "events": self.events,
+            "rfpt_monitor": self.rfpt_monitor,
         }
         for key, value in data.items():
             if key == "name":
@@ -287,6 +308,17 @@ class _Validator:
         if scenario.dt > scenario.duration:
             raise self.fail("dt", f"= {scenario.dt} s is longer than the duration "
                                   f"{scenario.duration} s")
+        for i, event in enumerate(getattr(scenario, "events", None) or []):
+            if event["time"] >= scenario.duration:
+                raise self.fail(f"events[{i}].time", f"= {event['time']} s is not before the end "
+                                                     f"of the run (duration {scenario.duration} "
+                                                     "s): the event would never happen")
+        sensor = scenario.sensor if isinstance(scenario.sensor, Mapping) else {}
+        for i, fault in enumerate(sensor.get("faults", [])):
+            if fault.get("start", 0.0) >= scenario.duration:
+                raise self.fail(f"sensor.faults[{i}].start",
+                                f"= {fault['start']} s is not before the end of the run "
+                                f"(duration {scenario.duration} s)")
         if scenario.plant_engine == "closed-form" and scenario.robot.get("name") != \
                 "cart_beam_hamper":
             raise self.fail("plant_engine", "'closed-form' is available only for "
@@ -312,6 +344,113 @@ class _Validator:
             raise self.fail(key, f"must be true, false or a table of settings "
                                  f"({', '.join(allowed)}), got {_describe(value)}")
         return self.settings(value, key, allowed)
+
+    def integer(self, value, key: str, *, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"must be a whole number >= {minimum}, got {_describe(value)}")
+        if value < minimum:
+            raise self.fail(key, f"must be >= {minimum}, got {value}")
+        return value
+
+    def joint_list(self, value, key: str) -> list:
+        if (not isinstance(value, list) or not value
+                or not all(isinstance(j, str) or (isinstance(j, int) and not isinstance(j, bool)
+                                                  and j >= 0) for j in value)):
+            raise self.fail(key, "must be a non-empty array of joint names or indices "
+                                 f"(model order), got {_describe(value)}")
+        return list(value)
+
+    def sensor(self, value) -> dict[str, Any] | bool:
+        """``sensor``: a switch or a settings table, whose ``faults`` are an array of tables."""
+        if isinstance(value, Mapping) and "faults" in value:
+            table = dict(value)
+            faults = table.pop("faults")
+            out = self.switch(table, "sensor", _SENSOR_KEYS)
+            if not isinstance(faults, list):
+                raise self.fail("sensor.faults", "must be an array of tables ([[sensor.faults]]), "
+                                                 f"got {_describe(faults)}")
+            out["faults"] = [self.fault(f, f"sensor.faults[{i}]") for i, f in enumerate(faults)]
+            return out
+        return self.switch(value, "sensor", _SENSOR_KEYS)
+
+    def fault(self, value, key: str) -> dict[str, Any]:
+        table = self.table(value, key)
+        self.unknown_keys(table, FAULT_KEYS, key + ".")
+        if "type" not in table:
+            raise self.fail(f"{key}.type", f"is missing: choose one of {', '.join(FAULT_TYPES)}")
+        out: dict[str, Any] = {"type": self.choice(table["type"], f"{key}.type", FAULT_TYPES)}
+        if "start" not in table:
+            raise self.fail(f"{key}.start", "is missing: the time the fault begins [s]")
+        out["start"] = table["start"]
+        self.number(table["start"], f"{key}.start", nonnegative=True, unit=" [s]")
+        out["cycles"] = self.integer(table.get("cycles", 1), f"{key}.cycles", minimum=1)
+        if "joints" in table:
+            out["joints"] = self.joint_list(table["joints"], f"{key}.joints")
+        return out
+
+    def saturation(self, value) -> bool | str:
+        if isinstance(value, bool) or value == "auto":
+            return value
+        raise self.fail("saturation", "must be true, false or \"auto\" (the URDF's effort "
+                                      f"limits; auto: on except for cart_beam_hamper), got "
+                                      f"{_describe(value)}")
+
+    def events(self, value) -> list[dict[str, Any]]:
+        if not isinstance(value, list):
+            raise self.fail("events", f"must be an array of tables ([[events]]), got "
+                                      f"{_describe(value)}")
+        return [self.event(item, f"events[{i}]") for i, item in enumerate(value)]
+
+    def event(self, value, key: str) -> dict[str, Any]:
+        table = self.table(value, key)
+        if "type" not in table:
+            raise self.fail(f"{key}.type", f"is missing: choose one of {', '.join(EVENT_TYPES)}")
+        self.choice(table["type"], f"{key}.type", EVENT_TYPES)
+        self.unknown_keys(table, _PAYLOAD_KEYS, key + ".")
+        for name in ("time", "mass"):
+            if name not in table:
+                raise self.fail(f"{key}.{name}", "is missing (a payload event needs time [s] "
+                                                 "and mass [kg])")
+        out: dict[str, Any] = {"type": "payload"}
+        out["time"] = table["time"]
+        self.number(table["time"], f"{key}.time", nonnegative=True, unit=" [s]")
+        out["mass"] = table["mass"]
+        if self.number(table["mass"], f"{key}.mass", unit=" [kg]") == 0.0:
+            raise self.fail(f"{key}.mass", "must not be 0 (a payload's mass [kg]; negative "
+                                           "removes mass)")
+        if "com" in table:
+            com = self.numbers(table["com"], f"{key}.com")
+            if len(com) != 3:
+                raise self.fail(f"{key}.com", f"must be 3 numbers [m], got {len(com)}")
+            out["com"] = com
+        if "inertia" in table:
+            inertia = self.numbers(table["inertia"], f"{key}.inertia", depth=2)
+            flat = not any(isinstance(row, list) for row in inertia)
+            square = all(isinstance(row, list) and len(row) == 3 for row in inertia)
+            if len(inertia) != 3 or not (flat or square):
+                raise self.fail(f"{key}.inertia", "must be 3 principal moments or a 3 x 3 "
+                                                  "matrix [kg m^2]")
+            out["inertia"] = inertia
+        if "joint" in table:
+            out["joint"] = self.string(table["joint"], f"{key}.joint")
+        return out
+
+    def rfpt_monitor(self, value) -> dict[str, Any] | bool:
+        if isinstance(value, bool):
+            return value
+        table = self.table(value, "rfpt_monitor")
+        self.unknown_keys(table, _MONITOR_KEYS, "rfpt_monitor.")
+        out: dict[str, Any] = {}
+        if "window" in table:
+            out["window"] = self.integer(table["window"], "rfpt_monitor.window", minimum=2)
+        if "growth" in table:
+            if self.number(table["growth"], "rfpt_monitor.growth") <= 1.0:
+                raise self.fail("rfpt_monitor.growth", f"must be a factor > 1, got "
+                                                       f"{table['growth']!r}")
+            out["growth"] = table["growth"]
+        if "fallback" in table:
+            out["fallback"] = self.choice(table["fallback"], "rfpt_monitor.fallback", FALLBACKS)
+        return out
 
     def log_every(self, value) -> int:
         if isinstance(value, bool) or not isinstance(value, int):
@@ -526,10 +665,10 @@ def scenario_to_toml(scenario: Scenario, *, header: bool = True) -> str:
 
 
 def save_scenario(scenario: Scenario, path: str | os.PathLike) -> Path:
-    """Write ``scenario`` as a TOML file."""
-    path = Path(path)
-    path.write_text(scenario_to_toml(scenario), encoding="utf-8")
-    return path
+    """Write ``scenario`` as a TOML file (atomically)."""
+    from .atomic import write_atomic
+
+    return write_atomic(Path(path), scenario_to_toml(scenario))
 
 
 _BARE_KEY = re.compile(r"[A-Za-z0-9_-]+")

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from .checks import warn_trajectory_limits
 from .controllers import CONTROLLERS, make_controller
 from .controllers.safeguard import InertiaSafeguard
 from .disturbances import LuGreFriction, ViscousCoulombFriction
@@ -23,6 +24,8 @@ from .dynamics import CartBeamHamperDynamics, RigidBodyDynamics, make_parameter_
 from .robots import CartBeamHamperParameters, load_robot
 from .robots.perturbation import perturbed_from_spec
 from .simulation import Plant, simulate
+from .simulation.events import event_from_dict
+from .simulation.plant import effort_limits
 from .simulation.sensors import SensorModel
 from .trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 
@@ -125,7 +128,18 @@ class Scenario:
     ``sensor``: ``False`` (the default; or None: the controller sees the true
     state and ``ddq``) or the settings of a
     :class:`~adaptive_rfpt.simulation.sensors.SensorModel` (``True`` or ``{}``:
-    an exact sensor that still estimates ``ddq`` by filtered differences).
+    an exact sensor that still estimates ``ddq`` by filtered differences);
+    its ``faults`` may name joints.
+    ``saturation``: clip the torque to the URDF's effort limits (``True``,
+    ``False`` or ``"auto"``, the default: on for every robot but the
+    bundled ``cart_beam_hamper``, whose limits of 1e6 are placeholders);
+    the result's ``tau`` is then the applied torque, the tuning uses it, and
+    ``metadata["saturation"]`` counts the saturated cycles per joint.
+    ``events``: plant events, ``{"type": "payload", "time", "mass", "com",
+    "inertia", "joint"}`` (:class:`~adaptive_rfpt.simulation.events.PayloadChange`).
+    ``rfpt_monitor``: the RFPT's convergence monitor (``window``, ``growth``,
+    ``fallback``: see :mod:`adaptive_rfpt.controllers.rfpt`); ``{}`` (the
+    default) detects and records only, ``False`` switches it off.
     """
 
     name: str
@@ -144,6 +158,9 @@ class Scenario:
     plant_engine: str = "pinocchio"
     safeguard: dict[str, Any] | bool = field(default_factory=lambda: dict(DEFAULT_SAFEGUARD))
     sensor: dict[str, Any] | bool = False
+    saturation: bool | str = "auto"
+    events: list[dict[str, Any]] = field(default_factory=list)
+    rfpt_monitor: dict[str, Any] | bool = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.parameter_space == "auto":
@@ -158,6 +175,10 @@ class Scenario:
             self.sensor = False
         elif self.sensor is True:
             self.sensor = {}
+        if self.rfpt_monitor is None or self.rfpt_monitor is True:
+            self.rfpt_monitor = {}
+        if self.events is None:
+            self.events = []
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (the scenario's settings in a result's metadata)."""
@@ -201,9 +222,11 @@ class Scenario:
         if "theta" in self.model:
             theta0 = np.asarray(self.model["theta"], dtype=float)
             if theta0.shape != (space.dim,):
+                names = ", ".join(space.names[:5]) + (", ..." if space.dim > 5 else "")
                 raise ValueError(
                     f"model.theta has {theta0.size} values, the {self.parameter_space!r} space "
-                    f"needs {space.dim}"
+                    f"needs {space.dim} ({names}): give {space.dim} values or leave "
+                    "model.theta out (the model's own parameters)"
                 )
         else:
             theta0 = space.true_parameters()
@@ -216,9 +239,31 @@ class Scenario:
         if self.safeguard is not False and getattr(controller, "tuning", None) is not None:
             controller.safeguard = InertiaSafeguard(**self.safeguard)
         friction = [_disturbance(d, plant_dynamics.joint_names) for d in self.disturbances]
-        plant = Plant(plant_dynamics, friction=friction)
-        sensor = None if self.sensor is False else SensorModel(**self.sensor)
-        return BuiltScenario(self, robot, plant, controller, trajectory, theta_true, sensor)
+        plant = Plant(plant_dynamics, friction=friction, torque_limit=self._torque_limit(robot))
+        sensor = None
+        if self.sensor is not False:
+            sensor = SensorModel(**_sensor_settings(self.sensor, plant_dynamics.joint_names))
+        events = [event_from_dict(e) for e in self.events]
+        for event in events:
+            event.prepare(plant)  # a payload the plant cannot take fails here
+        if getattr(controller, "rfpt", None) is not None:
+            if self.rfpt_monitor is False:
+                controller.rfpt.monitor(window=None)
+            else:
+                controller.rfpt.monitor(**self.rfpt_monitor)
+        warn_trajectory_limits(trajectory, robot, self.duration)
+        return BuiltScenario(self, robot, plant, controller, trajectory, theta_true, sensor,
+                             events)
+
+    def _torque_limit(self, robot):
+        """The effort limits the plant saturates at (None: off)."""
+        if self.saturation not in (True, False, "auto"):
+            raise ValueError(f"saturation must be true, false or 'auto', got {self.saturation!r}")
+        if self.saturation is False or (
+            self.saturation == "auto" and self.robot.get("name") == "cart_beam_hamper"
+        ):
+            return None
+        return effort_limits(robot)
 
     def _model_dynamics(self, robot, plant_dynamics):
         model = self.model
@@ -299,11 +344,25 @@ def _controller_gains(controller: str, gains: dict[str, Any]) -> dict[str, Any]:
     return {k: v for k, v in gains.items() if k in accepted}
 
 
+def _sensor_settings(settings: dict[str, Any], names: list[str]) -> dict[str, Any]:
+    """The sensor table with the joint names of its faults as model indices."""
+    settings = copy.deepcopy(settings)
+    for fault in settings.get("faults", []):
+        if fault.get("joints") is not None:
+            fault["joints"] = [_joint_index(j, names) for j in fault["joints"]]
+    return settings
+
+
 def _joint_index(joint, names: list[str]) -> int:
     if isinstance(joint, str):
         if joint not in names:
             raise ValueError(f"unknown joint {joint!r}: joints are {names}")
         return names.index(joint)
+    if not 0 <= int(joint) < len(names):
+        raise ValueError(
+            f"joint index {joint} is out of range: the robot has {len(names)} joints "
+            f"(0..{len(names) - 1}: {', '.join(names)})"
+        )
     return int(joint)
 
 
@@ -371,10 +430,13 @@ class BuiltScenario:
     trajectory: Any
     theta_true: np.ndarray
     sensor: Any = None
+    events: list = field(default_factory=list)
 
     def run(self, *, progress=None):
         s = self.scenario
         extra = {} if self.sensor is None else {"sensor": self.sensor}
+        if self.events:
+            extra["events"] = self.events
         result = simulate(
             self.plant,
             self.controller,

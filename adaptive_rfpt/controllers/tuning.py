@@ -64,8 +64,8 @@ def gram_schmidt_step(Z: np.ndarray, b: np.ndarray, epsilon: float = EPSILON) ->
     """
     n = Z.shape[0]
     zt = np.array(Z, dtype=float)
-    # Row views and Python floats: the same arithmetic as indexing ``zt[i]`` and a
-    # NumPy ``bt`` every time, without the indexing overhead (n <= 7 rows here).
+    # Row views and Python floats: the same arithmetic, bit for bit, as indexing
+    # ``zt[i]`` and a NumPy ``bt`` every time, without that indexing overhead.
     rows = list(zt)
     bt = [float(x) for x in b]
     norms2 = [0.0] * n

@@ -206,3 +206,99 @@ def perturbed_from_spec(robot: Robot, spec: Mapping[str, Any]) -> Robot:
     if options.get("seed") is not None:
         options["seed"] = int(options["seed"])
     return perturbed(robot, **options)
+
+
+def _payload_inertia(inertia) -> np.ndarray:
+    """A payload's rotational inertia about its centre of mass: None (a point
+    mass), three principal moments or a symmetric 3 × 3 matrix [kg m²]."""
+    if inertia is None:
+        return np.zeros((3, 3))
+    arr = np.asarray(inertia, dtype=float)
+    if arr.shape == (3,):
+        arr = np.diag(arr)
+    if arr.shape != (3, 3) or not np.all(np.isfinite(arr)):
+        raise ValueError(
+            f"payload inertia must be 3 finite principal moments or a 3 x 3 matrix [kg m^2], "
+            f"got {np.asarray(inertia).tolist()!r}"
+        )
+    if not np.allclose(arr, arr.T, rtol=0.0, atol=1e-12 * max(1.0, float(np.abs(arr).max()))):
+        raise ValueError("payload inertia must be a symmetric 3 x 3 matrix")
+    return 0.5 * (arr + arr.T)
+
+
+def with_payload(
+    robot: Robot,
+    mass: float,
+    *,
+    com=None,
+    inertia=None,
+    joint: str | None = None,
+) -> Robot:
+    """A copy of ``robot`` carrying a rigid payload on one link (the kinematics unchanged).
+
+    ``mass`` [kg]: the payload's mass, added to the link's (a negative value
+    removes mass; the link must stay a physical rigid body). ``com`` [m]: the
+    payload's centre of mass in the joint frame (default: the link's own
+    centre of mass). ``inertia`` [kg m²]: its rotational inertia about ``com``
+    (None: a point mass; three principal moments or a 3 × 3 matrix).
+    ``joint``: the name of the joint whose link carries it (default: the last
+    joint in model order, the end link of a serial arm; the cart-beam-hamper's
+    hamper). Raises ``ValueError`` when the result is not physical.
+    """
+    mass = float(mass)
+    if not np.isfinite(mass) or mass == 0.0:
+        raise ValueError(f"payload mass must be a finite non-zero number [kg], got {mass!r}")
+    model = robot.model.copy()
+    names = robot.joint_names
+    if joint is None:
+        joint = names[-1]
+    if joint not in names:
+        raise ValueError(f"payload joint {joint!r} is not a joint of {robot.name}: {names}")
+    index = names.index(joint) + 1
+    link = model.inertias[index]
+    if com is None:
+        lever = np.array(link.lever, dtype=float)
+    else:
+        lever = np.asarray(com, dtype=float).reshape(-1)
+        if lever.shape != (3,) or not np.all(np.isfinite(lever)):
+            raise ValueError(f"payload com must be 3 finite numbers [m], got {com!r}")
+    rotational = _payload_inertia(inertia)
+    if not np.all(np.linalg.eigvalsh(rotational) >= 0.0):
+        raise ValueError("payload inertia must be positive semi-definite")
+    body = pin.Inertia(abs(mass), lever, rotational)
+    if mass > 0.0:
+        combined = link + body
+    else:
+        # Removing mass: subtract the body's spatial inertia (pin.Inertia has no
+        # subtraction; its 6 x 6 matrix is linear in the body).
+        matrix = link.matrix() - body.matrix()
+        combined = pin.Inertia.FromDynamicParameters(_dynamic_parameters(matrix))
+    if not inertia_is_consistent(combined.mass, combined.inertia):
+        moments = np.linalg.eigvalsh(combined.inertia)
+        raise ValueError(
+            f"a payload of {mass:g} kg on {joint!r} leaves a non-physical link (mass "
+            f"{combined.mass:g} kg, principal moments {np.round(moments, 6).tolist()} kg m^2): "
+            "a rigid body needs mass > 0 and moments with I_a <= I_b + I_c"
+        )
+    model.inertias[index] = combined
+    spec = copy.deepcopy(robot.spec)
+    spec.setdefault("payloads", []).append(
+        {
+            "joint": joint,
+            "mass": mass,
+            "com": lever.tolist(),
+            "inertia": rotational.tolist(),
+        }
+    )
+    return Robot(name=robot.name, model=model, visual_model=robot.visual_model, spec=spec,
+                 mesh_dirs=list(robot.mesh_dirs))
+
+
+def _dynamic_parameters(matrix: np.ndarray) -> np.ndarray:
+    """Pinocchio's 10 dynamic parameters of a spatial inertia given as a 6 × 6 matrix."""
+    m = matrix[0, 0]
+    # The upper-right block is -m [c]x (skew of the first moment m c).
+    skew = -matrix[:3, 3:]
+    mc = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+    rot = matrix[3:, 3:]  # rotational inertia about the frame origin
+    return np.array([m, *mc, rot[0, 0], rot[0, 1], rot[1, 1], rot[0, 2], rot[1, 2], rot[2, 2]])

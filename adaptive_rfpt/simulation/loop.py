@@ -13,6 +13,7 @@ import numpy as np
 
 from .. import __version__
 from ..dynamics import SingularInertiaError
+from .events import event_schedule, fire_events
 from .integrators import get_integrator
 from .result import JOINT_ARRAYS, SimulationResult
 
@@ -114,6 +115,7 @@ def simulate(
     progress_every: float = 0.1,
     divergence_bound: float = DIVERGENCE_BOUND,
     sensor=None,
+    events=(),
 ) -> SimulationResult:
     """Run ``controller`` on ``plant`` along ``trajectory`` for ``duration`` [s].
 
@@ -125,7 +127,16 @@ def simulate(
     :class:`~adaptive_rfpt.simulation.sensors.SensorModel`): the controller's
     step sees the measured ``q, dq`` and its update the estimated ``ddq``;
     the logged ``q, dq, ddq`` stay the plant's and ``e`` is the true
-    ``qN − q``. Raises :class:`DivergenceError` (non-finite state,
+    ``qN − q``; a sensor with faults holds the last valid value of a faulty
+    sample (``metadata["sensor_faults"]`` counts them). ``plant.torque_limit``
+    (not None): the torque is clipped to ``±limit`` before the plant gets it;
+    the logged ``tau`` and the tuning's torque are the applied (clipped) one,
+    ``metadata["saturation"]`` counts the saturated cycles per joint.
+    ``events``: plant events (:mod:`~adaptive_rfpt.simulation.events`), applied
+    at the start of their cycle and recorded in ``metadata["events"]``; the
+    plant's original dynamics are restored when the run ends. A controller
+    with an RFPT reports its convergence monitor in ``metadata["rfpt_monitor"]``
+    and ``metadata["rfpt_warnings"]``. Raises :class:`DivergenceError` (non-finite state,
     a singular plant, or a state beyond ``divergence_bound``) and
     :class:`SimulationInterrupted` (Ctrl-C), both carrying the partial result.
     """
@@ -168,6 +179,15 @@ def simulate(
     if sensor is not None:
         meta["sensor"] = sensor.to_dict()
     meta.update(metadata or {})
+    # -- reliability hooks: torque saturation and plant events (simulation/events.py) --
+    limit = getattr(plant, "torque_limit", None)
+    saturated = None if limit is None else np.zeros(n, dtype=np.int64)
+    saturation_first = None
+    schedule = event_schedule(events, plant, dt, cycles, space=getattr(controller, "space", None),
+                              theta_true=theta_true)
+    next_event = schedule[0][0] if schedule else -1
+    event_records: list[dict[str, Any]] = []
+    original_dynamics = plant.dynamics
 
     # Finite, so that an infinite state fails the loop's fast test too.
     fast_bound = min(float(divergence_bound), sys.float_info.max)
@@ -178,6 +198,8 @@ def simulate(
     try:
         for k in range(cycles):
             t = k * dt
+            if k == next_event:  # -- plant events --
+                next_event = fire_events(schedule, k, plant, event_records)
             qN, dqN, ddqN = trajectory(t)
             if sensor is None:
                 out = controller.step(q, dq, qN, dqN, ddqN)
@@ -186,8 +208,18 @@ def simulate(
             tau = out.tau
             if not _isfinite(tau).all():
                 raise _Diverged(t, f"the controller's torque is not finite ({tau})")
+            if limit is not None:  # -- torque saturation: the plant gets the clipped torque --
+                applied = np.minimum(np.maximum(tau, -limit), limit)
+                hit = applied != tau
+                if hit.any():
+                    saturated += hit
+                    saturation_first = t if saturation_first is None else saturation_first
+                    tau = applied
             ddq, force, dz = plant.acceleration(t, q, dq, z, tau)
-            controller.update(ddq if sensor is None else sensor.acceleration())
+            if limit is None:
+                controller.update(ddq if sensor is None else sensor.acceleration())
+            else:
+                controller.update(ddq if sensor is None else sensor.acceleration(), tau)
             sig = out.signals
             if log.due(k):
                 log.record(
@@ -212,9 +244,9 @@ def simulate(
             q, dq, z = step(plant, t, dt, q, dq, z, tau, ddq, dz)
             # Fast test first (NaN fails every comparison); the full one says why.
             if not (
-                abs(q).max() <= fast_bound
-                and abs(dq).max() <= fast_bound
-                and (z.size == 0 or _isfinite(z).all())
+                np.abs(q).max() <= fast_bound
+                and np.abs(dq).max() <= fast_bound
+                and (np.size(z) == 0 or _isfinite(z).all())
             ):
                 _check_state(t + dt, q, dq, z, divergence_bound)
             if progress is not None and time.perf_counter() >= next_report:
@@ -236,8 +268,15 @@ def simulate(
     except KeyboardInterrupt:
         status, error = "interrupted", SimulationInterrupted
         message = f"interrupted at t = {k * dt:.6g} s"
+    finally:
+        plant.dynamics = original_dynamics
     wall = time.perf_counter() - wall0
     simulated = (k + 1) * dt if status == "completed" else k * dt
+    done = cycles if status == "completed" else k
+    rfpt_first = _reliability_metadata(meta, controller, sensor, dt, done, limit, saturated,
+                                       saturation_first, event_records)
+    if status == "diverged" and rfpt_first is not None:
+        message += f" (the RFPT left its convergence region first at t = {rfpt_first:.6g} s)"
     meta["wall_time"] = wall
     meta["real_time_factor"] = simulated / wall if wall > 0 else math.inf
     result = log.result(
@@ -260,6 +299,31 @@ def simulate(
     if error is not None:
         raise error(message, result)
     return result
+
+
+def _reliability_metadata(meta, controller, sensor, dt, cycles, limit, saturated, first,
+                          event_records) -> float | None:
+    """Saturation, plant events, sensor faults and the RFPT monitor into ``meta``;
+    returns when the RFPT first left its convergence region (None: never)."""
+    if limit is not None:
+        meta["saturation"] = {
+            "limit": [float(x) if math.isfinite(x) else None for x in limit],
+            "saturated_cycles": saturated.tolist(),
+            "cycles": int(cycles),
+            "first_time": first,
+        }
+    if event_records:
+        meta["events"] = event_records
+    stats = getattr(sensor, "fault_statistics", None)
+    if stats is not None and stats() is not None:
+        meta["sensor_faults"] = stats()
+    rfpt = getattr(controller, "rfpt", None)
+    if rfpt is None or not hasattr(rfpt, "diagnostics"):
+        return None
+    report = rfpt.diagnostics(dt)
+    meta["rfpt_warnings"] = report.pop("warnings")
+    meta["rfpt_monitor"] = report
+    return report["first_time"]
 
 
 class _Diverged(Exception):

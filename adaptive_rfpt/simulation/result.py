@@ -35,10 +35,15 @@ class SimulationResult:
 
     ``t`` (K,) [s]; per-joint arrays (K, n) named in :data:`JOINT_ARRAYS`
     (``a`` is the acceleration command the torque used, the RFPT's deformed
-    ``r`` where the RFPT is on; ``friction`` the disturbance force of the plant
-    [N or N m]); ``theta_hat`` (K, p) the estimate the torque used.
+    ``r`` where the RFPT is on; ``tau`` the torque the plant received: the
+    controller's, clipped to the effort limits when saturation is on;
+    ``friction`` the disturbance force of the plant [N or N m]);
+    ``theta_hat`` (K, p) the estimate the torque used.
     ``metadata`` holds the robot's spec, the scenario's settings, the true
-    parameters where known, and the package version.
+    parameters where known, and the package version (``adaptive-rfpt run
+    --from-result`` re-runs the scenario), plus the reports of the run's
+    faults where they apply: ``saturation``, ``sensor_faults``, ``events``,
+    ``rfpt_monitor`` and ``rfpt_warnings``.
     """
 
     t: np.ndarray
