@@ -155,13 +155,27 @@ def load_scenario(path: str | os.PathLike) -> Scenario:
     Relative URDF paths in it are resolved against the file's folder.
     """
     path = Path(path)
-    if not path.is_file():
-        raise ScenarioFileError(f"scenario file not found: {path}")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise ScenarioFileError(f"cannot read scenario file {path}: {exc}") from None
+    text = read_toml_text(path, "scenario", ScenarioFileError)
     return loads_scenario(text, source=str(path), base_dir=path.parent, default_name=path.stem)
+
+
+def read_toml_text(path: Path, what: str, error: type[Exception]) -> str:
+    """The UTF-8 text of a TOML file; ``error`` (naming ``what`` file) when it
+    is missing or unreadable."""
+    if not path.is_file():
+        raise error(f"{what} file not found: {path}")
+    try:
+        return path.read_bytes().decode("utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise error(f"cannot read {what} file {path}: {exc}") from None
+
+
+def parse_toml(text: str, source: str, error: type[Exception]) -> dict[str, Any]:
+    """Parsed TOML; ``error`` naming ``source`` on a syntax error."""
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{source}: invalid TOML: {exc}") from None
 
 
 def loads_scenario(
@@ -172,10 +186,7 @@ def loads_scenario(
     default_name: str = "scenario",
 ) -> Scenario:
     """Parse and validate scenario TOML text (``source`` names it in messages)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioFileError(f"{source}: invalid TOML: {exc}") from None
+    data = parse_toml(text, source, ScenarioFileError)
     return scenario_from_dict(data, source=source, base_dir=base_dir, default_name=default_name)
 
 
@@ -195,15 +206,20 @@ def scenario_from_dict(
     return v.scenario(data, default_name)
 
 
-class _Validator:
+class TomlReader:
+    """Checks of plain TOML data whose errors (``error``) name ``source`` and
+    the offending key; relative paths are taken against ``base_dir``."""
+
+    error: type[Exception] = ScenarioFileError
+
     def __init__(self, source: str, base_dir: Path):
         self.source = source
         self.base_dir = base_dir
 
     # -- messages --
-    def fail(self, key: str, message: str) -> ScenarioFileError:
+    def fail(self, key: str, message: str) -> Exception:
         where = f"{self.source}: " if self.source else ""
-        return ScenarioFileError(f"{where}'{key}' {message}" if key else f"{where}{message}")
+        return self.error(f"{where}'{key}' {message}" if key else f"{where}{message}")
 
     def unknown_keys(self, table: Mapping[str, Any], allowed, prefix: str) -> None:
         allowed = list(allowed)
@@ -214,23 +230,34 @@ class _Validator:
                 hint = (f" (did you mean '{prefix}{close}'?)" if close
                         else f"; the keys{' of ' + prefix[:-1] if prefix else ''} are "
                              f"{', '.join(allowed)}")
-                where = f"{self.source}: " if self.source else ""
-                raise ScenarioFileError(f"{where}unknown key '{full}'{hint}")
+                raise self.fail("", f"unknown key '{full}'{hint}")
 
     # -- value checks --
     def table(self, value, key: str) -> dict[str, Any]:
         if not isinstance(value, Mapping):
-            raise self.fail(key, f"must be a table, got {_describe(value)}")
+            raise self.fail(key, f"must be a table, got {describe_value(value)}")
         return dict(value)
+
+    def integer(self, value, key: str, minimum: int) -> int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise self.fail(key, f"must be a whole number >= {minimum}, "
+                                 f"got {describe_value(value)}")
+        if value < minimum:
+            raise self.fail(key, f"must be >= {minimum}, got {value}")
+        return value
+
+
+class _Validator(TomlReader):
+    """The scenario's keys and values (see :func:`scenario_from_dict`)."""
 
     def string(self, value, key: str) -> str:
         if not isinstance(value, str):
-            raise self.fail(key, f"must be a string, got {_describe(value)}")
+            raise self.fail(key, f"must be a string, got {describe_value(value)}")
         return value
 
     def number(self, value, key: str, *, positive=False, nonnegative=False, unit="") -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"must be a number{unit}, got {_describe(value)}")
+            raise self.fail(key, f"must be a number{unit}, got {describe_value(value)}")
         x = float(value)
         if not math.isfinite(x):
             raise self.fail(key, f"must be finite, got {value!r}")
@@ -243,7 +270,7 @@ class _Validator:
     def numbers(self, value, key: str, *, depth: int = 1) -> list:
         """An array (or array of arrays with depth 2) of finite numbers; numbers stay as given."""
         if not isinstance(value, list):
-            raise self.fail(key, f"must be an array of numbers, got {_describe(value)}")
+            raise self.fail(key, f"must be an array of numbers, got {describe_value(value)}")
         out = []
         for i, item in enumerate(value):
             if isinstance(item, list) and depth > 1:
@@ -342,22 +369,15 @@ class _Validator:
             return value
         if not isinstance(value, Mapping):
             raise self.fail(key, f"must be true, false or a table of settings "
-                                 f"({', '.join(allowed)}), got {_describe(value)}")
+                                 f"({', '.join(allowed)}), got {describe_value(value)}")
         return self.settings(value, key, allowed)
-
-    def integer(self, value, key: str, *, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, f"must be a whole number >= {minimum}, got {_describe(value)}")
-        if value < minimum:
-            raise self.fail(key, f"must be >= {minimum}, got {value}")
-        return value
 
     def joint_list(self, value, key: str) -> list:
         if (not isinstance(value, list) or not value
                 or not all(isinstance(j, str) or (isinstance(j, int) and not isinstance(j, bool)
                                                   and j >= 0) for j in value)):
             raise self.fail(key, "must be a non-empty array of joint names or indices "
-                                 f"(model order), got {_describe(value)}")
+                                 f"(model order), got {describe_value(value)}")
         return list(value)
 
     def sensor(self, value) -> dict[str, Any] | bool:
@@ -368,7 +388,7 @@ class _Validator:
             out = self.switch(table, "sensor", _SENSOR_KEYS)
             if not isinstance(faults, list):
                 raise self.fail("sensor.faults", "must be an array of tables ([[sensor.faults]]), "
-                                                 f"got {_describe(faults)}")
+                                                 f"got {describe_value(faults)}")
             out["faults"] = [self.fault(f, f"sensor.faults[{i}]") for i, f in enumerate(faults)]
             return out
         return self.switch(value, "sensor", _SENSOR_KEYS)
@@ -393,12 +413,12 @@ class _Validator:
             return value
         raise self.fail("saturation", "must be true, false or \"auto\" (the URDF's effort "
                                       f"limits; auto: on except for cart_beam_hamper), got "
-                                      f"{_describe(value)}")
+                                      f"{describe_value(value)}")
 
     def events(self, value) -> list[dict[str, Any]]:
         if not isinstance(value, list):
             raise self.fail("events", f"must be an array of tables ([[events]]), got "
-                                      f"{_describe(value)}")
+                                      f"{describe_value(value)}")
         return [self.event(item, f"events[{i}]") for i, item in enumerate(value)]
 
     def event(self, value, key: str) -> dict[str, Any]:
@@ -453,11 +473,7 @@ class _Validator:
         return out
 
     def log_every(self, value) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail("log_every", f"must be a whole number >= 1, got {_describe(value)}")
-        if value < 1:
-            raise self.fail("log_every", f"must be >= 1, got {value}")
-        return value
+        return self.integer(value, "log_every", 1)
 
     def plant_parameters(self, value, key: str) -> dict[str, float]:
         table = self.table(value, key)
@@ -481,7 +497,7 @@ class _Validator:
             elif key == "lock_joints":
                 if not isinstance(item, list) or not all(isinstance(j, str) for j in item):
                     raise self.fail("robot.lock_joints",
-                                    f"must be an array of joint names, got {_describe(item)}")
+                                    f"must be an array of joint names, got {describe_value(item)}")
                 out["lock_joints"] = list(item)
         if "parameters" in out and out["name"] != "cart_beam_hamper":
             raise self.fail("robot.parameters", "apply only to robot.name = 'cart_beam_hamper'")
@@ -533,7 +549,7 @@ class _Validator:
             full = f"gains.{key}"
             if key in _BOOLEAN_GAINS:
                 if not isinstance(item, bool):
-                    raise self.fail(full, f"must be true or false, got {_describe(item)}")
+                    raise self.fail(full, f"must be true or false, got {describe_value(item)}")
                 out[key] = item
             elif isinstance(item, Mapping):
                 # {"relative": κ}: κ [1/s] times the initial model's inertia matrix
@@ -579,7 +595,7 @@ class _Validator:
     def disturbances(self, value) -> list[dict[str, Any]]:
         if not isinstance(value, list):
             raise self.fail("disturbances", f"must be an array of tables ([[disturbances]]), "
-                                            f"got {_describe(value)}")
+                                            f"got {describe_value(value)}")
         return [self.disturbance(item, f"disturbances[{i}]") for i, item in enumerate(value)]
 
     def disturbance(self, value, key: str) -> dict[str, Any]:
@@ -595,7 +611,7 @@ class _Validator:
                 or not all(isinstance(j, str) or (isinstance(j, int) and not isinstance(j, bool)
                                                   and j >= 0) for j in joints)):
             raise self.fail(f"{key}.joints", "must be a non-empty array of joint names or "
-                                             f"indices (model order), got {_describe(joints)}")
+                                             f"indices (model order), got {describe_value(joints)}")
         out: dict[str, Any] = {"type": kind, "joints": list(joints)}
         for name in params:
             if name in table:
@@ -628,7 +644,8 @@ def _example_robot_data_names() -> list[str] | None:
         return None
 
 
-def _describe(value) -> str:
+def describe_value(value) -> str:
+    """How a TOML value reads in a message: "the string 'x'", "a table", ..."""
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, str):

@@ -54,7 +54,6 @@ import itertools
 import json
 import math
 import os
-import sys
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -62,12 +61,15 @@ from typing import Any
 
 import numpy as np
 
-if sys.version_info >= (3, 11):
-    import tomllib
-else:  # pragma: no cover - exercised on Python 3.10 only
-    import tomli as tomllib
-
-from ..scenario_files import ScenarioFileError, load_scenario, scenario_from_dict
+from ..scenario_files import (
+    ScenarioFileError,
+    TomlReader,
+    describe_value,
+    load_scenario,
+    parse_toml,
+    read_toml_text,
+    scenario_from_dict,
+)
 from ..scenarios import BUILTIN_SCENARIOS, Scenario, get_scenario
 from .paths import COSMETIC_FIELDS, FIELDS, PathError, check_root, set_path, split_path
 from .worker import METRICS, OBJECTIVES
@@ -224,12 +226,7 @@ def point_key(scenario: Mapping[str, Any], transient: float) -> str:
 def load_sweep(path: str | os.PathLike) -> SweepSpec:
     """Read and validate a sweep TOML file (relative paths in it: against its folder)."""
     path = Path(path)
-    if not path.is_file():
-        raise SweepFileError(f"sweep file not found: {path}")
-    try:
-        text = path.read_bytes().decode("utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SweepFileError(f"cannot read sweep file {path}: {exc}") from None
+    text = read_toml_text(path, "sweep", SweepFileError)
     return loads_sweep(text, source=str(path), base_dir=path.parent, default_name=path.stem)
 
 
@@ -241,10 +238,7 @@ def loads_sweep(
     default_name: str = "sweep",
 ) -> SweepSpec:
     """Parse and validate sweep TOML text (``source`` names it in messages)."""
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise SweepFileError(f"{source}: invalid TOML: {exc}") from None
+    data = parse_toml(text, source, SweepFileError)
     return sweep_from_dict(data, source=source, base_dir=base_dir, default_name=default_name)
 
 
@@ -260,42 +254,14 @@ def sweep_from_dict(
     return reader.sweep(data, default_name)
 
 
-class _Reader:
-    def __init__(self, source: str, base_dir: Path):
-        self.source = source
-        self.base_dir = base_dir
-
-    def fail(self, key: str, message: str) -> SweepFileError:
-        return SweepFileError(f"{self.source}: '{key}' {message}" if key
-                              else f"{self.source}: {message}")
-
-    def unknown_keys(self, table: Mapping[str, Any], allowed, prefix: str) -> None:
-        allowed = list(allowed)
-        for key in table:
-            if key not in allowed:
-                close = difflib.get_close_matches(str(key), allowed, n=1, cutoff=0.6)
-                hint = (f" (did you mean '{prefix}{close[0]}'?)" if close
-                        else f"; the keys{' of ' + prefix[:-1] if prefix else ''} are "
-                             f"{', '.join(allowed)}")
-                raise SweepFileError(f"{self.source}: unknown key '{prefix}{key}'{hint}")
-
-    def table(self, value, key: str) -> dict[str, Any]:
-        if not isinstance(value, Mapping):
-            raise self.fail(key, f"must be a table, got {_describe(value)}")
-        return dict(value)
+class _Reader(TomlReader):
+    error = SweepFileError
 
     def number(self, value, key: str) -> float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"must be a number, got {_describe(value)}")
+            raise self.fail(key, f"must be a number, got {describe_value(value)}")
         if not math.isfinite(value):
             raise self.fail(key, f"must be finite, got {value!r}")
-        return value
-
-    def integer(self, value, key: str, minimum: int) -> int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise self.fail(key, f"must be a whole number >= {minimum}, got {_describe(value)}")
-        if value < minimum:
-            raise self.fail(key, f"must be >= {minimum}, got {value}")
         return value
 
     # -- the file --
@@ -311,10 +277,11 @@ class _Reader:
 
         name = sweep.get("name", default_name)
         if not isinstance(name, str) or not name.strip():
-            raise self.fail("sweep.name", f"must be a non-empty string, got {_describe(name)}")
+            raise self.fail("sweep.name", f"must be a non-empty string, got {describe_value(name)}")
         description = sweep.get("description", "")
         if not isinstance(description, str):
-            raise self.fail("sweep.description", f"must be a string, got {_describe(description)}")
+            raise self.fail("sweep.description",
+                            f"must be a string, got {describe_value(description)}")
         transient = float(self.number(sweep.get("transient", DEFAULT_TRANSIENT),
                                       "sweep.transient"))
         if transient < 0:
@@ -352,7 +319,7 @@ class _Reader:
         base = sweep["base"]
         if not isinstance(base, str) or not base.strip():
             raise self.fail("sweep.base", f"must be a scenario name or path, got "
-                                          f"{_describe(base)}")
+                                          f"{describe_value(base)}")
         if base in BUILTIN_SCENARIOS:
             return get_scenario(base)
         path = Path(base).expanduser()
@@ -372,11 +339,12 @@ class _Reader:
     def metrics(self, value) -> list[str]:
         if not isinstance(value, list) or not value:
             raise self.fail("sweep.metrics", f"must be a non-empty array of metric names "
-                                             f"({', '.join(METRICS)}), got {_describe(value)}")
+                                             f"({', '.join(METRICS)}), got {describe_value(value)}")
         chosen = []
         for i, item in enumerate(value):
             if not isinstance(item, str):
-                raise self.fail(f"sweep.metrics[{i}]", f"must be a string, got {_describe(item)}")
+                raise self.fail(f"sweep.metrics[{i}]",
+                                f"must be a string, got {describe_value(item)}")
             if item not in METRICS:
                 close = difflib.get_close_matches(item, METRICS, n=1, cutoff=0.6)
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
@@ -437,7 +405,7 @@ class _Reader:
         if not isinstance(item, Mapping):
             raise self.fail(key, f"must be an array of values or a range table "
                                  f"{{ start, stop, num [, scale] }} / {{ start, stop, step }}, "
-                                 f"got {_describe(item)} (fixed values go in [sweep.set])")
+                                 f"got {describe_value(item)} (fixed values go in [sweep.set])")
         self.unknown_keys(item, RANGE_KEYS, key + ".")
         scale = item.get("scale", "linear")
         if scale not in ("linear", "log"):
@@ -450,7 +418,7 @@ class _Reader:
                                      "start, stop and num or step")
             if not isinstance(item["values"], list):
                 raise self.fail(f"{key}.values", f"must be an array, got "
-                                                 f"{_describe(item['values'])}")
+                                                 f"{describe_value(item['values'])}")
             values, _ = self.grid_values(item["values"], f"{key}.values")
             return values, log
         for name in ("start", "stop"):
@@ -501,7 +469,7 @@ class _Reader:
     def distribution(self, path: str, item, key: str) -> RandomAxis:
         if not isinstance(item, Mapping):
             raise self.fail(key, f"must be a table {{ distribution = ..., ... }}, got "
-                                 f"{_describe(item)} (fixed values go in [sweep.set])")
+                                 f"{describe_value(item)} (fixed values go in [sweep.set])")
         kind = item.get("distribution")
         if kind is None:
             raise self.fail(f"{key}.distribution", f"is missing: choose one of "
@@ -522,7 +490,7 @@ class _Reader:
             values = item["values"]
             if not isinstance(values, list) or not values:
                 raise self.fail(f"{key}.values", f"must be a non-empty array, got "
-                                                 f"{_describe(values)}")
+                                                 f"{describe_value(values)}")
             return RandomAxis(path, kind, {"values": list(values)})
         p = {name: self.number(item[name], f"{key}.{name}") for name in names}
         if kind == "normal" and p["std"] <= 0:
@@ -637,17 +605,3 @@ def _flatten(table: Mapping[str, Any], *, leaf, prefix: str = ""):
 def _short(value: Any, limit: int = 40) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
-
-
-def _describe(value) -> str:
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    if isinstance(value, list):
-        return "an array"
-    if isinstance(value, Mapping):
-        return "a table"
-    return type(value).__name__
