@@ -89,7 +89,7 @@ from .dynamics import SPACE_NAMES
 from .robots import BUNDLED
 from .robots.cart_beam_hamper import CartBeamHamperParameters
 from .robots.perturbation import PERTURBATION_KEYS
-from .scenarios import Scenario
+from .scenarios import MODEL_KINDS, Scenario
 from .simulation import INTEGRATORS
 from .simulation.events import EVENT_TYPES
 from .simulation.sensors import FAULT_KEYS, FAULT_TYPES, SensorModel
@@ -139,7 +139,6 @@ _POSITIVE_GAINS = {"Lambda", "K_D", "alpha", "Gamma"}
 _BOOLEAN_GAINS = {"scaling"}
 #: cart_beam_hamper physical parameters (``robot.parameters``, ``model.parameters``).
 _PLANT_PARAMETERS = tuple(f.name for f in dataclasses.fields(CartBeamHamperParameters))
-_MODEL_KINDS = ("parameters", "urdf", "mass_scale", "perturbation")
 
 
 class ScenarioFileError(ValueError):
@@ -522,10 +521,10 @@ class _Validator(TomlReader):
 
     def model(self, value) -> dict[str, Any]:
         table = self.table(value, "model")
-        self.unknown_keys(table, (*_MODEL_KINDS, "theta"), "model.")
-        kinds = [k for k in _MODEL_KINDS if k in table]
+        self.unknown_keys(table, (*MODEL_KINDS, "theta"), "model.")
+        kinds = [k for k in MODEL_KINDS if k in table]
         if len(kinds) > 1:
-            raise self.fail("model", f"takes one of {', '.join(_MODEL_KINDS)}; got "
+            raise self.fail("model", f"takes one of {', '.join(MODEL_KINDS)}; got "
                                      f"{', '.join(kinds)}")
         out: dict[str, Any] = {}
         for key, item in table.items():

@@ -29,6 +29,9 @@ from .simulation.plant import effort_limits
 from .simulation.sensors import SensorModel
 from .trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 
+#: The mutually exclusive kinds of the controller's model (``Scenario.model``),
+#: besides an explicit ``theta``.
+MODEL_KINDS = ("parameters", "urdf", "mass_scale", "perturbation")
 #: Gains of SPEC section 6 (common to the paper scenarios).
 PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0, "K_c": -1e7, "B_c": 1.0, "A_c": 1e-8}
 #: The paper's approximate model (SPEC section 2).
@@ -269,10 +272,7 @@ class Scenario:
         model = self.model
         keys = set(model) - {"theta"}
         if len(keys) > 1:
-            raise ValueError(
-                "model takes one of parameters, urdf, mass_scale, perturbation; "
-                f"got {sorted(keys)}"
-            )
+            raise ValueError(f"model takes one of {', '.join(MODEL_KINDS)}; got {sorted(keys)}")
         if "parameters" in model:
             params = CartBeamHamperParameters(**model["parameters"])
             if isinstance(plant_dynamics, CartBeamHamperDynamics):
@@ -302,9 +302,7 @@ class Scenario:
                 )
             return RigidBodyDynamics(perturbed_from_spec(robot, spec))
         if keys:
-            raise ValueError(
-                f"unknown model kind {sorted(keys)}: parameters, urdf, mass_scale, perturbation"
-            )
+            raise ValueError(f"unknown model kind {sorted(keys)}: {', '.join(MODEL_KINDS)}")
         return plant_dynamics
 
     def run(self, *, progress=None, **overrides: Any):

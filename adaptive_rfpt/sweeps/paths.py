@@ -19,15 +19,12 @@ import difflib
 from collections.abc import Mapping
 from typing import Any
 
-from ..scenario_files import _MODEL_KINDS
-from ..scenarios import Scenario
+from ..scenarios import MODEL_KINDS, Scenario
 
 #: The Scenario fields a path may start with.
 FIELDS = tuple(f.name for f in dataclasses.fields(Scenario))
 #: Fields that do not change a run (they are left out of a point's key).
 COSMETIC_FIELDS = ("name", "description")
-#: Mutually exclusive kinds of ``Scenario.model`` (the scenario files' own list).
-MODEL_KINDS = tuple(_MODEL_KINDS)
 
 
 class PathError(ValueError):
