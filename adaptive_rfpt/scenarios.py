@@ -307,13 +307,14 @@ class Scenario:
             )
         return plant_dynamics
 
-    def run(self, *, progress=None, **overrides: Any):
+    def run(self, *, progress=None, fast: bool | None = None, **overrides: Any):
         """Build and simulate; ``overrides`` change ``duration``, ``dt``, ``log_every``, ...
+        (``fast``: see :func:`~adaptive_rfpt.simulation.simulate`).
 
         Raises the simulation's ``DivergenceError`` with the partial result.
         """
         scenario = self.replace(**overrides) if overrides else self
-        return scenario.build().run(progress=progress)
+        return scenario.build().run(progress=progress, fast=fast)
 
 
 def _robot_options(spec: dict[str, Any]) -> dict[str, Any]:
@@ -432,7 +433,7 @@ class BuiltScenario:
     sensor: Any = None
     events: list = field(default_factory=list)
 
-    def run(self, *, progress=None):
+    def run(self, *, progress=None, fast: bool | None = None):
         s = self.scenario
         extra = {} if self.sensor is None else {"sensor": self.sensor}
         if self.events:
@@ -448,6 +449,7 @@ class BuiltScenario:
             theta_true=self.theta_true,
             metadata={"scenario": s.to_dict(), "robot": self.robot.spec},
             progress=progress,
+            fast=fast,
             **extra,
         )
         safeguard = getattr(self.controller, "safeguard", None)
@@ -545,9 +547,10 @@ def get_scenario(name: str) -> Scenario:
         ) from None
 
 
-def run_scenario(name: str, *, progress=None, **overrides: Any):
-    """Run a built-in scenario in one call.
+def run_scenario(name: str, *, progress=None, fast: bool | None = None, **overrides: Any):
+    """Run a built-in scenario in one call (``fast``: see
+    :func:`~adaptive_rfpt.simulation.simulate`).
 
     Example: ``run_scenario("paper-nominal-rfpt", duration=2.0)``.
     """
-    return get_scenario(name).run(progress=progress, **overrides)
+    return get_scenario(name).run(progress=progress, fast=fast, **overrides)

@@ -64,6 +64,9 @@ CONTROLLER_NAMES = (
     "modified-slotine-li",
     "modified-slotine-li-rfpt",
 )
+#: Controllers the fast path of ``simulate`` covers (Slotine-Li structure with
+#: Gram-Schmidt tuning; see adaptive_rfpt/simulation/_fast_loop.py).
+FAST_CONTROLLERS = ("modified-slotine-li", "modified-slotine-li-rfpt")
 #: Robots of the DoF-scaling table. Not xarm7: with the paper gains its
 #: modified Slotine-Li + RFPT run diverges within 11 ms (its last link has
 #: H_77 = 1.4e-4 kg m²), so there is no cycle to time.
@@ -187,10 +190,13 @@ def timed_loop(plant, controller, trajectory, cycles: int, dt: float = 1e-4) -> 
     }
 
 
-def simulate_per_cycle(plant, controller, trajectory, cycles: int, dt: float = 1e-4) -> float:
-    """``simulate`` itself (trajectory, loop overhead and all) [µs per cycle]."""
+def simulate_per_cycle(plant, controller, trajectory, cycles: int, dt: float = 1e-4,
+                       fast: bool = False) -> float:
+    """``simulate`` itself (trajectory, loop overhead and all) [µs per cycle];
+    ``fast``: the compiled fast path (numba), else the NumPy loop."""
     start = time.perf_counter()
-    simulate(plant, controller, trajectory, duration=cycles * dt, dt=dt)
+    result = simulate(plant, controller, trajectory, duration=cycles * dt, dt=dt, fast=fast)
+    assert result.metadata["fast"] is fast
     return 1e6 * (time.perf_counter() - start) / cycles
 
 
@@ -283,7 +289,7 @@ def per_call_us(fn, calls: int) -> float:
 # -- measurements ---------------------------------------------------------------------------
 
 
-def measure(setup, controller_name: str, repeats: int, cycles: int) -> dict:
+def measure(setup, controller_name: str, repeats: int, cycles: int, fast: bool = False) -> dict:
     """Medians (and bests) over ``repeats`` of the timed parts, the simulate loop
     and the floor for one setup; each repeat times all three back to back, so
     that they share the machine's load of the moment."""
@@ -291,7 +297,10 @@ def measure(setup, controller_name: str, repeats: int, cycles: int) -> dict:
     plant, ctrl, traj = setup()  # every run starts with controller.reset: reusable
     calls = floor_calls(ctrl.space, controller_name)
     cycle, empty = floor_cycle(plant.dynamics, calls)
-    parts, loops, floors = [], [], []
+    parts, loops, floors, fasts = [], [], [], []
+    fast = fast and controller_name in FAST_CONTROLLERS
+    if fast:
+        simulate_per_cycle(plant, ctrl, traj, 10, fast=True)  # compile or load the kernels
     for _ in range(repeats):
         p = timed_loop(plant, ctrl, traj, cycles)
         # Each part holds one or two perf_counter pairs of overhead.
@@ -302,6 +311,8 @@ def measure(setup, controller_name: str, repeats: int, cycles: int) -> dict:
         p["full"] = p["ctrl"] + p["plant"] + p["log"]
         parts.append(p)
         loops.append(simulate_per_cycle(plant, ctrl, traj, cycles))
+        if fast:
+            fasts.append(simulate_per_cycle(plant, ctrl, traj, cycles, fast=True))
         floors.append(per_call_us(cycle, 5 * cycles) - per_call_us(empty, 5 * cycles))
     row = {key: statistics.median(p[key] for p in parts) for key in parts[0]}
     row["full_best"] = min(p["full"] for p in parts)
@@ -311,12 +322,19 @@ def measure(setup, controller_name: str, repeats: int, cycles: int) -> dict:
     row["calls"] = calls
     row["ratio"] = row["full"] / row["floor"]
     row["ratio_best"] = row["full_best"] / row["floor_best"]
+    if fast:
+        row["fast"] = statistics.median(fasts)
+        row["fast_best"] = min(fasts)
+        row["fast_ratio"] = row["fast"] / row["floor"]
+        row["fast_ratio_best"] = row["fast_best"] / row["floor_best"]
     row["dim"] = ctrl.space.dim
     row["n"] = plant.n
     return row
 
 
-def controller_table(repeats: int, cycles: int) -> list[dict]:
+def controller_table(repeats: int, cycles: int, fast: bool = False,
+                     controllers=CONTROLLER_NAMES, robots=("cart_beam_hamper", "ur5", "panda"),
+                     ) -> list[dict]:
     rows = []
     cases = [
         ("cart_beam_hamper", "paper", lambda c: lambda: cart_beam_hamper_setup(c)),
@@ -324,8 +342,10 @@ def controller_table(repeats: int, cycles: int) -> list[dict]:
         ("panda", "base", lambda c: lambda: arm_setup("panda", c)),
     ]
     for robot, space, make in cases:
-        for controller in CONTROLLER_NAMES:
-            row = measure(make(controller), controller, repeats, cycles)
+        if robot not in robots:
+            continue
+        for controller in controllers:
+            row = measure(make(controller), controller, repeats, cycles, fast)
             row.update(robot=robot, space=space, controller=controller)
             rows.append(row)
             print(f"  {robot:17s} {controller:25s} full {row['full']:6.1f} µs", file=sys.stderr)
@@ -347,10 +367,43 @@ def scaling_table(robots, repeats: int, cycles: int) -> list[dict]:
     return rows
 
 
-def scenario_wall_time() -> dict:
-    result = run_scenario("paper-nominal-rfpt")
+def scenario_wall_time(fast: bool = False) -> dict:
+    result = run_scenario("paper-nominal-rfpt", fast=fast)
     meta = result.metadata
+    assert meta["fast"] is fast
     return {"wall_time": meta["wall_time"], "real_time_factor": meta["real_time_factor"]}
+
+
+#: Timed in a fresh process: the numba import, the first fast run (compiling the
+#: kernels into an empty cache, or loading them from it) and a second run.
+JIT_CHILD = """
+import json, time
+t0 = time.perf_counter()
+import numba  # noqa: F401
+t1 = time.perf_counter()
+from adaptive_rfpt.scenarios import run_scenario
+t2 = time.perf_counter()
+run_scenario("paper-nominal-rfpt", duration=1e-3, fast=True)
+t3 = time.perf_counter()
+run_scenario("paper-nominal-rfpt", duration=1e-3, fast=True)
+t4 = time.perf_counter()
+print(json.dumps({"numba_import": t1 - t0, "first_run": t3 - t2, "second_run": t4 - t3}))
+"""
+
+
+def jit_times() -> dict:
+    """Fresh processes with an empty numba cache (compile) and then the filled one (load)."""
+    import os
+    import tempfile
+
+    out = {}
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        for label in ("compile", "cached"):
+            text = subprocess.run([sys.executable, "-c", JIT_CHILD], env=env, check=True,
+                                  capture_output=True, text=True).stdout
+            out[label] = json.loads(text)
+    return out
 
 
 MEMORY_CHILD = """
@@ -426,6 +479,22 @@ def print_rows(rows: list[dict]) -> None:
     print()
 
 
+def print_fast_rows(rows: list[dict]) -> None:
+    print("| robot (space, dim) | controller | floor µs (best) | NumPy simulate µs "
+          "| fast simulate µs (best) | fast/floor (best) |")
+    print("|---|---|---:|---:|---:|---:|")
+    for r in rows:
+        if "fast" not in r:
+            continue
+        print(
+            f"| {r['robot']} ({r['space']}, {r['dim']}) | {r['controller']} "
+            f"| {r['floor']:.1f} ({r['floor_best']:.1f}) | {r['loop']:.1f} "
+            f"| {r['fast']:.1f} ({r['fast_best']:.1f}) "
+            f"| {r['fast_ratio']:.1f} ({r['fast_ratio_best']:.1f}) |"
+        )
+    print()
+
+
 def main(argv=None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
@@ -436,22 +505,36 @@ def main(argv=None) -> None:
     parser.add_argument("--skip-scaling", action="store_true")
     parser.add_argument("--robots", default=",".join(SCALING_ROBOTS))
     parser.add_argument("--json", help="also write all numbers to this file")
+    parser.add_argument("--fast", action="store_true",
+                        help="also the compiled fast path (numba): simulate µs, ratio, JIT times")
+    parser.add_argument("--controllers", default=",".join(CONTROLLER_NAMES))
+    parser.add_argument("--table-robots", default="cart_beam_hamper,ur5,panda")
     args = parser.parse_args(argv)
 
     report: dict = {"date": datetime.date.today().isoformat(), "machine": machine()}
     print(f"# Control-cycle benchmark, {report['date']}\n\nMachine: {report['machine']}\n")
 
-    rows = controller_table(args.repeats, args.cycles)
+    rows = controller_table(args.repeats, args.cycles, args.fast,
+                            [c for c in args.controllers.split(",") if c],
+                            [r for r in args.table_robots.split(",") if r])
     report["controllers"] = rows
     print_rows(rows)
+    if args.fast:
+        print_fast_rows(rows)
+        report["jit"] = jit_times()
+        for label, times in report["jit"].items():
+            print(f"numba, fresh process, {label}: import {times['numba_import']:.2f} s, "
+                  f"first fast run {times['first_run']:.2f} s, second {times['second_run']:.3f} s")
+        print()
 
     if not args.skip_scenario:
-        report["scenario"] = scenario_wall_time()
-        s = report["scenario"]
-        print(
-            f"\npaper-nominal-rfpt, 20 s at δt = 1e-4 (2e5 cycles): wall {s['wall_time']:.2f} s, "
-            f"real-time factor {s['real_time_factor']:.2f}\n"
-        )
+        for fast in (False, True) if args.fast else (False,):
+            report["scenario_fast" if fast else "scenario"] = s = scenario_wall_time(fast)
+            print(
+                f"\npaper-nominal-rfpt{' (fast path)' if fast else ''}, 20 s at δt = 1e-4 "
+                f"(2e5 cycles): wall {s['wall_time']:.2f} s, "
+                f"real-time factor {s['real_time_factor']:.2f}\n"
+            )
 
     if not args.skip_memory:
         runs = [(20.0, 1), (20.0, 10)] + ([(600.0, 10)] if args.long else [])

@@ -116,6 +116,7 @@ def simulate(
     divergence_bound: float = DIVERGENCE_BOUND,
     sensor=None,
     events=(),
+    fast: bool | None = None,
 ) -> SimulationResult:
     """Run ``controller`` on ``plant`` along ``trajectory`` for ``duration`` [s].
 
@@ -139,6 +140,16 @@ def simulate(
     and ``metadata["rfpt_warnings"]``. Raises :class:`DivergenceError` (non-finite state,
     a singular plant, or a state beyond ``divergence_bound``) and
     :class:`SimulationInterrupted` (Ctrl-C), both carrying the partial result.
+
+    ``fast``: the compiled cycle of :mod:`._fast_loop` (issue 7; needs numba,
+    the ``fast`` extra). None (default): taken when numba is available (and
+    ``ADAPTIVE_RFPT_NO_NUMBA`` is not set) and the run fits it (explicit
+    Euler, no sensor, events, saturation or external force, a diagonal
+    Slotine-Li controller with Gram-Schmidt tuning, a SumOfSines, ...);
+    False: always this NumPy loop; True: the fast path or a ValueError saying
+    why it does not fit (without numba its kernels run as plain Python, slowly).
+    Both give the same results to rounding (rtol 1e-12);
+    ``metadata["fast"]`` says which one ran.
     """
     if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
         raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
@@ -188,6 +199,16 @@ def simulate(
     next_event = schedule[0][0] if schedule else -1
     event_records: list[dict[str, Any]] = []
     original_dynamics = plant.dynamics
+    runner = None
+    if fast is None or fast:
+        from ._fast_loop import HAVE_NUMBA, fast_runner
+
+        if fast or HAVE_NUMBA:
+            runner, why = fast_runner(plant, controller, trajectory, integrator=integrator,
+                                      sensor=sensor, events=events)
+            if runner is None and fast:
+                raise ValueError(f"fast=True but this run does not fit the fast path: {why}")
+    meta["fast"] = runner is not None
 
     # Finite, so that an infinite state fails the loop's fast test too.
     fast_bound = min(float(divergence_bound), sys.float_info.max)
@@ -196,7 +217,16 @@ def simulate(
     next_report = wall0 + progress_every
     k = 0
     try:
-        for k in range(cycles):
+        if runner is not None:
+            runner.start(q, dq, z, dt)
+
+            def report(t_now, done_cycles, wall_now, max_err):
+                progress(Progress(t_now, duration, done_cycles, wall_now, max_err))
+
+            runner.run(cycles, log, fast_bound, _Diverged,
+                       lambda t_, q_, dq_, z_, _b: _check_state(t_, q_, dq_, z_, divergence_bound),
+                       None if progress is None else (report, progress_every))
+        for k in range(cycles if runner is None else 0):
             t = k * dt
             if k == next_event:  # -- plant events --
                 next_event = fire_events(schedule, k, plant, event_records)
@@ -262,14 +292,20 @@ def simulate(
                 next_report = time.perf_counter() + progress_every
     except _Diverged as exc:
         status, message, error = "diverged", str(exc), DivergenceError
+        k = k if runner is None else runner.k
     except SingularInertiaError as exc:
         status, error = "diverged", DivergenceError
+        k = k if runner is None else runner.k
         message = f"diverged at t = {k * dt:.6g} s: {exc}"
     except KeyboardInterrupt:
         status, error = "interrupted", SimulationInterrupted
+        k = k if runner is None else runner.k
         message = f"interrupted at t = {k * dt:.6g} s"
     finally:
         plant.dynamics = original_dynamics
+        if runner is not None:
+            k = runner.k if status == "completed" else k
+            runner.finish(log)
     wall = time.perf_counter() - wall0
     simulated = (k + 1) * dt if status == "completed" else k * dt
     done = cycles if status == "completed" else k
