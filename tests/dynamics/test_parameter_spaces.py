@@ -62,6 +62,21 @@ def slotine_li_torque(dyn, q, dq, v, dv):
     return dyn.inertia(q) @ dv + dyn.coriolis(q, dq) @ v + dyn.gravity(q)
 
 
+def assert_space_reproduces_dynamics(space, theta, dyn, draw_state, rng):
+    """``Z Θ`` is inverse dynamics and ``Y Θ = H dv + C(q, dq) v + g`` at random states."""
+    for _ in range(N_STATES):
+        q, dq, ddq = draw_state(dyn)
+        v = rng.standard_normal(dyn.n)
+        np.testing.assert_allclose(
+            space.regressor(q, dq, ddq) @ theta, dyn.inverse_dynamics(q, dq, ddq),
+            rtol=0, atol=1e-9,
+        )
+        np.testing.assert_allclose(
+            space.slotine_li_regressor(q, dq, v, ddq) @ theta,
+            slotine_li_torque(dyn, q, dq, v, ddq), rtol=0, atol=1e-9,
+        )
+
+
 # -- full space ---------------------------------------------------------------------------
 def test_full_space(any_dyn, draw_state, rng):
     space = FullSpace(any_dyn)
@@ -69,21 +84,7 @@ def test_full_space(any_dyn, draw_state, rng):
     assert space.names == any_dyn.inertial_parameter_names()
     theta = space.true_parameters()
     np.testing.assert_array_equal(theta, any_dyn.inertial_parameters())
-    for _ in range(N_STATES):
-        q, dq, ddq = draw_state(any_dyn)
-        v = rng.standard_normal(any_dyn.n)
-        np.testing.assert_allclose(
-            space.regressor(q, dq, ddq) @ theta,
-            any_dyn.inverse_dynamics(q, dq, ddq),
-            rtol=0,
-            atol=1e-9,
-        )
-        np.testing.assert_allclose(
-            space.slotine_li_regressor(q, dq, v, ddq) @ theta,
-            slotine_li_torque(any_dyn, q, dq, v, ddq),
-            rtol=0,
-            atol=1e-9,
-        )
+    assert_space_reproduces_dynamics(space, theta, any_dyn, draw_state, rng)
 
 
 # -- split gravity ----------------------------------------------------------------------------
@@ -94,21 +95,7 @@ def test_split_gravity_space(any_dyn, draw_state, rng):
     theta = space.true_parameters()
     phi = any_dyn.inertial_parameters()
     np.testing.assert_allclose(theta, np.concatenate([phi, phi]), rtol=0, atol=1e-12)
-    for _ in range(N_STATES):
-        q, dq, ddq = draw_state(any_dyn)
-        v = rng.standard_normal(any_dyn.n)
-        np.testing.assert_allclose(
-            space.regressor(q, dq, ddq) @ theta,
-            any_dyn.inverse_dynamics(q, dq, ddq),
-            rtol=0,
-            atol=1e-9,
-        )
-        np.testing.assert_allclose(
-            space.slotine_li_regressor(q, dq, v, ddq) @ theta,
-            slotine_li_torque(any_dyn, q, dq, v, ddq),
-            rtol=0,
-            atol=1e-9,
-        )
+    assert_space_reproduces_dynamics(space, theta, any_dyn, draw_state, rng)
 
 
 def test_split_gravity_space_expresses_another_gravity(any_dyn, draw_state, rng):
