@@ -57,7 +57,7 @@ def add_sweep_command(subparsers) -> argparse.ArgumentParser:
     parser.add_argument("file", metavar="FILE.toml", help="the sweep file")
     parser.add_argument("--out", metavar="DIR", required=True,
                         help="output folder (re-use it to resume the sweep)")
-    parser.add_argument("--workers", type=_workers, metavar="N",
+    parser.add_argument("--workers", type=_whole_number(1), metavar="N",
                         help="worker processes (default: one per core; 1 runs the points "
                              "in this process); with --scheduler the cluster's workers count")
     parser.add_argument("--executor", choices=EXECUTORS,
@@ -68,7 +68,7 @@ def add_sweep_command(subparsers) -> argparse.ArgumentParser:
                              "--executor dask; without it dask starts a local cluster)")
     parser.add_argument("--keep-results", action="store_true",
                         help="also save each point's result as DIR/points/KEY.npz")
-    parser.add_argument("--max-points", type=_nonnegative, metavar="N",
+    parser.add_argument("--max-points", type=_whole_number(0), metavar="N",
                         help="run at most N new points, then stop (re-run to continue)")
     parser.add_argument("--dry-run", action="store_true",
                         help="check the file and list the points without running them")
@@ -188,24 +188,19 @@ def _usage(message: str) -> int:
     return EXIT_USAGE
 
 
-def _workers(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {value}")
-    return value
+def _whole_number(minimum: int):
+    """An argparse type: a whole number >= ``minimum``."""
 
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
+        return value
 
-def _nonnegative(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {value}")
-    return value
+    return parse
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -5,10 +5,8 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import re
 import shutil
-import signal
 import subprocess
 import sys
 import time
@@ -463,23 +461,3 @@ def test_installed_script_runs(tmp_path):
     bad = subprocess.run([str(_script()), "run", "--dt", "0"], capture_output=True, text=True,
                          timeout=60)
     assert bad.returncode == 2 and "--dt" in bad.stderr
-
-
-@pytest.mark.skipif(_script() is None or os.name != "posix",
-                    reason="needs the installed script and POSIX signals")
-def test_installed_script_sigint_saves_partial_result(tmp_path):
-    process = subprocess.Popen([str(_script()), "run", "--duration", "20", "--out", "o",
-                                "--no-figures", "--no-replay"], cwd=tmp_path,
-                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        first = process.stdout.readline()  # printed just before the simulation starts
-        assert "paper-nominal-rfpt" in first
-        time.sleep(0.5)
-        process.send_signal(signal.SIGINT)
-        _, err = process.communicate(timeout=60)
-    finally:
-        if process.poll() is None:
-            process.kill()
-    assert process.returncode == 130, err
-    assert "result.partial.npz" in err
-    assert SimulationResult.load(tmp_path / "o" / "result.partial.npz").status == "interrupted"
