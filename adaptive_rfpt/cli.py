@@ -44,7 +44,7 @@ EXIT_INTERRUPTED = 130
 DEFAULT_SCENARIO = "paper-nominal-rfpt"
 #: Scenario fields that belong to a robot (reset when ``--robot`` changes it).
 _ROBOT_FIELDS = ("model", "trajectory", "parameter_space", "disturbances", "plant_engine",
-                 "gains", "safeguard")
+                 "gains", "safeguard", "initial_state")
 #: Shorthands of ``--friction`` types.
 _FRICTION_TYPES = {"lugre": "lugre", "viscous": "viscous-coulomb",
                    "viscous-coulomb": "viscous-coulomb"}
@@ -75,6 +75,16 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
     if not math.isfinite(value) or value <= 0.0:
         raise argparse.ArgumentTypeError(f"must be a positive finite number, got {text!r}")
+    return value
+
+
+def _nonnegative_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not math.isfinite(value) or value < 0.0:
+        raise argparse.ArgumentTypeError(f"must be a finite number >= 0, got {text!r}")
     return value
 
 
@@ -186,7 +196,7 @@ def _apply_overrides(scenario, where: str, args):
     """The scenario with the ``run`` options applied and validated, plus notes to print."""
     from .robots import load_robot
     from .scenario_files import scenario_from_dict
-    from .scenarios import ARM_GAINS, DEFAULT_SAFEGUARD, get_scenario
+    from .scenarios import ARM_GAINS, DEFAULT_SAFEGUARD, REFERENCE_START, get_scenario
 
     data = scenario.to_dict()
     notes: list[str] = []
@@ -209,7 +219,8 @@ def _apply_overrides(scenario, where: str, args):
                 data.update(model={}, parameter_space="auto", disturbances=[],
                             plant_engine="pinocchio", trajectory={"type": "excitation"},
                             gains=copy.deepcopy(ARM_GAINS),
-                            safeguard=copy.deepcopy(DEFAULT_SAFEGUARD))
+                            safeguard=copy.deepcopy(DEFAULT_SAFEGUARD),
+                            initial_state=REFERENCE_START)
                 reset = [text for option, text in (
                     ("model_error", "the plant's own model"),
                     ("space", "the base parameter space"),
@@ -217,7 +228,7 @@ def _apply_overrides(scenario, where: str, args):
                 notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
                              + ", ".join([*reset, "the arm gains (K_D relative to the "
                                           "inertia), the inertia safeguard and the default "
-                                          "excitation trajectory"])
+                                          "excitation trajectory, starting on it"])
                              + f" (the settings of {scenario.name!r} are for "
                                f"{scenario.robot.get('name')})")
             stem = Path(name).stem
@@ -390,7 +401,7 @@ _ASCII = str.maketrans({"≥": ">=", "≤": "<=", "×": "x", "‖": "|", "Θ": "
 
 def _ascii(text: str) -> str:
     """Console text without the report's mathematical symbols."""
-    return text.translate(_ASCII)
+    return text.replace("\\|", "|").translate(_ASCII)
 
 
 def _json_safe(value):
@@ -483,7 +494,7 @@ def _cmd_run(args) -> int:
     summary = result.summary(transient=transient)
     summary["scenario"] = scenario.to_dict()
     for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
-                "safeguard", "version"):
+                "safeguard", "initial_state", "version"):
         if key in result.metadata:
             summary[key] = result.metadata[key]
     if not args.no_figures:
@@ -508,12 +519,14 @@ def _cmd_run(args) -> int:
     return EXIT_OK
 
 
-def _paper_worker(name: str, duration: float | None):
+def _paper_worker(name: str, duration: float | None, log_every: int | None = None):
     """Run one paper scenario (in a worker process): ``(status, result)``."""
     from .scenarios import run_scenario
     from .simulation import DivergenceError, SimulationInterrupted
 
-    overrides = {} if duration is None else {"duration": duration}
+    overrides: dict[str, Any] = {} if duration is None else {"duration": duration}
+    if log_every is not None:
+        overrides["log_every"] = log_every
     try:
         return "completed", run_scenario(name, **overrides)
     except DivergenceError as exc:
@@ -522,30 +535,50 @@ def _paper_worker(name: str, duration: float | None):
         return "interrupted", exc.result
 
 
+#: Log interval of the long runs of ``adaptive-rfpt paper`` (they only judge Θ^).
+_LONG_LOG_EVERY = 10
+
+
 def _cmd_paper(args) -> int:
     from concurrent.futures import ProcessPoolExecutor, as_completed
 
-    from .paper_report import PAPER_SCENARIOS, evaluate_claims, paper_report_markdown
+    from .paper_report import (
+        LONG_DURATION,
+        LONG_SCENARIOS,
+        PAPER_SCENARIOS,
+        evaluate_claims,
+        paper_report_markdown,
+    )
     from .plotting import write_paper_figures
 
     out = Path(args.out) if args.out else Path("runs") / "paper"
     out.mkdir(parents=True, exist_ok=True)
     duration = args.duration
-    _say(args, f"running {', '.join(PAPER_SCENARIOS)} for {duration or 20:g} s each "
-               f"({args.jobs} in parallel) ...")
+    long_duration = args.long_duration
+    if long_duration is None:  # the paper's 20 s -> 60 s; a shorter --duration scales it
+        long_duration = LONG_DURATION * (duration or 20.0) / 20.0
+    jobs = [(name, duration, None, False) for name in PAPER_SCENARIOS]
+    if long_duration > 0:  # the long runs first: they take longest
+        jobs = [(name, long_duration, _LONG_LOG_EVERY, True) for name in LONG_SCENARIOS] + jobs
+    _say(args, f"running {', '.join(PAPER_SCENARIOS)} for {duration or 20:g} s each"
+               + (f", and {', '.join(LONG_SCENARIOS)} for {long_duration:g} s (Fig. 4's "
+                  "mis-learning)" if long_duration > 0 else "")
+               + f" ({args.jobs} in parallel) ...")
     start = time.perf_counter()
-    results = {}
+    results, long_results = {}, {}
     failed = []
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        futures = {pool.submit(_paper_worker, name, duration): name for name in PAPER_SCENARIOS}
+        futures = {pool.submit(_paper_worker, name, T, every): (name, long)
+                   for name, T, every, long in jobs}
         for future in as_completed(futures):
-            name = futures[future]
+            name, long = futures[future]
             status, result = future.result()
-            results[name] = result
+            (long_results if long else results)[name] = result
             wall = result.metadata.get("wall_time", float("nan"))
-            _say(args, f"  {name}: {status} ({wall:.1f} s)")
+            label = f"{name} ({long_duration:g} s)" if long else name
+            _say(args, f"  {label}: {status} ({wall:.1f} s)")
             if status != "completed":
-                failed.append((name, status, result))
+                failed.append((f"{name}-{long_duration:g}s" if long else name, status, result))
     if failed:
         for name, _, result in failed:
             path = result.save(out / f"{name}.partial.npz")
@@ -557,15 +590,18 @@ def _cmd_paper(args) -> int:
     if not args.no_results:
         for name in PAPER_SCENARIOS:
             written.append(results[name].save(out / "results" / f"{name}.npz"))
+        for name in long_results:
+            written.append(long_results[name].save(
+                out / "results" / f"{name}-{long_duration:g}s.npz"))
     figures = write_paper_figures(results, out)
     elapsed = time.perf_counter() - start
     report = paper_report_markdown(results, {n: p.name for n, p in figures.items()},
-                                   wall_time=elapsed)
+                                   wall_time=elapsed, long_results=long_results or None)
     report_path = out / "report.md"
     from .atomic import write_atomic
 
     write_atomic(report_path, report)
-    for claim in evaluate_claims(results):
+    for claim in evaluate_claims(results, long_results or None):
         _say(args, f"claim {claim.number} holds: {claim.holds}  "
                    f"(criterion: {_ascii(claim.criterion)})")
     _say(args, f"Figures 1-7: {', '.join(str(p) for p in figures.values())}")
@@ -808,6 +844,9 @@ def build_parser() -> argparse.ArgumentParser:
     paper.add_argument("--out", metavar="DIR", help="output folder (default runs/paper/)")
     paper.add_argument("--duration", type=_positive_float, metavar="S",
                        help="simulated time of each run [s] (default 20, as in the paper)")
+    paper.add_argument("--long-duration", type=_nonnegative_float, metavar="S",
+                       help="simulated time of the runs that judge Fig. 4's mis-learning "
+                            "[s] (default 60, or 3 x --duration; 0: skip them)")
     paper.add_argument("--jobs", type=_positive_int, default=2, metavar="N",
                        help="scenarios run in parallel processes (default 2)")
     paper.add_argument("--no-results", action="store_true",

@@ -27,11 +27,19 @@ CLAIM1_MIN_RATIO = 20.0
 CLAIM2_MAX_DIFFERENCE = 0.01
 #: ... and both relative parameter errors fall at least this factor below their start.
 CLAIM2_MIN_REDUCTION = 5.0
-#: Claim 3: max |e| after the transient, LuGre without / with RFPT, at least this ratio ...
+#: Claim 3: max |e| after the transient, LuGre without / with RFPT, at least this ratio;
+#: "except in the initial transient": there the RFPT run's max |e| is the larger one.
 CLAIM3_MIN_RATIO = 5.0
-#: ... and mis-learning: the friction moves both LuGre runs' final Θ^ away from the
-#: nominal run's (paper-nominal) by more than this fraction of ‖Θ‖.
-CLAIM3_MIN_SHIFT = 0.03
+#: Claim 3, Fig. 4 (mis-learning), on the long runs: both LuGre runs' Θ^1 ends more than
+#: this fraction off Θ1 ...
+CLAIM3_MISLEARNED = 0.10
+#: ... while the undisturbed RFPT run's Θ^1 ends within this fraction of Θ1.
+CLAIM3_LEARNED = 0.01
+#: The scenarios of the long runs that check the mis-learning (Θ^ keeps moving after
+#: 20 s: at 20 s every run's Θ^1 is still about 20 % off).
+LONG_SCENARIOS = ("paper-nominal-rfpt", "paper-lugre", "paper-lugre-rfpt")
+#: Their duration: the paper's runs are 20 s; the mis-learning is judged at 60 s.
+LONG_DURATION = 60.0
 #: Claim 4: RMS(ddq − ddq_des) over all joints after the transient (LuGre), without /
 #: with RFPT, at least this ratio (tests/test_paper_claims.py uses the same criteria).
 CLAIM4_MIN_RATIO = 5.0
@@ -76,6 +84,13 @@ def _ddq_gap_rms(result: SimulationResult, start: float, joint: int | None = Non
     return float(np.sqrt(np.mean(gap**2)))
 
 
+def _paper_order(result: SimulationResult) -> list[int]:
+    """Columns in the paper's joint order (model order for other robots)."""
+    if tuple(result.joint_names) == ("cart", "beam", "hamper"):
+        return [int(i) for i in PAPER_FROM_MODEL]
+    return list(range(result.n))
+
+
 def _verdict(ok: bool) -> str:
     return "yes" if ok else "no"
 
@@ -84,8 +99,26 @@ def _g(x: float) -> str:
     return f"{x:.3g}"
 
 
-def evaluate_claims(results: Mapping[str, SimulationResult]) -> list[Claim]:
-    """The four claims measured on ``results`` (keys: :data:`PAPER_SCENARIOS`)."""
+def mislearning(long_results: Mapping[str, SimulationResult] | None) -> dict[str, float] | None:
+    """Relative error of the final Θ^1 of the long runs (:data:`LONG_SCENARIOS`), keys
+    ``nominal_rfpt``, ``lugre``, ``lugre_rfpt``, and their ``duration`` [s]; None
+    without them (or when a run did not complete or has no true Θ)."""
+    if not long_results or any(name not in long_results for name in LONG_SCENARIOS):
+        return None
+    runs = [long_results[name] for name in LONG_SCENARIOS]
+    if any(r.status != "completed" or r.theta_true is None or not len(r.t) for r in runs):
+        return None
+    errors = [abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0]) for r in runs]
+    out = dict(zip(("nominal_rfpt", "lugre", "lugre_rfpt"), map(float, errors), strict=True))
+    out["duration"] = _duration(*runs)
+    return out
+
+
+def evaluate_claims(results: Mapping[str, SimulationResult],
+                    long_results: Mapping[str, SimulationResult] | None = None) -> list[Claim]:
+    """The four claims measured on ``results`` (keys: :data:`PAPER_SCENARIOS`);
+    ``long_results`` (keys: :data:`LONG_SCENARIOS`, :data:`LONG_DURATION` s runs)
+    add the mis-learning of Fig. 4 to claim 3."""
     missing = [name for name in PAPER_SCENARIOS if name not in results]
     if missing:
         raise KeyError(f"the claims need the results of {', '.join(missing)}")
@@ -130,38 +163,44 @@ def evaluate_claims(results: Mapping[str, SimulationResult]) -> list[Claim]:
             {"difference": diff, "error_without": pTn, "error_with": pTr, "error_start": p0n},
         ))
 
-    # 3. LuGre: RFPT far more precise after the transient; parameters mis-learned in both.
+    # 3. LuGre: RFPT far more precise after the transient, not in it; Θ mis-learned in both.
     e_l, e_lr = _max_error(L, tr), _max_error(LR, tr)
     ratio3 = e_l / e_lr
     tracking_ok = ratio3 >= CLAIM3_MIN_RATIO
     te_l, te_lr = _max_error(L, 0.0, tr), _max_error(LR, 0.0, tr)
-    pT = {name: _final_parameter_error(results[name])[1] for name in PAPER_SCENARIOS}
-    if theta_true is not None:
-        norm = float(np.linalg.norm(theta_true))
-        shift = float(np.linalg.norm(L.theta_hat[-1] - N.theta_hat[-1])) / norm
-        shift_r = float(np.linalg.norm(LR.theta_hat[-1] - N.theta_hat[-1])) / norm
-        mislearned = min(shift, shift_r) > CLAIM3_MIN_SHIFT
-        params = (f"; the friction moves the final Θ^ away from paper-nominal's by "
-                  f"{shift:.1%} of ‖Θ‖ without, {shift_r:.1%} with RFPT (final ‖Θ^ − Θ‖/‖Θ‖: "
-                  f"{_g(pT['paper-lugre'])}, {_g(pT['paper-lugre-rfpt'])}; nominal runs "
-                  f"{_g(pT['paper-nominal'])}, {_g(pT['paper-nominal-rfpt'])})")
-        holds = ("yes" if tracking_ok and mislearned else "no" if not (tracking_ok or mislearned)
-                 else f"partly (tracking {_verdict(tracking_ok)}, mis-learning "
-                      f"{_verdict(mislearned)})")
+    transient_ok = te_lr > te_l
+    parts = [("tracking", tracking_ok), ("transient", transient_ok)]
+    measured = (f"max\\|e\\| over {window}: {_g(e_l)} without, {_g(e_lr)} with RFPT (ratio "
+                f"{ratio3:.3g}); in the transient [0, {tr:g}] s: {_g(te_l)} without, "
+                f"{_g(te_lr)} with RFPT ({te_lr / te_l:.3g}×)")
+    values = {"max_error_without": e_l, "max_error_with": e_lr, "ratio": ratio3,
+              "transient_without": te_l, "transient_with": te_lr}
+    criterion = (f"ratio ≥ {CLAIM3_MIN_RATIO:g}; in the transient the RFPT run's max\\|e\\| "
+                 "is the larger")
+    learning = mislearning(long_results)
+    if learning is not None:
+        ok = (min(learning["lugre"], learning["lugre_rfpt"]) > CLAIM3_MISLEARNED
+              and learning["nominal_rfpt"] < CLAIM3_LEARNED)
+        parts.append(("mis-learning", ok))
+        measured += (f"; at {learning['duration']:.3g} s Θ^1 is {learning['lugre']:.1%} off Θ1 "
+                     f"without, {learning['lugre_rfpt']:.1%} with RFPT, and "
+                     f"{learning['nominal_rfpt']:.2%} off without friction (RFPT)")
+        criterion += (f"; at {learning['duration']:.3g} s both LuGre Θ^1 more than "
+                      f"{CLAIM3_MISLEARNED:.0%} off, the undisturbed RFPT run's within "
+                      f"{CLAIM3_LEARNED:.0%}")
+        values.update({f"theta1_error_{k}": v for k, v in learning.items() if k != "duration"})
     else:
-        params, holds, mislearned, shift, shift_r = "", _verdict(tracking_ok), False, np.nan, np.nan
+        measured += "; mis-learning (Fig. 4): not evaluated, no long runs"
+    if all(ok for _, ok in parts):
+        holds = "yes"
+    elif not any(ok for _, ok in parts):
+        holds = "no"
+    else:
+        holds = "partly (" + ", ".join(f"{name} {_verdict(ok)}" for name, ok in parts) + ")"
     claims.append(Claim(
         3, "With LuGre friction, the RFPT again makes tracking far more precise except in the "
            "initial transient (Fig. 3), while the parameters are mis-learned in both cases "
-           "(Fig. 4).",
-        f"max\\|e\\| over {window}: {_g(e_l)} without, {_g(e_lr)} with RFPT (ratio "
-        f"{ratio3:.3g}); in the transient [0, {tr:g}] s: {_g(te_l)}, {_g(te_lr)}{params}",
-        f"ratio ≥ {CLAIM3_MIN_RATIO:g}; both LuGre final Θ^ more than "
-        f"{CLAIM3_MIN_SHIFT:.0%} of ‖Θ‖ away from paper-nominal's", holds,
-        {"max_error_without": e_l, "max_error_with": e_lr, "ratio": ratio3,
-         "parameter_error_without": pT["paper-lugre"], "parameter_error_with":
-         pT["paper-lugre-rfpt"], "shift_without": shift, "shift_with": shift_r},
-    ))
+           "(Fig. 4).", measured, criterion, holds, values))
 
     # 4. Fig. 5-7: with RFPT the realised ddq follows the desired one.
     cart = int(PAPER_FROM_MODEL[2]) if tuple(L.joint_names) == ("cart", "beam", "hamper") \
@@ -184,7 +223,7 @@ def evaluate_claims(results: Mapping[str, SimulationResult]) -> list[Claim]:
             claim.holds = "not evaluated"
             claim.measured += f" (runs not completed: {', '.join(incomplete)})"
     for claim in claims:
-        if any(not np.isfinite(v) for k, v in claim.values.items() if "shift" not in k):
+        if any(not np.isfinite(v) for v in claim.values.values()):
             claim.holds = "not evaluated"
     return claims
 
@@ -194,10 +233,12 @@ def paper_report_markdown(
     figures: Mapping[int, str] | None = None,
     *,
     wall_time: float | None = None,
+    long_results: Mapping[str, SimulationResult] | None = None,
 ) -> str:
     """The report of ``adaptive-rfpt paper``: the claims table, per-run numbers
-    and the figures (``figures``: number -> file name relative to the report)."""
-    claims = evaluate_claims(results)
+    and the figures (``figures``: number -> file name relative to the report);
+    ``long_results``: see :func:`evaluate_claims`."""
+    claims = evaluate_claims(results, long_results)
     first = results[PAPER_SCENARIOS[0]]
     T = _duration(*(results[name] for name in PAPER_SCENARIOS))
     tr = transient_time(T)
@@ -218,27 +259,38 @@ def paper_report_markdown(
     for c in claims:
         lines.append(f"| {c.number} | {c.text} | {c.measured} | {c.criterion} | {c.holds} |")
     lines += ["", "## Runs", "",
-              "| scenario | status | max\\|e\\| q1, q2, q3 after the transient | "
-              "RMS e q1, q2, q3 | ‖Θ^ − Θ‖/‖Θ‖ start → end | wall time [s] | real-time factor |",
-              "|---|---|---|---|---|---|---|"]
+              f"All runs start at rest, q = dq = 0 (SPEC section 6). max\\|e\\| per joint in the "
+              f"transient [0, {tr:g}] s and after it.", "",
+              "| scenario | status | max\\|e\\| q1, q2, q3 in the transient | "
+              "max\\|e\\| q1, q2, q3 after the transient | RMS e q1, q2, q3 | "
+              "‖Θ^ − Θ‖/‖Θ‖ start → end | wall time [s] "
+              "| real-time factor |",
+              "|---|---|---|---|---|---|---|---|"]
     for name in PAPER_SCENARIOS:
         r = results[name]
-        order = (list(PAPER_FROM_MODEL) if tuple(r.joint_names) == ("cart", "beam", "hamper")
-                 else list(range(r.n)))
+        order = _paper_order(r)
+        mx0 = ", ".join(_g(x) for x in r.max_abs_error(0.0, tr)[order])
         mx = ", ".join(_g(x) for x in r.max_abs_error(tr)[order])
         rms = ", ".join(_g(x) for x in r.rms_error(tr)[order])
         p0, pT = _final_parameter_error(r)
         wall = r.metadata.get("wall_time", np.nan)
         rtf = r.metadata.get("real_time_factor", np.nan)
-        lines.append(f"| {name} | {r.status} | {mx} | {rms} | {_g(p0)} → {_g(pT)} | "
+        lines.append(f"| {name} | {r.status} | {mx0} | {mx} | {rms} | {_g(p0)} → {_g(pT)} | "
                      f"{wall:.1f} | {rtf:.2f} |")
-    c3 = claims[2]
-    L, LR = results["paper-lugre"], results["paper-lugre-rfpt"]
-    te_l, te_lr = _max_error(L, 0.0, tr), _max_error(LR, 0.0, tr)
-    if np.isfinite(te_l) and np.isfinite(te_lr) and te_lr * CLAIM3_MIN_RATIO < te_l:
-        lines += ["", f"Note on claim {c3.number}: the paper sees no improvement in the initial "
-                      rf"transient; here the RFPT run's max\|e\| over [0, {tr:g}] s is "
-                      f"{te_l / te_lr:.3g}× smaller as well ({_g(te_l)} vs {_g(te_lr)})."]
+    if long_results:
+        lines += ["", "## Long runs (mis-learning, Fig. 4)", "",
+                  "| scenario | duration [s] | final Θ^1 .. Θ^5 | Θ^1 off Θ1 | "
+                  "max\\|e\\| q1, q2, q3 over the last half |", "|---|---|---|---|---|"]
+        for name, r in long_results.items():
+            if not len(r.t):
+                continue
+            T_r = _duration(r)
+            order = _paper_order(r)
+            theta = ", ".join(f"{x:.4g}" for x in r.theta_hat[-1])
+            off = (f"{abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0]):.2%}"
+                   if r.theta_true is not None else "-")
+            late = ", ".join(_g(x) for x in r.max_abs_error(T_r / 2)[order])
+            lines.append(f"| {name} | {T_r:.3g} | {theta} | {off} | {late} |")
     if wall_time is not None:
         lines += ["", f"Total wall time of the command: {wall_time:.1f} s."]
     if figures:

@@ -16,6 +16,8 @@ A scenario file maps 1:1 onto the fields of :class:`Scenario`::
     saturation = "auto"                   # torque limits of the URDF: true, false, auto
                                           # (on except for cart_beam_hamper)
     rfpt_monitor = { fallback = "none" }  # or false; window, growth, fallback none/reset/off
+    initial_state = "reference"           # start on the nominal motion, or a table:
+                                          # [initial_state] q = [...], dq = [...]
 
     [robot]
     name = "ur5"                          # bundled name, example-robot-data name or URDF path
@@ -324,6 +326,7 @@ class _Validator(TomlReader):
             "saturation": self.saturation,
             "events": self.events,
             "rfpt_monitor": self.rfpt_monitor,
+            "initial_state": self.initial_state,
         }
         for key, value in data.items():
             if key == "name":
@@ -469,6 +472,34 @@ class _Validator(TomlReader):
             out["growth"] = table["growth"]
         if "fallback" in table:
             out["fallback"] = self.choice(table["fallback"], "rfpt_monitor.fallback", FALLBACKS)
+        return out
+
+    def initial_state(self, value) -> dict[str, Any] | str:
+        """``"reference"`` or ``{q, dq}``, each an array (model order) or a table by
+        joint name; lengths and names are checked when the robot is built."""
+        if value == _scenarios.REFERENCE_START:
+            return value
+        if not isinstance(value, Mapping):
+            raise self.fail("initial_state", f"must be \"{_scenarios.REFERENCE_START}\" (start "
+                                             "on the nominal motion) or a table with q and dq, "
+                                             f"got {describe_value(value)}")
+        table = self.table(value, "initial_state")
+        self.unknown_keys(table, ("q", "dq"), "initial_state.")
+        if "q" not in table:
+            raise self.fail("initial_state.q", "is missing: the joint positions at t = 0 (model "
+                                               "order, or a table by joint name)")
+        out: dict[str, Any] = {}
+        for key in ("q", "dq"):
+            if key not in table:
+                continue
+            full = f"initial_state.{key}"
+            item = table[key]
+            if isinstance(item, Mapping):
+                for name, x in item.items():
+                    self.number(x, f"{full}.{name}")
+                out[key] = dict(item)
+            else:
+                out[key] = self.numbers(item, full)
         return out
 
     def log_every(self, value) -> int:
@@ -671,6 +702,11 @@ def scenario_to_toml(scenario: Scenario, *, header: bool = True) -> str:
         if data.get(f.name, 0) is None and f.default is None:
             del data[f.name]
     text = dumps_toml(data)
+    if isinstance(scenario.initial_state, Mapping) and "\n[initial_state]\n" in text:
+        names = _joint_names(scenario.robot)
+        comment = ("# the plant's state at t = 0: q [rad or m], dq [rad/s or m/s]"
+                   + (f", model order: {', '.join(names)}" if names else ", model order"))
+        text = text.replace("\n[initial_state]\n", f"\n{comment}\n[initial_state]\n", 1)
     if not header:
         return text
     lines = [f"# adaptive-rfpt scenario {scenario.name!r}"]
@@ -678,6 +714,21 @@ def scenario_to_toml(scenario: Scenario, *, header: bool = True) -> str:
         lines.append(f"# {scenario.description}")
     lines += ["# Run it with: adaptive-rfpt run THIS_FILE.toml", ""]
     return "\n".join(lines) + "\n" + text
+
+
+def _joint_names(robot_spec: Mapping[str, Any]) -> list[str] | None:
+    """The joint names (model order) of a scenario's robot, or None if it cannot be loaded."""
+    from .robots.cart_beam_hamper import JOINT_NAMES
+
+    if robot_spec.get("name") == "cart_beam_hamper" and not robot_spec.get("lock_joints"):
+        return list(JOINT_NAMES)
+    try:
+        from .robots import load_robot
+
+        return list(load_robot(robot_spec["name"], **_scenarios._robot_options(
+            {k: v for k, v in robot_spec.items() if k != "name"})).joint_names)
+    except Exception:  # the comment is a courtesy; the file is valid without it
+        return None
 
 
 def save_scenario(scenario: Scenario, path: str | os.PathLike) -> Path:

@@ -95,6 +95,12 @@ AUTO_SPACE = {"cart_beam_hamper": "paper"}
 AUTO_SPACE_DEFAULT = "base"
 #: Plant engines of :attr:`Scenario.plant_engine`.
 PLANT_ENGINES = ("pinocchio", "closed-form", "mujoco")
+#: ``Scenario.initial_state`` that starts the plant on the nominal motion,
+#: ``q_0 = qN(0), dq_0 = dqN(0)`` (the default, and what a result written
+#: before scenarios had an initial state did).
+REFERENCE_START = "reference"
+#: The paper's initial state (SPEC section 6): at rest at zero, ``ξ_0 = 0``.
+PAPER_INITIAL_STATE = {"q": [0.0, 0.0, 0.0], "dq": [0.0, 0.0, 0.0]}
 
 
 @dataclass
@@ -143,6 +149,13 @@ class Scenario:
     ``rfpt_monitor``: the RFPT's convergence monitor (``window``, ``growth``,
     ``fallback``: see :mod:`adaptive_rfpt.controllers.rfpt`); ``{}`` (the
     default) detects and records only, ``False`` switches it off.
+    ``initial_state``: the plant's state at t = 0 (the integrated error
+    ``ξ_0`` is always 0): ``"reference"`` (the default) starts on the nominal
+    motion, ``q_0 = qN(0), dq_0 = dqN(0)``; a table ``{"q": [...], "dq":
+    [...]}`` gives it in model order [rad or m, rad/s or m/s], or by joint name
+    (``{"q": {"beam": 0.1}}``: the joints not named are 0); ``dq`` left out
+    is 0 (at rest). The paper scenarios start at rest at zero
+    (:data:`PAPER_INITIAL_STATE`); a ``q`` outside the joint limits warns.
     """
 
     name: str
@@ -164,6 +177,7 @@ class Scenario:
     saturation: bool | str = "auto"
     events: list[dict[str, Any]] = field(default_factory=list)
     rfpt_monitor: dict[str, Any] | bool = field(default_factory=dict)
+    initial_state: dict[str, Any] | str = REFERENCE_START
 
     def __post_init__(self) -> None:
         if self.parameter_space == "auto":
@@ -182,6 +196,8 @@ class Scenario:
             self.rfpt_monitor = {}
         if self.events is None:
             self.events = []
+        if self.initial_state is None:
+            self.initial_state = REFERENCE_START
 
     def to_dict(self) -> dict[str, Any]:
         """Plain-data form (the scenario's settings in a result's metadata)."""
@@ -255,8 +271,9 @@ class Scenario:
             else:
                 controller.rfpt.monitor(**self.rfpt_monitor)
         warn_trajectory_limits(trajectory, robot, self.duration)
+        q0, dq0 = resolve_initial_state(self.initial_state, robot)
         return BuiltScenario(self, robot, plant, controller, trajectory, theta_true, sensor,
-                             events)
+                             events, q0=q0, dq0=dq0)
 
     def _torque_limit(self, robot):
         """The effort limits the plant saturates at (None: off)."""
@@ -376,6 +393,79 @@ def _disturbance(spec: dict[str, Any], names: list[str]):
     raise ValueError(f"unknown disturbance type {kind!r}: lugre or viscous-coulomb")
 
 
+def resolve_initial_state(spec: dict[str, Any] | str, robot
+                          ) -> tuple[np.ndarray | None, np.ndarray | None]:
+    """``(q_0, dq_0)`` of a scenario's ``initial_state`` (see :class:`Scenario`), each
+    shape (n,) in model order, or ``(None, None)`` for ``"reference"`` (the
+    simulation then starts on ``qN(0), dqN(0)``); ``ValueError`` naming the key
+    for a wrong length, an unknown joint or a value that is not finite, a
+    warning for a ``q_0`` outside the joint limits."""
+    if spec == REFERENCE_START:
+        return None, None
+    if not isinstance(spec, dict):
+        raise ValueError(f"initial_state must be {REFERENCE_START!r} or a table with q and dq, "
+                         f"got {spec!r}")
+    unknown = sorted(set(spec) - {"q", "dq"})
+    if unknown:
+        raise ValueError(f"initial_state has unknown keys {unknown}: it takes q and dq")
+    if "q" not in spec:
+        raise ValueError("initial_state needs q (model order, or a table by joint name); "
+                         f"use initial_state = {REFERENCE_START!r} to start on the nominal motion")
+    names = list(robot.joint_names)
+    q0 = _joint_vector(spec["q"], names, "initial_state.q")
+    dq0 = _joint_vector(spec.get("dq", [0.0] * len(names)), names, "initial_state.dq")
+    warn_initial_limits(q0, robot)
+    return q0, dq0
+
+
+def _joint_vector(value, names: list[str], key: str) -> np.ndarray:
+    """One value per joint from an array (model order) or a table by joint name."""
+    n = len(names)
+    if isinstance(value, dict):
+        out = np.zeros(n)
+        for name, x in value.items():
+            if name not in names:
+                raise ValueError(f"{key} names the joint {name!r}, which the robot does not "
+                                 f"have: its joints are {', '.join(names)}")
+            out[names.index(name)] = _finite(x, f"{key}.{name}")
+        return out
+    if not isinstance(value, (list, tuple, np.ndarray)):
+        raise ValueError(f"{key} must be an array of {n} numbers (model order: "
+                         f"{', '.join(names)}) or a table by joint name, got {value!r}")
+    if len(value) != n:
+        raise ValueError(f"{key} has {len(value)} values but the robot has {n} joints "
+                         f"(model order: {', '.join(names)})")
+    return np.array([_finite(x, f"{key}[{i}]") for i, x in enumerate(value)], dtype=float)
+
+
+def _finite(x, key: str) -> float:
+    if isinstance(x, bool) or not isinstance(x, (int, float, np.floating, np.integer)) or \
+            not np.isfinite(x):
+        raise ValueError(f"{key} must be a finite number, got {x!r}")
+    return float(x)
+
+
+def warn_initial_limits(q0: np.ndarray, robot) -> list[str]:
+    """Warn (:class:`~adaptive_rfpt.checks.TrajectoryLimitWarning`) for the joints whose
+    ``q_0`` lies outside their position limits (the plant has no joint stops)."""
+    import warnings
+
+    from .checks import LIMIT_TOLERANCE, TrajectoryLimitWarning
+
+    lower = np.asarray(robot.lower_limits, dtype=float)
+    upper = np.asarray(robot.upper_limits, dtype=float)
+    limited = np.isfinite(lower) & np.isfinite(upper) & (lower < upper)
+    messages = []
+    for j, name in enumerate(robot.joint_names):
+        if limited[j] and not (lower[j] - LIMIT_TOLERANCE <= q0[j] <= upper[j] + LIMIT_TOLERANCE):
+            messages.append(f"initial_state.q puts joint {name!r} at {q0[j]:.4g}, outside its "
+                            f"limits [{lower[j]:.4g}, {upper[j]:.4g}]; the plant has no joint "
+                            "stops, so the run goes on")
+    for message in messages:
+        warnings.warn(message, TrajectoryLimitWarning, stacklevel=3)
+    return messages
+
+
 def _relative_gain(spec: dict[str, Any], space, theta0: np.ndarray, q0: np.ndarray):
     """``κ H^_0(q0)`` for a gain ``{"relative": κ}`` (κ [1/s]), from the space's
     regressor (its eigenvalues floored at 1e-3 of the largest)."""
@@ -430,6 +520,9 @@ class BuiltScenario:
     theta_true: np.ndarray
     sensor: Any = None
     events: list = field(default_factory=list)
+    #: The plant's state at t = 0 (None: on the nominal motion).
+    q0: np.ndarray | None = None
+    dq0: np.ndarray | None = None
 
     def run(self, *, progress=None, fast: bool | None = None):
         s = self.scenario
@@ -444,6 +537,8 @@ class BuiltScenario:
             dt=s.dt,
             integrator=s.integrator,
             log_every=s.log_every,
+            q0=self.q0,
+            dq0=self.dq0,
             theta_true=self.theta_true,
             metadata={"scenario": s.to_dict(), "robot": self.robot.spec},
             progress=progress,
@@ -457,22 +552,23 @@ class BuiltScenario:
 
 
 def _paper(name: str, controller: str, description: str, lugre: bool) -> Scenario:
-    # The paper as written: no safeguard.
+    # The paper as written: no safeguard, from rest (SPEC section 6).
     return Scenario(
         name=name,
-        description=description,
+        description=description + "; starts at rest, q = dq = 0",
         model=copy.deepcopy(PAPER_MODEL),
         controller=controller,
         parameter_space="paper",
         disturbances=[dict(PAPER_LUGRE)] if lugre else [],
         safeguard=False,
+        initial_state=copy.deepcopy(PAPER_INITIAL_STATE),
     )
 
 
 def _arm(name: str, robot: str, description: str, *, lugre=None, duration=10.0) -> Scenario:
     return Scenario(
         name=name,
-        description=description,
+        description=description + "; starts on the nominal motion",
         robot={"name": robot},
         model={"mass_scale": 1.5},
         controller="modified-slotine-li-rfpt",

@@ -1,6 +1,9 @@
-"""The paper's claims (SPEC section 6) as quantitative tests on 20 s runs.
+"""The paper's claims (SPEC section 6) as quantitative tests on 20 s runs, and the
+mis-learning of Fig. 4 on 60 s runs (marked ``slow``).
 
-The runs go to two worker processes (this is the slow part of the suite).
+Every paper run starts at rest (q = dq = ξ = 0, SPEC section 6). The runs go to
+two worker processes (this is the slow part of the suite); the criteria are
+those of :mod:`adaptive_rfpt.paper_report`, which writes them into report.md.
 """
 
 from concurrent.futures import ProcessPoolExecutor
@@ -8,6 +11,13 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 import pytest
 
+from adaptive_rfpt.paper_report import (
+    CLAIM3_LEARNED,
+    CLAIM3_MIN_RATIO,
+    CLAIM3_MISLEARNED,
+    LONG_DURATION,
+    LONG_SCENARIOS,
+)
 from adaptive_rfpt.scenarios import get_scenario
 
 #: name -> (built-in scenario, overrides)
@@ -63,20 +73,47 @@ def test_claim2_parameters_learned_alike(runs):
         assert perr[-1] <= perr[0] / 5.0, (perr[0], perr[-1])
 
 
+def test_paper_runs_start_at_rest(runs):
+    for key in ("paper-nominal", "paper-nominal-rfpt", "paper-lugre", "paper-lugre-rfpt"):
+        r = runs[key]
+        assert r.metadata["initial_state"] == {"q": [0.0] * 3, "dq": [0.0] * 3,
+                                               "source": "given"}
+        np.testing.assert_array_equal(r.q[0], 0.0)
+        np.testing.assert_array_equal(r.dq[0], 0.0)
+
+
 def test_claim3_rfpt_robust_to_lugre(runs):
     without, with_rfpt = _late_error(runs["paper-lugre"]), _late_error(runs["paper-lugre-rfpt"])
-    assert without / with_rfpt >= 5.0, (without, with_rfpt)
+    assert without / with_rfpt >= CLAIM3_MIN_RATIO, (without, with_rfpt)
     # friction was really acting on the cart
     assert np.max(np.abs(runs["paper-lugre"].friction[:, 0])) > 5.0
 
 
-def test_claim3_parameters_mislearned_under_friction(runs):
-    """The unmodelled friction moves the estimate away from where the
-    undisturbed runs take it, with and without RFPT alike."""
-    nominal = runs["paper-nominal"].theta_hat[-1]
-    scale = np.linalg.norm(runs["paper-nominal"].theta_true)
+def test_claim3_except_in_the_initial_transient(runs):
+    """Fig. 3: from rest, the RFPT run's error in the first 2 s is larger than without it."""
+    without = float(np.max(runs["paper-lugre"].max_abs_error(0.0, 2.0)))
+    with_rfpt = float(np.max(runs["paper-lugre-rfpt"].max_abs_error(0.0, 2.0)))
+    assert with_rfpt > without, (without, with_rfpt)
+
+
+def _long_run(name):
+    return name, get_scenario(name).run(duration=LONG_DURATION, log_every=10)
+
+
+@pytest.mark.slow
+def test_claim3_parameters_mislearned_under_friction():
+    """Fig. 4 at 60 s: the LuGre runs' Θ^1 ends more than 10 % off Θ1 (with and without
+    RFPT) while the undisturbed RFPT run learns it to within 1 %."""
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        long = dict(pool.map(_long_run, LONG_SCENARIOS))
+
+    def theta1_error(r):
+        assert r.status == "completed" and r.t[-1] >= LONG_DURATION - 1e-3
+        return abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0])
+
+    assert theta1_error(long["paper-nominal-rfpt"]) < CLAIM3_LEARNED
     for key in ("paper-lugre", "paper-lugre-rfpt"):
-        assert np.linalg.norm(runs[key].theta_hat[-1] - nominal) > 0.03 * scale
+        assert theta1_error(long[key]) > CLAIM3_MISLEARNED, key
 
 
 def _acceleration_gap(result, start=2.0):

@@ -122,7 +122,8 @@ def simulate(
 
     ``dt`` [s] is the control period and integration step; ``integrator`` one of
     ``euler`` (normative for the paper), ``semi-implicit-euler``, ``rk4``;
-    ``q0, dq0`` default to the trajectory at t = 0; one log row every
+    ``q0, dq0`` default to the trajectory at t = 0 (``metadata["initial_state"]``
+    records the state used; the integrated error starts at 0); one log row every
     ``log_every`` cycles; ``progress`` is called every ``progress_every``
     seconds of wall time. ``sensor`` (a
     :class:`~adaptive_rfpt.simulation.sensors.SensorModel`): the controller's
@@ -189,6 +190,9 @@ def simulate(
         meta["theta_true"] = np.asarray(theta_true, dtype=float).tolist()
     if sensor is not None:
         meta["sensor"] = sensor.to_dict()
+    # The state the run started from (xi_0 = 0); "reference": q0, dq0 were not given.
+    meta["initial_state"] = {"q": q.tolist(), "dq": dq.tolist(),
+                             "source": "reference" if q0 is None and dq0 is None else "given"}
     meta.update(metadata or {})
     # -- reliability hooks: torque saturation and plant events (simulation/events.py) --
     limit = getattr(plant, "torque_limit", None)

@@ -9,7 +9,8 @@ not exist, with a did-you-mean); a list index must exist.
 The controller's model takes one kind of model (``parameters``, ``urdf``,
 ``mass_scale``, ...): setting ``model.<kind>`` removes the other kinds, so a sweep
 over ``model.mass_scale`` works from a base scenario whose model is given by
-``parameters``.
+``parameters``. Likewise ``initial_state.q`` turns an ``initial_state =
+"reference"`` into a table (whose ``dq`` is then 0).
 """
 
 from __future__ import annotations
@@ -67,6 +68,9 @@ def set_path(data: dict[str, Any], path: str, value: Any) -> None:
     """Set ``path`` in ``data`` (in place); raises :class:`PathError` when it cannot."""
     parts = split_path(path)
     check_root(path)
+    if parts[0] == "initial_state" and len(parts) > 1 and not isinstance(
+            data.get("initial_state"), dict):
+        data["initial_state"] = {}  # from "reference" to a table of its own
     if parts[0] == "model" and len(parts) > 1 and parts[1] in MODEL_KINDS:
         model = data.get("model")
         if isinstance(model, dict):

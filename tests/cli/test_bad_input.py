@@ -115,6 +115,25 @@ CASES = {
     "toml sensor fault joint": (["run", "{tmp}/s.toml"],
                                 'duration = 0.05\n[sensor]\n[[sensor.faults]]\ntype = "nan"\n'
                                 'start = 0.01\njoints = ["wheel"]\n', "unknown joint 'wheel'"),
+    "toml initial state wrong length": (["run", "{tmp}/s.toml"],
+                                        "duration = 0.05\n[initial_state]\nq = [0.0, 0.0]\n",
+                                        "initial_state.q has 2 values but the robot has 3 "
+                                        "joints (model order: cart, beam, hamper)"),
+    "toml initial state not finite": (["run", "{tmp}/s.toml"],
+                                      "[initial_state]\nq = [0.0, nan, 0.0]\n",
+                                      "'initial_state.q[1]' must be finite"),
+    "toml initial state unknown joint": (["run", "{tmp}/s.toml"],
+                                         "duration = 0.05\n[initial_state]\n"
+                                         "q = { cart = 0.1, wheel = 1.0 }\n",
+                                         "initial_state.q names the joint 'wheel'"),
+    "toml initial state unknown word": (["run", "{tmp}/s.toml"], 'initial_state = "rest"\n',
+                                        "'initial_state' must be \"reference\""),
+    "toml initial state unknown key": (["run", "{tmp}/s.toml"],
+                                       "[initial_state]\nq = [0.0, 0.0, 0.0]\nddq = [0.0]\n",
+                                       "unknown key 'initial_state.ddq'"),
+    "toml initial state without q": (["run", "{tmp}/s.toml"],
+                                     "[initial_state]\ndq = [0.0, 0.0, 0.0]\n",
+                                     "'initial_state.q' is missing"),
     "toml disturbance joint out of range": (["run", "{tmp}/s.toml"],
                                             'duration = 0.05\n[[disturbances]]\n'
                                             'type = "lugre"\njoints = [7]\n',
@@ -169,6 +188,15 @@ def test_trajectory_outside_the_joint_limits_warns_but_runs(tmp_path, monkeypatc
     assert main(["run", "far.toml", "--out", "o", *QUICK]) == 0
     err = capsys.readouterr().err
     assert "adaptive-rfpt: warning: the trajectory leaves the limits of joint 'cart'" in err
+    assert (tmp_path / "o" / "result.npz").is_file()
+
+
+def test_initial_state_outside_the_joint_limits_warns_but_runs(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "far.toml").write_text("duration = 0.02\n[initial_state]\nq = [7.0, 0.0, 0.0]\n")
+    assert main(["run", "far.toml", "--out", "o", *QUICK]) == 0
+    err = capsys.readouterr().err
+    assert "warning: initial_state.q puts joint 'cart' at 7, outside its limits [-5, 5]" in err
     assert (tmp_path / "o" / "result.npz").is_file()
 
 

@@ -103,6 +103,22 @@ def test_from_result_reproduces_the_run_exactly(in_tmp, capsys):
     assert 'name = "featured"' in text and "[[events]]" in text and "[[sensor.faults]]" in text
 
 
+def test_from_result_of_a_result_without_initial_state_starts_on_the_reference(in_tmp):
+    """Results written before scenarios had ``initial_state`` started on the nominal
+    motion; re-running them still reproduces them exactly."""
+    assert main(["run", "paper-nominal", "--duration", "0.02", "--out", "a", *QUICK]) == 0
+    result = SimulationResult.load(in_tmp / "a" / "result.npz")
+    assert result.metadata["scenario"]["initial_state"] == {"q": [0.0] * 3, "dq": [0.0] * 3}
+    old = SimulationResult.load(in_tmp / "a" / "result.npz")
+    del old.metadata["scenario"]["initial_state"]
+    old.save(in_tmp / "old.npz")
+    assert main(["run", "--from-result", "old.npz", "--out", "b", *QUICK]) == 0
+    again = SimulationResult.load(in_tmp / "b" / "result.npz")
+    assert again.metadata["initial_state"]["source"] == "reference"
+    np.testing.assert_array_equal(again.q[0], again.qN[0])
+    np.testing.assert_array_equal(again.dq[0], again.dqN[0])
+
+
 def test_from_result_of_another_version_warns(in_tmp, capsys):
     assert main(["run", "--duration", "0.02", "--out", "a", *QUICK]) == 0
     result = SimulationResult.load(in_tmp / "a" / "result.npz")

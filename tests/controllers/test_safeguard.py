@@ -108,8 +108,9 @@ def test_settings_are_checked():
 
 # -- the demonstration on the paper plant -----------------------------------------------------
 
-#: The paper's nominal RFPT scenario with a 5× faster geometric tuning: without
-#: the safeguard Θ^ crosses into indefinite H^ (from t ≈ 1.2 s), with it not.
+#: The paper's nominal RFPT scenario with a 5× faster geometric tuning, started on
+#: the nominal motion (no initial transient): without the safeguard Θ^ crosses into
+#: indefinite H^ (from t ≈ 1.2 s), with it not.
 DEMO = {"alpha": 5.0}
 
 
@@ -117,7 +118,7 @@ def _demo(safeguard):
     s = get_scenario("paper-nominal-rfpt")
     return s.replace(
         duration=2.5, log_every=10, plant_engine="closed-form", safeguard=safeguard,
-        gains={**s.gains, **DEMO},
+        gains={**s.gains, **DEMO}, initial_state="reference",
     ).build()
 
 

@@ -109,6 +109,33 @@ def test_sines_trajectory_and_gain_arrays_round_trip():
     assert loads_scenario(scenario_to_toml(s)) == s
 
 
+def test_initial_state_round_trips_and_names_the_joints():
+    s = get_scenario("paper-lugre-rfpt")
+    text = scenario_to_toml(s)
+    assert ("# the plant's state at t = 0: q [rad or m], dq [rad/s or m/s], model order: "
+            "cart, beam, hamper\n[initial_state]\nq = [0.0, 0.0, 0.0]\n") in text
+    by_name = s.replace(initial_state={"q": {"beam": 0.1}, "dq": [0.0, 0.5, 0.0]})
+    assert loads_scenario(scenario_to_toml(by_name)) == by_name
+    reference = s.replace(initial_state="reference")
+    text = scenario_to_toml(reference)
+    assert 'initial_state = "reference"' in text and loads_scenario(text) == reference
+
+
+def test_initial_state_sets_the_start():
+    s = get_scenario("paper-nominal").replace(
+        duration=0.01, initial_state={"q": {"beam": 0.1}, "dq": [0.2, 0.0, 0.0]})
+    r = s.run()
+    np.testing.assert_array_equal(r.q[0], [0.0, 0.1, 0.0])
+    np.testing.assert_array_equal(r.dq[0], [0.2, 0.0, 0.0])
+    assert r.metadata["initial_state"] == {"q": [0.0, 0.1, 0.0], "dq": [0.2, 0.0, 0.0],
+                                           "source": "given"}
+    on_reference = s.replace(initial_state="reference").run()
+    qN, dqN, _ = on_reference.qN[0], on_reference.dqN[0], None
+    np.testing.assert_array_equal(on_reference.q[0], qN)
+    np.testing.assert_array_equal(on_reference.dq[0], dqN)
+    assert on_reference.metadata["initial_state"]["source"] == "reference"
+
+
 def test_toml_run_reproduces_builtin_exactly(tmp_path):
     """A built-in scenario written to TOML and read back gives bit-identical arrays."""
     builtin = get_scenario("paper-lugre-rfpt")

@@ -89,10 +89,11 @@ def test_with_payload_adds_a_rigid_body_and_can_remove_it():
 
 def test_payload_on_the_paper_plant_switches_the_true_parameters():
     """+5 kg on the hamper's axle with 10 kg m² about it: m 10 -> 15, θ 20 -> 30
-    (the controller starts with the exact model, so the payload is all it must learn)."""
+    (the controller starts with the exact model on the nominal motion, so the payload
+    is all it must learn)."""
     event = {"type": "payload", "time": 1.0, "mass": 5.0, "inertia": [5.0, 10.0, 5.0]}
     scenario = get_scenario("paper-nominal").replace(duration=3.0, log_every=10, events=[event],
-                                                     model={})
+                                                     model={}, initial_state="reference")
     built = scenario.build()
     original = built.plant.dynamics
     result = built.run()
@@ -229,7 +230,7 @@ def test_rfpt_monitor_flags_geometric_growth_only():
 def test_rfpt_leaving_its_region_is_reported_and_the_fallback_rescues_the_run():
     """K_c with the wrong sign: the RFPT diverges; detected ~7 ms before the state does."""
     s = get_scenario("paper-nominal-rfpt")
-    wrong = s.replace(gains=dict(s.gains, K_c=1e7), duration=0.5)
+    wrong = s.replace(gains=dict(s.gains, K_c=1e7), duration=0.5, initial_state="reference")
     with pytest.raises(DivergenceError, match="left its convergence region first at t = 0.0024"
                        ) as info:
         wrong.run()

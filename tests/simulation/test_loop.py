@@ -54,7 +54,8 @@ def test_log_every_keeps_every_kth_row(short_run):
 
 def test_integrators_agree_at_small_step():
     runs = {
-        name: get_scenario("paper-nominal").run(duration=0.3, integrator=name, log_every=100)
+        name: get_scenario("paper-nominal").run(duration=0.3, integrator=name, log_every=100,
+                                                initial_state="reference")
         for name in ("euler", "semi-implicit-euler", "rk4")
     }
     for name in ("semi-implicit-euler", "rk4"):

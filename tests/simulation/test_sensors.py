@@ -76,8 +76,10 @@ def test_bad_settings_are_refused(bad):
 
 
 def _paper_run(sensor, duration=2.0):
+    # On the nominal motion: errors after 0.5 s measure the sensor, not the start from rest.
     s = get_scenario("paper-nominal-rfpt").replace(
-        duration=duration, log_every=10, plant_engine="closed-form", sensor=sensor
+        duration=duration, log_every=10, plant_engine="closed-form", sensor=sensor,
+        initial_state="reference",
     )
     return s.run()
 

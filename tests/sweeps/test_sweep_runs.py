@@ -20,7 +20,8 @@ from adaptive_rfpt.sweeps.worker import min_eig_model_inertia
 
 TRANSIENT = 0.1
 #: 8 points of 0.3 s: two controllers (with and without RFPT) x two Lambda x two
-#: random model mass scales.
+#: random model mass scales; started on the nominal motion (short runs, no transient
+#: from rest).
 SMALL = f"""
 [sweep]
 base = "paper-nominal-rfpt"
@@ -28,6 +29,7 @@ transient = {TRANSIENT}
 seed = 3
 [sweep.set]
 duration = 0.3
+initial_state = "reference"
 [sweep.grid]
 controller = ["modified-slotine-li", "modified-slotine-li-rfpt"]
 "gains.Lambda" = [5.0, 20.0]
@@ -220,6 +222,7 @@ base = "paper-nominal-rfpt"
 transient = 0.05
 [sweep.set]
 duration = 0.2
+initial_state = "reference"
 [sweep.grid]
 "gains.K_c" = [-1e7, 1e7, -1e6]
 """

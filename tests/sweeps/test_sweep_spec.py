@@ -77,6 +77,13 @@ def test_set_model_kinds_and_list_indices():
     assert p.scenario["disturbances"] == [{"type": "lugre", "joints": ["cart"], "Fc": 20.0}]
 
 
+def test_initial_state_paths_turn_reference_into_a_table():
+    spec = sweep('[sweep.set]\ninitial_state = "reference"\n'
+                 '[sweep.grid]\n"initial_state.q" = [[0.0, 0.1, 0.0], [0.0, 0.2, 0.0]]\n')
+    assert [p.scenario["initial_state"] for p in spec.points] == [
+        {"q": [0.0, 0.1, 0.0]}, {"q": [0.0, 0.2, 0.0]}]
+
+
 def test_keys_depend_on_the_run_not_on_names():
     a = get_scenario("paper-nominal").to_dict()
     b = dict(a, name="other", description="renamed")
