@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .errors import InputError
+
 __all__ = [
     "OutputFolderError",
     "TrajectoryLimitWarning",
@@ -37,7 +39,7 @@ class TrajectoryLimitWarning(UserWarning):
     """The nominal motion leaves a joint's position limits."""
 
 
-class OutputFolderError(ValueError):
+class OutputFolderError(InputError):
     """The output folder cannot be created or written."""
 
 

@@ -33,6 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from . import __version__
+from .errors import InputError
 
 #: Exit codes.
 EXIT_OK = 0
@@ -52,7 +53,7 @@ _FRICTION_TYPES = {"lugre": "lugre", "viscous": "viscous-coulomb",
 _FRICTION_POSITIONAL = {"lugre": (), "viscous-coulomb": ("viscous", "coulomb", "v_eps")}
 
 
-class CLIError(Exception):
+class CLIError(InputError):
     """Bad usage or input: printed as ``adaptive-rfpt: error: ...``, exit code 2."""
 
 

@@ -88,6 +88,7 @@ from .controllers.rfpt import FALLBACKS
 from .controllers.safeguard import InertiaSafeguard
 from .disturbances import LuGreFriction, ViscousCoulombFriction
 from .dynamics import SPACE_NAMES
+from .errors import InputError
 from .robots import BUNDLED
 from .robots.cart_beam_hamper import CartBeamHamperParameters
 from .robots.perturbation import PERTURBATION_KEYS
@@ -143,7 +144,7 @@ _BOOLEAN_GAINS = {"scaling"}
 _PLANT_PARAMETERS = tuple(f.name for f in dataclasses.fields(CartBeamHamperParameters))
 
 
-class ScenarioFileError(ValueError):
+class ScenarioFileError(InputError):
     """A scenario file (or scenario data) is invalid; the message names the file and key."""
 
 

@@ -9,6 +9,10 @@ PACKAGE = Path(__file__).resolve().parents[1] / "adaptive_rfpt"
 
 #: Layer of each top-level module/subpackage (lower number = lower layer).
 LAYERS = {
+    # layer 0: shared utilities that import nothing of the package
+    "errors": 0,
+    "kernels": 0,
+    "atomic": 0,
     "robots": 1,
     "_robot_files": 1,
     "dynamics": 2,

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..errors import InputError
 
-class GainError(ValueError):
+
+class GainError(InputError):
     """A gain has the wrong shape or value; the message names the gain."""
 
 

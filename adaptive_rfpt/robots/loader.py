@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InputError
 from .cart_beam_hamper import CartBeamHamperParameters, cart_beam_hamper_urdf
 
 #: Gravity of robots other than the paper plant [m/s^2].
@@ -36,7 +37,7 @@ STANDARD_ARMS = ("ur5", "panda", "double_pendulum", "talos_arm", "z1", "xarm7")
 DEFAULT_LOCKED_JOINTS = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
 
 
-class RobotLoadError(ValueError):
+class RobotLoadError(InputError):
     """A robot could not be loaded; the message names the input and the fix."""
 
 

@@ -16,6 +16,8 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
+
 #: Per-joint arrays (K, n) of a result, in this order.
 JOINT_ARRAYS = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des", "a", "friction")
 #: All arrays saved to ``.npz``.
@@ -25,7 +27,7 @@ ARRAYS = ("t", *JOINT_ARRAYS, "theta_hat")
 STATUSES = ("completed", "diverged", "interrupted")
 
 
-class ResultFileError(ValueError):
+class ResultFileError(InputError):
     """A result file is missing, corrupt or not a result."""
 
 

@@ -20,6 +20,7 @@ import difflib
 from collections.abc import Mapping
 from typing import Any
 
+from ..errors import InputError
 from ..scenarios import MODEL_KINDS, Scenario
 
 #: The Scenario fields a path may start with.
@@ -28,7 +29,7 @@ FIELDS = tuple(f.name for f in dataclasses.fields(Scenario))
 COSMETIC_FIELDS = ("name", "description")
 
 
-class PathError(ValueError):
+class PathError(InputError):
     """A dotted path does not fit the scenario data; the message names it."""
 
 
