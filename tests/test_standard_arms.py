@@ -68,7 +68,12 @@ def test_panda_with_locked_fingers_runs_without_divergence():
 SPACES = {"talos_arm": "full"}
 
 
-@pytest.fixture(scope="module", params=STANDARD_ARMS)
+#: The arms of the every-controller test: the standard arms and one whose
+#: joints are continuous (loaded as revolute joints on their angle).
+EVERY_CONTROLLER_ARMS = (*STANDARD_ARMS, "double_pendulum_continuous")
+
+
+@pytest.fixture(scope="module", params=EVERY_CONTROLLER_ARMS)
 def arm_build(request):
     return Scenario(
         name=request.param, robot={"name": request.param}, model={"mass_scale": 1.5},
@@ -121,3 +126,54 @@ def test_ur5_lugre_builtin_feels_friction():
     elbow = r.joint("elbow_joint")
     assert np.max(np.abs(r.friction[:, elbow])) > 1.0
     assert np.max(r.max_abs_error(0.2)) < 5e-3
+
+
+def test_a_continuous_joint_robot_tracks_and_replays(tmp_path):
+    """double_pendulum_continuous: a run on the joint angles, and its replay puts
+    every link where Pinocchio's original (cos θ, sin θ) model puts it."""
+    import base64
+    import contextlib
+    import io
+    import re
+
+    import example_robot_data
+    import pinocchio as pin
+    import umsgpack
+
+    from adaptive_rfpt.robots.continuous_joints import angles_to_configuration
+    from adaptive_rfpt.visualization import write_replay_html
+    from adaptive_rfpt.visualization.frames import frame_indices
+
+    built = Scenario(
+        name="dpc", robot={"name": "double_pendulum_continuous"}, model={"mass_scale": 1.5},
+        gains=dict(ARM_GAINS), trajectory={"type": "excitation"}, duration=0.5, log_every=10,
+    ).build()
+    assert built.robot.continuous_joints == ["joint1", "joint2"]
+    r = built.run()
+    assert r.status == "completed"
+    assert np.max(r.max_abs_error(0.1)) < 1e-3
+    page = write_replay_html(r, tmp_path / "dpc.html", robot=built.robot, fps=30.0)
+    block = re.search(r"var commands = \[(.*?)\];", page.read_text(), re.S).group(1)
+    commands = [umsgpack.unpackb(base64.b64decode(b)) for b in re.findall(r'"([A-Za-z0-9+/=]+)"',
+                                                                         block)]
+    (anim,) = [c for c in commands if c["type"] == "set_animation"]
+    tracks = {(clip["path"], track["name"]): track["keys"]
+              for clip in anim["animations"] for track in clip["clip"]["tracks"]}
+    with contextlib.redirect_stdout(io.StringIO()):
+        original = example_robot_data.load("double_pendulum_continuous")
+    data, geometry = original.model.createData(), pin.GeometryData(original.visual_model)
+    frames = frame_indices(r.t, 30.0)
+    checked = 0
+    for k, row in enumerate(frames):
+        q = angles_to_configuration(original.model, r.q[row])
+        pin.updateGeometryPlacements(original.model, data, original.visual_model, geometry, q)
+        for g, obj in enumerate(original.visual_model.geometryObjects):
+            keys = tracks.get((f"/meshcat/robot/visuals/{obj.name}", ".position"))
+            if keys is None:  # a link that never moves
+                continue
+            np.testing.assert_allclose(keys[k]["value"], geometry.oMg[g].translation, atol=1e-9)
+            x, y, z, w = tracks[(f"/meshcat/robot/visuals/{obj.name}", ".quaternion")][k]["value"]
+            rotation = pin.Quaternion(w, x, y, z).toRotationMatrix()
+            np.testing.assert_allclose(rotation, geometry.oMg[g].rotation, atol=1e-9)
+            checked += 1
+    assert checked >= 2 * len(frames)

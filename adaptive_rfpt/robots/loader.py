@@ -3,6 +3,13 @@
 The result is a :class:`Robot`: a Pinocchio model (fixed base, ``nq == nv``),
 its visual geometry, the joint names in model order and a JSON-able
 description (:attr:`Robot.spec`) from which :func:`load_robot` rebuilds it.
+
+Joints are revolute, prismatic or continuous. A continuous joint (Pinocchio's
+``(cos θ, sin θ)`` configuration) is loaded as a revolute joint without
+position limits, so every quantity is one number per degree of freedom: the
+state advances as ``pin.integrate`` would, errors are angle differences
+(:mod:`~adaptive_rfpt.robots.continuous_joints`). Spherical, planar and
+free-flyer joints are refused (lock them, or change them in the URDF).
 """
 
 from __future__ import annotations
@@ -22,6 +29,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from .cart_beam_hamper import CartBeamHamperParameters, cart_beam_hamper_urdf
+from .continuous_joints import ONE_COORDINATE, UNBOUNDED_REVOLUTE, with_revolute_joints
 
 #: Gravity of robots other than the paper plant [m/s^2].
 DEFAULT_GRAVITY = 9.81
@@ -55,6 +63,9 @@ class Robot:
     visual_model: Any
     spec: dict[str, Any] = field(default_factory=dict)
     mesh_dirs: list[str] = field(default_factory=list)
+    #: Joints that the URDF declares continuous, loaded as revolute joints
+    #: without position limits (:mod:`~adaptive_rfpt.robots.continuous_joints`).
+    continuous_joints: list[str] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -316,21 +327,38 @@ def _finish(robot: Robot, where: str, gravity, lock_joints) -> Robot:
     if lock_joints:
         robot = _lock(robot, where, lock_joints)
         model = robot.model
-    if model.nq != model.nv:
-        odd = [
-            str(model.names[i])
-            for i in range(1, model.njoints)
-            if model.joints[i].nq != model.joints[i].nv
-        ]
+    odd = [
+        f"{model.names[i]}: {_joint_kind(model.joints[i].shortname())}"
+        for i in range(1, model.njoints)
+        if model.joints[i].shortname() not in ONE_COORDINATE | UNBOUNDED_REVOLUTE
+    ]
+    if odd:
         raise RobotLoadError(
-            f"{where} has joints with nq != nv ({', '.join(odd)}: continuous or spherical joints); "
-            "adaptive_rfpt needs one coordinate per degree of freedom: make them 'revolute' with "
-            "limits in the URDF, or lock them with lock_joints"
+            f"{where} has joints that are neither revolute, prismatic nor continuous "
+            f"({', '.join(odd)}); adaptive_rfpt needs one coordinate per degree of freedom: "
+            "make them revolute, prismatic or continuous joints in the URDF, or lock them "
+            "with lock_joints"
         )
     if model.nv == 0:
         raise RobotLoadError(f"{where} has no moving joint")
+    model, robot.continuous_joints = with_revolute_joints(model)
+    robot.model = model
     model.gravity.linear = _gravity_vector(gravity, DEFAULT_GRAVITY)
     return robot
+
+
+#: Readable names of the joint types adaptive_rfpt refuses.
+_JOINT_KINDS = {
+    "JointModelSpherical": "spherical",
+    "JointModelSphericalZYX": "spherical (ZYX)",
+    "JointModelPlanar": "planar",
+    "JointModelFreeFlyer": "free-flyer",
+    "JointModelTranslation": "translation",
+}
+
+
+def _joint_kind(shortname: str) -> str:
+    return _JOINT_KINDS.get(shortname, shortname.removeprefix("JointModel"))
 
 
 def _lock(robot: Robot, where: str, lock_joints) -> Robot:

@@ -168,7 +168,8 @@ def perturbed(
         seed=seed,
     )
     return Robot(name=robot.name, model=model, visual_model=robot.visual_model, spec=spec,
-                 mesh_dirs=list(robot.mesh_dirs))
+                 mesh_dirs=list(robot.mesh_dirs),
+                 continuous_joints=list(robot.continuous_joints))
 
 
 #: Keys of a perturbation description (the keyword arguments of :func:`perturbed`).
@@ -291,7 +292,8 @@ def with_payload(
         }
     )
     return Robot(name=robot.name, model=model, visual_model=robot.visual_model, spec=spec,
-                 mesh_dirs=list(robot.mesh_dirs))
+                 mesh_dirs=list(robot.mesh_dirs),
+                 continuous_joints=list(robot.continuous_joints))
 
 
 def _dynamic_parameters(matrix: np.ndarray) -> np.ndarray:

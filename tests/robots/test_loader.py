@@ -245,15 +245,13 @@ def test_floating_base_is_refused():
         load_robot("solo12")
 
 
-def test_continuous_joints_are_refused_naming_them():
-    with pytest.raises(RobotLoadError, match=r"nq != nv \(joint1, joint2: continuous"):
-        load_robot("double_pendulum_continuous")
-
-
-def test_continuous_joint_in_urdf_string_is_named():
+def test_continuous_joint_in_urdf_string_loads_on_its_angle():
     text = PENDULUM.replace('type="revolute"', 'type="continuous"')
-    with pytest.raises(RobotLoadError, match=r"nq != nv \(swing: continuous"):
-        load_robot(text)
+    robot = load_robot(text)
+    assert robot.model.nq == robot.model.nv == 1
+    assert robot.continuous_joints == ["swing"]
+    assert robot.lower_limits[0] == -np.inf and robot.upper_limits[0] == np.inf
+    np.testing.assert_array_equal(robot.effort_limits, [10.0])
 
 
 def test_urdf_without_moving_joint():
