@@ -17,8 +17,10 @@ from .loader import (
     RobotLoadError,
     available_robots,
     bundled_urdf_path,
+    fixed_base_robots,
     load_robot,
 )
+from .validity import PhysicallyDubiousWarning
 
 __all__ = [
     "BUNDLED",
@@ -30,10 +32,12 @@ __all__ = [
     "PAPER_TRUE",
     "STANDARD_ARMS",
     "CartBeamHamperParameters",
+    "PhysicallyDubiousWarning",
     "Robot",
     "RobotLoadError",
     "available_robots",
     "bundled_urdf_path",
     "cart_beam_hamper_urdf",
+    "fixed_base_robots",
     "load_robot",
 ]

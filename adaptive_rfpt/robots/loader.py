@@ -19,6 +19,7 @@ import io
 import os
 import sys
 import tempfile
+import warnings
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -30,6 +31,7 @@ import pinocchio as pin
 from ..errors import InputError
 from .cart_beam_hamper import CartBeamHamperParameters, cart_beam_hamper_urdf
 from .continuous_joints import ONE_COORDINATE, UNBOUNDED_REVOLUTE, with_revolute_joints
+from .validity import PhysicallyDubiousWarning, model_problems
 
 #: Gravity of robots other than the paper plant [m/s^2].
 DEFAULT_GRAVITY = 9.81
@@ -42,7 +44,12 @@ STANDARD_ARMS = ("ur5", "panda", "double_pendulum", "talos_arm", "z1", "xarm7")
 
 #: example-robot-data robots whose loader needs joints locked to make a
 #: controllable fixed-base arm: name -> joints locked at the neutral position.
-DEFAULT_LOCKED_JOINTS = {"panda": ("panda_finger_joint1", "panda_finger_joint2")}
+#: bravo7_gripper's finger links have no <inertial>: their joints would move
+#: nothing (a singular H), so they are locked.
+DEFAULT_LOCKED_JOINTS = {
+    "panda": ("panda_finger_joint1", "panda_finger_joint2"),
+    "bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
+}
 
 
 class RobotLoadError(InputError):
@@ -119,6 +126,17 @@ def example_robot_data_names() -> list[str]:
     import example_robot_data
 
     return sorted(example_robot_data.ROBOTS.keys())
+
+
+def fixed_base_robots() -> list[str]:
+    """The fixed-base example-robot-data robots, sorted (31 with
+    example-robot-data 5.0): those whose loader adds no free flyer
+    (``free_flyer = False``). Each loads with :func:`load_robot`; the
+    floating-base ones (legged robots, humanoids, drones) are refused."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    return sorted(name for name, loader in ROBOTS.items()
+                  if not getattr(loader, "free_flyer", True))
 
 
 def available_robots() -> list[str]:
@@ -250,13 +268,21 @@ def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robo
         with _native_stderr_captured(parser_output):
             model = pin.buildModelFromXML(text)
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++
-        details = "".join(parser_output).strip()
-        message = f"malformed URDF {where}: {exc}".strip()
-        if details:
-            message += f"\nURDF parser output:\n{details}"
-        raise RobotLoadError(message) from None
+        errors = _parser_errors(parser_output)
+        details = f"{'; '.join(errors)} " if errors else ""
+        raise RobotLoadError(
+            f"malformed URDF {where}: {details}({str(exc).strip()}); fix the URDF"
+        ) from None
+    # urdfdom reports some errors (e.g. a mass "nan") and goes on without the
+    # element: the model would silently lack it.
+    errors = _parser_errors(parser_output)
+    if errors:
+        raise RobotLoadError(f"malformed URDF {where}: {'; '.join(errors)}; fix the URDF")
     try:
-        visual = pin.buildGeomFromUrdfString(model, text, pin.GeometryType.VISUAL, None, mesh_dirs)
+        with _native_stderr_captured([]):  # the same parser messages again
+            visual = pin.buildGeomFromUrdfString(
+                model, text, pin.GeometryType.VISUAL, None, mesh_dirs
+            )
     except Exception:
         # Meshes that cannot be found make the visual model empty, not the
         # dynamics unusable.
@@ -271,6 +297,17 @@ def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robo
     if lock_joints:
         robot.spec["lock_joints"] = list(lock_joints)
     return robot
+
+
+def _parser_errors(output: list[str]) -> list[str]:
+    """The error messages of urdfdom's output, one string each (without the
+    "Error:" prefix and the source line urdfdom adds)."""
+    errors = []
+    for line in "".join(output).splitlines():
+        line = line.strip()
+        if line.startswith("Error:"):
+            errors.append(line.removeprefix("Error:").strip())
+    return errors
 
 
 @contextlib.contextmanager
@@ -343,6 +380,11 @@ def _finish(robot: Robot, where: str, gravity, lock_joints) -> Robot:
         raise RobotLoadError(f"{where} has no moving joint")
     model, robot.continuous_joints = with_revolute_joints(model)
     robot.model = model
+    invalid, dubious = model_problems(model)
+    if invalid:
+        raise RobotLoadError(f"{where} is not a physical robot: {'; '.join(invalid)}")
+    for message in dubious:
+        warnings.warn(f"{where}: {message}", PhysicallyDubiousWarning, stacklevel=4)
     model.gravity.linear = _gravity_vector(gravity, DEFAULT_GRAVITY)
     return robot
 
