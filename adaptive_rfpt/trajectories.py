@@ -94,6 +94,10 @@ NARROW_RANGE = 2.0 * np.pi
 #: Default total amplitude per joint [rad or m] and margin to the limits.
 EXCITATION_AMPLITUDE = 0.5
 EXCITATION_MARGIN = 0.1
+#: The margin of a joint is at most this fraction of its range, so that a
+#: narrow joint (a gripper finger's 0.02-0.04 m) still moves: centred, it
+#: sweeps the middle half of its range.
+MARGIN_FRACTION = 0.25
 #: Default frequency band [rad/s] and number of sines per joint.
 EXCITATION_BAND = (0.3, 2.0)
 EXCITATION_SINES = 3
@@ -129,6 +133,16 @@ def home_position(lower, upper, neutral, narrow: float = NARROW_RANGE) -> np.nda
     return np.where(finite, np.clip(home, lower, upper), home)
 
 
+def joint_margins(lower, upper, margin: float = EXCITATION_MARGIN) -> np.ndarray:
+    """Per-joint margin of the excitation to the limits [rad or m], shape (n,):
+    ``min(margin, MARGIN_FRACTION · (upper − lower))`` where the limits are
+    finite, ``margin`` elsewhere."""
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    finite = _finite_limits(lower, upper)
+    width = np.where(finite, upper - lower, np.inf)
+    return np.minimum(float(margin), MARGIN_FRACTION * width)
+
+
 def excitation_trajectory(
     lower,
     upper,
@@ -146,9 +160,13 @@ def excitation_trajectory(
     Each joint ``i`` gets ``sines`` incommensurate frequencies in ``band``
     [rad/s] (``ω = lo + (hi − lo) frac((sines·i + k + 1) φ)``, φ the golden
     ratio's fractional part, so no two joints share a frequency) with weights
-    0.5, 0.3, 0.2, ... of a total amplitude ``min(amplitude, reach − margin)``
-    where ``reach`` is the distance from home to the nearer finite limit. The
-    peak of the motion therefore stays ``margin`` inside the limits.
+    0.5, 0.3, 0.2, ... of a total amplitude ``min(amplitude, reach − m_i)``
+    where ``reach`` is the distance from home to the nearer finite limit and
+    ``m_i = min(margin, MARGIN_FRACTION · (upper − lower))`` the joint's
+    margin: ``margin`` itself for joints wider than ``4 margin``, a quarter of
+    the range for narrower ones (a narrow joint centred at home then moves
+    over the middle half of its range). The peak of the motion therefore
+    stays ``m_i`` inside the limits.
     ``home`` overrides :func:`home_position`; ``phase_seed`` draws random
     phases (default: zero phases, the motion starts at home).
     Units follow the joints (rad for revolute, m for prismatic joints).
@@ -173,12 +191,14 @@ def excitation_trajectory(
     )
     finite = _finite_limits(lower, upper)
     reach = np.where(finite, np.minimum(center - lower, upper - center), np.inf)
-    total = np.minimum(amplitude, reach - margin)
+    margins = joint_margins(lower, upper, margin)
+    total = np.minimum(amplitude, reach - margins)
     if np.any(total <= 0.0):
         bad = [i for i in range(n) if total[i] <= 0.0]
         raise ValueError(
-            f"joints {bad} have no room for an excitation with margin {margin} "
-            f"(home {center[bad]}, limits {lower[bad]} .. {upper[bad]})"
+            f"joints {bad} have no room for an excitation with margins {margins[bad]} "
+            f"(home {center[bad]}, limits {lower[bad]} .. {upper[bad]}): move the home "
+            "inside the limits"
         )
     weights = np.array(_WEIGHTS[:sines])
     weights = weights / weights.sum()

@@ -7,8 +7,10 @@ from adaptive_rfpt.robots import STANDARD_ARMS, load_robot
 from adaptive_rfpt.scenarios import Scenario
 from adaptive_rfpt.trajectories import (
     EXCITATION_BAND,
+    MARGIN_FRACTION,
     excitation_trajectory,
     home_position,
+    joint_margins,
     robot_excitation_trajectory,
 )
 
@@ -48,8 +50,8 @@ def test_excitation_options_and_errors():
     assert traj.amplitudes.shape == (2, 2)
     np.testing.assert_allclose(traj.amplitudes.sum(axis=1), 0.3)
     assert np.all(traj.phases != 0.0)
-    with pytest.raises(ValueError, match="no room"):
-        excitation_trajectory(np.full(1, -0.05), np.full(1, 0.05), np.zeros(1), margin=0.1)
+    with pytest.raises(ValueError, match="no room.*move the home inside the limits"):
+        excitation_trajectory(np.full(1, -0.05), np.full(1, 0.05), np.zeros(1), home=[0.05])
     with pytest.raises(ValueError, match="band"):
         excitation_trajectory(np.full(1, -1.0), np.full(1, 1.0), np.zeros(1), band=(0.0, 1.0))
 
@@ -63,3 +65,42 @@ def test_scenario_excitation_trajectory_and_auto_space():
     robot = built.robot
     assert np.all(q0 >= robot.lower_limits) and np.all(q0 <= robot.upper_limits)
     assert np.sum(built.trajectory.amplitudes, axis=1).max() <= 0.2 + 1e-12
+
+
+def test_margin_scales_with_a_narrow_range():
+    lower = np.array([-2.0, 0.0, -0.0104, 0.0])
+    upper = np.array([2.0, 0.04, 0.0104, 0.0])  # the last joint: no limits
+    np.testing.assert_allclose(
+        joint_margins(lower, upper, 0.1), [0.1, 0.01, 0.0052, 0.1], rtol=1e-12
+    )
+    traj = excitation_trajectory(lower, upper, np.zeros(4), margin=0.1)
+    total = traj.amplitudes.sum(axis=1)
+    # a narrow joint centred in its range sweeps the middle half of it
+    np.testing.assert_allclose(total, [0.5, 0.01, 0.0052, 0.5], rtol=1e-12)
+    np.testing.assert_allclose(traj.offsets, [0.0, 0.02, 0.0, 0.0], atol=1e-15)
+    assert MARGIN_FRACTION == 0.25
+
+
+@pytest.mark.parametrize(
+    "name, narrow",
+    [
+        ("panda_collision", ["panda_finger_joint1", "panda_finger_joint2"]),
+        ("baxter", ["l_gripper_l_finger_joint", "l_gripper_r_finger_joint",
+                    "r_gripper_l_finger_joint", "r_gripper_r_finger_joint"]),
+    ],
+)
+def test_gripper_fingers_get_an_excitation_inside_their_limits(name, narrow):
+    robot = load_robot(name)
+    traj = robot_excitation_trajectory(robot)
+    lo, hi = robot.lower_limits, robot.upper_limits
+    margins = joint_margins(lo, hi)
+    assert [robot.joint_names[j] for j in np.where(margins < 0.1)[0]] == narrow
+    q = np.array([traj(t)[0] for t in np.linspace(0.0, 60.0, 3001)])
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    assert np.all(q[:, finite] >= lo[finite] + margins[finite] - 1e-12)
+    assert np.all(q[:, finite] <= hi[finite] - margins[finite] + 1e-12)
+    for name_ in narrow:
+        j = robot.joint_names.index(name_)
+        width = hi[j] - lo[j]
+        # the finger moves over a good part of the middle half of its range
+        assert 0.3 * width < np.ptp(q[:, j]) <= 0.5 * width + 1e-12
