@@ -11,7 +11,7 @@ from adaptive_rfpt.dynamics import (
     RigidBodyDynamics,
     SingularInertiaError,
 )
-from adaptive_rfpt.robots import load_robot
+from adaptive_rfpt.robots import Robot, RobotLoadError, load_robot
 
 N_STATES = 10
 
@@ -223,7 +223,12 @@ def test_forward_dynamics_inverts_inverse_dynamics(any_dyn, draw_state):
 
 
 def test_forward_dynamics_on_a_singular_model():
-    dyn = RigidBodyDynamics(load_robot(MASSLESS_TIP))
+    # load_robot refuses this model (its tip joint moves nothing): build it directly.
+    with pytest.raises(RobotLoadError, match="joint 'j2' moves nothing"):
+        load_robot(MASSLESS_TIP)
+    model = pin.buildModelFromXML(MASSLESS_TIP)
+    dyn = RigidBodyDynamics(Robot(name="massless_tip", model=model,
+                                  visual_model=pin.GeometryModel()))
     q, dq, tau = np.array([0.3, -0.2]), np.array([0.1, 0.4]), np.array([0.5, 0.2])
     H = dyn.inertia(q)
     np.testing.assert_allclose(H[1], 0.0, rtol=0, atol=0)  # zero row: singular
