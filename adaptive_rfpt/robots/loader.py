@@ -10,6 +10,13 @@ position limits, so every quantity is one number per degree of freedom: the
 state advances as ``pin.integrate`` would, errors are angle differences
 (:mod:`~adaptive_rfpt.robots.continuous_joints`). Spherical, planar and
 free-flyer joints are refused (lock them, or change them in the URDF).
+
+Every loaded model is checked (:mod:`~adaptive_rfpt.robots.validity`): a
+physically invalid one (non-finite mass, a joint that moves nothing, a zero
+axis) is a :class:`RobotLoadError` naming the link; a dubious one (negative
+principal moments, the triangle inequality broken, lower > upper limits)
+loads with a :class:`~adaptive_rfpt.robots.validity.PhysicallyDubiousWarning`.
+URDF parser errors are reported in one line.
 """
 
 from __future__ import annotations
