@@ -1,14 +1,14 @@
 """The result of a simulation: logged arrays in model joint order plus metadata.
 
 Row ``k`` holds the state at ``t[k]`` (before that cycle's integration step)
-and what that cycle computed from it (SPEC section 5, logging convention).
+and what that cycle computed from it (docs/method.md §12, logging convention).
 """
 
 from __future__ import annotations
 
 import json
+import math
 import os
-import tempfile
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_path
 from ..errors import InputError
 
 #: Per-joint arrays (K, n) of a result, in this order.
@@ -126,7 +127,6 @@ class SimulationResult:
     def save(self, path: str | os.PathLike) -> Path:
         """Write one ``.npz`` (arrays by name plus ``metadata`` as JSON), atomically."""
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         header = {
             "joint_names": list(self.joint_names),
             "parameter_names": list(self.parameter_names),
@@ -136,20 +136,16 @@ class SimulationResult:
         }
         arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
         arrays["metadata"] = np.array(json.dumps(header, default=_json_default))
-        fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-        try:
-            with os.fdopen(fd, "wb") as handle:
+        with atomic_path(path) as tmp:
+            with open(tmp, "wb") as handle:
                 np.savez(handle, **arrays)
-            os.chmod(tmp, 0o666 & ~_umask())  # mkstemp creates 0600; use the usual mode
-            os.replace(tmp, path)
-        except BaseException:
-            Path(tmp).unlink(missing_ok=True)
-            raise
         return path
 
     @classmethod
     def load(cls, path: str | os.PathLike) -> SimulationResult:
-        """Read a file written by :meth:`save`."""
+        """Read a file written by :meth:`save`, checking it first: the members'
+        shapes and dtypes (before reading them), the metadata's schema.
+        :class:`ResultFileError` names the member that is wrong."""
         path = Path(path)
         if not path.is_file():
             raise ResultFileError(f"result file not found: {path}")
@@ -160,19 +156,34 @@ class SimulationResult:
                     raise ResultFileError(
                         f"{path} is not an adaptive_rfpt result: it lacks {', '.join(missing)}"
                     )
+                header = _header(path, data)
+                n, p = len(header["joint_names"]), len(header["parameter_names"])
+                shapes = {name: _member_shape(path, data, name) for name in ARRAYS}
+                if len(shapes["t"]) != 1:
+                    raise ResultFileError(f"{path}: member 't' has shape {shapes['t']}, "
+                                          "expected 1-D (one time per logged row)")
+                rows = shapes["t"][0]
+                for name, shape in shapes.items():
+                    if name == "t":
+                        continue
+                    width, what = (p, "parameter") if name == "theta_hat" else (n, "joint")
+                    if shape != (rows, width):
+                        raise ResultFileError(
+                            f"{path}: member {name!r} has shape {shape}, expected "
+                            f"({rows}, {width}): one row per time, one column per {what}")
                 arrays = {name: data[name] for name in ARRAYS}
-                header = json.loads(str(data["metadata"]))
         except ResultFileError:
             raise
-        except (OSError, ValueError, zipfile.BadZipFile, EOFError, json.JSONDecodeError) as exc:
+        except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError,
+                RecursionError, MemoryError) as exc:
             raise ResultFileError(f"cannot read result file {path}: {exc}") from None
         return cls(
             **arrays,
-            joint_names=list(header["joint_names"]),
-            parameter_names=list(header["parameter_names"]),
-            metadata=header.get("metadata", {}),
-            status=header.get("status", "completed"),
-            message=header.get("message", ""),
+            joint_names=header["joint_names"],
+            parameter_names=header["parameter_names"],
+            metadata=header["metadata"],
+            status=header["status"],
+            message=header["message"],
         )
 
     def summary(self, transient: float = 2.0) -> dict[str, Any]:
@@ -200,10 +211,72 @@ class SimulationResult:
         return out
 
 
-def _umask() -> int:
-    mask = os.umask(0)
-    os.umask(mask)
-    return mask
+def _member_shape(path: Path, data, name: str) -> tuple[int, ...]:
+    """The shape a member declares, checked against its dtype and its stored size
+    before anything is read (a tampered header cannot make it allocate)."""
+    member = f"{name}.npy"
+    info = data.zip.getinfo(member)
+    with data.zip.open(member) as handle:
+        version = np.lib.format.read_magic(handle)
+        read = (np.lib.format.read_array_header_1_0 if version == (1, 0)
+                else np.lib.format.read_array_header_2_0)
+        shape, _, dtype = read(handle)
+        offset = handle.tell()
+    if dtype.kind not in "fiu":
+        raise ResultFileError(f"{path}: member {name!r} holds {dtype}, not numbers")
+    size = math.prod(shape) * dtype.itemsize
+    if size != info.file_size - offset:
+        raise ResultFileError(f"{path}: member {name!r} declares shape {shape} ({size:.3g} "
+                              f"bytes) but holds {info.file_size - offset} bytes")
+    return tuple(int(x) for x in shape)
+
+
+def _header(path: Path, data) -> dict[str, Any]:
+    """The metadata member, checked: names, status, message and the inner metadata."""
+    raw = data["metadata"]
+    if raw.shape != () or raw.dtype.kind not in "US":
+        raise ResultFileError(f"{path}: member 'metadata' must be one JSON string, got "
+                              f"{raw.dtype} of shape {raw.shape}")
+    try:
+        header = json.loads(str(raw))
+    except (json.JSONDecodeError, RecursionError) as exc:
+        raise ResultFileError(f"{path}: member 'metadata' is not valid JSON: {exc}") from None
+    if not isinstance(header, dict):
+        raise ResultFileError(f"{path}: member 'metadata' must be a JSON object, got "
+                              f"{type(header).__name__}")
+    for key in ("joint_names", "parameter_names"):
+        names = header.get(key)
+        if not isinstance(names, list) or not all(isinstance(x, str) for x in names):
+            raise ResultFileError(f"{path}: metadata {key!r} must be a list of names, got "
+                                  f"{names!r}"[:300])
+    header.setdefault("status", "completed")
+    header.setdefault("message", "")
+    header.setdefault("metadata", {})
+    if header["status"] not in STATUSES:
+        raise ResultFileError(f"{path}: metadata 'status' is {header['status']!r}: one of "
+                              f"{', '.join(STATUSES)}")
+    if not isinstance(header["message"], str):
+        raise ResultFileError(f"{path}: metadata 'message' must be a string")
+    inner = header["metadata"]
+    if not isinstance(inner, dict):
+        raise ResultFileError(f"{path}: metadata 'metadata' must be a JSON object, got "
+                              f"{type(inner).__name__}")
+    for key, kind in (("scenario", dict), ("robot", (dict, str)), ("version", str),
+                      ("initial_state", dict)):
+        if key in inner and not isinstance(inner[key], kind):
+            raise ResultFileError(f"{path}: metadata 'metadata.{key}' has the wrong type "
+                                  f"({type(inner[key]).__name__})")
+    for key in ("dt", "duration", "wall_time", "real_time_factor"):
+        if key in inner and (isinstance(inner[key], bool)
+                             or not isinstance(inner[key], (int, float))):
+            raise ResultFileError(f"{path}: metadata 'metadata.{key}' must be a number")
+    theta = inner.get("theta_true")
+    if theta is not None and (not isinstance(theta, list)
+                              or len(theta) != len(header["parameter_names"])
+                              or not all(isinstance(x, (int, float)) for x in theta)):
+        raise ResultFileError(f"{path}: metadata 'metadata.theta_true' must be "
+                              f"{len(header['parameter_names'])} numbers (one per parameter)")
+    return header
 
 
 def _json_default(value: Any) -> Any:

@@ -11,12 +11,15 @@ Example::
     result = run_sweep("gains.toml", "out/gains", workers=2)
     print(result.best)
 
-The command line: ``adaptive-rfpt sweep FILE.toml --out DIR`` (:mod:`.cli`).
+The command line: ``adaptive-rfpt sweep FILE.toml --out DIR``
+(:mod:`adaptive_rfpt.cli.sweep`).
 """
 
 from .backends import EXECUTORS, SweepError, default_workers
 from .runner import SweepInterrupted, SweepResult, run_sweep
 from .spec import (
+    MAX_AXIS_VALUES,
+    MAX_POINTS,
     GridAxis,
     RandomAxis,
     SweepFileError,
@@ -31,6 +34,8 @@ from .worker import METRICS, OBJECTIVES, PointTask, model_inertia, run_point
 
 __all__ = [
     "EXECUTORS",
+    "MAX_AXIS_VALUES",
+    "MAX_POINTS",
     "METRICS",
     "OBJECTIVES",
     "GridAxis",

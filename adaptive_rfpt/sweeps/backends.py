@@ -13,6 +13,8 @@ propagates.
   ``if __name__ == "__main__":`` guard). It keeps at most ``workers`` points in
   flight; when a worker process dies, the points that were running are run
   again one at a time, and one that kills its worker alone is recorded as failed.
+  Each worker watches its parent and exits when the sweep's process is gone
+  (killed by SIGKILL, say), so no orphan keeps computing.
 - :class:`DaskBackend`: a ``distributed.Client`` on a scheduler address, or on a
   ``LocalCluster`` it starts (one single-threaded worker process per core) when
   no address is given. The workers need ``adaptive_rfpt`` installed.
@@ -23,20 +25,25 @@ from __future__ import annotations
 import multiprocessing
 import os
 import signal
+import threading
+import time
 from collections import deque
 from collections.abc import Iterable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any
 
+from ..errors import InputError
 from .worker import PointTask, failed_outcome, run_point
 
 #: Names of the executors.
 EXECUTORS = ("local", "dask")
+#: How often a worker checks that its parent is alive [s].
+PARENT_POLL = 0.5
 
 
-class SweepError(RuntimeError):
-    """A sweep could not run (e.g. no Dask scheduler at the address)."""
+class SweepError(InputError):
+    """A sweep cannot run as asked (a used folder, no Dask scheduler at the address, ...)."""
 
 
 def default_workers() -> int:
@@ -49,15 +56,15 @@ def make_backend(executor: str = "local", *, workers: int | None = None,
     """The backend for ``executor`` (``local`` or ``dask``)."""
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
-        raise ValueError(f"workers must be a whole number >= 1, got {workers!r}")
+        raise SweepError(f"workers must be a whole number >= 1, got {workers!r}")
     if executor == "local":
         if scheduler is not None:
-            raise ValueError("a scheduler address needs executor='dask'")
+            raise SweepError("a scheduler address needs executor='dask'")
         n = workers if workers is not None else default_workers()
         return SerialBackend() if n == 1 else ProcessBackend(n)
     if executor == "dask":
         return DaskBackend(scheduler, workers)
-    raise ValueError(f"unknown executor {executor!r}: choose one of {', '.join(EXECUTORS)}")
+    raise SweepError(f"unknown executor {executor!r}: choose one of {', '.join(EXECUTORS)}")
 
 
 class SerialBackend:
@@ -89,7 +96,7 @@ class ProcessBackend:
     def _pool(self, size: int) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(max_workers=size,
                                    mp_context=multiprocessing.get_context("spawn"),
-                                   initializer=_ignore_sigint)
+                                   initializer=worker_init, initargs=(os.getpid(),))
 
     def run(self, tasks: Iterable[PointTask]) -> Iterator[tuple[PointTask, dict[str, Any]]]:
         pending = deque(tasks)
@@ -143,9 +150,18 @@ class ProcessBackend:
             pool.shutdown(wait=True, cancel_futures=True)
 
 
-def _ignore_sigint() -> None:
-    """Workers leave Ctrl-C to the sweep's process, which stops them."""
+def worker_init(parent: int) -> None:
+    """Set up a worker process: Ctrl-C is left to the sweep's process (which stops
+    the workers), and a watchdog ends the worker when ``parent`` is gone."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
+    threading.Thread(target=_watch_parent, args=(parent,), daemon=True,
+                     name="adaptive-rfpt-parent-watchdog").start()
+
+
+def _watch_parent(parent: int) -> None:
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL)
+    os._exit(1)  # the sweep's process died: nobody will read this point
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:

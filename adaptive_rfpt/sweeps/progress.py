@@ -1,7 +1,7 @@
 """Progress of a sweep on stderr: points done / total, failures, time left.
 
-On a terminal one line is redrawn as points finish; elsewhere (a log file, a
-pipe, CI) nothing is written until the final line.
+On a terminal one line, cut to its width, is redrawn as points finish;
+elsewhere (a log file, a pipe, CI) nothing is written until the final line.
 """
 
 from __future__ import annotations
@@ -9,6 +9,8 @@ from __future__ import annotations
 import sys
 import time
 from typing import TextIO
+
+from ..terminal import fit
 
 
 def format_duration(seconds: float) -> str:
@@ -29,8 +31,10 @@ class SweepProgress:
     """Counts finished points and reports them (``enabled=None``: only on a TTY)."""
 
     def __init__(self, total: int, resumed: int, to_run: int, *, stream: TextIO | None = None,
-                 enabled: bool | None = None, label: str = "sweep", resumed_diverged: int = 0):
+                 enabled: bool | None = None, label: str = "sweep", resumed_diverged: int = 0,
+                 columns: int | None = None):
         self.stream = stream if stream is not None else sys.stderr
+        self.columns = columns  # of the terminal (None: asked when drawing)
         if enabled is None:
             isatty = getattr(self.stream, "isatty", None)
             enabled = bool(isatty and isatty())
@@ -81,7 +85,7 @@ class SweepProgress:
         return ", ".join(parts)
 
     def _draw(self) -> None:
-        line = self._line()
+        line = fit(self._line(), self.columns)
         pad = max(0, self._width - len(line))
         self.stream.write("\r" + line + " " * pad)
         self.stream.flush()
@@ -95,7 +99,8 @@ class SweepProgress:
         if note:
             summary += f"; {note}"
         if self.live:
-            self.stream.write("\r" + summary + " " * max(0, self._width - len(summary)) + "\n")
+            pad = max(0, self._width - len(summary))
+            self.stream.write("\r" + summary + " " * pad + "\n")
         else:
             self.stream.write(summary + "\n")
         self.stream.flush()

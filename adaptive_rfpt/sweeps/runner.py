@@ -9,13 +9,17 @@ The output folder holds:
 - ``summary.png`` — the summary figure (see :mod:`.figure`);
 - ``points/<key>.npz`` — each point's :class:`SimulationResult` with
   ``keep_results``;
-- ``results.parquet`` — the table again, when pyarrow is installed;
-- ``results.previous.csv`` — the former table, when re-running a changed sweep
-  in the folder would drop rows of points that are no longer in it.
+- ``results.parquet`` — the table again, with ``parquet=True`` (needs pyarrow,
+  the ``parquet`` extra);
+- ``results.previous.csv`` (then ``results.previous.2.csv``, ...) — the rows of
+  another sweep that was in the folder, kept when ``overwrite=True`` replaces it.
 
 Running the same sweep into the same folder again resumes it: points with a
 ``completed`` or ``diverged`` row (and their ``.npz`` with ``keep_results``)
-are not run again; ``failed`` points are.
+are not run again; ``failed`` points are. A sweep that extends the one in the
+folder (every old row is one of its points) resumes too; any other sweep is
+refused unless ``overwrite=True``: rows are never dropped silently. One sweep
+at a time writes into a folder (a lock file, released when its process ends).
 """
 
 from __future__ import annotations
@@ -34,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..atomic import FolderBusyError, folder_lock, write_atomic
 from .backends import SweepError, make_backend
 from .progress import SweepProgress
 from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
@@ -41,10 +46,10 @@ from .table import (
     DONE_STATUSES,
     ResultsTable,
     outcome_values,
+    parquet_available,
     parse_metric,
     table_columns,
     to_structured_array,
-    write_atomic,
     write_parquet,
 )
 from .worker import PointTask
@@ -55,7 +60,6 @@ RESULTS_PARQUET = "results.parquet"
 SPEC_JSON = "sweep.json"
 FIGURE_PNG = "summary.png"
 POINTS_DIR = "points"
-LOCK_FILE = ".sweep.lock"
 
 
 @dataclass
@@ -137,6 +141,8 @@ def run_sweep(
     max_points: int | None = None,
     progress: bool | None = None,
     figure: bool = True,
+    overwrite: bool = False,
+    parquet: bool = False,
 ) -> SweepResult:
     """Run every point of a sweep not done yet in ``out_dir``; returns the table.
 
@@ -146,26 +152,37 @@ def run_sweep(
     ``keep_results`` saves each point's result as ``points/<key>.npz``;
     ``max_points`` runs at most that many new points (the rest on a later call);
     ``progress``: report on stderr (``None``: live on a terminal, else only a
-    final line; ``False``: nothing). Raises :class:`SweepFileError` for an
-    invalid sweep and :class:`SweepInterrupted` on Ctrl-C.
+    final line; ``False``: nothing). ``overwrite`` replaces another sweep's table
+    in the folder (its rows are kept in ``results.previous*.csv``); ``parquet``
+    also writes ``results.parquet``. Raises :class:`SweepFileError` for an
+    invalid sweep, :class:`SweepError` for a folder it cannot use and
+    :class:`SweepInterrupted` on Ctrl-C.
     """
     spec = as_spec(spec_or_path)
     backend = make_backend(executor, workers=workers, scheduler=scheduler)
     if max_points is not None and (isinstance(max_points, bool)
                                    or not isinstance(max_points, int) or max_points < 0):
-        raise ValueError(f"max_points must be a whole number >= 0, got {max_points!r}")
+        raise SweepError(f"max_points must be a whole number >= 0, got {max_points!r}")
+    if parquet and not parquet_available():
+        raise SweepError("a Parquet table needs pyarrow: pip install 'adaptive_rfpt[parquet]'")
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    with _lock(out):
-        return _run(spec, out, backend, keep_results, max_points, progress, figure)
+    try:
+        with folder_lock(out):
+            return _run(spec, out, backend, keep_results, max_points, progress, figure,
+                        overwrite, parquet)
+    except FolderBusyError:
+        raise SweepError(f"another sweep or run is writing into {out}: wait for it or use "
+                         "another folder") from None
 
 
-def _run(spec, out, backend, keep_results, max_points, progress, figure) -> SweepResult:
+def _run(spec, out, backend, keep_results, max_points, progress, figure, overwrite,
+         parquet) -> SweepResult:
     wall0 = time.perf_counter()
     joint_names = probe_joint_names(spec)
     columns = table_columns(spec.axis_paths, spec.metrics, joint_names)
     store = ResultsTable(out / RESULTS_CSV, columns)
-    done = _resume(spec, store, out, keep_results)
+    done, previous = _resume(spec, store, out, keep_results, overwrite)
     write_atomic(out / SPEC_JSON, json.dumps({**spec.to_dict(), "version": __version__},
                                              indent=1) + "\n")
     pending = [p for p in spec.points if p.key not in done]
@@ -202,9 +219,11 @@ def _run(spec, out, backend, keep_results, max_points, progress, figure) -> Swee
     store.rewrite(ordered)
     result = SweepResult(spec=spec, out_dir=out, columns=columns, rows=ordered,
                          resumed=len(done), run=run, table_path=store.path)
+    if previous is not None:
+        result.extra["previous"] = previous
     result.best = best_row(ordered, spec.objective)
-    if write_parquet(out / RESULTS_PARQUET, ordered, columns):
-        result.parquet_path = out / RESULTS_PARQUET
+    if parquet:
+        result.parquet_path = write_parquet(out / RESULTS_PARQUET, ordered, columns)
     if figure and ordered:
         from .figure import summary_figure
 
@@ -262,14 +281,27 @@ def best_row(rows: list[dict[str, Any]], objective: str) -> dict[str, Any] | Non
     return min(candidates, key=lambda r: (r[objective], r["point"])) if candidates else None
 
 
-def _resume(spec, store: ResultsTable, out: Path, keep_results: bool) -> dict[str, dict]:
-    """Rows of the existing table that are still valid for this sweep, by key; the
-    table is rewritten with just those (the old one kept if rows are dropped)."""
+def _resume(spec, store: ResultsTable, out: Path, keep_results: bool,
+            overwrite: bool) -> tuple[dict[str, dict], Path | None]:
+    """Rows of the existing table that are still valid for this sweep, by key, and
+    where the rows of another sweep were kept (None: there were none). The
+    table is rewritten with just the valid rows."""
     header, old = store.read()
     if not header:
-        return {}
+        return {}, None
     points = {p.key: p for p in spec.points}
     compatible = set(store.columns) <= set(header)
+    foreign = [cells for cells in old if cells.get("key") not in points]
+    previous = None
+    if foreign or not compatible:
+        if not overwrite:
+            what = (f"{len(foreign)} of its {len(old)} rows are not points of this sweep"
+                    if foreign else "its columns are not this sweep's")
+            raise SweepError(f"{out} holds the results of another sweep ({what}): use another "
+                             "folder, or --overwrite (overwrite=True) to replace them; the old "
+                             "rows are then kept in results.previous.csv")
+        previous = _free_previous(out)
+        write_atomic(previous, store.path.read_bytes())
     done: dict[str, dict] = {}
     for cells in old:
         point = points.get(cells.get("key", ""))
@@ -283,12 +315,18 @@ def _resume(spec, store: ResultsTable, out: Path, keep_results: bool) -> dict[st
         except ValueError:
             continue
         done[point.key] = row  # a later row of the same point wins
-    lost = any(cells.get("key") not in points for cells in old) or \
-        bool(set(header) - set(store.columns))
-    if lost:
-        write_atomic(out / PREVIOUS_CSV, store.path.read_bytes())
     store.rewrite(sorted(done.values(), key=lambda r: r["point"]))
-    return done
+    return done, previous
+
+
+def _free_previous(out: Path) -> Path:
+    """``results.previous.csv``, or the first ``results.previous.N.csv`` not taken."""
+    path = out / PREVIOUS_CSV
+    number = 2
+    while path.exists():
+        path = out / f"results.previous.{number}.csv"
+        number += 1
+    return path
 
 
 def _typed_row(point, cells: dict[str, str], columns: list[str],
@@ -307,24 +345,3 @@ def _typed_row(point, cells: dict[str, str], columns: list[str],
         else:
             row[column] = parse_metric(column, text)
     return row
-
-
-@contextlib.contextmanager
-def _lock(out: Path):
-    """One sweep at a time per output folder (released when the process ends)."""
-    try:
-        import fcntl
-    except ImportError:  # pragma: no cover - not POSIX
-        yield
-        return
-    handle = open(out / LOCK_FILE, "a+")
-    try:
-        try:
-            fcntl.flock(handle.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except OSError:
-            raise SweepError(f"another sweep is running into {out} (it holds "
-                                 f"{out / LOCK_FILE}); wait for it or use another folder") \
-                from None
-        yield
-    finally:
-        handle.close()

@@ -29,28 +29,31 @@ A sweep file::
     # also: "log-uniform" (low, high: same sign), "choice" (values = [...])
 
     [scenario]                    # instead of `base`: an inline scenario (the keys of a
-    name = "..."                  # scenario file, see adaptive_rfpt.scenario_files)
+    name = "..."                  # scenario file, see adaptive_rfpt.scenarios.toml_io)
 
 Keys of ``set``, ``grid`` and ``random`` are dotted paths into the scenario's
-data (:mod:`adaptive_rfpt.sweeps.paths`); quote them (``"gains.Lambda"``), or
-write them as TOML tables (``[sweep.grid.gains]`` then ``Lambda = [...]``).
+data (:mod:`adaptive_rfpt.scenarios.paths`, as in ``adaptive-rfpt run --set``);
+quote them (``"gains.Lambda"``), or write them as TOML tables
+(``[sweep.grid.gains]`` then ``Lambda = [...]``).
 There are ``len(grid) * samples`` points (grid only: ``len(grid)``; neither:
 the base alone); the same random draws are combined with every grid point.
 
-Every point's scenario is validated with
-:func:`~adaptive_rfpt.scenario_files.scenario_from_dict` when the file is
-read, so a bad value stops the sweep before any run, with a message that names
-the file, the point and the key. Each point is keyed by a hash of its scenario
-(without name and description) and the transient: that key is what a resumed
-sweep recognises.
+When the file is read, the base, the fixed changes, every value of every
+axis (the ends of a long range) and the first point are checked, so a bad
+value stops the sweep before any run, with a message that names the file, the
+point and the key; a sweep has at most :data:`MAX_POINTS` points and an axis
+at most :data:`MAX_AXIS_VALUES` values. The points themselves are made when
+first needed (:attr:`SweepSpec.points`: all of them, each checked;
+:meth:`SweepSpec.point`: one), so a dry run of a million points answers at
+once. Each point is keyed by a hash of its scenario (without name and
+description) and the transient: that key is what a resumed sweep recognises.
 """
 
 from __future__ import annotations
 
 import copy
-import difflib
+import functools
 import hashlib
-import itertools
 import json
 import math
 import os
@@ -61,21 +64,24 @@ from typing import Any
 
 import numpy as np
 
-from ..scenario_files import (
-    ScenarioFileError,
-    TomlReader,
-    describe_value,
-    load_scenario,
-    parse_toml,
-    read_toml_text,
-    scenario_from_dict,
-)
 from ..scenarios import BUILTIN_SCENARIOS, Scenario, get_scenario
-from .paths import COSMETIC_FIELDS, FIELDS, PathError, check_root, set_path, split_path
+from ..scenarios import values as v
+from ..scenarios.paths import (
+    COSMETIC_FIELDS,
+    FIELDS,
+    PathError,
+    check_root,
+    set_path,
+    split_path,
+)
+from ..scenarios.toml_io import load_scenario, parse_toml, read_toml_text, scenario_from_dict
+from ..scenarios.values import ScenarioError, Where
 from .worker import METRICS, OBJECTIVES
 
 __all__ = [
     "DISTRIBUTIONS",
+    "MAX_AXIS_VALUES",
+    "MAX_POINTS",
     "GridAxis",
     "RandomAxis",
     "SweepFileError",
@@ -101,9 +107,14 @@ DISTRIBUTIONS = {
 }
 #: Default transient [s] before errors are measured.
 DEFAULT_TRANSIENT = 2.0
+#: Most points of one sweep, and most values of one grid axis.
+MAX_POINTS = 10**7
+MAX_AXIS_VALUES = 10**6
+#: Axis values checked one by one when the file is read (a longer axis: its ends).
+CHECKED_VALUES = 1000
 
 
-class SweepFileError(ScenarioFileError):
+class SweepFileError(ScenarioError):
     """A sweep file (or sweep data) is invalid; the message names the file and key."""
 
 
@@ -164,7 +175,7 @@ class SweepPoint:
 
 @dataclass
 class SweepSpec:
-    """A validated sweep: the base scenario, the axes and every point."""
+    """A checked sweep: the base scenario and the axes; the points on demand."""
 
     name: str
     source: str
@@ -177,9 +188,7 @@ class SweepSpec:
     metrics: list[str]
     objective: str
     transient: float
-    points: list[SweepPoint]
     description: str = ""
-    duplicates: int = 0
     base_dir: Path = field(default_factory=Path.cwd)
 
     @property
@@ -190,6 +199,66 @@ class SweepSpec:
     @property
     def axis_paths(self) -> list[str]:
         return [axis.path for axis in self.axes]
+
+    @property
+    def count(self) -> int:
+        """Points of the sweep, duplicates included: the grid's size times the samples."""
+        return math.prod(len(axis.values) for axis in self.grid) * \
+            (self.samples if self.random else 1)
+
+    @functools.cached_property
+    def _base_data(self) -> dict[str, Any]:
+        data = self.base.to_dict()
+        for path, value in self.fixed.items():
+            set_path(data, path, copy.deepcopy(value))
+        return data
+
+    @functools.cached_property
+    def _draws(self) -> list[list[Any]]:
+        rng = np.random.default_rng(self.seed)
+        return [axis.draw(rng, self.samples) for axis in self.random]
+
+    def params(self, index: int) -> dict[str, Any]:
+        """The axis values of point ``index`` (last grid axis fastest, then the draws)."""
+        if not 0 <= index < self.count:
+            raise IndexError(f"point {index} of a sweep of {self.count} points")
+        per_grid = self.samples if self.random else 1
+        grid_index, sample = divmod(index, per_grid)
+        values = []
+        for axis in reversed(self.grid):
+            grid_index, i = divmod(grid_index, len(axis.values))
+            values.append(axis.values[i])
+        values.reverse()
+        values += [draws[sample] for draws in self._draws]
+        return {axis.path: copy.deepcopy(x) for axis, x in zip(self.axes, values, strict=True)}
+
+    def point(self, index: int) -> SweepPoint:
+        """Point ``index``, checked (``SweepFileError`` naming the point and the key)."""
+        params = self.params(index)
+        scenario = point_scenario(self, self._base_data, params, index)
+        return SweepPoint(index, point_key(scenario, self.transient), params, scenario)
+
+    @functools.cached_property
+    def _points(self) -> tuple[list[SweepPoint], int]:
+        points, keys, duplicates = [], set(), 0
+        for index in range(self.count):
+            point = self.point(index)
+            if point.key in keys:
+                duplicates += 1
+                continue
+            keys.add(point.key)
+            points.append(point)
+        return points, duplicates
+
+    @property
+    def points(self) -> list[SweepPoint]:
+        """Every point, checked, without duplicates (made on first use)."""
+        return self._points[0]
+
+    @property
+    def duplicates(self) -> int:
+        """Points left out of :attr:`points` because an earlier one is the same run."""
+        return self._points[1]
 
     def to_dict(self) -> dict[str, Any]:
         """JSON-able description (written to the output folder as ``sweep.json``)."""
@@ -214,365 +283,313 @@ class SweepSpec:
 def point_key(scenario: Mapping[str, Any], transient: float) -> str:
     """Stable 16-hex-digit key of a point: a hash of its scenario data (without
     name and description) and the transient its metrics use."""
-    data = {k: v for k, v in scenario.items() if k not in COSMETIC_FIELDS}
+    data = {k: x for k, x in scenario.items() if k not in COSMETIC_FIELDS}
     text = json.dumps({"scenario": data, "transient": float(transient)}, sort_keys=True,
                       separators=(",", ":"), allow_nan=False)
     return hashlib.sha256(text.encode("utf-8")).hexdigest()[:16]
+
+
+def _label(params: Mapping[str, Any]) -> str:
+    return ", ".join(f"{p} = {_short(x)}" for p, x in params.items()) or "the base"
+
+
+def point_scenario(spec: SweepSpec, base_data, params, index: int) -> dict[str, Any]:
+    """The checked scenario data of one point."""
+    data = copy.deepcopy(base_data)
+    for path, value in params.items():
+        try:
+            set_path(data, path, copy.deepcopy(value))
+        except PathError as exc:
+            section = "sweep.grid" if path in {a.path for a in spec.grid} else "sweep.random"
+            raise SweepFileError(f"{spec.source}: [{section}]: {exc}") from None
+    try:
+        scenario = scenario_from_dict(
+            data, source=f"{spec.source} (sweep point {index}: {_label(params)})",
+            base_dir=spec.base_dir, default_name=data.get("name", "scenario"))
+    except ScenarioError as exc:
+        raise SweepFileError(str(exc)) from None
+    if spec.transient >= scenario.duration:
+        raise SweepFileError(
+            f"{spec.source}: sweep.transient: {spec.transient} s is not shorter than the "
+            f"duration {scenario.duration} s of sweep point {index} ({_label(params)}): errors "
+            "are measured after the transient")
+    return scenario.to_dict()
 
 
 # -- reading ------------------------------------------------------------------------
 
 
 def load_sweep(path: str | os.PathLike) -> SweepSpec:
-    """Read and validate a sweep TOML file (relative paths in it: against its folder)."""
+    """Read and check a sweep TOML file (relative paths in it: against its folder)."""
     path = Path(path)
     text = read_toml_text(path, "sweep", SweepFileError)
     return loads_sweep(text, source=str(path), base_dir=path.parent, default_name=path.stem)
 
 
-def loads_sweep(
-    text: str,
-    *,
-    source: str = "<string>",
-    base_dir: str | os.PathLike | None = None,
-    default_name: str = "sweep",
-) -> SweepSpec:
-    """Parse and validate sweep TOML text (``source`` names it in messages)."""
+def loads_sweep(text: str, *, source: str = "<string>",
+                base_dir: str | os.PathLike | None = None,
+                default_name: str = "sweep") -> SweepSpec:
+    """Parse and check sweep TOML text (``source`` names it in messages)."""
     data = parse_toml(text, source, SweepFileError)
     return sweep_from_dict(data, source=source, base_dir=base_dir, default_name=default_name)
 
 
-def sweep_from_dict(
-    data: Mapping[str, Any],
-    *,
-    source: str = "sweep",
-    base_dir: str | os.PathLike | None = None,
-    default_name: str = "sweep",
-) -> SweepSpec:
-    """Validate plain sweep data (as read from TOML: ``{"sweep": {...}, "scenario": {...}}``)."""
-    reader = _Reader(source, Path(base_dir) if base_dir is not None else Path.cwd())
-    return reader.sweep(data, default_name)
+def sweep_from_dict(data: Mapping[str, Any], *, source: str = "sweep",
+                    base_dir: str | os.PathLike | None = None,
+                    default_name: str = "sweep") -> SweepSpec:
+    """Check plain sweep data (as read from TOML: ``{"sweep": {...}, "scenario": {...}}``)."""
+    folder = Path(base_dir) if base_dir is not None else Path.cwd()
+    top = Where(source, "", folder, SweepFileError)
+    data = v.table(data, top, ("sweep", "scenario"))
+    if "sweep" not in data:
+        raise top.error("has no [sweep] table (a sweep file needs [sweep] with a base scenario "
+                        "and [sweep.grid] and/or [sweep.random] axes)")
+    where = top.at("sweep")
+    sweep = v.table(data["sweep"], where, SWEEP_KEYS)
+    base = _base(sweep, data.get("scenario"), where, top)
+    name = v.string(sweep.get("name", default_name), where.at("name"))
+    description = v.string(sweep.get("description", ""), where.at("description"),
+                           nonempty=False)
+    transient = float(v.number(sweep.get("transient", DEFAULT_TRANSIENT), where.at("transient"),
+                               nonnegative=True, unit=" [s]"))
+    seed = v.integer(sweep.get("seed", 0), where.at("seed"), 0, 2**63 - 1)
+    metrics = _metrics(sweep.get("metrics", list(METRICS)), where.at("metrics"))
+    objective = _objective(sweep.get("objective", "max_abs_error"), metrics,
+                           where.at("objective"))
+    fixed = _fixed(sweep.get("set", {}), where.at("set"))
+    grid = _grid(sweep.get("grid", {}), where.at("grid"))
+    random, samples = _random(sweep.get("random", {}), where.at("random"))
+    _check_overlaps(fixed, grid, random, top)
+    spec = SweepSpec(name=name, source=source, base=base, fixed=fixed, grid=grid,
+                     random=random, samples=samples, seed=seed, metrics=metrics,
+                     objective=objective, transient=transient, description=description,
+                     base_dir=folder)
+    if spec.count > MAX_POINTS:
+        sizes = " x ".join([*(str(len(a.values)) for a in grid),
+                            *([f"{samples} samples"] if random else [])])
+        raise where.error(f"has {spec.count:.3g} points ({sizes}); the limit is "
+                          f"{MAX_POINTS:.0e}: use fewer values or samples")
+    _check_axes(spec)
+    return spec
 
 
-class _Reader(TomlReader):
-    error = SweepFileError
-
-    def number(self, value, key: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise self.fail(key, f"must be a number, got {describe_value(value)}")
-        if not math.isfinite(value):
-            raise self.fail(key, f"must be finite, got {value!r}")
-        return value
-
-    # -- the file --
-    def sweep(self, data, default_name: str) -> SweepSpec:
-        data = self.table(data, "")
-        self.unknown_keys(data, ("sweep", "scenario"), "")
-        if "sweep" not in data:
-            raise self.fail("", "has no [sweep] table (a sweep file needs [sweep] with a "
-                                "base scenario and [sweep.grid] and/or [sweep.random] axes)")
-        sweep = self.table(data["sweep"], "sweep")
-        self.unknown_keys(sweep, SWEEP_KEYS, "sweep.")
-        base = self.base(sweep, data.get("scenario"))
-
-        name = sweep.get("name", default_name)
-        if not isinstance(name, str) or not name.strip():
-            raise self.fail("sweep.name", f"must be a non-empty string, got {describe_value(name)}")
-        description = sweep.get("description", "")
-        if not isinstance(description, str):
-            raise self.fail("sweep.description",
-                            f"must be a string, got {describe_value(description)}")
-        transient = float(self.number(sweep.get("transient", DEFAULT_TRANSIENT),
-                                      "sweep.transient"))
-        if transient < 0:
-            raise self.fail("sweep.transient", f"must be >= 0 [s], got {transient!r}")
-        seed = self.integer(sweep.get("seed", 0), "sweep.seed", 0)
-        metrics = self.metrics(sweep.get("metrics", list(METRICS)))
-        objective = self.objective(sweep.get("objective", "max_abs_error"), metrics)
-
-        fixed = self.fixed(sweep.get("set", {}))
-        grid = self.grid(sweep.get("grid", {}))
-        random, samples = self.random(sweep.get("random", {}))
-        self.check_overlaps(fixed, grid, random)
-        points, duplicates = self.points(base, fixed, grid, random, samples, seed, transient)
-        return SweepSpec(
-            name=name, source=self.source, base=base, fixed=fixed, grid=grid, random=random,
-            samples=samples, seed=seed, metrics=metrics, objective=objective,
-            transient=transient, points=points, description=description,
-            duplicates=duplicates, base_dir=self.base_dir,
-        )
-
-    def base(self, sweep: dict[str, Any], inline) -> Scenario:
-        if inline is not None and "base" in sweep:
-            raise self.fail("sweep.base", "and a [scenario] table are both given: keep one")
-        if inline is not None:
-            table = self.table(inline, "scenario")
-            try:
-                return scenario_from_dict(table, source=f"{self.source} [scenario]",
-                                          base_dir=self.base_dir, default_name="scenario")
-            except ScenarioFileError as exc:
-                raise SweepFileError(str(exc)) from None
-        if "base" not in sweep:
-            raise self.fail("sweep.base", "is missing: give a built-in scenario name "
-                                          f"({', '.join(BUILTIN_SCENARIOS)}), a scenario TOML "
-                                          "path, or an inline [scenario] table")
-        base = sweep["base"]
-        if not isinstance(base, str) or not base.strip():
-            raise self.fail("sweep.base", f"must be a scenario name or path, got "
-                                          f"{describe_value(base)}")
-        if base in BUILTIN_SCENARIOS:
-            return get_scenario(base)
-        path = Path(base).expanduser()
-        if not path.is_absolute():
-            path = self.base_dir / path
-        if path.is_file():
-            try:
-                return load_scenario(path)
-            except ScenarioFileError as exc:
-                raise SweepFileError(f"{self.source}: 'sweep.base': {exc}") from None
-        close = difflib.get_close_matches(base, list(BUILTIN_SCENARIOS), n=1, cutoff=0.6)
-        hint = f" (did you mean {close[0]!r}?)" if close else ""
-        raise self.fail("sweep.base", f"is {base!r}{hint}: neither a built-in scenario "
-                                      f"({', '.join(BUILTIN_SCENARIOS)}) nor a scenario file "
-                                      f"(looked for {path})")
-
-    def metrics(self, value) -> list[str]:
-        if not isinstance(value, list) or not value:
-            raise self.fail("sweep.metrics", f"must be a non-empty array of metric names "
-                                             f"({', '.join(METRICS)}), got {describe_value(value)}")
-        chosen = []
-        for i, item in enumerate(value):
-            if not isinstance(item, str):
-                raise self.fail(f"sweep.metrics[{i}]",
-                                f"must be a string, got {describe_value(item)}")
-            if item not in METRICS:
-                close = difflib.get_close_matches(item, METRICS, n=1, cutoff=0.6)
-                hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise self.fail(f"sweep.metrics[{i}]", f"is {item!r}{hint}: the metrics are "
-                                                       f"{', '.join(METRICS)}")
-            if item not in chosen:
-                chosen.append(item)
-        return [m for m in METRICS if m in chosen]
-
-    def objective(self, value, metrics: list[str]) -> str:
-        if not isinstance(value, str) or value not in OBJECTIVES:
-            close = (difflib.get_close_matches(value, OBJECTIVES, n=1, cutoff=0.6)
-                     if isinstance(value, str) else [])
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise self.fail("sweep.objective", f"is {value!r}{hint}: choose one of "
-                                               f"{', '.join(OBJECTIVES)}")
-        if value not in metrics:
-            raise self.fail("sweep.objective", f"is {value!r}, which is not among "
-                                               "sweep.metrics: add it there")
-        return value
-
-    # -- sections --
-    def path(self, path: str, section: str, keys: tuple[str, ...] = ()) -> str:
-        """A valid dotted path; ``keys``: the section's own keys, for a did-you-mean."""
-        close = difflib.get_close_matches(path, keys, n=1, cutoff=0.6)
-        if close and path.split(".")[0] not in FIELDS:
-            raise SweepFileError(f"{self.source}: unknown key '{section}.{path}' (did you mean "
-                                 f"'{section}.{close[0]}'?)")
+def _base(sweep: dict[str, Any], inline, where: Where, top: Where) -> Scenario:
+    if inline is not None and "base" in sweep:
+        raise where.at("base").error("and a [scenario] table are both given: keep one")
+    if inline is not None:
+        table = v.table(inline, top.at("scenario"))
         try:
-            split_path(path)
-            check_root(path)
-        except PathError as exc:
-            raise SweepFileError(f"{self.source}: [{section}]: {exc}") from None
-        return path
-
-    def fixed(self, value) -> dict[str, Any]:
-        table = self.table(value, "sweep.set")
-        out: dict[str, Any] = {}
-        for path, item in _flatten(table, leaf=_value_leaf):
-            out[self.path(path, "sweep.set")] = item
-        return out
-
-    def grid(self, value) -> list[GridAxis]:
-        table = self.table(value, "sweep.grid")
-        axes = []
-        for path, item in _flatten(table, leaf=_grid_leaf):
-            key = f'sweep.grid."{path}"'
-            self.path(path, "sweep.grid")
-            values, log = self.grid_values(item, key)
-            axes.append(GridAxis(path, tuple(values), log))
-        return axes
-
-    def grid_values(self, item, key: str) -> tuple[list[Any], bool]:
-        if isinstance(item, list):
-            if not item:
-                raise self.fail(key, "is an empty array: give at least one value")
-            return list(item), False
-        if not isinstance(item, Mapping):
-            raise self.fail(key, f"must be an array of values or a range table "
-                                 f"{{ start, stop, num [, scale] }} / {{ start, stop, step }}, "
-                                 f"got {describe_value(item)} (fixed values go in [sweep.set])")
-        self.unknown_keys(item, RANGE_KEYS, key + ".")
-        scale = item.get("scale", "linear")
-        if scale not in ("linear", "log"):
-            raise self.fail(f"{key}.scale", f"is {scale!r}: choose 'linear' or 'log'")
-        log = scale == "log"
-        if "values" in item:
-            others = sorted(set(item) - {"values", "scale"})
-            if others:
-                raise self.fail(key, f"gives values and {', '.join(others)}: give values, or "
-                                     "start, stop and num or step")
-            if not isinstance(item["values"], list):
-                raise self.fail(f"{key}.values", f"must be an array, got "
-                                                 f"{describe_value(item['values'])}")
-            values, _ = self.grid_values(item["values"], f"{key}.values")
-            return values, log
-        for name in ("start", "stop"):
-            if name not in item:
-                raise self.fail(f"{key}.{name}", "is missing (a range needs start, stop and "
-                                                 "num or step)")
-        start = self.number(item["start"], f"{key}.start")
-        stop = self.number(item["stop"], f"{key}.stop")
-        if ("num" in item) == ("step" in item):
-            raise self.fail(key, "needs exactly one of num (how many values) and step")
-        if "num" in item:
-            num = self.integer(item["num"], f"{key}.num", 1)
-            if log:
-                if start == 0 or stop == 0 or (start > 0) != (stop > 0):
-                    raise self.fail(key, f"has scale = 'log' from {start!r} to {stop!r}: start "
-                                         "and stop must be non-zero and of the same sign")
-                values = np.geomspace(start, stop, num)
-            else:
-                values = np.linspace(start, stop, num)
-            return [float(v) for v in values], log
-        step = self.number(item["step"], f"{key}.step")
-        if log:
-            raise self.fail(f"{key}.scale", "'log' needs num, not step")
-        if step == 0 or (stop - start) * step < 0:
-            raise self.fail(f"{key}.step", f"= {step!r} never gets from {start!r} to {stop!r}")
-        count = int(math.floor((stop - start) / step + 1e-9)) + 1
-        if count > 100_000:
-            raise self.fail(key, f"has {count} values; use fewer")
-        integers = all(isinstance(x, int) for x in (start, stop, step))
-        values = [start + k * step if integers else float(start + k * step)
-                  for k in range(count)]
-        return values, False
-
-    def random(self, value) -> tuple[list[RandomAxis], int]:
-        table = self.table(value, "sweep.random")
-        samples = table.pop("samples", None)
-        axes = []
-        for path, item in _flatten(table, leaf=_random_leaf):
-            key = f'sweep.random."{path}"'
-            self.path(path, "sweep.random", ("samples",))
-            axes.append(self.distribution(path, item, key))
-        if axes and samples is None:
-            raise self.fail("sweep.random.samples", "is missing: how many random points to draw")
-        if samples is not None and not axes:
-            raise self.fail("sweep.random", "has samples but no parameter to draw")
-        return axes, (self.integer(samples, "sweep.random.samples", 1) if axes else 1)
-
-    def distribution(self, path: str, item, key: str) -> RandomAxis:
-        if not isinstance(item, Mapping):
-            raise self.fail(key, f"must be a table {{ distribution = ..., ... }}, got "
-                                 f"{describe_value(item)} (fixed values go in [sweep.set])")
-        kind = item.get("distribution")
-        if kind is None:
-            raise self.fail(f"{key}.distribution", f"is missing: choose one of "
-                                                   f"{', '.join(DISTRIBUTIONS)}")
-        if kind not in DISTRIBUTIONS:
-            close = (difflib.get_close_matches(kind, list(DISTRIBUTIONS), n=1, cutoff=0.6)
-                     if isinstance(kind, str) else [])
-            hint = f" (did you mean {close[0]!r}?)" if close else ""
-            raise self.fail(f"{key}.distribution", f"is {kind!r}{hint}: choose one of "
-                                                   f"{', '.join(DISTRIBUTIONS)}")
-        names = DISTRIBUTIONS[kind]
-        self.unknown_keys(item, ("distribution", *names), key + ".")
-        for name in names:
-            if name not in item:
-                raise self.fail(f"{key}.{name}", f"is missing ({kind} needs "
-                                                 f"{' and '.join(names)})")
-        if kind == "choice":
-            values = item["values"]
-            if not isinstance(values, list) or not values:
-                raise self.fail(f"{key}.values", f"must be a non-empty array, got "
-                                                 f"{describe_value(values)}")
-            return RandomAxis(path, kind, {"values": list(values)})
-        p = {name: self.number(item[name], f"{key}.{name}") for name in names}
-        if kind == "normal" and p["std"] <= 0:
-            raise self.fail(f"{key}.std", f"must be > 0, got {p['std']!r}")
-        if kind in ("uniform", "log-uniform") and not p["low"] < p["high"]:
-            raise self.fail(key, f"needs low < high, got low = {p['low']!r}, "
-                                 f"high = {p['high']!r}")
-        if kind == "log-uniform" and (p["low"] == 0 or p["high"] == 0
-                                      or (p["low"] > 0) != (p["high"] > 0)):
-            raise self.fail(key, "is log-uniform: low and high must be non-zero and of the "
-                                 "same sign")
-        return RandomAxis(path, kind, p)
-
-    def check_overlaps(self, fixed, grid, random) -> None:
-        seen: dict[str, str] = {}
-        for section, axes in (("sweep.grid", grid), ("sweep.random", random)):
-            for axis in axes:
-                if axis.path in fixed:
-                    raise self.fail(axis.path, f"is both in [sweep.set] and [{section}]")
-                for other, where in seen.items():
-                    a, b = split_path(axis.path), split_path(other)
-                    n = min(len(a), len(b))
-                    if [str(x) for x in a[:n]] == [str(x) for x in b[:n]]:
-                        same = "is also" if len(a) == len(b) else "overlaps"
-                        raise self.fail(axis.path, f"in [{section}] {same} the axis '{other}' "
-                                                   f"of [{where}]: each setting can vary "
-                                                   "along one axis only")
-                seen[axis.path] = section
-
-    def points(self, base, fixed, grid, random, samples, seed, transient):
-        base_data = base.to_dict()
-        try:
-            for path, value in fixed.items():
-                set_path(base_data, path, copy.deepcopy(value))
-        except PathError as exc:
-            raise SweepFileError(f"{self.source}: [sweep.set]: {exc}") from None
-        rng = np.random.default_rng(seed)
-        draws = [axis.draw(rng, samples) for axis in random]
-        random_rows = [[d[i] for d in draws] for i in range(samples)] if random else [[]]
-        grid_rows = list(itertools.product(*(axis.values for axis in grid)))
-        points: list[SweepPoint] = []
-        keys: set[str] = set()
-        duplicates = 0
-        axes = [*grid, *random]
-        for grid_row in grid_rows:
-            for random_row in random_rows:
-                params = {axis.path: copy.deepcopy(v)
-                          for axis, v in zip(axes, (*grid_row, *random_row), strict=True)}
-                index = len(points)
-                scenario = self.point_scenario(base_data, params, index, transient,
-                                               {axis.path for axis in grid})
-                key = point_key(scenario, transient)
-                if key in keys:
-                    duplicates += 1
-                    continue
-                keys.add(key)
-                points.append(SweepPoint(index, key, params, scenario))
-        return points, duplicates
-
-    def point_scenario(self, base_data, params, index, transient, grid_paths) -> dict[str, Any]:
-        data = copy.deepcopy(base_data)
-        label = ", ".join(f"{p} = {_short(v)}" for p, v in params.items()) or "the base"
-        for path, value in params.items():
-            try:
-                set_path(data, path, copy.deepcopy(value))
-            except PathError as exc:
-                section = "sweep.grid" if path in grid_paths else "sweep.random"
-                raise SweepFileError(f"{self.source}: [{section}]: {exc}") from None
-        try:
-            scenario = scenario_from_dict(
-                data, source=f"{self.source} (sweep point {index}: {label})",
-                base_dir=self.base_dir, default_name=data.get("name", "scenario"),
-            )
-        except ScenarioFileError as exc:
+            return scenario_from_dict(table, source=f"{top.source} [scenario]",
+                                      base_dir=top.base_dir, default_name="scenario")
+        except ScenarioError as exc:
             raise SweepFileError(str(exc)) from None
-        if transient >= scenario.duration:
-            raise SweepFileError(
-                f"{self.source}: 'sweep.transient' = {transient} s is not shorter than the "
-                f"duration {scenario.duration} s of sweep point {index} ({label}): errors are "
-                "measured after the transient"
-            )
-        return scenario.to_dict()
+    here = where.at("base")
+    base = v.require(sweep, "base", where, "give a built-in scenario name "
+                     f"({', '.join(BUILTIN_SCENARIOS)}), a scenario TOML path, or an inline "
+                     "[scenario] table")
+    base = v.string(base, here)
+    if base in BUILTIN_SCENARIOS:
+        return get_scenario(base)
+    path = Path(base).expanduser()
+    if not path.is_absolute():
+        path = top.folder() / path
+    if path.is_file():
+        try:
+            return load_scenario(path)
+        except ScenarioError as exc:
+            raise here.error(str(exc)) from None
+    close = v.suggest(base, BUILTIN_SCENARIOS)
+    hint = f" (did you mean {close!r}?)" if close else ""
+    raise here.error(f"is {base!r}{hint}: neither a built-in scenario "
+                     f"({', '.join(BUILTIN_SCENARIOS)}) nor a scenario file (looked for {path})")
+
+
+def _metrics(value, where: Where) -> list[str]:
+    if not isinstance(value, list) or not value:
+        raise where.error(f"must be a non-empty array of metric names ({', '.join(METRICS)}), "
+                          f"got {v.describe_value(value)}")
+    chosen = [v.choice(item, where.at(i), METRICS) for i, item in enumerate(value)]
+    return [m for m in METRICS if m in chosen]
+
+
+def _objective(value, metrics: list[str], where: Where) -> str:
+    value = v.choice(value, where, OBJECTIVES)
+    if value not in metrics:
+        raise where.error(f"is {value!r}, which is not among sweep.metrics: add it there")
+    return value
+
+
+def _path(path: str, section: Where, own_keys: tuple[str, ...] = ()) -> str:
+    """A valid dotted path; ``own_keys``: the section's own keys, for a did-you-mean."""
+    close = v.suggest(path, own_keys) if own_keys else None
+    if close and path.split(".")[0] not in FIELDS:
+        raise section.at(path).error(f"unknown key (did you mean '{section.at(close).path}'?)")
+    try:
+        split_path(path)
+        check_root(path)
+    except PathError as exc:
+        raise section.error(str(exc)) from None
+    return path
+
+
+def _axis_where(section: Where, path: str) -> Where:
+    return Where(section.source, f'{section.path}."{path}"', section.base_dir, section.kind)
+
+
+def _fixed(value, where: Where) -> dict[str, Any]:
+    table = v.table(value, where)
+    return {_path(path, where): item for path, item in _flatten(table, leaf=_value_leaf)}
+
+
+def _grid(value, where: Where) -> list[GridAxis]:
+    table = v.table(value, where)
+    axes = []
+    for path, item in _flatten(table, leaf=_grid_leaf):
+        _path(path, where)
+        values, log = _grid_values(item, _axis_where(where, path))
+        axes.append(GridAxis(path, tuple(values), log))
+    return axes
+
+
+def _grid_values(item, where: Where) -> tuple[list[Any], bool]:
+    if isinstance(item, list):
+        if not item:
+            raise where.error("is an empty array: give at least one value")
+        return list(item), False
+    if not isinstance(item, Mapping):
+        raise where.error("must be an array of values or a range table { start, stop, num "
+                          "[, scale] } / { start, stop, step }, got "
+                          f"{v.describe_value(item)} (fixed values go in [sweep.set])")
+    v.table(item, where, RANGE_KEYS)
+    scale = item.get("scale", "linear")
+    if scale not in ("linear", "log"):
+        raise where.at("scale").error(f"is {scale!r}: choose 'linear' or 'log'")
+    log = scale == "log"
+    if "values" in item:
+        others = sorted(set(item) - {"values", "scale"})
+        if others:
+            raise where.error(f"gives values and {', '.join(others)}: give values, or start, "
+                              "stop and num or step")
+        if not isinstance(item["values"], list):
+            raise where.at("values").error(f"must be an array, got "
+                                           f"{v.describe_value(item['values'])}")
+        values, _ = _grid_values(item["values"], where.at("values"))
+        return values, log
+    for name in ("start", "stop"):
+        v.require(item, name, where, "a range needs start, stop and num or step")
+    start = v.number(item["start"], where.at("start"), limit=math.inf)
+    stop = v.number(item["stop"], where.at("stop"), limit=math.inf)
+    if ("num" in item) == ("step" in item):
+        raise where.error("needs exactly one of num (how many values) and step")
+    if "num" in item:
+        num = v.integer(item["num"], where.at("num"), 1, MAX_AXIS_VALUES)
+        if log:
+            if start == 0 or stop == 0 or (start > 0) != (stop > 0):
+                raise where.error(f"has scale = 'log' from {start!r} to {stop!r}: start and "
+                                  "stop must be non-zero and of the same sign")
+            values = np.geomspace(start, stop, num)
+        else:
+            values = np.linspace(start, stop, num)
+        return [float(x) for x in values], log
+    step = v.number(item["step"], where.at("step"), limit=math.inf)
+    if log:
+        raise where.at("scale").error("'log' needs num, not step")
+    if step == 0 or (stop - start) * step < 0:
+        raise where.at("step").error(f"= {step!r} never gets from {start!r} to {stop!r}")
+    count = math.floor((stop - start) / step + 1e-9) + 1
+    if count > MAX_AXIS_VALUES:
+        raise where.error(f"has {count:.3g} values; the limit is {MAX_AXIS_VALUES:.0e} per "
+                          "axis: use a larger step")
+    integers = all(isinstance(x, int) for x in (start, stop, step))
+    return [start + k * step if integers else float(start + k * step)
+            for k in range(count)], False
+
+
+def _random(value, where: Where) -> tuple[list[RandomAxis], int]:
+    table = v.table(value, where)
+    samples = table.pop("samples", None)
+    axes = []
+    for path, item in _flatten(table, leaf=_random_leaf):
+        _path(path, where, ("samples",))
+        axes.append(_distribution(path, item, _axis_where(where, path)))
+    if axes and samples is None:
+        raise where.at("samples").error("is missing: how many random points to draw")
+    if samples is not None and not axes:
+        raise where.error("has samples but no parameter to draw")
+    return axes, (v.integer(samples, where.at("samples"), 1, MAX_POINTS) if axes else 1)
+
+
+def _distribution(path: str, item, where: Where) -> RandomAxis:
+    if not isinstance(item, Mapping):
+        raise where.error(f"must be a table {{ distribution = ..., ... }}, got "
+                          f"{v.describe_value(item)} (fixed values go in [sweep.set])")
+    kind = v.choice(v.require(item, "distribution", where,
+                              f"choose one of {', '.join(DISTRIBUTIONS)}"),
+                    where.at("distribution"), DISTRIBUTIONS)
+    names = DISTRIBUTIONS[kind]
+    v.table(item, where, ("distribution", *names))
+    for name in names:
+        v.require(item, name, where, f"{kind} needs {' and '.join(names)}")
+    if kind == "choice":
+        values = item["values"]
+        if not isinstance(values, list) or not values:
+            raise where.at("values").error(f"must be a non-empty array, got "
+                                           f"{v.describe_value(values)}")
+        return RandomAxis(path, kind, {"values": list(values)})
+    p = {name: v.number(item[name], where.at(name), limit=math.inf) for name in names}
+    if kind == "normal" and p["std"] <= 0:
+        raise where.at("std").error(f"must be > 0, got {p['std']!r}")
+    if kind in ("uniform", "log-uniform") and not p["low"] < p["high"]:
+        raise where.error(f"needs low < high, got low = {p['low']!r}, high = {p['high']!r}")
+    if kind == "log-uniform" and (p["low"] == 0 or p["high"] == 0
+                                  or (p["low"] > 0) != (p["high"] > 0)):
+        raise where.error("is log-uniform: low and high must be non-zero and of the same sign")
+    return RandomAxis(path, kind, p)
+
+
+def _check_overlaps(fixed, grid, random, top: Where) -> None:
+    seen: dict[str, str] = {}
+    for section, axes in (("sweep.grid", grid), ("sweep.random", random)):
+        for axis in axes:
+            here = top.at(axis.path)
+            if axis.path in fixed:
+                raise here.error(f"is both in [sweep.set] and [{section}]")
+            for other, where in seen.items():
+                a, b = split_path(axis.path), split_path(other)
+                n = min(len(a), len(b))
+                if [str(x) for x in a[:n]] == [str(x) for x in b[:n]]:
+                    same = "is also" if len(a) == len(b) else "overlaps"
+                    raise here.error(f"in [{section}] {same} the axis '{other}' of [{where}]: "
+                                     "each setting can vary along one axis only")
+            seen[axis.path] = section
+
+
+def _check_axes(spec: SweepSpec) -> None:
+    """Check the fixed changes, every value of each axis on its own (the ends of a
+    long axis) and the first point, before any run."""
+    try:
+        base = spec._base_data
+    except PathError as exc:
+        raise SweepFileError(f"{spec.source}: [sweep.set]: {exc}") from None
+    spec.point(0)
+    per_grid = spec.samples if spec.random else 1
+    stride = per_grid
+    strides = []
+    for axis in reversed(spec.grid):
+        strides.append(stride)
+        stride *= len(axis.values)
+    strides.reverse()
+    first = spec.params(0)
+    for axis, step in zip(spec.grid, strides, strict=True):
+        count = len(axis.values)
+        picks = range(count) if count <= CHECKED_VALUES else (0, count - 1)
+        for i in picks:
+            point_scenario(spec, base, {**first, axis.path: axis.values[i]}, i * step)
+    for j, axis in enumerate(spec.random):
+        draws = spec._draws[j]
+        picks = range(len(draws)) if len(draws) <= CHECKED_VALUES else (0, len(draws) - 1)
+        for i in picks:
+            point_scenario(spec, base, {**first, axis.path: draws[i]}, i)
 
 
 def _value_leaf(value) -> bool:
@@ -605,3 +622,4 @@ def _flatten(table: Mapping[str, Any], *, leaf, prefix: str = ""):
 def _short(value: Any, limit: int = 40) -> str:
     text = repr(value)
     return text if len(text) <= limit else text[: limit - 3] + "..."
+

@@ -11,7 +11,7 @@ Values are written so they read back exactly: floats with ``repr``, booleans as
 ``true``/``false``, tables and arrays as JSON. Rows are appended and flushed
 one at a time, so an interrupted sweep keeps every finished point; whenever
 the file is rewritten (on resume, and sorted by point at the end) that is done
-atomically through a temporary file.
+atomically (:mod:`adaptive_rfpt.atomic`), with the mode the umask gives.
 """
 
 from __future__ import annotations
@@ -21,13 +21,13 @@ import io
 import json
 import math
 import os
-import tempfile
 from collections.abc import Iterable
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from ..atomic import atomic_path, write_atomic
 from .worker import PER_JOINT_METRICS
 
 #: Columns before the axes and after the metrics.
@@ -149,22 +149,6 @@ class ResultsTable:
             os.fsync(handle.fileno())
 
 
-def write_atomic(path: Path, text: str | bytes) -> None:
-    """Write a file through a temporary file in the same folder and ``os.replace``."""
-    path = Path(path)
-    data = text.encode("utf-8") if isinstance(text, str) else text
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as handle:
-            handle.write(data)
-            handle.flush()
-            os.fsync(handle.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-
-
 def to_structured_array(rows: list[dict[str, Any]], columns: list[str]) -> np.ndarray:
     """The rows as a numpy structured array, one field per column (booleans,
     integers, floats and strings get their own dtypes; anything else is object)."""
@@ -190,26 +174,25 @@ def to_structured_array(rows: list[dict[str, Any]], columns: list[str]) -> np.nd
     return array
 
 
-def write_parquet(path: Path, rows: list[dict[str, Any]], columns: list[str]) -> bool:
-    """Also write the table as Parquet when pyarrow is installed; returns whether it did."""
-    try:
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-    except ImportError:
-        return False
+def write_parquet(path: Path, rows: list[dict[str, Any]], columns: list[str]) -> Path:
+    """Write the table as Parquet (needs pyarrow: the ``parquet`` extra); tables and
+    arrays in cells are stored as JSON text."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
     data = {}
     for column in columns:
         values = [row.get(column) for row in rows]
         if any(isinstance(v, (list, dict)) for v in values):
             values = [None if v is None else json.dumps(v, sort_keys=True) for v in values]
         data[column] = values
-    table = pa.table(data)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    os.close(fd)
-    try:
-        pq.write_table(table, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return True
+    with atomic_path(path) as tmp:
+        pq.write_table(pa.table(data), str(tmp))
+    return Path(path)
+
+
+def parquet_available() -> bool:
+    """Whether pyarrow (the ``parquet`` extra) is installed."""
+    import importlib.util
+
+    return importlib.util.find_spec("pyarrow") is not None

@@ -10,7 +10,7 @@ The robot follows the logged ``q``; a translucent ghost follows the nominal
 """
 
 from .camera import CameraView, default_camera, frame_box, workspace_bounds
-from .frames import DEFAULT_FPS, frame_indices
+from .frames import DEFAULT_FPS, MAX_FRAMES, ReplayError, check_frames, frame_indices
 from .live import load_replay_scene, play_live, play_scene
 from .recorder import SceneRecorder
 from .replay_html import replay_commands, write_replay_html
@@ -19,8 +19,10 @@ from .scene import ACTUAL_NODE, GHOST_NODE, ReplayScene
 from .server import (
     LiveViewer,
     MeshcatServer,
+    PortError,
     ViewerError,
     ZmqWindow,
+    check_port,
     live_viewer,
     start_server,
 )
@@ -28,15 +30,20 @@ from .server import (
 __all__ = [
     "ACTUAL_NODE",
     "DEFAULT_FPS",
+    "MAX_FRAMES",
     "GHOST_NODE",
     "CameraView",
     "LiveViewer",
     "MeshcatServer",
+    "PortError",
+    "ReplayError",
     "ReplayScene",
     "SceneRecorder",
     "ViewerError",
     "ZmqWindow",
     "as_result",
+    "check_frames",
+    "check_port",
     "default_camera",
     "frame_box",
     "frame_indices",

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import os
-import tempfile
 from pathlib import Path
 
 import meshcat
 
+from ..atomic import write_atomic
 from ..robots import Robot
 from ..simulation.result import SimulationResult
 from .camera import default_camera
@@ -63,8 +63,8 @@ def write_replay_html(
     defaults to the one rebuilt from ``result.metadata["robot"]``. With
     ``autoplay`` the animation starts when the page opens. ``compact_meshes``
     embeds mesh robots as binary triangle meshes in one colour per part instead
-    of their mesh files (for ur5 half the file size). Returns the path written
-    (atomically).
+    of their mesh files. Returns the path written (atomically, with the mode
+    the umask gives).
     """
     result = as_result(result)
     robot = robot_for_result(result, robot)
@@ -76,15 +76,4 @@ def write_replay_html(
         legend += ", translucent green = nominal qN(t)"
     legend += f"; {frames} frames at {fps:g} fps; player: Controls > Animations (top right)"
     page = static_html(commands, title=f"adaptive_rfpt replay: {robot.name}", legend=legend)
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=path.name + ".", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as handle:
-            handle.write(page)
-        os.chmod(tmp, 0o644)  # mkstemp makes it private; a page is for sharing
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return write_atomic(Path(path), page)

@@ -14,6 +14,7 @@ import numpy as np
 
 from ..robots import Robot, load_robot
 from ..simulation.result import SimulationResult
+from .frames import ReplayError
 
 
 def as_result(result: SimulationResult | str | os.PathLike) -> SimulationResult:
@@ -43,13 +44,13 @@ def robot_for_result(result: SimulationResult, robot: Robot | None = None) -> Ro
 
     Without ``robot`` it is rebuilt from ``result.metadata["robot"]``. With
     ``robot`` that robot is used, after checking that its joints (count and
-    names, in model order) are the result's; a mismatch is a ``ValueError``
+    names, in model order) are the result's; a mismatch is a :class:`ReplayError`
     that names both.
     """
     spec = result.metadata.get("robot")
     if robot is None:
         if spec is None:
-            raise ValueError(
+            raise ReplayError(
                 "the result does not say which robot it logged (no metadata['robot']); "
                 "pass the robot explicitly"
             )
@@ -61,14 +62,14 @@ def robot_for_result(result: SimulationResult, robot: Robot | None = None) -> Ro
     logged = list(result.joint_names)
     result_name = f"the result (robot {_describe_spec(spec)})" if spec is not None else "the result"
     if names != logged:
-        raise ValueError(
+        raise ReplayError(
             f"{where} does not match {result_name}: the robot has {len(names)} joints "
             f"{names}, the result logged {len(logged)} joints {logged}"
         )
     for array in ("q", "qN"):
         shape = np.shape(getattr(result, array))
         if len(shape) != 2 or shape[1] != len(names) or shape[0] != len(result.t):
-            raise ValueError(
+            raise ReplayError(
                 f"{result_name}: {array} has shape {shape}, "
                 f"expected ({len(result.t)}, {len(names)})"
             )

@@ -25,11 +25,17 @@ import meshcat
 import umsgpack
 import zmq
 
+from ..errors import InputError
+
 #: Seconds to wait for the server to start and for each reply [s].
 DEFAULT_TIMEOUT = 10.0
 
 _SERVER_SCRIPT = Path(__file__).with_name("_server_main.py")
 _RUNNING: weakref.WeakSet[MeshcatServer] = weakref.WeakSet()
+
+
+class PortError(InputError):
+    """A port that is not a TCP port (1-65535)."""
 
 
 class ViewerError(RuntimeError):
@@ -115,6 +121,14 @@ def _await_addresses(process: subprocess.Popen, out: _Lines, timeout: float) -> 
             out.changed.wait(min(remaining, 0.1))
 
 
+def check_port(port) -> int:
+    """``port`` as an int, or a :class:`PortError` unless it is a TCP port (1-65535)."""
+    if isinstance(port, bool) or not isinstance(port, int) or not 1 <= port <= 65535:
+        raise PortError(f"web_port must be a TCP port, a whole number from 1 to 65535, "
+                        f"got {port!r}")
+    return port
+
+
 def start_server(
     *, web_port: int | None = None, zmq_url: str | None = None, timeout: float = DEFAULT_TIMEOUT
 ) -> MeshcatServer:
@@ -129,7 +143,7 @@ def start_server(
     # --parent-pid: the server ends itself if we die without stopping it
     args = [sys.executable, "-u", str(_SERVER_SCRIPT), "--parent-pid", str(os.getpid())]
     if web_port is not None:
-        args += ["--web-port", str(int(web_port))]
+        args += ["--web-port", str(check_port(web_port))]
     if zmq_url is not None:
         args += ["--zmq-url", zmq_url]
     process = subprocess.Popen(

@@ -16,8 +16,10 @@ import numpy as np
 import pytest
 from matplotlib.image import imread
 
-from adaptive_rfpt import __version__, cli
+from adaptive_rfpt import __version__
 from adaptive_rfpt.cli import ProgressBar, main, parse_friction
+from adaptive_rfpt.cli import progress as cli_progress
+from adaptive_rfpt.cli import run as cli_run
 from adaptive_rfpt.plotting import COLUMN_WIDTH, DPI, PAIR_HEIGHT, SINGLE_HEIGHT
 from adaptive_rfpt.robots import bundled_urdf_path
 from adaptive_rfpt.scenarios import ARM_GAINS, BUILTIN_SCENARIOS, DEFAULT_SAFEGUARD, get_scenario
@@ -201,11 +203,11 @@ def test_progress_only_on_a_terminal(monkeypatch):
             return True
 
     monkeypatch.setattr(sys, "stderr", io.StringIO())
-    assert not cli._progress_wanted(Args())
+    assert not cli_progress.progress_wanted(Args())
     monkeypatch.setattr(sys, "stderr", Tty())
-    assert cli._progress_wanted(Args())
+    assert cli_progress.progress_wanted(Args())
     Args.no_progress = True
-    assert not cli._progress_wanted(Args())
+    assert not cli_progress.progress_wanted(Args())
 
 
 @pytest.mark.parametrize("text, expected", [
@@ -288,7 +290,7 @@ def test_invalid_scenario_file_exits_2_naming_file_and_key(in_tmp, capsys):
     (in_tmp / "s.toml").write_text("[gains]\nK_d = 100.0\n")
     assert main(["run", "s.toml"]) == 2
     err = capsys.readouterr().err
-    assert "s.toml" in err and "'gains.K_d'" in err and "did you mean 'gains.K_D'" in err
+    assert "s.toml: gains.K_d: unknown key (did you mean 'gains.K_D'?)" in err
 
 
 def test_diverging_run_exits_1_with_partial_result(in_tmp, capsys):
@@ -311,7 +313,7 @@ def test_ctrl_c_saves_partial_result_and_exits_130(in_tmp, monkeypatch, capsys):
     def interrupt(self, progress):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "_progress_wanted", lambda args: True)
+    monkeypatch.setattr(cli_run, "progress_wanted", lambda args: True)
     monkeypatch.setattr(ProgressBar, "__call__", interrupt)
     assert main(["run", "--duration", "5", "--out", "int"]) == 130
     err = capsys.readouterr().err

@@ -161,7 +161,9 @@ def test_diverging_run_reports_the_rfpt_and_saves_the_partial_result(in_tmp, cap
     assert partial.status == "diverged" and partial.metadata["rfpt_monitor"]["count"] >= 1
 
 
-def test_a_failing_figure_leaves_no_truncated_file(in_tmp, monkeypatch, capsys):
+def test_a_full_disk_keeps_the_result_and_names_what_is_missing(in_tmp, monkeypatch, capsys):
+    """A figure that does not fit leaves no truncated file, and takes neither the
+    result nor the summary with it; the message names what is missing."""
     from matplotlib.figure import Figure
 
     def broken(self, path, **kwargs):
@@ -170,9 +172,15 @@ def test_a_failing_figure_leaves_no_truncated_file(in_tmp, monkeypatch, capsys):
 
     monkeypatch.setattr(Figure, "savefig", broken)
     assert main(["run", "--duration", "0.02", "--no-replay", "--out", "o", "-q"]) == 2
-    assert "No space left on device" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "could not write tracking_error.png" in err and "No space left on device" in err
+    assert "the result and summary are in o" in err
     assert SimulationResult.load(in_tmp / "o" / "result.npz").status == "completed"
-    assert sorted(p.name for p in (in_tmp / "o").iterdir()) == ["result.npz"]
+    assert sorted(p.name for p in (in_tmp / "o").iterdir()) == ["result.npz", "summary.json"]
+    summary = json.loads((in_tmp / "o" / "summary.json").read_text())
+    assert summary["files"] == ["result.npz", "summary.json"]
+    assert sorted(summary["missing"]) == sorted(f"{stem}.png" for stem in (
+        "tracking_error", "parameters", "phase", "tracking", "acceleration"))
 
 
 def test_write_atomic_keeps_the_old_file_when_the_write_fails(tmp_path, monkeypatch):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import subprocess
 import sys
 
@@ -28,6 +29,7 @@ from adaptive_rfpt.plotting import (
     zoom_window,
 )
 from adaptive_rfpt.scenarios import get_scenario
+from adaptive_rfpt.simulation import ARRAYS
 
 SINGLE_PX = (round(plotting.SINGLE_HEIGHT * DPI), round(plotting.COLUMN_WIDTH * DPI))
 PAIR_PX = (round(plotting.PAIR_HEIGHT * DPI), round(plotting.COLUMN_WIDTH * DPI))
@@ -182,7 +184,9 @@ def test_decimation_keeps_extremes_and_bounds_points():
 
 
 def test_too_short_result_is_refused(rfpt):
-    one_row = get_scenario("paper-nominal").run(duration=1e-4)
+    # A scenario refuses a run of one logged row; a partial result can hold one.
+    two = get_scenario("paper-nominal").run(duration=2e-4)
+    one_row = dataclasses.replace(two, **{name: getattr(two, name)[:1] for name in ARRAYS})
     with pytest.raises(ValueError, match="fewer than two"):
         plot_tracking_error(one_row)
     assert write_result_figures(one_row, "/nonexistent") == []

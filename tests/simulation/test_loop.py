@@ -91,12 +91,12 @@ def test_interrupt_keeps_partial_result():
 @pytest.mark.parametrize(
     "overrides, match",
     [
-        ({"dt": 0.0}, "dt must be a positive"),
-        ({"dt": -1e-3}, "dt must be a positive"),
+        ({"dt": 0.0}, "dt:? must be"),
+        ({"dt": -1e-3}, "dt:? must be"),
         ({"dt": 0.5, "duration": 0.1}, "longer than the duration"),
         ({"duration": float("nan")}, "duration"),
         ({"log_every": 0}, "log_every"),
-        ({"integrator": "leapfrog"}, "unknown integrator 'leapfrog'.*rk4"),
+        ({"integrator": "leapfrog"}, "integrator.*'leapfrog'.*rk4"),
     ],
 )
 def test_bad_settings(overrides, match):

@@ -37,7 +37,7 @@ def test_a_worker_that_dies_fails_its_point_only(monkeypatch):
 
 def test_run_point_reports_bad_points_instead_of_raising():
     outcome = run_point(PointTask(0, "k", {"name": "x", "controller": "nope"}, 0.0))
-    assert outcome["status"] == "failed" and "unknown controller 'nope'" in outcome["message"]
+    assert outcome["status"] == "failed" and "controller: is 'nope'" in outcome["message"]
     assert outcome["wall_time"] >= 0
 
 
@@ -85,7 +85,7 @@ def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path):
                      '[sweep.set]\nduration = 0.6\n'
                      '[sweep.grid]\n"gains.Lambda" = [4.0, 6.0, 8.0, 10.0, 12.0, 14.0]\n')
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "adaptive_rfpt.sweeps.cli", str(sweep), "--out", str(out),
+    command = [sys.executable, "-m", "adaptive_rfpt", "sweep", str(sweep), "--out", str(out),
                "--workers", "2", "--no-figure"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     table = out / "results.csv"

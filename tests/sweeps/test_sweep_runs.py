@@ -10,13 +10,17 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from adaptive_rfpt.cli import main
 from adaptive_rfpt.scenarios import Scenario
 from adaptive_rfpt.simulation import DivergenceError
 from adaptive_rfpt.simulation.result import SimulationResult
+from adaptive_rfpt.sweeps import SweepError, load_sweep, run_sweep
 from adaptive_rfpt.sweeps import backends as sweep_backends
-from adaptive_rfpt.sweeps import load_sweep, run_sweep
-from adaptive_rfpt.sweeps.cli import main as sweep_main
 from adaptive_rfpt.sweeps.worker import min_eig_model_inertia
+
+
+def sweep_main(argv):
+    return main(["sweep", *argv])
 
 TRANSIENT = 0.1
 #: 8 points of 0.3 s: two controllers (with and without RFPT) x two Lambda x two
@@ -203,17 +207,70 @@ def test_an_interrupted_sweep_resumes_without_recomputing(tmp_path, monkeypatch)
     assert run_sweep(path, out, workers=1, progress=False).run == 0 and calls == []
 
 
-def test_a_changed_sweep_reuses_its_common_points(tmp_path, monkeypatch):
+def test_another_sweep_in_a_used_folder_is_refused_unless_overwrite(tmp_path, monkeypatch,
+                                                                     capsys):
+    """Rows are never dropped silently: a sweep that does not contain the folder's
+    rows is refused (exit 2, naming the folder and --overwrite); with --overwrite it
+    reuses the common points and keeps every earlier table in its own file."""
     out = tmp_path / "out"
     run_sweep(write(tmp_path, RESUME), out, workers=1, progress=False, figure=False)
+    table = (out / "results.csv").read_text()
+    changed = write(tmp_path, RESUME.replace("[5.0, 10.0, 15.0]", "[10.0, 20.0]"), "changed.toml")
+    with pytest.raises(SweepError, match=f"{out} holds the results of another sweep .*--overwrite"):
+        run_sweep(changed, out, workers=1, progress=False, figure=False)
+    assert (out / "results.csv").read_text() == table  # untouched
+    assert sweep_main([str(changed), "--out", str(out), "--workers", "1", "--no-figure"]) == 2
+    assert "--overwrite" in capsys.readouterr().err
     calls = counting(monkeypatch)
-    changed = RESUME.replace("[5.0, 10.0, 15.0]", "[10.0, 20.0]")
-    result = run_sweep(write(tmp_path, changed, "changed.toml"), out, workers=1,
-                       progress=False, figure=False)
+    result = run_sweep(changed, out, workers=1, progress=False, figure=False, overwrite=True)
     assert sorted(calls) == [2, 3]  # Lambda = 20; Lambda = 10 was done
     assert [r["gains.Lambda"] for r in result.rows] == [10.0, 10.0, 20.0, 20.0]
     assert len(read_csv(out / "results.csv")) == 4
-    assert len(read_csv(out / "results.previous.csv")) == 6  # the dropped rows are kept
+    assert (out / "results.previous.csv").read_text() == table  # the dropped rows are kept
+    # a third sweep keeps the second table too, never overwriting the first
+    third = write(tmp_path, RESUME.replace("[5.0, 10.0, 15.0]", "[30.0]"), "third.toml")
+    assert sweep_main([str(third), "--out", str(out), "--workers", "1", "--no-figure",
+                       "--overwrite", "-q"]) == 0
+    assert "results.previous.2.csv" in capsys.readouterr().err
+    assert (out / "results.previous.csv").read_text() == table
+    assert len(read_csv(out / "results.previous.2.csv")) == 4
+    # an extended sweep (every old row is one of its points) just resumes
+    calls.clear()
+    extended = write(tmp_path, RESUME.replace("[5.0, 10.0, 15.0]", "[30.0, 40.0]"), "ext.toml")
+    assert run_sweep(extended, out, workers=1, progress=False, figure=False).resumed == 2
+    assert not (out / "results.previous.3.csv").exists()
+
+
+def test_rewritten_table_has_the_umask_mode(tmp_path):
+    """results.csv after a resume (rewritten atomically) is 0644 under umask 022."""
+    import os
+    import stat
+
+    old = os.umask(0o022)
+    try:
+        path = write(tmp_path, RESUME)
+        out = tmp_path / "out"
+        run_sweep(path, out, workers=1, max_points=2, progress=False, figure=False)
+        run_sweep(path, out, workers=1, max_points=1, progress=False, figure=False)
+        for name in ("results.csv", "sweep.json"):
+            assert stat.S_IMODE((out / name).stat().st_mode) == 0o644, name
+    finally:
+        os.umask(old)
+
+
+def test_parquet_table(tmp_path):
+    pq = pytest.importorskip("pyarrow.parquet")
+    path = write(tmp_path, RESUME.replace('"gains.alpha" = [0.5, 1.0]', ""))
+    result = run_sweep(path, tmp_path / "out", workers=1, progress=False, figure=False,
+                       parquet=True)
+    assert result.parquet_path == tmp_path / "out" / "results.parquet"
+    table = pq.read_table(result.parquet_path).to_pydict()
+    assert table["key"] == [r["key"] for r in result.rows]
+    assert table["max_abs_error"] == [r["max_abs_error"] for r in result.rows]
+    assert table["gains.Lambda"] == [5.0, 10.0, 15.0]
+    # without parquet=True nothing depends on whether pyarrow is installed
+    again = run_sweep(path, tmp_path / "plain", workers=1, progress=False, figure=False)
+    assert again.parquet_path is None and not (tmp_path / "plain" / "results.parquet").exists()
 
 
 DIVERGING = """

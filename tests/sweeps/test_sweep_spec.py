@@ -121,11 +121,11 @@ def test_base_file_and_inline_scenario(tmp_path):
 @pytest.mark.parametrize(
     ("text", "expected"),
     [
-        ("transiant = 1.0\n", "unknown key 'sweep.transiant' (did you mean 'sweep.transient'?)"),
+        ("transiant = 1.0\n", "sweep.transiant: unknown key (did you mean 'sweep.transient'?)"),
         ('[sweep.grid]\n"gains.Lambda" = { start = 1.0, stop = 2.0, nun = 3 }\n',
          "(did you mean 'sweep.grid.\"gains.Lambda\".num'?)"),
         ('[sweep.random]\nsampels = 2\n',
-         "'sweep.random.sampels'"),
+         "sweep.random.sampels: unknown key (did you mean 'sweep.random.samples'?)"),
         ('metrics = ["max_abs_eror"]\n', "(did you mean 'max_abs_error'?)"),
     ],
 )
@@ -135,20 +135,20 @@ def test_unknown_keys_with_did_you_mean(text, expected):
 
 def test_unknown_top_level_table():
     message = error("", base='[swep]\nbase = "paper-nominal"\n')
-    assert "unknown key 'swep' (did you mean 'sweep'?)" in message
+    assert "swep: unknown key (did you mean 'sweep'?)" in message
 
 
 @pytest.mark.parametrize(
     ("grid", "expected"),
     [
-        ('{ start = 1.0, stop = 2.0, num = 0 }', "num' must be >= 1, got 0"),
+        ('{ start = 1.0, stop = 2.0, num = 0 }', "num: must be >= 1, got 0"),
         ('{ start = 1.0, stop = 2.0 }', "needs exactly one of num"),
-        ('{ start = 1.0, num = 3 }', "stop' is missing"),
+        ('{ start = 1.0, num = 3 }', "stop: is missing"),
         ('{ start = 1.0, stop = 2.0, num = 3, step = 0.5 }', "needs exactly one of num"),
         ('{ start = 1.0, stop = 2.0, step = -0.5 }', "never gets from 1.0 to 2.0"),
         ('{ start = -1.0, stop = 2.0, num = 3, scale = "log" }', "of the same sign"),
         ('{ start = 1.0, stop = 2.0, num = 3, scale = "exp" }', "choose 'linear' or 'log'"),
-        ('{ start = "a", stop = 2.0, num = 3 }', "start' must be a number"),
+        ('{ start = "a", stop = 2.0, num = 3 }', "start: must be a number"),
         ('[]', "is an empty array"),
         ('5.0', "must be an array of values or a range table"),
     ],
@@ -163,9 +163,9 @@ def test_bad_ranges(grid, expected):
     [
         ('{ distribution = "unifrom", low = 1.0, high = 2.0 }', "(did you mean 'uniform'?)"),
         ('{ distribution = "uniform", low = 2.0, high = 1.0 }', "needs low < high"),
-        ('{ distribution = "normal", mean = 1.0, std = 0.0 }', "std' must be > 0"),
-        ('{ distribution = "normal", mean = 1.0 }', "std' is missing"),
-        ('{ low = 1.0, high = 2.0 }', "distribution' is missing"),
+        ('{ distribution = "normal", mean = 1.0, std = 0.0 }', "std: must be > 0"),
+        ('{ distribution = "normal", mean = 1.0 }', "std: is missing"),
+        ('{ low = 1.0, high = 2.0 }', "distribution: is missing"),
         ('{ distribution = "choice", values = [] }', "must be a non-empty array"),
     ],
 )
@@ -177,7 +177,7 @@ def test_unknown_dotted_paths():
     message = error('[sweep.grid]\n"gain.Lambda" = [5.0]\n')
     assert "'gain.Lambda'" in message and "(did you mean 'gains'?)" in message
     message = error('[sweep.grid]\n"gains.Lamda" = [5.0]\n')  # caught by the scenario check
-    assert "unknown key 'gains.Lamda' (did you mean 'gains.Lambda'?)" in message
+    assert "gains.Lamda: unknown key (did you mean 'gains.Lambda'?)" in message
     assert "sweep point 0" in message
     message = error('[sweep.grid]\n"disturbances.0.Fc" = [5.0]\n')  # no disturbance there
     assert "disturbances has 0 entries" in message
@@ -189,18 +189,18 @@ def test_unknown_dotted_paths():
 def test_bad_values_are_caught_before_any_run():
     message = error('[sweep.grid]\n"gains.Lambda" = [5.0, -1.0]\n')
     assert "sweep point 1: gains.Lambda = -1.0" in message
-    assert "'gains.Lambda' must be > 0" in message
+    assert "gains.Lambda: must be > 0, got -1.0" in message
     assert "controller" in error('[sweep.grid]\ncontroller = ["modified-slotine-lee"]\n')
     assert "not shorter than the duration" in error(
         'transient = 2.0\n[sweep.grid]\nduration = [1.0, 5.0]\n')
 
 
 def test_other_mistakes():
-    assert "'sweep.base' is 'paper-nominall' (did you mean 'paper-nominal'?)" in error(
+    assert "sweep.base: is 'paper-nominall' (did you mean 'paper-nominal'?)" in error(
         "", base='[sweep]\nbase = "paper-nominall"\n')
-    assert "'sweep.base' is missing" in error("", base="[sweep]\n")
+    assert "sweep.base: is missing" in error("", base="[sweep]\n")
     assert "both given" in error("[scenario]\nname = 'x'\n")
-    assert "samples' is missing" in error(
+    assert "samples: is missing" in error(
         '[sweep.random]\n"gains.Lambda" = { distribution = "uniform", low = 1.0, high = 2.0 }\n')
     assert "is also the axis 'gains.Lambda' of [sweep.grid]" in error(
         '[sweep.grid]\n"gains.Lambda" = [1.0]\n[sweep.random]\nsamples = 2\n'

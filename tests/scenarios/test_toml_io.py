@@ -16,16 +16,18 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 from adaptive_rfpt.robots import bundled_urdf_path
-from adaptive_rfpt.scenario_files import (
+from adaptive_rfpt.scenarios import (
+    BUILTIN_SCENARIOS,
+    Scenario,
     ScenarioFileError,
     dumps_toml,
+    get_scenario,
     load_scenario,
     loads_scenario,
     save_scenario,
     scenario_from_dict,
     scenario_to_toml,
 )
-from adaptive_rfpt.scenarios import BUILTIN_SCENARIOS, Scenario, get_scenario
 from adaptive_rfpt.simulation import ARRAYS
 
 # -- the emitter -------------------------------------------------------------------
@@ -113,7 +115,7 @@ def test_initial_state_round_trips_and_names_the_joints():
     s = get_scenario("paper-lugre-rfpt")
     text = scenario_to_toml(s)
     assert ("# the plant's state at t = 0: q [rad or m], dq [rad/s or m/s], model order: "
-            "cart, beam, hamper\n[initial_state]\nq = [0.0, 0.0, 0.0]\n") in text
+            "cart, beam, hamper\n[initial_state]\n") in text
     by_name = s.replace(initial_state={"q": {"beam": 0.1}, "dq": [0.0, 0.5, 0.0]})
     assert loads_scenario(scenario_to_toml(by_name)) == by_name
     reference = s.replace(initial_state="reference")
@@ -179,67 +181,67 @@ def test_relative_urdf_paths_resolve_against_the_file(tmp_path, monkeypatch):
 # -- validation --------------------------------------------------------------------
 
 CASES = {
-    "unknown top key": ('durration = 3\n', ["unknown key 'durration'", "did you mean 'duration'"]),
-    "unknown key no match": ('zzz = 3\n', ["unknown key 'zzz'", "the keys are", "duration"]),
-    "unknown nested key": ('[gains]\nKc = 1.0\n', ["'gains.Kc'", "did you mean 'gains.K_c'"]),
+    "unknown top key": ('durration = 3\n', ["durration: unknown key", "did you mean 'duration'"]),
+    "unknown key no match": ('zzz = 3\n', ["zzz: unknown key", "the keys are", "duration"]),
+    "unknown nested key": ('[gains]\nKc = 1.0\n', ["gains.Kc:", "did you mean 'gains.K_c'"]),
     "unknown robot key": ('[robot]\nname = "cart_beam_hamper"\ngravty = 3.0\n',
-                          ["'robot.gravty'", "did you mean 'robot.gravity'"]),
-    "wrong type": ('duration = "5"\n', ["'duration'", "must be a number", "string '5'"]),
-    "wrong table type": ('robot = "ur5"\n', ["'robot'", "must be a table"]),
-    "dt zero": ('dt = 0.0\n', ["'dt'", "> 0"]),
-    "dt negative": ('dt = -1e-4\n', ["'dt'", "> 0"]),
-    "duration zero": ('duration = 0\n', ["'duration'", "> 0"]),
-    "dt longer than duration": ('duration = 1.0\ndt = 2.0\n', ["'dt'", "longer than the duration"]),
-    "log_every zero": ('log_every = 0\n', ["'log_every'", ">= 1"]),
-    "log_every float": ('log_every = 2.5\n', ["'log_every'", "whole number"]),
-    "nan": ('dt = nan\n', ["'dt'", "finite"]),
-    "inf": ('duration = inf\n', ["'duration'", "finite"]),
-    "nan gain": ('[gains]\nK_c = nan\n', ["'gains.K_c'", "finite"]),
-    "negative Lambda": ('[gains]\nLambda = -1.0\n', ["'gains.Lambda'", "> 0"]),
-    "bool gain": ('[gains]\nscaling = 1\n', ["'gains.scaling'", "true or false"]),
-    "missing robot file": ('[robot]\nname = "nothere.urdf"\n', ["'robot.name'", "nothere.urdf",
+                          ["robot.gravty:", "did you mean 'robot.gravity'"]),
+    "wrong type": ('duration = "5"\n', ["duration:", "must be a number", "string '5'"]),
+    "wrong table type": ('robot = "ur5"\n', ["robot:", "must be a table"]),
+    "dt zero": ('dt = 0.0\n', ["dt:", "> 0"]),
+    "dt negative": ('dt = -1e-4\n', ["dt:", "> 0"]),
+    "duration zero": ('duration = 0\n', ["duration:", "> 0"]),
+    "dt longer than duration": ('duration = 1.0\ndt = 2.0\n', ["dt:", "longer than the duration"]),
+    "log_every zero": ('log_every = 0\n', ["log_every:", ">= 1"]),
+    "log_every float": ('log_every = 2.5\n', ["log_every:", "whole number"]),
+    "nan": ('dt = nan\n', ["dt:", "finite"]),
+    "inf": ('duration = inf\n', ["duration:", "finite"]),
+    "nan gain": ('[gains]\nK_c = nan\n', ["gains.K_c:", "finite"]),
+    "negative Lambda": ('[gains]\nLambda = -1.0\n', ["gains.Lambda:", "> 0"]),
+    "bool gain": ('[gains]\nscaling = 1\n', ["gains.scaling:", "true or false"]),
+    "missing robot file": ('[robot]\nname = "nothere.urdf"\n', ["robot.name:", "nothere.urdf",
                                                                  "not found"]),
-    "missing model file": ('[model]\nurdf = "wrong.urdf"\n', ["'model.urdf'", "not found"]),
-    "unknown robot name": ('[robot]\nname = "ur55"\n', ["'robot.name'", "did you mean 'ur5'"]),
-    "missing robot name": ('[robot]\ngravity = 9.81\n', ["'robot.name'", "missing"]),
+    "missing model file": ('[model]\nurdf = "wrong.urdf"\n', ["model.urdf:", "not found"]),
+    "unknown robot name": ('[robot]\nname = "ur55"\n', ["robot.name:", "did you mean 'ur5'"]),
+    "missing robot name": ('[robot]\ngravity = 9.81\n', ["robot.name:", "missing"]),
     "unknown controller": ('controller = "slotine"\n', [
-        "'controller'", "did you mean 'slotine-li'", "computed-torque, rfpt, slotine-li, "
+        "controller:", "did you mean 'slotine-li'", "computed-torque, rfpt, slotine-li, "
         "modified-slotine-li, modified-slotine-li-rfpt"]),
     "unknown space": ('parameter_space = "basic"\n', [
-        "'parameter_space'", "full, split-gravity, base, base-split-gravity, paper"]),
+        "parameter_space:", "full, split-gravity, base, base-split-gravity, paper"]),
     "unknown integrator": ('integrator = "rk45"\n', [
-        "'integrator'", "euler, semi-implicit-euler, rk4"]),
-    "unknown plant engine": ('plant_engine = "bullet"\n', ["'plant_engine'", "pinocchio"]),
-    "safeguard type": ('safeguard = "on"\n', ["'safeguard'", "true, false or a table"]),
-    "safeguard key": ('[safeguard]\nrelativ = 0.1\n', ["'safeguard.relativ'",
+        "integrator:", "euler, semi-implicit-euler, rk4"]),
+    "unknown plant engine": ('plant_engine = "bullet"\n', ["plant_engine:", "pinocchio"]),
+    "safeguard type": ('safeguard = "on"\n', ["safeguard:", "true, false or a table"]),
+    "safeguard key": ('[safeguard]\nrelativ = 0.1\n', ["safeguard.relativ:",
                                                         "did you mean 'safeguard.relative'"]),
-    "sensor key": ('[sensor]\nnoise = 0.1\n', ["'sensor.noise'", "q_noise"]),
+    "sensor key": ('[sensor]\nnoise = 0.1\n', ["sensor.noise:", "q_noise"]),
     "excitation key": ('[trajectory]\ntype = "excitation"\namplitud = 0.3\n',
-                       ["'trajectory.amplitud'", "did you mean 'trajectory.amplitude'"]),
-    "relative gain": ('[gains.K_D]\nrel = 10.0\n', ["'gains.K_D.rel'"]),
-    "relative gain value": ('[gains.K_D]\nrelative = -1.0\n', ["'gains.K_D.relative'", "> 0"]),
-    "perturbation key": ('[model.perturbation]\nmass = 1.5\n', ["'model.perturbation.mass'",
+                       ["trajectory.amplitud:", "did you mean 'trajectory.amplitude'"]),
+    "relative gain": ('[gains.K_D]\nrel = 10.0\n', ["gains.K_D.rel:"]),
+    "relative gain value": ('[gains.K_D]\nrelative = -1.0\n', ["gains.K_D.relative:", "> 0"]),
+    "perturbation key": ('[model.perturbation]\nmass = 1.5\n', ["model.perturbation.mass:",
                                                                 "mass_scale"]),
     "unknown trajectory": ('[trajectory]\ntype = "circle"\n',
-                           ["'trajectory.type'", "paper, sines"]),
+                           ["trajectory.type:", "paper, sines"]),
     "sines without frequencies": ('[trajectory]\ntype = "sines"\namplitudes = [[0.1]]\n',
-                                  ["'trajectory.frequencies'", "missing"]),
+                                  ["trajectory.frequencies:", "missing"]),
     "non-numeric amplitude": ('[trajectory]\ntype = "sines"\namplitudes = [["a"]]\n'
-                              'frequencies = [[1.0]]\n', ["'trajectory.amplitudes[0][0]'"]),
+                              'frequencies = [[1.0]]\n', ["trajectory.amplitudes[0][0]:"]),
     "unknown disturbance": ('[[disturbances]]\ntype = "coulomb"\njoints = [0]\n',
-                            ["'disturbances[0].type'", "lugre, viscous-coulomb"]),
+                            ["disturbances[0].type:", "lugre, viscous-coulomb"]),
     "disturbance without joints": ('[[disturbances]]\ntype = "lugre"\n',
-                                   ["'disturbances[0].joints'", "non-empty"]),
+                                   ["disturbances[0].joints:", "is missing"]),
     "disturbance bad key": ('[[disturbances]]\ntype = "lugre"\njoints = ["cart"]\nsigma = 1.0\n',
-                            ["'disturbances[0].sigma'", "did you mean"]),
+                            ["disturbances[0].sigma:", "did you mean"]),
     "disturbance negative": ('[[disturbances]]\ntype = "lugre"\njoints = ["cart"]\nFc = -1.0\n',
-                             ["'disturbances[0].Fc'", ">= 0"]),
+                             ["disturbances[0].Fc:", ">= 0"]),
     "two model kinds": ('[model]\nmass_scale = 1.2\n[model.parameters]\nM = 1.0\n',
-                        ["'model'", "one of parameters, urdf, mass_scale"]),
-    "bad mass scale": ('[model]\nmass_scale = 0.0\n', ["'model.mass_scale'", "> 0"]),
-    "plant parameter typo": ('[model.parameters]\nMM = 1.0\n', ["'model.parameters.MM'"]),
+                        ["model:", "one of parameters, urdf, mass_scale"]),
+    "bad mass scale": ('[model]\nmass_scale = 0.0\n', ["model.mass_scale:", "> 0"]),
+    "plant parameter typo": ('[model.parameters]\nMM = 1.0\n', ["model.parameters.MM:"]),
     "parameters on another robot": ('[robot]\nname = "ur5"\n[robot.parameters]\nM = 1.0\n',
-                                    ["'robot.parameters'", "cart_beam_hamper"]),
+                                    ["robot.parameters:", "cart_beam_hamper"]),
     "invalid toml": ('duration = = 3\n', ["invalid TOML"]),
 }
 
@@ -263,13 +265,13 @@ def test_missing_file():
 
 
 def test_scenario_from_dict_names_its_source():
-    with pytest.raises(ScenarioFileError, match="^command line: 'dt'"):
+    with pytest.raises(ScenarioFileError, match="^command line: dt: must be > 0"):
         scenario_from_dict({"dt": -1.0}, source="command line")
     assert isinstance(ScenarioFileError("x"), ValueError)
 
 
 def test_module_docstring_example_is_a_valid_scenario():
-    import adaptive_rfpt.scenario_files as module
+    import adaptive_rfpt.scenarios.toml_io as module
 
     block = module.__doc__.split("::\n\n", 1)[1].split("\n\nRelative", 1)[0]
     s = loads_scenario("\n".join(line[4:] for line in block.splitlines()), source="docstring")

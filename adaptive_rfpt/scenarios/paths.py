@@ -11,20 +11,29 @@ The controller's model takes one kind of model (``parameters``, ``urdf``,
 over ``model.mass_scale`` works from a base scenario whose model is given by
 ``parameters``. Likewise ``initial_state.q`` turns an ``initial_state =
 "reference"`` into a table (whose ``dq`` is then 0).
+
+The same paths serve the axes of a sweep file and ``adaptive-rfpt run --set
+PATH=VALUE`` (:func:`parse_setting`: ``VALUE`` is a TOML value), so a wrong
+path gets the same message in both.
 """
 
 from __future__ import annotations
 
-import dataclasses
-import difflib
+import re
+import sys
 from collections.abc import Mapping
 from typing import Any
 
-from ..errors import InputError
-from ..scenarios import MODEL_KINDS, Scenario
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - exercised on Python 3.10 only
+    import tomli as tomllib
 
-#: The Scenario fields a path may start with.
-FIELDS = tuple(f.name for f in dataclasses.fields(Scenario))
+from ..errors import InputError
+from .scenario import FIELDS
+from .specs import MODEL_KINDS
+from .values import suggest
+
 #: Fields that do not change a run (they are left out of a point's key).
 COSMETIC_FIELDS = ("name", "description")
 
@@ -45,15 +54,16 @@ def split_path(path: str) -> list[str | int]:
     return parts
 
 
-def check_root(path: str) -> None:
-    """The path's first component is a Scenario field that changes the run."""
+def check_root(path: str, *, cosmetic: bool = False) -> None:
+    """The path's first component is a Scenario field (one that changes the run,
+    unless ``cosmetic``)."""
     root = split_path(path)[0]
     if root not in FIELDS:
-        close = difflib.get_close_matches(str(root), FIELDS, n=1, cutoff=0.6)
-        hint = f" (did you mean '{close[0]}'?)" if close else f"; they are {', '.join(FIELDS)}"
+        close = suggest(str(root), FIELDS)
+        hint = f" (did you mean '{close}'?)" if close else f"; they are {', '.join(FIELDS)}"
         raise PathError(f"'{path}' does not start with a scenario field: "
                         f"'{root}' is unknown{hint}")
-    if root in COSMETIC_FIELDS:
+    if root in COSMETIC_FIELDS and not cosmetic:
         raise PathError(f"'{path}' does not change the run; sweep over settings that do")
 
 
@@ -65,10 +75,11 @@ def get_path(data: Mapping[str, Any], path: str) -> Any:
     return node
 
 
-def set_path(data: dict[str, Any], path: str, value: Any) -> None:
-    """Set ``path`` in ``data`` (in place); raises :class:`PathError` when it cannot."""
+def set_path(data: dict[str, Any], path: str, value: Any, *, cosmetic: bool = False) -> None:
+    """Set ``path`` in ``data`` (in place); raises :class:`PathError` when it cannot
+    (``cosmetic``: ``name`` and ``description`` may be set too)."""
     parts = split_path(path)
-    check_root(path)
+    check_root(path, cosmetic=cosmetic)
     if parts[0] == "initial_state" and len(parts) > 1 and not isinstance(
             data.get("initial_state"), dict):
         data["initial_state"] = {}  # from "reference" to a table of its own
@@ -110,3 +121,26 @@ def _describe(value: Any) -> str:
     if isinstance(value, str):
         return f"the string {value!r}"
     return type(value).__name__
+
+
+_BARE_WORD = re.compile(r"[A-Za-z_][A-Za-z0-9_.+/~-]*")
+
+
+def parse_setting(text: str) -> tuple[str, Any]:
+    """``(path, value)`` of ``PATH=VALUE``; ``VALUE`` is read as a TOML value
+    (``5``, ``1e-4``, ``true``, ``[0, 0.1, 0]``, ``{ relative = 200 }``,
+    ``"text"``), a bare word as a string (``controller=slotine-li``)."""
+    if "=" not in text:
+        raise PathError(f"{text!r} is not PATH=VALUE (e.g. gains.Lambda=5 or "
+                        "'initial_state.q=[0, 0.1, 0]')")
+    path, raw = (part.strip() for part in text.split("=", 1))
+    split_path(path)
+    check_root(path, cosmetic=True)
+    try:
+        value = tomllib.loads(f"value = {raw}")["value"]
+    except (tomllib.TOMLDecodeError, RecursionError):
+        if not _BARE_WORD.fullmatch(raw):
+            raise PathError(f"the value of {path} in {text!r} is not a TOML value (numbers, "
+                            "true/false, \"strings\", [arrays], { tables })") from None
+        value = raw
+    return path, value

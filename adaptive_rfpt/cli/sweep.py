@@ -1,17 +1,24 @@
-"""``adaptive-rfpt sweep``: the sub-command, registered by :func:`add_sweep_command`."""
+"""``adaptive-rfpt sweep``: a scenario over grid and random axes (see
+:mod:`adaptive_rfpt.sweeps`)."""
 
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from typing import Any
 
-#: Exit codes (as the rest of ``adaptive-rfpt``).
-EXIT_OK = 0
-EXIT_FAILED = 1
-EXIT_USAGE = 2
-EXIT_INTERRUPTED = 130
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    interrupted_code,
+    say,
+    subparser,
+    warn,
+    whole_number,
+)
+
+#: Points a dry run lists (it counts them all).
+DRY_RUN_POINTS = 50
 
 DESCRIPTION = """\
 run a sweep: a scenario over grid and random axes of its settings (gains,
@@ -40,24 +47,22 @@ a sweep file:
 writes into DIR: results.csv (one row per point: its values, max/RMS error per
 joint after the transient, final parameter error, min eigenvalue of the model
 inertia H^, diverged, wall time, status), sweep.json, summary.png, and with
---keep-results points/KEY.npz. Re-running the same command resumes: finished
-points are not run again. Exit codes: 0 every point done (diverged ones
-included), 1 some point failed, 2 bad sweep file or usage, 130 interrupted."""
+--keep-results points/KEY.npz, with --parquet results.parquet. Re-running the
+same command resumes: finished points are not run again; a different sweep in
+the folder is refused unless --overwrite (its rows go to results.previous.csv).
+Exit codes: 0 every point done (diverged ones included), 1 some point failed,
+2 bad sweep file or usage, 130 interrupted (143 SIGTERM)."""
 
 
-def add_sweep_command(subparsers) -> argparse.ArgumentParser:
-    """Register ``sweep`` on an ``argparse`` sub-parsers object; returns its parser
-    (its handler, :func:`sweep_command`, is set as the ``func`` default)."""
-    from .backends import EXECUTORS
+def add_parser(subs):
+    from ..sweeps.backends import EXECUTORS
 
-    parser = subparsers.add_parser(
-        "sweep", help="run a sweep of a scenario over gains, model errors, disturbances",
-        description=DESCRIPTION, epilog=EPILOG,
-        formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser = subparser(subs, "sweep", "run a sweep of a scenario over gains, model errors, "
+                       "disturbances", EPILOG, description=DESCRIPTION)
     parser.add_argument("file", metavar="FILE.toml", help="the sweep file")
     parser.add_argument("--out", metavar="DIR", required=True,
                         help="output folder (re-use it to resume the sweep)")
-    parser.add_argument("--workers", type=_whole_number(1), metavar="N",
+    parser.add_argument("--workers", type=whole_number(1), metavar="N",
                         help="worker processes (default: one per core; 1 runs the points "
                              "in this process); with --scheduler the cluster's workers count")
     parser.add_argument("--executor", choices=EXECUTORS,
@@ -68,56 +73,57 @@ def add_sweep_command(subparsers) -> argparse.ArgumentParser:
                              "--executor dask; without it dask starts a local cluster)")
     parser.add_argument("--keep-results", action="store_true",
                         help="also save each point's result as DIR/points/KEY.npz")
-    parser.add_argument("--max-points", type=_whole_number(0), metavar="N",
+    parser.add_argument("--max-points", type=whole_number(0), metavar="N",
                         help="run at most N new points, then stop (re-run to continue)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace another sweep's table in DIR (its rows are kept in "
+                             "results.previous*.csv)")
+    parser.add_argument("--parquet", action="store_true",
+                        help="also write results.parquet (needs pyarrow: pip install "
+                             "'adaptive_rfpt[parquet]')")
     parser.add_argument("--dry-run", action="store_true",
-                        help="check the file and list the points without running them")
+                        help="check the file, count the points and list the first ones "
+                             "without running them")
     parser.add_argument("--no-figure", action="store_true", help="write no summary.png")
     parser.add_argument("--no-progress", action="store_true",
                         help="no progress line (it is off anyway when stderr is not a "
                              "terminal, except the final line)")
     parser.add_argument("--quiet", "-q", action="store_true",
                         help="print nothing but warnings and errors")
-    parser.set_defaults(func=sweep_command)
+    parser.set_defaults(func=command)
     return parser
 
 
-def sweep_command(args) -> int:
+def command(args) -> int:
     """Run ``adaptive-rfpt sweep``; returns the exit code."""
-    from .backends import SweepError
-    from .runner import SweepInterrupted, run_sweep
-    from .spec import SweepFileError, load_sweep
+    from ..sweeps import SweepError, SweepInterrupted, load_sweep, run_sweep
 
     executor = args.executor or ("dask" if args.scheduler else "local")
     if args.scheduler and executor != "dask":
-        return _usage("--scheduler needs --executor dask")
-    try:
-        spec = load_sweep(args.file)
-    except SweepFileError as exc:
-        return _usage(str(exc))
-    except ValueError as exc:  # a ScenarioFileError of the base, say
-        return _usage(str(exc))
-    say = (lambda *parts: None) if args.quiet else (lambda *parts: print(*parts, flush=True))
+        raise SweepError("--scheduler needs --executor dask")
+    spec = load_sweep(args.file)
     if args.dry_run:
         _print_points(spec, print)
         return EXIT_OK
-    say(_headline(spec, executor, args))
+    say(args, _headline(spec, executor, args))
     try:
         result = run_sweep(spec, args.out, workers=args.workers, executor=executor,
                            scheduler=args.scheduler, keep_results=args.keep_results,
                            max_points=args.max_points,
                            progress=False if args.no_progress or args.quiet else None,
-                           figure=not args.no_figure)
+                           figure=not args.no_figure, overwrite=args.overwrite,
+                           parquet=args.parquet)
     except SweepInterrupted as exc:
         print(f"adaptive-rfpt: {exc}", file=sys.stderr)
-        return EXIT_INTERRUPTED
-    except (SweepFileError, SweepError, ValueError) as exc:
-        return _usage(str(exc))
+        return interrupted_code()
+    previous = result.extra.get("previous")
+    if previous is not None:
+        print(f"adaptive-rfpt: the rows of the sweep that was in {args.out} are kept in "
+              f"{previous}", file=sys.stderr)
     for line in report_lines(result):
-        say(line)
+        say(args, line)
     if "figure_error" in result.extra:
-        print(f"adaptive-rfpt: warning: no summary.png: {result.extra['figure_error']}",
-              file=sys.stderr)
+        warn(f"no summary.png: {result.extra['figure_error']}")
     for row in result.rows:
         if row["status"] == "failed":
             print(f"adaptive-rfpt: point {row['point']} failed: {row['message']}",
@@ -126,15 +132,11 @@ def sweep_command(args) -> int:
 
 
 def _headline(spec, executor: str, args) -> str:
-    from .backends import make_backend
+    from ..sweeps.backends import make_backend
 
-    try:
-        where = make_backend(executor, workers=args.workers,
-                             scheduler=args.scheduler).describe()
-    except ValueError:
-        where = executor
+    where = make_backend(executor, workers=args.workers, scheduler=args.scheduler).describe()
     axes = ", ".join(spec.axis_paths) or "no axes"
-    return (f"sweep {spec.name!r}: {len(spec.points)} points of {spec.base.name!r} over "
+    return (f"sweep {spec.name!r}: {spec.count} points of {spec.base.name!r} over "
             f"{axes}, on {where}")
 
 
@@ -165,54 +167,30 @@ def report_lines(result) -> list[str]:
 
 
 def _print_points(spec, say) -> None:
-    say(f"{spec.source}: sweep {spec.name!r} of {spec.base.name!r}, {len(spec.points)} points"
-        + (f" ({spec.duplicates} duplicates left out)" if spec.duplicates else ""))
+    say(f"{spec.source}: sweep {spec.name!r} of {spec.base.name!r}, {spec.count} points")
     for axis in spec.grid:
-        say(f"  grid   {axis.path}: {len(axis.values)} values {list(axis.values)!r}")
+        say(f"  grid   {axis.path}: {len(axis.values)} values {_values(axis.values)}")
     for axis in spec.random:
         say(f"  random {axis.path}: {axis.distribution} {axis.parameters!r}, "
             f"{spec.samples} samples (seed {spec.seed})")
-    for point in spec.points:
+    shown = min(spec.count, DRY_RUN_POINTS)
+    for index in range(shown):
+        point = spec.point(index)
         values = ", ".join(f"{k} = {_g(v)}" for k, v in point.params.items()) or "the base"
         say(f"  point {point.index:>4}  {point.key}  {values}")
+    if spec.count > shown:
+        say(f"  ... and {spec.count - shown} more points (each is checked when the sweep runs)")
+
+
+def _values(values) -> str:
+    """The values of an axis, the middle of a long one left out."""
+    if len(values) <= 8:
+        return repr(list(values))
+    return "[" + ", ".join([*(_g(x) for x in values[:3]), "...",
+                            *(_g(x) for x in values[-2:])]) + "]"
 
 
 def _g(value: Any) -> str:
     if isinstance(value, float):
         return "nan" if math.isnan(value) else f"{value:.4g}"
     return repr(value)
-
-
-def _usage(message: str) -> int:
-    print(f"adaptive-rfpt: error: {message}", file=sys.stderr, flush=True)
-    return EXIT_USAGE
-
-
-def _whole_number(minimum: int):
-    """An argparse type: a whole number >= ``minimum``."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if value < minimum:
-            raise argparse.ArgumentTypeError(f"must be >= {minimum}, got {value}")
-        return value
-
-    return parse
-
-
-def main(argv: list[str] | None = None) -> int:
-    """Run the sub-command alone (``python -m adaptive_rfpt.sweeps.cli FILE --out DIR``)."""
-    parser = argparse.ArgumentParser(prog="adaptive-rfpt")
-    add_sweep_command(parser.add_subparsers(dest="command", required=True))
-    try:
-        args = parser.parse_args(["sweep", *(sys.argv[1:] if argv is None else argv)])
-    except SystemExit as exc:
-        return exc.code if isinstance(exc.code, int) else EXIT_USAGE
-    return args.func(args)
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -1,0 +1,74 @@
+"""The parser of ``adaptive-rfpt`` and :func:`main`, which turns what a command
+raises into one line and an exit code (see :mod:`.common`)."""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import os
+import sys
+import traceback
+
+from .. import __version__
+from ..errors import InputError
+from . import common, paper, plot, replay, robots, run, scenarios, sweep
+
+#: The commands, in the order ``--help`` lists them.
+COMMANDS = (run, paper, plot, replay, robots, scenarios, sweep)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``adaptive-rfpt``."""
+    parser = argparse.ArgumentParser(
+        prog="adaptive-rfpt",
+        description="Adaptive control of URDF robots: a modified Slotine-Li controller with "
+                    "Robust Fixed Point Transformations (RFPT), on Pinocchio.",
+        epilog="examples:\n  adaptive-rfpt run\n  adaptive-rfpt run paper-lugre-rfpt "
+               "--duration 5\n  adaptive-rfpt paper\n  adaptive-rfpt run --robot ur5 "
+               "--model-error 1.2 --duration 2\n\nexit codes: 0 success, 1 a simulation "
+               "diverged (or an internal error), 2 bad usage or input, 128 + N stopped by "
+               "signal N (130 Ctrl-C)",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+    )
+    parser.add_argument("--version", action="version", version=f"adaptive-rfpt {__version__}")
+    parser.add_argument("--debug", action="store_true",
+                        help="print the traceback of an internal error")
+    subs = parser.add_subparsers(dest="command", metavar="COMMAND")
+    for module in COMMANDS:
+        module.add_parser(subs)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of ``adaptive-rfpt``; returns the exit code."""
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help, --version, usage errors (2)
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else
+                                                           common.EXIT_USAGE)
+    if args.command is None:
+        parser.print_help(sys.stderr)
+        return common.EXIT_USAGE
+    try:
+        with common.stop_signals_raise():
+            return args.func(args)
+    except InputError as exc:
+        common.error(str(exc))
+        return common.EXIT_USAGE
+    except KeyboardInterrupt:
+        name = {2: "interrupted"}.get(common.stop_signal(), "stopped by a signal")
+        print(f"adaptive-rfpt: {name}", file=sys.stderr)
+        return common.interrupted_code()
+    except BrokenPipeError:  # e.g. `adaptive-rfpt scenarios --show X | head`
+        # Point stdout at /dev/null so the interpreter's final flush stays quiet.
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return common.EXIT_OK
+    except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
+        if getattr(args, "debug", False):
+            traceback.print_exc()
+        common.error(f"internal error: {type(exc).__name__}: {exc}"
+                     + ("" if getattr(args, "debug", False)
+                        else " (rerun with --debug for the traceback)"))
+        return common.EXIT_FAILED

@@ -1,0 +1,113 @@
+"""The outputs of one ``adaptive-rfpt run`` in its folder, written as one set.
+
+The folder is locked while the run writes (a second run into it is refused),
+the files are written into a hidden staging folder inside it, and then moved
+into place together with signals held back: a reader never sees files of two
+runs, and a re-run replaces the earlier set as a whole (its files that the new
+set lacks are removed, and the removal is reported). The result is written
+first; an output that cannot be written (a full disk) is reported as missing
+and never takes the result with it.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+from ..atomic import FolderBusyError, deferred_signals, folder_lock, umask_mode
+from .common import CLIError, OutputError, oserror_text
+
+#: Files a run writes (the figures: plotting.RESULT_FIGURES): what an earlier set may hold.
+RESULT = "result.npz"
+PARTIAL = "result.partial.npz"
+SUMMARY = "summary.json"
+REPLAY = "replay.html"
+
+
+def run_file_names() -> set[str]:
+    from ..plotting import RESULT_FIGURES
+
+    return {RESULT, PARTIAL, SUMMARY, REPLAY, *(f"{stem}.png" for stem in RESULT_FIGURES)}
+
+
+class RunFolder:
+    """Use as ``with RunFolder(path) as folder:``; :meth:`write` stages files,
+    :meth:`commit` puts them in place."""
+
+    def __init__(self, path: Path):
+        self.path = Path(path)
+        self.staged: dict[str, Path] = {}
+        self.missing: dict[str, str] = {}
+        self.replaced: list[str] = []
+        self._stage: Path | None = None
+        self._lock = None
+
+    def __enter__(self) -> RunFolder:
+        self._lock = folder_lock(self.path)
+        try:
+            self._lock.__enter__()
+        except FolderBusyError:
+            raise CLIError(f"another adaptive-rfpt run is writing into {self.path}: wait for it "
+                           "or choose another --out folder") from None
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            if self._stage is not None:
+                shutil.rmtree(self._stage, ignore_errors=True)
+        finally:
+            self._lock.__exit__(*exc)
+
+    def _staging(self) -> Path:
+        if self._stage is None:
+            self._stage = Path(tempfile.mkdtemp(prefix=".incoming-", dir=self.path))
+        return self._stage
+
+    def write(self, name: str, writer: Callable[[Path], object], *, required: bool = False
+              ) -> bool:
+        """Stage ``name``: ``writer(path)`` writes it. An ``OSError`` (a full disk)
+        makes it missing, or, when ``required``, an :class:`OutputError`."""
+        path = self._staging() / name
+        try:
+            writer(path)
+        except OSError as exc:
+            path.unlink(missing_ok=True)
+            if required:
+                raise OutputError(f"could not write {self.path / name}: "
+                                  f"{oserror_text(exc)}") from None
+            self.missing[name] = oserror_text(exc)
+            return False
+        self.staged[name] = path
+        return True
+
+    def write_many(self, names: list[str], writer: Callable[[Path], object]) -> bool:
+        """Stage several files that ``writer(folder)`` writes at once into the staging
+        folder (all or none: on an ``OSError`` every one of ``names`` is missing)."""
+        try:
+            writer(self._staging())
+        except OSError as exc:
+            for name in names:
+                (self._staging() / name).unlink(missing_ok=True)
+                self.missing[name] = oserror_text(exc)
+            return False
+        for name in names:
+            self.staged[name] = self._staging() / name
+        return True
+
+    def commit(self, last: str | None = None) -> list[str]:
+        """Put the staged files in place (``last`` after the others) and remove the
+        earlier set's other files; returns the names written."""
+        earlier = {name for name in run_file_names() if (self.path / name).is_file()}
+        order = sorted(self.staged, key=lambda name: name == last)
+        mode = umask_mode()
+        with deferred_signals():
+            for name in sorted(earlier - set(self.staged)):
+                (self.path / name).unlink(missing_ok=True)
+                self.replaced.append(name)
+            for name in order:
+                os.chmod(self.staged[name], mode)
+                os.replace(self.staged[name], self.path / name)
+        return order

@@ -1,0 +1,146 @@
+"""``adaptive-rfpt paper``: run the paper's four scenarios, write Figures 1-7 and
+``report.md`` (the four claims of docs/method.md §13 checked)."""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+from ..atomic import write_atomic
+from .common import (
+    EXIT_FAILED,
+    EXIT_OK,
+    interrupted_code,
+    nonnegative_float,
+    positive_float,
+    say,
+    subparser,
+    whole_number,
+)
+from .report import ascii_text
+
+#: Log interval of the long runs (they only judge Θ^).
+LONG_LOG_EVERY = 10
+
+
+def add_parser(subs):
+    paper = subparser(
+        subs, "paper", "reproduce the paper: run its four scenarios, write Figures 1-7 and "
+                       "report.md (the four claims checked)",
+        "example:\n  adaptive-rfpt paper --out runs/paper   # about 1 min on 2 cores\n\n"
+        "writes fig1_...png to fig7_...png, report.md and results/*.npz into DIR")
+    paper.add_argument("--out", metavar="DIR", help="output folder (default runs/paper/)")
+    paper.add_argument("--duration", type=positive_float, metavar="S",
+                       help="simulated time of each run [s] (default 20, as in the paper)")
+    paper.add_argument("--long-duration", type=nonnegative_float, metavar="S",
+                       help="simulated time of the runs that judge Fig. 4's mis-learning "
+                            "[s] (default 60, or 3 x --duration; 0: skip them)")
+    paper.add_argument("--jobs", type=whole_number(1, 64), default=2, metavar="N",
+                       help="scenarios run in parallel processes (default 2)")
+    paper.add_argument("--no-results", action="store_true",
+                       help="do not keep the four result files (about 65 MB each)")
+    paper.add_argument("--quiet", "-q", action="store_true", help="print only errors")
+    paper.set_defaults(func=command)
+    return paper
+
+
+def paper_worker(name: str, duration: float | None, log_every: int | None = None):
+    """Run one paper scenario (in a worker process): ``(status, result)``."""
+    from ..scenarios import run_scenario
+    from ..simulation import DivergenceError, SimulationInterrupted
+
+    overrides: dict[str, Any] = {} if duration is None else {"duration": duration}
+    if log_every is not None:
+        overrides["log_every"] = log_every
+    try:
+        return "completed", run_scenario(name, **overrides)
+    except DivergenceError as exc:
+        return "diverged", exc.result
+    except SimulationInterrupted as exc:
+        return "interrupted", exc.result
+
+
+def command(args) -> int:
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+
+    from ..checks import check_output_folder
+    from ..paper_report import (
+        LONG_DURATION,
+        LONG_SCENARIOS,
+        PAPER_SCENARIOS,
+        evaluate_claims,
+        paper_report_markdown,
+    )
+    from ..plotting import write_paper_figures
+    from ..scenarios import get_scenario
+
+    out = check_output_folder(Path(args.out) if args.out else Path("runs") / "paper")
+    duration = args.duration
+    long_duration = args.long_duration
+    if long_duration is None:  # the paper's 20 s -> 60 s; a shorter --duration scales it
+        long_duration = LONG_DURATION * (duration or 20.0) / 20.0
+    jobs = [(name, duration, None, False) for name in PAPER_SCENARIOS]
+    if long_duration > 0:  # the long runs first: they take longest
+        jobs = [(name, long_duration, LONG_LOG_EVERY, True) for name in LONG_SCENARIOS] + jobs
+    for name, T, every, _ in jobs:  # check the sizes here, before any process starts
+        overrides = {k: x for k, x in (("duration", T), ("log_every", every)) if x is not None}
+        get_scenario(name).replace(**overrides)
+    say(args, f"running {', '.join(PAPER_SCENARIOS)} for {duration or 20:g} s each"
+              + (f", and {', '.join(LONG_SCENARIOS)} for {long_duration:g} s (Fig. 4's "
+                 "mis-learning)" if long_duration > 0 else "")
+              + f" ({args.jobs} in parallel) ...")
+    start = time.perf_counter()
+    results, long_results = {}, {}
+    failed = []
+    pool = ProcessPoolExecutor(max_workers=args.jobs)
+    try:
+        futures = {pool.submit(paper_worker, name, T, every): (name, long)
+                   for name, T, every, long in jobs}
+        for future in as_completed(futures):
+            name, long = futures[future]
+            status, result = future.result()
+            (long_results if long else results)[name] = result
+            wall = result.metadata.get("wall_time", float("nan"))
+            label = f"{name} ({long_duration:g} s)" if long else name
+            say(args, f"  {label}: {status} ({wall:.1f} s)")
+            if status != "completed":
+                failed.append((f"{name}-{long_duration:g}s" if long else name, status, result))
+    except KeyboardInterrupt:
+        pool.shutdown(wait=False, cancel_futures=True)
+        for process in list((getattr(pool, "_processes", None) or {}).values()):
+            process.terminate()
+        print("adaptive-rfpt: interrupted; no figures were written", file=sys.stderr)
+        return interrupted_code()
+    pool.shutdown()
+    if failed:
+        for name, _, result in failed:
+            path = result.save(out / f"{name}.partial.npz")
+            print(f"adaptive-rfpt: {name} {result.message}; the partial result is in {path}",
+                  file=sys.stderr)
+        if any(status == "interrupted" for _, status, _ in failed):
+            return interrupted_code()
+        return EXIT_FAILED
+    written = []
+    if not args.no_results:
+        for name in PAPER_SCENARIOS:
+            written.append(results[name].save(out / "results" / f"{name}.npz"))
+        for name in long_results:
+            written.append(long_results[name].save(
+                out / "results" / f"{name}-{long_duration:g}s.npz"))
+    figures = write_paper_figures(results, out)
+    elapsed = time.perf_counter() - start
+    report = paper_report_markdown(results, {n: p.name for n, p in figures.items()},
+                                   wall_time=elapsed, long_results=long_results or None)
+    report_path = write_atomic(out / "report.md", report)
+    for claim in evaluate_claims(results, long_results or None):
+        say(args, f"claim {claim.number} holds: {claim.holds}  "
+                  f"(criterion: {ascii_text(claim.criterion)})")
+    say(args, f"Figures 1-7: {', '.join(str(p) for p in figures.values())}")
+    say(args, f"report: {report_path}")
+    if written:
+        say(args, f"results: {out / 'results'}{os.sep} ({', '.join(p.name for p in written)})")
+    say(args, f"done in {time.perf_counter() - start:.1f} s")
+    return EXIT_OK

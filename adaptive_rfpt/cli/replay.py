@@ -1,0 +1,102 @@
+"""``adaptive-rfpt replay``: a saved result in Meshcat, as an offline HTML file or live."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from .common import (
+    EXIT_OK,
+    CLIError,
+    OutputError,
+    oserror_text,
+    port,
+    positive_float,
+    robot_argument,
+    say,
+    subparser,
+)
+
+
+def add_parser(subs):
+    replay = subparser(
+        subs, "replay", "replay a saved result in Meshcat: an offline HTML file, or live",
+        "examples:\n  adaptive-rfpt replay runs/paper-lugre-rfpt/result.npz --html lugre.html\n"
+        "  adaptive-rfpt replay runs/paper-lugre-rfpt/result.npz --live --speed 0.5 --loop\n\n"
+        "without --live it writes replay.html next to the result (or --html OUT)")
+    replay.add_argument("result", metavar="RESULT.npz")
+    replay.add_argument("--live", action="store_true", help="play in a live Meshcat viewer")
+    replay.add_argument("--html", metavar="OUT", help="write the replay to this HTML file")
+    replay.add_argument("--zmq-url", metavar="URL",
+                        help="use the running Meshcat server at URL (implies --live)")
+    replay.add_argument("--speed", type=positive_float, metavar="X",
+                        help="live replay speed factor (default 1, implies --live)")
+    replay.add_argument("--loop", action="store_true", help="repeat the live replay")
+    replay.add_argument("--port", type=port, metavar="PORT",
+                        help="web port (1-65535) of the live viewer started here (implies "
+                             "--live)")
+    replay.add_argument("--fps", type=positive_float, metavar="F",
+                        help="frames per second of simulated time in the HTML replay "
+                             "(default 30)")
+    replay.add_argument("--no-ghost", action="store_true",
+                        help="hide the translucent robot following the nominal motion")
+    replay.add_argument("--robot", help="show the motion on this robot (name or URDF path) "
+                                        "instead of the one in the result's metadata; its "
+                                        "joints must be the result's")
+    replay.add_argument("--quiet", "-q", action="store_true")
+    replay.set_defaults(func=command)
+    return replay
+
+
+def default_html_path(result_path: Path) -> Path:
+    stem = result_path.name.removesuffix(".npz")
+    name = "replay.html" if stem == "result" else f"{stem}.replay.html"
+    return result_path.with_name(name)
+
+
+def command(args) -> int:
+    from ..simulation import SimulationResult
+
+    result = SimulationResult.load(args.result)  # ResultFileError -> exit 2
+    live = (args.live or args.zmq_url is not None or args.speed is not None or args.loop
+            or args.port is not None)
+    if args.zmq_url is not None and args.port is not None:
+        raise CLIError("--port applies to a Meshcat server started here, not to --zmq-url")
+    try:
+        from .. import visualization
+    except ImportError as exc:
+        raise CLIError(f"replays need the visualization package (Meshcat): {exc}") from None
+    robot = None
+    if getattr(args, "robot", None) is not None:
+        from ..robots import load_robot
+
+        robot = load_robot(robot_argument(args.robot))  # RobotLoadError -> exit 2
+        try:
+            visualization.robot_for_result(result, robot)
+        except ValueError as exc:  # the joints do not match
+            raise CLIError(str(exc)) from None
+    if args.fps is not None:
+        visualization.check_frames(result.t, args.fps)  # too many frames -> exit 2
+    if args.html is not None or not live:
+        path = Path(args.html) if args.html else default_html_path(Path(args.result))
+        options = {} if args.fps is None else {"fps": args.fps}
+        if robot is not None:
+            options["robot"] = robot
+        try:
+            visualization.write_replay_html(result, path, ghost=not args.no_ghost, **options)
+        except OSError as exc:
+            raise OutputError(f"could not write {path}: {oserror_text(exc)}") from None
+        say(args, f"wrote {path} (open it in a browser; works offline)")
+    if live:
+        def show_url(url: str) -> None:
+            say(args, f"open {url} in a browser; the replay starts when it is shown "
+                      "(Ctrl-C ends it)")
+
+        try:
+            visualization.play_live(result, robot=robot, zmq_url=args.zmq_url,
+                                    speed=args.speed or 1.0, loop=args.loop,
+                                    ghost=not args.no_ghost,
+                                    open_url_callback=show_url, wait_for_browser=True,
+                                    web_port=args.port)
+        except visualization.ViewerError as exc:
+            raise CLIError(str(exc)) from None
+    return EXIT_OK

@@ -1,0 +1,61 @@
+"""``adaptive-rfpt robots``: the robots available (bundled and example-robot-data)."""
+
+from __future__ import annotations
+
+import sys
+
+from .common import EXIT_OK, subparser
+
+
+def add_parser(subs):
+    robots = subparser(subs, "robots", "list the robots: bundled and example-robot-data",
+                       "example:\n  adaptive-rfpt robots")
+    robots.add_argument("--all", action="store_true",
+                        help="load every example-robot-data robot to show its DoF (slow)")
+    robots.set_defaults(func=command)
+    return robots
+
+
+def _robot_row(name: str) -> tuple[str, str, str]:
+    from ..robots import RobotLoadError, load_robot
+
+    try:
+        robot = load_robot(name)
+    except RobotLoadError as exc:
+        reason = str(exc).split("\n")[0]
+        return "-", "no", reason
+    joints = ", ".join(robot.joint_names)
+    return str(robot.n), "yes", joints if len(joints) <= 60 else joints[:57] + "..."
+
+
+def command(args) -> int:
+    from ..robots import BUNDLED, STANDARD_ARMS
+    from ..robots.loader import example_robot_data_names
+
+    try:
+        others = [n for n in example_robot_data_names() if n not in BUNDLED]
+    except Exception as exc:  # noqa: BLE001 - example-robot-data missing or broken
+        others = []
+        print(f"adaptive-rfpt: warning: example-robot-data unavailable: {exc}", file=sys.stderr)
+    checked = [*BUNDLED, *(n for n in STANDARD_ARMS if n in others)]
+    if args.all:
+        checked += [n for n in others if n not in checked]
+    rows = [(name, *_robot_row(name)) for name in checked]
+    width = max(len(r[0]) for r in rows)
+    print(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason")
+    for name, dof, usable, detail in rows:
+        where = " (bundled)" if name in BUNDLED else ""
+        print(f"{name:<{width}}  {dof:>3}  {usable:<17}  {detail}{where}")
+    rest = [n for n in others if n not in checked]
+    if rest:
+        print("\nOther example-robot-data robots (not loaded; `adaptive-rfpt robots --all` "
+              "checks each, slowly):")
+        line = " "
+        for name in rest:
+            if len(line) + len(name) + 2 > 88:
+                print(line.rstrip(", "))
+                line = " "
+            line += f" {name},"
+        print(line.rstrip(","))
+    print("\nUse one with: adaptive-rfpt run --robot NAME (or a URDF path)")
+    return EXIT_OK

@@ -1,0 +1,649 @@
+"""The typed parts of a scenario: each reads its plain data once, checks it and
+names the key of any problem (``my.toml: gains.K_D: must be > 0, got -1``).
+
+Every spec has ``parse(value, where)`` (the plain data as read from TOML or
+given in Python) and ``to_data()`` (the plain data back, as given, so a
+scenario written out reads back identically). Checks that need the robot
+(joint names, the number of joints, the parameter space's size) are made
+when the scenario is built (:mod:`.builder`), with the same key paths.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import inspect
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..controllers import CONTROLLERS
+from ..controllers.rfpt import FALLBACKS
+from ..controllers.safeguard import InertiaSafeguard
+from ..disturbances import LuGreFriction, ViscousCoulombFriction
+from ..dynamics import SPACE_NAMES
+from ..robots import BUNDLED
+from ..robots.cart_beam_hamper import CartBeamHamperParameters
+from ..robots.perturbation import PERTURBATION_KEYS
+from ..simulation.events import EVENT_TYPES
+from ..simulation.sensors import FAULT_TYPES
+from ..trajectories import excitation_trajectory
+from . import values as v
+from .values import Where
+
+#: The mutually exclusive kinds of the controller's model (``model``), besides ``theta``.
+MODEL_KINDS = ("parameters", "urdf", "mass_scale", "perturbation")
+#: Plant engines (``plant_engine``).
+PLANT_ENGINES = ("pinocchio", "closed-form", "mujoco")
+#: Parameter spaces (``parameter_space``; ``auto``: chosen by robot).
+PARAMETER_SPACES = (*SPACE_NAMES, "auto")
+#: Trajectory types (``trajectory.type``).
+TRAJECTORY_TYPES = ("paper", "sines", "excitation")
+#: ``initial_state`` that starts the plant on the nominal motion.
+REFERENCE_START = "reference"
+#: cart_beam_hamper physical parameters (``robot.parameters``, ``model.parameters``).
+PLANT_PARAMETERS = tuple(f.name for f in dataclasses.fields(CartBeamHamperParameters))
+#: Disturbance types -> the friction class whose fields are their keys.
+DISTURBANCE_TYPES = {"lugre": LuGreFriction, "viscous-coulomb": ViscousCoulombFriction}
+#: Every gain some controller takes (scenarios share one gain table).
+GAIN_NAMES = tuple(sorted(
+    set().union(*(inspect.signature(f).parameters for f in CONTROLLERS.values()))
+    - {"space", "theta", "theta0"}
+))
+#: Gains that must be positive as scalars, and gains that are switches.
+POSITIVE_GAINS = ("Lambda", "K_D", "alpha", "Gamma", "epsilon")
+BOOLEAN_GAINS = ("scaling",)
+#: Settings of the inertia safeguard (``safeguard``).
+SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
+#: Settings of the sensor (``sensor``) and of one of its faults.
+SENSOR_KEYS = ("q_resolution", "dq_resolution", "q_noise", "dq_noise", "delay", "cutoff",
+               "seed", "faults")
+FAULT_KEYS = ("type", "start", "cycles", "joints")
+#: Keys of a payload event and of the RFPT monitor.
+PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
+MONITOR_KEYS = ("window", "growth", "fallback")
+#: Options of ``{"type": "excitation"}`` trajectories.
+EXCITATION_KEYS = tuple(
+    name for name, p in inspect.signature(excitation_trajectory).parameters.items()
+    if p.kind is inspect.Parameter.KEYWORD_ONLY
+)
+#: Largest seed of a random generator (numpy takes any integer >= 0; TOML's are 64-bit).
+MAX_SEED = 2**63 - 1
+
+
+def _joint_list(value: Any, where: Where) -> list:
+    ok = isinstance(value, list) and value and all(
+        isinstance(j, str) or (isinstance(j, int) and not isinstance(j, bool) and j >= 0)
+        for j in value)
+    if not ok:
+        raise where.error("must be a non-empty array of joint names or indices (model order), "
+                          f"got {v.describe_value(value)}")
+    return list(value)
+
+
+def _urdf_path(value: str, where: Where) -> str:
+    """An existing URDF file, resolved against the scenario file's folder."""
+    path = Path(value).expanduser()
+    if not path.is_absolute():
+        path = Path(os.path.abspath(where.folder() / path))
+    if not path.is_file():
+        raise where.error(f"names the URDF file {value!r}, which was not found (looked for "
+                          f"{path})")
+    return str(path.resolve())
+
+
+def _looks_like_path(name: str, where: Where) -> bool:
+    return (name.lower().endswith(".urdf") or "/" in name or os.sep in name
+            or name.startswith("~") or (where.folder() / name).is_file())
+
+
+def _example_robot_data_names() -> list[str] | None:
+    try:
+        from ..robots.loader import example_robot_data_names
+
+        return example_robot_data_names()
+    except Exception:  # noqa: BLE001 - example-robot-data unavailable: load_robot reports it
+        return None
+
+
+# -- the robot and the controller's model --------------------------------------------
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The plant's robot: ``name`` (bundled or example-robot-data name, URDF path
+    or URDF string), optional ``parameters`` (cart_beam_hamper ``M, m, theta, L, g``),
+    ``gravity`` [m/s^2] and ``lock_joints``."""
+
+    name: str
+    parameters: dict[str, Any] = field(default_factory=dict)
+    gravity: float | None = None
+    lock_joints: list[str] | None = None
+
+    KEYS = ("name", "parameters", "gravity", "lock_joints")
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> RobotSpec:
+        data = v.table(value, where, cls.KEYS)
+        name = cls.parse_name(v.require(data, "name", where, "give a bundled name "
+                                        "(cart_beam_hamper), an example-robot-data name or a "
+                                        "URDF path"), where.at("name"))
+        parameters = {}
+        if "parameters" in data:
+            parameters = plant_parameters(data["parameters"], where.at("parameters"))
+            if name != "cart_beam_hamper":
+                raise where.at("parameters").error("apply only to robot.name = "
+                                                   "'cart_beam_hamper'")
+        gravity = None
+        if "gravity" in data:
+            gravity = v.number(data["gravity"], where.at("gravity"), unit=" [m/s^2]")
+        lock = None
+        if "lock_joints" in data:
+            lock = data["lock_joints"]
+            if not isinstance(lock, list) or not all(isinstance(j, str) for j in lock):
+                raise where.at("lock_joints").error(
+                    f"must be an array of joint names, got {v.describe_value(lock)}")
+            lock = list(lock)
+        return cls(name, parameters, gravity, lock)
+
+    @staticmethod
+    def parse_name(value: Any, where: Where) -> str:
+        name = v.string(value, where)
+        if name in BUNDLED or name.lstrip().startswith("<"):
+            return name
+        if _looks_like_path(name, where):
+            return _urdf_path(name, where)
+        names = _example_robot_data_names()
+        if names is not None and name not in names:
+            close = v.suggest(name, [*BUNDLED, *names])
+            hint = f" (did you mean {close!r}?)" if close else ""
+            raise where.error(f"is {name!r}{hint}: not a bundled or example-robot-data robot "
+                              "nor a URDF file (list them with: adaptive-rfpt robots)")
+        return name
+
+    def load_options(self, *, with_parameters: bool = True) -> dict[str, Any]:
+        """Keyword arguments of :func:`~adaptive_rfpt.robots.load_robot` besides the name."""
+        options: dict[str, Any] = {}
+        if self.gravity is not None:
+            options["gravity"] = self.gravity
+        if self.lock_joints is not None:
+            options["lock_joints"] = list(self.lock_joints)
+        if with_parameters:
+            options.update(self.parameters)
+        return options
+
+    def to_data(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"name": self.name}
+        if self.parameters:
+            data["parameters"] = dict(self.parameters)
+        if self.gravity is not None:
+            data["gravity"] = self.gravity
+        if self.lock_joints is not None:
+            data["lock_joints"] = list(self.lock_joints)
+        return data
+
+
+def plant_parameters(value: Any, where: Where) -> dict[str, Any]:
+    """cart_beam_hamper parameters: positive numbers among ``M, m, theta, L, g``."""
+    data = v.table(value, where, PLANT_PARAMETERS)
+    return {k: v.number(x, where.at(k), positive=True) for k, x in data.items()}
+
+
+@dataclass(frozen=True)
+class ModelSpec:
+    """The controller's model: ``kind`` one of :data:`MODEL_KINDS` with its
+    ``value``, or None (the plant's own model); ``theta``: an explicit Θ^_0."""
+
+    kind: str | None = None
+    value: Any = None
+    theta: list | None = None
+
+    KEYS = (*MODEL_KINDS, "theta")
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> ModelSpec:
+        data = v.table(value, where, cls.KEYS)
+        kinds = [k for k in MODEL_KINDS if k in data]
+        if len(kinds) > 1:
+            raise where.error(f"takes one of {', '.join(MODEL_KINDS)}; got {', '.join(kinds)}")
+        theta = v.vector(data["theta"], where.at("theta")) if "theta" in data else None
+        if not kinds:
+            return cls(theta=theta)
+        kind = kinds[0]
+        here = where.at(kind)
+        item = data[kind]
+        if kind == "parameters":
+            item = plant_parameters(item, here)
+        elif kind == "urdf":
+            item = _urdf_path(v.string(item, here), here)
+        elif kind == "mass_scale":
+            item = v.number(item, here, positive=True)
+        else:
+            item = perturbation(item, here)
+        return cls(kind, item, theta)
+
+    def to_data(self) -> dict[str, Any]:
+        data: dict[str, Any] = {}
+        if self.kind is not None:
+            data[self.kind] = self.value
+        if self.theta is not None:
+            data["theta"] = list(self.theta)
+        return data
+
+
+def perturbation(value: Any, where: Where) -> dict[str, Any]:
+    """Settings of :func:`~adaptive_rfpt.robots.perturbation.perturbed`."""
+    data = v.table(value, where, PERTURBATION_KEYS)
+    for key, item in data.items():
+        here = where.at(key)
+        if key == "seed":
+            v.integer(item, here, 0, MAX_SEED)
+        elif key == "com_shift" and isinstance(item, dict):
+            for link, shift in item.items():
+                v.vector(shift, here.at(link), length=3)
+        elif key == "com_shift":
+            v.vector(item, here, length=3)
+        else:
+            v.number(item, here, positive=key == "mass_scale", nonnegative=True)
+    return data
+
+
+# -- the controller ------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class GainsSpec:
+    """The gain table (shared by every controller; each takes the gains it knows):
+    scalars, per-joint vectors, matrices, switches, or ``{relative = κ}`` for
+    ``κ [1/s] · H^_0`` (see :mod:`.builder`)."""
+
+    values: dict[str, Any]
+
+    KEYS = GAIN_NAMES
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> GainsSpec:
+        data = v.table(value, where, cls.KEYS)
+        for key, item in data.items():
+            here = where.at(key)
+            if key in BOOLEAN_GAINS:
+                v.boolean(item, here)
+            elif isinstance(item, dict):
+                relative = v.table(item, here, ("relative",))
+                v.number(v.require(relative, "relative", here, "a gain as a table is "
+                                   "{relative = κ} (κ [1/s] times the model's inertia matrix)"),
+                         here.at("relative"), positive=True)
+            elif isinstance(item, list):
+                v.matrix(item, here)
+            else:
+                v.number(item, here, positive=key in POSITIVE_GAINS)
+        return cls(data)
+
+    def for_controller(self, controller: str) -> dict[str, Any]:
+        """The gains ``controller`` takes."""
+        accepted = set(inspect.signature(CONTROLLERS[controller]).parameters)
+        return {k: x for k, x in self.values.items() if k in accepted}
+
+    def to_data(self) -> dict[str, Any]:
+        return dict(self.values)
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A controller of :data:`~adaptive_rfpt.controllers.CONTROLLERS` and its gains."""
+
+    name: str
+    gains: GainsSpec
+
+    @classmethod
+    def parse(cls, name: Any, gains: Any, where: Where) -> ControllerSpec:
+        return cls(v.choice(name, where.at("controller"), CONTROLLERS),
+                   GainsSpec.parse(gains, where.at("gains")))
+
+
+@dataclass(frozen=True)
+class ParameterSpaceSpec:
+    """The controller's parameter space, by name (:data:`PARAMETER_SPACES`).
+    A table ``{kind = NAME}`` is read too (the form richer spaces will take)."""
+
+    kind: str
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> ParameterSpaceSpec:
+        if isinstance(value, dict):
+            value = v.require(v.table(value, where, ("kind",)), "kind", where,
+                              f"one of {', '.join(PARAMETER_SPACES)}")
+            where = where.at("kind")
+        return cls(v.choice(value, where, PARAMETER_SPACES))
+
+    def to_data(self) -> str:
+        return self.kind
+
+
+@dataclass(frozen=True)
+class SafeguardSpec:
+    """The inertia safeguard's settings, or None: off."""
+
+    settings: dict[str, Any] | None
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> SafeguardSpec:
+        if value is False:
+            return cls(None)
+        if not isinstance(value, dict):
+            raise where.error(f"must be true, false or a table of settings "
+                              f"({', '.join(SAFEGUARD_KEYS)}), got {v.describe_value(value)}")
+        data = v.table(value, where, SAFEGUARD_KEYS)
+        for key, item in data.items():
+            if key in ("every", "halvings", "bisections"):
+                v.integer(item, where.at(key), 1 if key == "every" else 0, 10**6)
+            else:
+                v.number(item, where.at(key), nonnegative=True)
+        return cls(data)
+
+    def to_data(self) -> dict[str, Any] | bool:
+        return False if self.settings is None else dict(self.settings)
+
+
+@dataclass(frozen=True)
+class RfptMonitorSpec:
+    """The RFPT's convergence monitor (``window``, ``growth``, ``fallback``), or off."""
+
+    settings: dict[str, Any] | None
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> RfptMonitorSpec:
+        if value is False:
+            return cls(None)
+        if not isinstance(value, dict):
+            raise where.error(f"must be false or a table ({', '.join(MONITOR_KEYS)}), got "
+                              f"{v.describe_value(value)}")
+        data = v.table(value, where, MONITOR_KEYS)
+        if "window" in data:
+            v.integer(data["window"], where.at("window"), 2, 10**9)
+        if "growth" in data and v.number(data["growth"], where.at("growth")) <= 1.0:
+            raise where.at("growth").error(f"must be a factor > 1, got {data['growth']!r}")
+        if "fallback" in data:
+            v.choice(data["fallback"], where.at("fallback"), FALLBACKS)
+        return cls(data)
+
+    def to_data(self) -> dict[str, Any] | bool:
+        return False if self.settings is None else dict(self.settings)
+
+
+# -- the motion ----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class TrajectorySpec:
+    """The nominal motion: ``kind`` ``paper``, ``sines`` (amplitudes, frequencies
+    [rad/s], phases [rad]: one row per joint, one shape; offsets: one per joint)
+    or ``excitation`` (the robot's default excitation, with its options)."""
+
+    kind: str
+    options: dict[str, Any] = field(default_factory=dict)
+
+    SINE_KEYS = ("type", "amplitudes", "frequencies", "phases", "offsets")
+    KEYS = tuple(dict.fromkeys((*SINE_KEYS, *EXCITATION_KEYS)))
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> TrajectorySpec:
+        data = v.table(value, where)
+        kind = v.choice(v.require(data, "type", where, f"choose one of "
+                                  f"{', '.join(TRAJECTORY_TYPES)}"), where.at("type"),
+                        TRAJECTORY_TYPES)
+        options = {k: x for k, x in data.items() if k != "type"}
+        if kind == "paper":
+            v.table(data, where, ("type",))
+        elif kind == "excitation":
+            v.table(data, where, ("type", *EXCITATION_KEYS))
+            cls._excitation(options, where)
+        else:
+            v.table(data, where, cls.SINE_KEYS)
+            cls._sines(options, where)
+        return cls(kind, options)
+
+    @staticmethod
+    def _sines(options: dict[str, Any], where: Where) -> None:
+        for key in ("amplitudes", "frequencies"):
+            v.require(options, key, where, "sines need amplitudes and frequencies, one row "
+                      "per joint")
+        shape = v.shape_of(v.matrix(options["amplitudes"], where.at("amplitudes")))
+        for key in ("frequencies", "phases"):
+            if key in options:
+                other = v.shape_of(v.matrix(options[key], where.at(key)))
+                if other != shape:
+                    raise where.at(key).error(f"has shape {other}, amplitudes {shape}: give "
+                                              "one entry per amplitude (rows: joints)")
+        if "offsets" in options:
+            v.vector(options["offsets"], where.at("offsets"),
+                     length=shape[0] if len(shape) == 2 else 1)
+
+    @staticmethod
+    def _excitation(options: dict[str, Any], where: Where) -> None:
+        for key, item in options.items():
+            here = where.at(key)
+            if key == "sines":
+                v.integer(item, here, 1, 1000)
+            elif key == "phase_seed":
+                v.integer(item, here, 0, MAX_SEED)
+            elif key == "band":
+                band = v.vector(item, here, length=2, positive=True)
+                if not band[0] < band[1]:
+                    raise here.error(f"must be [low, high] with low < high [rad/s], got {band}")
+            elif key == "home":
+                v.vector(item, here)
+            else:
+                v.number(item, here, positive=key == "amplitude", nonnegative=True)
+
+    def to_data(self) -> dict[str, Any]:
+        return {"type": self.kind, **self.options}
+
+
+@dataclass(frozen=True)
+class InitialStateSpec:
+    """The plant's state at t = 0: on the nominal motion (``q`` None), or ``q``
+    and ``dq`` as arrays (model order) or tables by joint name (lengths and
+    names are checked against the robot when it is built)."""
+
+    q: list | dict | None = None
+    dq: list | dict | None = None
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> InitialStateSpec:
+        if value == REFERENCE_START:
+            return cls()
+        if not isinstance(value, dict):
+            raise where.error(f'must be "{REFERENCE_START}" (start on the nominal motion) or '
+                              f"a table with q and dq, got {v.describe_value(value)}")
+        data = v.table(value, where, ("q", "dq"))
+        v.require(data, "q", where, "the joint positions at t = 0 (model order, or a table by "
+                  "joint name)")
+        out = {}
+        for key, item in data.items():
+            here = where.at(key)
+            if isinstance(item, dict):
+                out[key] = {name: v.number(x, here.at(name)) for name, x in item.items()}
+            else:
+                out[key] = v.vector(item, here)
+        return cls(out["q"], out.get("dq"))
+
+    @property
+    def reference(self) -> bool:
+        return self.q is None
+
+    def to_data(self) -> dict[str, Any] | str:
+        if self.q is None:
+            return REFERENCE_START
+        data: dict[str, Any] = {"q": self.q}
+        if self.dq is not None:
+            data["dq"] = self.dq
+        return data
+
+
+# -- the plant -----------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class DisturbanceSpec:
+    """Friction at some joints: ``kind`` of :data:`DISTURBANCE_TYPES`, ``joints``
+    (names or model indices) and the friction model's parameters (>= 0)."""
+
+    kind: str
+    joints: list
+    parameters: dict[str, Any]
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> DisturbanceSpec:
+        data = v.table(value, where)
+        kind = v.choice(v.require(data, "type", where, f"choose one of "
+                                  f"{', '.join(DISTURBANCE_TYPES)}"), where.at("type"),
+                        DISTURBANCE_TYPES)
+        names = [f.name for f in dataclasses.fields(DISTURBANCE_TYPES[kind]) if f.name != "joints"]
+        v.table(data, where, ("type", "joints", *names))
+        joints = _joint_list(v.require(data, "joints", where, "the joints it acts at (names or "
+                                       "model indices)"), where.at("joints"))
+        parameters = {k: v.number(data[k], where.at(k), nonnegative=True)
+                      for k in names if k in data}
+        return cls(kind, joints, parameters)
+
+    def to_data(self) -> dict[str, Any]:
+        return {"type": self.kind, "joints": list(self.joints), **self.parameters}
+
+
+@dataclass(frozen=True)
+class FaultSpec:
+    """One measurement fault: ``kind`` (drop, freeze, nan), ``start`` [s],
+    ``cycles`` and optional ``joints``."""
+
+    kind: str
+    start: float
+    cycles: int = 1
+    joints: list | None = None
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> FaultSpec:
+        data = v.table(value, where, FAULT_KEYS)
+        kind = v.choice(v.require(data, "type", where, f"choose one of {', '.join(FAULT_TYPES)}"),
+                        where.at("type"), FAULT_TYPES)
+        start = v.number(v.require(data, "start", where, "the time the fault begins [s]"),
+                         where.at("start"), nonnegative=True, unit=" [s]")
+        cycles = v.integer(data.get("cycles", 1), where.at("cycles"), 1)
+        joints = _joint_list(data["joints"], where.at("joints")) if "joints" in data else None
+        return cls(kind, start, cycles, joints)
+
+    def to_data(self) -> dict[str, Any]:
+        data: dict[str, Any] = {"type": self.kind, "start": self.start, "cycles": self.cycles}
+        if self.joints is not None:
+            data["joints"] = list(self.joints)
+        return data
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The sensor model's settings and faults, or None (off: the controller sees the
+    true state and ``ddq``)."""
+
+    settings: dict[str, Any] | None
+    faults: tuple[FaultSpec, ...] = ()
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> SensorSpec:
+        if value is False:
+            return cls(None)
+        if not isinstance(value, dict):
+            raise where.error(f"must be true, false or a table of settings "
+                              f"({', '.join(SENSOR_KEYS)}), got {v.describe_value(value)}")
+        data = v.table(value, where, SENSOR_KEYS)
+        settings = {}
+        for key, item in data.items():
+            here = where.at(key)
+            if key == "faults":
+                continue
+            if key == "delay":
+                v.integer(item, here, 0)
+            elif key == "seed":
+                v.integer(item, here, 0, MAX_SEED)
+            elif key == "cutoff" and item == math.inf:
+                pass  # no filter
+            else:
+                v.number(item, here, positive=key == "cutoff", nonnegative=True)
+            settings[key] = item
+        faults: tuple[FaultSpec, ...] = ()
+        if "faults" in data:
+            items = data["faults"]
+            if not isinstance(items, list):
+                raise where.at("faults").error("must be an array of tables ([[sensor.faults]]), "
+                                               f"got {v.describe_value(items)}")
+            faults = tuple(FaultSpec.parse(f, where.at("faults").at(i))
+                           for i, f in enumerate(items))
+        return cls(settings, faults)
+
+    @property
+    def delay(self) -> int:
+        return 0 if self.settings is None else int(self.settings.get("delay", 0))
+
+    def to_data(self) -> dict[str, Any] | bool:
+        if self.settings is None:
+            return False
+        data = dict(self.settings)
+        if self.faults:
+            data["faults"] = [f.to_data() for f in self.faults]
+        return data
+
+
+@dataclass(frozen=True)
+class EventSpec:
+    """A plant event: a payload of ``mass`` [kg] (negative removes mass) at ``time``
+    [s], with optional ``com`` [m], ``inertia`` (3 moments or 3 x 3 [kg m^2]) and
+    ``joint`` (default: the end link)."""
+
+    data: dict[str, Any]
+
+    @classmethod
+    def parse(cls, value: Any, where: Where) -> EventSpec:
+        data = v.table(value, where)
+        v.choice(v.require(data, "type", where, f"choose one of {', '.join(EVENT_TYPES)}"),
+                 where.at("type"), EVENT_TYPES)
+        v.table(data, where, PAYLOAD_KEYS)
+        for key in ("time", "mass"):
+            v.require(data, key, where, "a payload event needs time [s] and mass [kg]")
+        v.number(data["time"], where.at("time"), nonnegative=True, unit=" [s]")
+        if v.number(data["mass"], where.at("mass"), unit=" [kg]") == 0:
+            raise where.at("mass").error("must not be 0 (a payload's mass [kg]; negative removes "
+                                         "mass)")
+        if "com" in data:
+            v.vector(data["com"], where.at("com"), length=3)
+        if "inertia" in data:
+            inertia = v.matrix(data["inertia"], where.at("inertia"))
+            if v.shape_of(inertia) not in ((3,), (3, 3)):
+                raise where.at("inertia").error("must be 3 principal moments or a 3 x 3 matrix "
+                                                "[kg m^2]")
+        if "joint" in data:
+            v.string(data["joint"], where.at("joint"))
+        return cls(data)
+
+    @property
+    def time(self) -> float:
+        return float(self.data["time"])
+
+    def to_data(self) -> dict[str, Any]:
+        return dict(self.data)
+
+
+def saturation(value: Any, where: Where) -> bool | str:
+    """``true``, ``false`` or ``"auto"`` (the URDF's effort limits; auto: on except for
+    the bundled cart_beam_hamper)."""
+    if isinstance(value, bool) or value == "auto":
+        return value
+    raise where.error('must be true, false or "auto" (the URDF\'s effort limits; auto: on '
+                      f"except for cart_beam_hamper), got {v.describe_value(value)}")
+
+
+def list_of(spec, value: Any, where: Where, table_name: str) -> tuple:
+    """An array of tables, each read by ``spec.parse``."""
+    if not isinstance(value, list):
+        raise where.error(f"must be an array of tables ([[{table_name}]]), got "
+                          f"{v.describe_value(value)}")
+    return tuple(spec.parse(item, where.at(i)) for i, item in enumerate(value))
