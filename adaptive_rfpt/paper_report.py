@@ -1,4 +1,4 @@
-"""Check the paper's four claims (SPEC section 6) on the four paper runs.
+"""Check the paper's four claims (docs/method.md §13) on the four paper runs.
 
 :func:`evaluate_claims` measures each claim with a quantitative criterion
 (the thresholds below) and :func:`paper_report_markdown` writes the report
@@ -18,7 +18,7 @@ from .plotting import PAPER_FIGURES, transient_time
 from .robots.cart_beam_hamper import PAPER_FROM_MODEL
 from .simulation.result import SimulationResult
 
-#: The four paper scenarios, in the order of SPEC section 6.
+#: The four paper scenarios, in the order of docs/method.md §13.
 PAPER_SCENARIOS = ("paper-nominal", "paper-nominal-rfpt", "paper-lugre", "paper-lugre-rfpt")
 
 #: Claim 1: max |e| after the transient, without / with RFPT, at least this ratio.
@@ -246,8 +246,9 @@ def paper_report_markdown(
         "# The paper's claims, reproduced",
         "",
         "Tar, Rudas, Dineva, Várkonyi-Kóczy: *Stabilization of a Modified Slotine-Li Adaptive "
-        "Robot Controller by Robust Fixed Point Transformations*; scenarios of SPEC section 6 "
-        f"run for {T:.3g} s with δt = {first.dt:g} s, explicit Euler, on the cart-beam-hamper. "
+        "Robot Controller by Robust Fixed Point Transformations*; scenarios of "
+        f"docs/method.md §13 run for {T:.3g} s with δt = {first.dt:g} s, explicit Euler, on "
+        "the cart-beam-hamper. "
         f"Error statistics exclude the initial transient (the first {tr:g} s). "
         "Joints are in the paper's order: q1 beam [rad], q2 hamper [rad], q3 cart [m].",
         "",
@@ -259,8 +260,8 @@ def paper_report_markdown(
     for c in claims:
         lines.append(f"| {c.number} | {c.text} | {c.measured} | {c.criterion} | {c.holds} |")
     lines += ["", "## Runs", "",
-              f"All runs start at rest, q = dq = 0 (SPEC section 6). max\\|e\\| per joint in the "
-              f"transient [0, {tr:g}] s and after it.", "",
+              "All runs start at rest, q = dq = 0 (docs/method.md §12). max\\|e\\| per joint "
+              f"in the transient [0, {tr:g}] s and after it.", "",
               "| scenario | status | max\\|e\\| q1, q2, q3 in the transient | "
               "max\\|e\\| q1, q2, q3 after the transient | RMS e q1, q2, q3 | "
               "‖Θ^ − Θ‖/‖Θ‖ start → end | wall time [s] "

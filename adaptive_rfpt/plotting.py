@@ -591,9 +591,15 @@ RESULT_FIGURES = {
 
 def write_result_figures(result: SimulationResult, out_dir: str | os.PathLike) -> list[Path]:
     """Write the figures of one result as PNGs into ``out_dir`` (see
-    :data:`RESULT_FIGURES`); returns their paths (none for fewer than two rows)."""
-    if len(result.t) < 2:
-        return []
+    :data:`RESULT_FIGURES`), all or none: drawn to temporary files first and moved
+    into place together (a failure leaves no figure of this call behind).
+    Returns their paths (none for fewer than two rows)."""
+    return _write_figures(result, out_dir) if len(result.t) >= 2 else []
+
+
+def _write_figures(result: SimulationResult, out_dir) -> list[Path]:
+    from .atomic import atomic_files
+
     out = Path(out_dir)
     makers = {
         "tracking_error": plot_tracking_error,
@@ -602,15 +608,25 @@ def write_result_figures(result: SimulationResult, out_dir: str | os.PathLike) -
         "tracking": plot_tracking,
         "acceleration": plot_acceleration,
     }
-    return [save_figure(make(result), out / f"{stem}.png") for stem, make in makers.items()]
+    paths = [out / f"{stem}.png" for stem in makers]
+    with atomic_files(paths) as temporaries:
+        for make, tmp in zip(makers.values(), temporaries, strict=True):
+            make(result).savefig(tmp, dpi=DPI, format="png")
+    return paths
 
 
 def write_paper_figures(results: Mapping[str, SimulationResult],
                         out_dir: str | os.PathLike) -> dict[int, Path]:
-    """Write Figures 1-7 of the paper as PNGs into ``out_dir``; returns number -> path."""
+    """Write Figures 1-7 of the paper as PNGs into ``out_dir`` (all or none);
+    returns number -> path."""
+    from .atomic import atomic_files
+
     out = Path(out_dir)
-    return {number: save_figure(paper_figure(number, results), out / f"{spec[3]}.png")
-            for number, spec in PAPER_FIGURES.items()}
+    paths = {number: out / f"{spec[3]}.png" for number, spec in PAPER_FIGURES.items()}
+    with atomic_files(list(paths.values())) as temporaries:
+        for number, tmp in zip(paths, temporaries, strict=True):
+            paper_figure(number, results).savefig(tmp, dpi=DPI, format="png")
+    return paths
 
 
 def transient_time(duration: float) -> float:

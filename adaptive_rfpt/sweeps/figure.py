@@ -43,10 +43,11 @@ def summary_figure(rows: list[dict[str, Any]], spec, path: Path, *, objective: s
                 _scatter(ax, rows, None, objective, best)
     FigureCanvasAgg(fig)
     fig.suptitle(title)
+    from ..atomic import atomic_path
+
     path = Path(path)
-    tmp = path.with_name(path.name + ".tmp.png")
-    fig.savefig(tmp, dpi=110)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=110, format="png")
     return path
 
 
