@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import signal
 import sys
 import traceback
 
@@ -41,12 +42,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``adaptive-rfpt``; returns the exit code."""
-    parser = build_parser()
-    try:
+    try:  # the parser imports the layers its choices come from: Ctrl-C may land here
+        parser = build_parser()
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else
                                                            common.EXIT_USAGE)
+    except KeyboardInterrupt:
+        print("adaptive-rfpt: interrupted", file=sys.stderr)
+        return common.EXIT_INTERRUPTED
     if args.command is None:
         parser.print_help(sys.stderr)
         return common.EXIT_USAGE
@@ -57,8 +61,10 @@ def main(argv: list[str] | None = None) -> int:
         common.error(str(exc))
         return common.EXIT_USAGE
     except KeyboardInterrupt:
-        name = {2: "interrupted"}.get(common.stop_signal(), "stopped by a signal")
-        print(f"adaptive-rfpt: {name}", file=sys.stderr)
+        signum = common.stop_signal()
+        what = ("interrupted" if signum == signal.SIGINT
+                else f"stopped by {signal.Signals(signum).name}")
+        print(f"adaptive-rfpt: {what}", file=sys.stderr)
         return common.interrupted_code()
     except BrokenPipeError:  # e.g. `adaptive-rfpt scenarios --show X | head`
         # Point stdout at /dev/null so the interpreter's final flush stays quiet.

@@ -10,6 +10,7 @@ turns into objects. The keys and what each takes are in ``docs/method.md``
 from __future__ import annotations
 
 import copy
+import math
 import re
 from dataclasses import InitVar, asdict, dataclass, field
 from typing import Any
@@ -88,7 +89,7 @@ class ScenarioSpec:
                                    "disturbances"),
             integrator=v.choice(data["integrator"], at("integrator"), INTEGRATORS),
             duration=v.number(data["duration"], at("duration"), positive=True, unit=" [s]",
-                              limit=1e300),
+                              limit=math.inf),  # the run budget gives the limit
             dt=v.number(data["dt"], at("dt"), positive=True, unit=" [s]"),
             log_every=v.integer(data["log_every"], at("log_every"), 1),
             plant_engine=v.choice(data["plant_engine"], at("plant_engine"), s.PLANT_ENGINES),
