@@ -21,13 +21,60 @@ REPO = Path(__file__).resolve().parents[1]
 
 
 def _can_build_wheels() -> bool:
-    """setuptools >= 70.1 builds wheels alone; older ones need the wheel package."""
+    """The build needs setuptools >= 77 (SPDX license expressions; no wheel package)."""
     if importlib.util.find_spec("setuptools") is None:
         return False
     import setuptools
 
-    major, minor = (int(x) for x in setuptools.__version__.split(".")[:2])
-    return (major, minor) >= (70, 1) or importlib.util.find_spec("wheel") is not None
+    return int(setuptools.__version__.split(".")[0]) >= 77
+
+
+def _pyproject() -> dict:
+    if sys.version_info >= (3, 11):
+        import tomllib
+    else:  # pragma: no cover
+        import tomli as tomllib
+    return tomllib.loads((REPO / "pyproject.toml").read_text())
+
+
+def test_packaging_metadata():
+    data = _pyproject()
+    project = data["project"]
+    assert project["license"] == "BSD-3-Clause"  # an SPDX expression
+    assert not any(r.split(">")[0].strip() == "wheel" for r in data["build-system"]["requires"])
+    assert project["urls"]
+    # the test extra is built from the others, so it never drifts from them
+    extras = project["optional-dependencies"]
+    own = [r for r in extras["test"] if r.startswith("adaptive_rfpt[")]
+    assert len(own) == 1 and set(own[0][len("adaptive_rfpt["):-1].split(",")) == \
+        set(extras) - {"test"}
+    assert project["scripts"]["adaptive-rfpt"] == "adaptive_rfpt.cli.entry:main"
+
+
+def test_every_imported_distribution_is_declared():
+    """The third-party modules the package imports at module level are its own
+    dependencies (or an extra's, for the optional engines)."""
+    import ast
+
+    project = _pyproject()["project"]
+    declared = " ".join(project["dependencies"]).lower()
+    optional = " ".join(" ".join(v) for v in project["optional-dependencies"].values()).lower()
+    distribution = {"pinocchio": "pin", "zmq": "pyzmq", "umsgpack": "u-msgpack-python",
+                    "tomli_w": "tomli-w", "example_robot_data": "example-robot-data",
+                    "distributed": "dask", "pyarrow": "pyarrow", "mujoco": "mujoco",
+                    "numba": "numba", "coal": "pin"}  # coal is part of the pin wheel
+    stdlib = set(sys.stdlib_module_names)
+    for path in (REPO / "adaptive_rfpt").rglob("*.py"):
+        for node in ast.walk(ast.parse(path.read_text())):
+            names = ([a.name for a in node.names] if isinstance(node, ast.Import) else
+                     [node.module] if isinstance(node, ast.ImportFrom) and not node.level
+                     else [])
+            for name in names:
+                top = name.split(".")[0]
+                if top in stdlib or top in ("adaptive_rfpt", "tomli", "__future__"):
+                    continue
+                wanted = distribution.get(top, top)
+                assert wanted in declared or wanted in optional, (path.name, top)
 
 
 @pytest.fixture(scope="module")
