@@ -82,3 +82,26 @@ def draw_state(rng):
         return rng.uniform(lower, upper), rng.standard_normal(n), rng.standard_normal(n)
 
     return draw
+
+
+def _child_pids(pid: int) -> set[int]:
+    """The processes whose parent is ``pid`` and that are still running (Linux /proc)."""
+    from pathlib import Path
+
+    out = set()
+    for entry in Path("/proc").iterdir():
+        if not entry.name.isdigit():
+            continue
+        try:
+            fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.add(int(entry.name))
+    return out
+
+
+@pytest.fixture
+def child_pids():
+    """``child_pids(pid)``: the running child processes of ``pid`` (needs /proc)."""
+    return _child_pids

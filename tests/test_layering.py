@@ -13,6 +13,7 @@ LAYERS = {
     "errors": 0,
     "kernels": 0,
     "atomic": 0,
+    "budget": 0,
     "robots": 1,
     "_robot_files": 1,
     "dynamics": 2,

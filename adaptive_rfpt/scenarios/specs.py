@@ -82,6 +82,16 @@ def _joint_list(value: Any, where: Where) -> list:
     return list(value)
 
 
+def _switch(value: Any, where: Where, keys: tuple[str, ...], off: str) -> dict | None:
+    """A setting that is ``false`` (None: off) or a table of ``keys``."""
+    if value is False:
+        return None
+    if not isinstance(value, dict):
+        raise where.error(f"must be {off} or a table of settings ({', '.join(keys)}), got "
+                          f"{v.describe_value(value)}")
+    return v.table(value, where, keys)
+
+
 def _urdf_path(value: str, where: Where) -> str:
     """An existing URDF file, resolved against the scenario file's folder."""
     path = Path(value).expanduser()
@@ -329,13 +339,8 @@ class SafeguardSpec:
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> SafeguardSpec:
-        if value is False:
-            return cls(None)
-        if not isinstance(value, dict):
-            raise where.error(f"must be true, false or a table of settings "
-                              f"({', '.join(SAFEGUARD_KEYS)}), got {v.describe_value(value)}")
-        data = v.table(value, where, SAFEGUARD_KEYS)
-        for key, item in data.items():
+        data = _switch(value, where, SAFEGUARD_KEYS, "true, false")
+        for key, item in (data or {}).items():
             if key in ("every", "halvings", "bisections"):
                 v.integer(item, where.at(key), 1 if key == "every" else 0, 10**6)
             else:
@@ -354,12 +359,9 @@ class RfptMonitorSpec:
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> RfptMonitorSpec:
-        if value is False:
+        data = _switch(value, where, MONITOR_KEYS, "false")
+        if data is None:
             return cls(None)
-        if not isinstance(value, dict):
-            raise where.error(f"must be false or a table ({', '.join(MONITOR_KEYS)}), got "
-                              f"{v.describe_value(value)}")
-        data = v.table(value, where, MONITOR_KEYS)
         if "window" in data:
             v.integer(data["window"], where.at("window"), 2, 10**9)
         if "growth" in data and v.number(data["growth"], where.at("growth")) <= 1.0:
@@ -550,12 +552,9 @@ class SensorSpec:
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> SensorSpec:
-        if value is False:
+        data = _switch(value, where, SENSOR_KEYS, "true, false")
+        if data is None:
             return cls(None)
-        if not isinstance(value, dict):
-            raise where.error(f"must be true, false or a table of settings "
-                              f"({', '.join(SENSOR_KEYS)}), got {v.describe_value(value)}")
-        data = v.table(value, where, SENSOR_KEYS)
         settings = {}
         for key, item in data.items():
             here = where.at(key)

@@ -513,22 +513,9 @@ def test_the_entry_point_guards_its_imports(monkeypatch, capsys):
     assert capsys.readouterr().err == "adaptive-rfpt: interrupted\n"
 
 
-def _children(pid: int) -> set[int]:
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.add(int(entry.name))
-    return out
-
-
 def _alive(pid: int) -> bool:
     try:
-        state = (Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0])
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
     except OSError:
         return False
     return state != "Z"
@@ -536,7 +523,7 @@ def _alive(pid: int) -> bool:
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
 @pytest.mark.parametrize("name", ["SIGKILL", "SIGTERM"])
-def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path):
+def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path, child_pids):
     sweep = tmp_path / "s.toml"
     sweep.write_text('[sweep]\nbase = "paper-nominal-rfpt"\ntransient = 0.1\n'
                      '[sweep.set]\nduration = 3.0\n'
@@ -548,7 +535,7 @@ def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path):
     deadline = time.monotonic() + 60
     children: set[int] = set()
     while time.monotonic() < deadline and len(children) < 2:
-        children |= {pid for pid in _children(process.pid) if _alive(pid)}
+        children |= child_pids(process.pid)
         time.sleep(0.1)
     assert len(children) >= 2, "the workers did not start"
     time.sleep(1.0)

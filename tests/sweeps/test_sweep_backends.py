@@ -65,21 +65,8 @@ def test_no_scheduler_at_the_address(tmp_path):
                   progress=False)
 
 
-def _children(pid: int) -> set[int]:
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.add(int(entry.name))
-    return out
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
-def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path):
+def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path, child_pids):
     sweep = tmp_path / "s.toml"
     sweep.write_text('[sweep]\nbase = "paper-nominal-rfpt"\ntransient = 0.1\n'
                      '[sweep.set]\nduration = 0.6\n'
@@ -92,7 +79,7 @@ def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path):
     deadline = time.monotonic() + 60
     children: set[int] = set()
     while time.monotonic() < deadline and proc.poll() is None:
-        children |= _children(proc.pid)
+        children |= child_pids(proc.pid)
         if table.is_file() and len(table.read_text().splitlines()) >= 2:
             break
         time.sleep(0.05)
