@@ -332,10 +332,18 @@ class ParameterSpaceSpec:
 
 
 @dataclass(frozen=True)
-class SafeguardSpec:
-    """The inertia safeguard's settings, or None: off."""
+class SwitchSpec:
+    """A part that is off (``settings`` None, written ``false``) or a table of settings."""
 
     settings: dict[str, Any] | None
+
+    def to_data(self) -> dict[str, Any] | bool:
+        return False if self.settings is None else dict(self.settings)
+
+
+@dataclass(frozen=True)
+class SafeguardSpec(SwitchSpec):
+    """The inertia safeguard's settings, or None: off."""
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> SafeguardSpec:
@@ -347,15 +355,10 @@ class SafeguardSpec:
                 v.number(item, where.at(key), nonnegative=True)
         return cls(data)
 
-    def to_data(self) -> dict[str, Any] | bool:
-        return False if self.settings is None else dict(self.settings)
-
 
 @dataclass(frozen=True)
-class RfptMonitorSpec:
+class RfptMonitorSpec(SwitchSpec):
     """The RFPT's convergence monitor (``window``, ``growth``, ``fallback``), or off."""
-
-    settings: dict[str, Any] | None
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> RfptMonitorSpec:
@@ -369,9 +372,6 @@ class RfptMonitorSpec:
         if "fallback" in data:
             v.choice(data["fallback"], where.at("fallback"), FALLBACKS)
         return cls(data)
-
-    def to_data(self) -> dict[str, Any] | bool:
-        return False if self.settings is None else dict(self.settings)
 
 
 # -- the motion ----------------------------------------------------------------------
