@@ -37,7 +37,7 @@ def test_a_worker_that_dies_fails_its_point_only(monkeypatch):
 
 def test_run_point_reports_bad_points_instead_of_raising():
     outcome = run_point(PointTask(0, "k", {"name": "x", "controller": "nope"}, 0.0))
-    assert outcome["status"] == "failed" and "unknown controller 'nope'" in outcome["message"]
+    assert outcome["status"] == "failed" and "controller: is 'nope'" in outcome["message"]
     assert outcome["wall_time"] >= 0
 
 
@@ -65,34 +65,21 @@ def test_no_scheduler_at_the_address(tmp_path):
                   progress=False)
 
 
-def _children(pid: int) -> set[int]:
-    out = set()
-    for entry in Path("/proc").iterdir():
-        if entry.name.isdigit():
-            try:
-                fields = (entry / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.add(int(entry.name))
-    return out
-
-
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc")
-def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path):
+def test_ctrl_c_stops_the_workers_keeps_the_rows_and_resumes(tmp_path, child_pids):
     sweep = tmp_path / "s.toml"
     sweep.write_text('[sweep]\nbase = "paper-nominal-rfpt"\ntransient = 0.1\n'
                      '[sweep.set]\nduration = 0.6\n'
                      '[sweep.grid]\n"gains.Lambda" = [4.0, 6.0, 8.0, 10.0, 12.0, 14.0]\n')
     out = tmp_path / "out"
-    command = [sys.executable, "-m", "adaptive_rfpt.sweeps.cli", str(sweep), "--out", str(out),
+    command = [sys.executable, "-m", "adaptive_rfpt", "sweep", str(sweep), "--out", str(out),
                "--workers", "2", "--no-figure"]
     proc = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     table = out / "results.csv"
     deadline = time.monotonic() + 60
     children: set[int] = set()
     while time.monotonic() < deadline and proc.poll() is None:
-        children |= _children(proc.pid)
+        children |= child_pids(proc.pid)
         if table.is_file() and len(table.read_text().splitlines()) >= 2:
             break
         time.sleep(0.05)
