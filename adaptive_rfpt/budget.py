@@ -1,6 +1,6 @@
 """What a run will need before anything is allocated: cycles, log rows, memory.
 
-Layer 0 (imports nothing of the package). :func:`run_budget` counts, from the
+Layer 0 (imports only :mod:`adaptive_rfpt.errors`). :func:`run_budget` counts, from the
 duration, the step, the log interval and the robot's size, the control
 cycles, the logged rows and the bytes of the log; :func:`check_run_budget`
 refuses a run beyond the limits with :class:`RunBudgetError`, whose message
@@ -13,6 +13,8 @@ import math
 import os
 from dataclasses import dataclass
 
+from .errors import InputError
+
 __all__ = ["MAX_CYCLES", "RunBudget", "RunBudgetError", "check_run_budget", "memory_limit",
            "run_budget"]
 
@@ -24,7 +26,7 @@ JOINT_ARRAYS = 12
 BYTES = 8
 
 
-class RunBudgetError(ValueError):
+class RunBudgetError(InputError):
     """A run would need more cycles, rows or memory than the limit; ``quantity``
     names what (``cycles``, ``rows``, ``memory``)."""
 

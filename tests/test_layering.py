@@ -73,7 +73,8 @@ def test_imports_respect_layers(path):
         if target in ("__version__",) or target == unit:
             continue
         target_layer = LAYERS.get(target, TOP)
-        assert target_layer < layer or (target_layer == layer == TOP), (
+        # Layer 0 modules may use each other (errors is their common base).
+        assert target_layer < layer or target_layer == layer in (0, TOP), (
             f"{path.relative_to(PACKAGE)}:{line} (layer {layer}, {unit}) imports {module} "
             f"(layer {target_layer})"
         )

@@ -141,7 +141,10 @@ def command(args) -> int:
             print(line, file=sys.stderr)
     else:
         scenario, where = resolve_scenario(args.scenario)
-    scenario, source, notes = apply_command_line(scenario, where, args)
+    with warnings.catch_warnings(record=True) as caught:  # e.g. a dubious --robot URDF
+        warnings.simplefilter("always")
+        scenario, source, notes = apply_command_line(scenario, where, args)
+    print_warnings(caught)
     for line in notes:
         say(args, line)
     out = output_folder(scenario, args, rerun)
