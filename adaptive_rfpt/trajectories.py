@@ -213,10 +213,100 @@ def excitation_trajectory(
     return SumOfSines(amplitudes, frequencies, phases, center)
 
 
-def robot_excitation_trajectory(robot, **options) -> SumOfSines:
+#: With a robot's dynamics and effort limits, the default excitation keeps the
+#: gravity torque at its home below this fraction of every joint's effort limit
+#: where it can (the rest is for the motion and for a wrong model) ...
+HOME_LOAD = 0.5
+#: ... and the inverse-dynamics torque along the motion below this fraction,
+#: shrinking the amplitude by :data:`AMPLITUDE_SHRINK` at most :data:`SHRINK_STEPS` times.
+MOTION_LOAD = 0.8
+AMPLITUDE_SHRINK = 0.75
+SHRINK_STEPS = 8
+#: Time span [s] and step over which the motion's torque is checked (the slowest
+#: default sine, 0.3 rad/s, has a period of 21 s).
+LOAD_CHECK_SPAN = 30.0
+LOAD_CHECK_STEP = 0.05
+
+
+def effort_load(torque: np.ndarray, effort: np.ndarray) -> float:
+    """The largest ``|τ_i| / effort_i`` over the joints with a finite effort limit."""
+    limited = np.isfinite(effort) & (effort > 0.0)
+    if not limited.any():
+        return 0.0
+    return float(np.max(np.abs(np.asarray(torque)[limited]) / effort[limited]))
+
+
+#: :func:`low_gravity_home` keeps a home this fraction of the range away from each limit
+#: (room for the motion around it).
+HOME_ROOM = 0.2
+
+
+def low_gravity_home(home, lower, upper, effort, gravity, *, margin: float = EXCITATION_MARGIN,
+                     points: int = 9, passes: int = 3) -> np.ndarray:
+    """A home near ``home`` whose gravity torque ``gravity(q)`` (n,) loads the
+    effort limits least: a coordinate search, joint by joint from the root, over
+    ``points`` positions of each limited joint's range (at least :data:`HOME_ROOM`
+    of the range, and twice the joint's excitation margin (:func:`joint_margins`),
+    from either limit), ``passes`` times; a joint moves only when that
+    lowers ``Σ_i (|g_i| / effort_i)^8``, a smooth stand-in for :func:`effort_load`
+    (the maximum alone stalls when two arms carry the same load)."""
+    home = np.array(home, dtype=float)
+    lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
+    finite = _finite_limits(lower, upper)
+    limited = np.isfinite(effort) & (effort > 0.0)
+    margins = joint_margins(lower, upper, margin)
+
+    def cost(q):
+        return float(np.sum((np.abs(np.asarray(gravity(q))[limited]) / effort[limited]) ** 8))
+
+    best = cost(home)
+    for _ in range(passes):
+        improved = False
+        for j in np.flatnonzero(finite):
+            room = max(HOME_ROOM * (upper[j] - lower[j]), 2.0 * margins[j])
+            lo, hi = lower[j] + room, upper[j] - room
+            for x in np.linspace(lo, hi, points):
+                trial = home.copy()
+                trial[j] = x
+                load = cost(trial)
+                if load < best * (1.0 - 1e-9):
+                    best, home, improved = load, trial, True
+        if not improved:
+            break
+    return home
+
+
+def robot_excitation_trajectory(robot, dynamics=None, **options) -> SumOfSines:
     """:func:`excitation_trajectory` from a robot's limits and neutral
     configuration (any object with ``lower_limits``, ``upper_limits`` and
-    ``neutral()``, e.g. a :class:`~adaptive_rfpt.robots.Robot`)."""
-    return excitation_trajectory(
-        robot.lower_limits, robot.upper_limits, robot.neutral(), **options
-    )
+    ``neutral()``, e.g. a :class:`~adaptive_rfpt.robots.Robot`).
+
+    With ``dynamics`` (``gravity(q)`` and ``inverse_dynamics(q, dq, ddq)``, e.g. the
+    plant's) and finite effort limits (``robot.effort_limits``), the default motion
+    respects the actuators (docs/method.md §13): if the gravity torque at the home
+    exceeds :data:`HOME_LOAD` of a limit, the home moves to
+    :func:`low_gravity_home` (unless ``home`` is given); if the inverse-dynamics
+    torque along the motion exceeds :data:`MOTION_LOAD`, the amplitude shrinks.
+    Robots whose default motion loads them less (ur5, panda) are unchanged.
+    """
+    lower, upper, neutral = robot.lower_limits, robot.upper_limits, robot.neutral()
+    effort = np.asarray(getattr(robot, "effort_limits", np.full(len(neutral), np.inf)),
+                        dtype=float)
+    traj = excitation_trajectory(lower, upper, neutral, **options)
+    if dynamics is None or not (np.isfinite(effort) & (effort > 0.0)).any():
+        return traj
+    if "home" not in options and effort_load(dynamics.gravity(traj.offsets), effort) > HOME_LOAD:
+        home = low_gravity_home(traj.offsets, lower, upper, effort, dynamics.gravity,
+                                margin=options.get("margin", EXCITATION_MARGIN))
+        options = dict(options, home=home)
+        traj = excitation_trajectory(lower, upper, neutral, **options)
+    amplitude = float(options.get("amplitude", EXCITATION_AMPLITUDE))
+    times = np.arange(0.0, LOAD_CHECK_SPAN, LOAD_CHECK_STEP)
+    for _ in range(SHRINK_STEPS):
+        peak = max(effort_load(dynamics.inverse_dynamics(*traj(float(t))), effort)
+                   for t in times)
+        if peak <= MOTION_LOAD:
+            break
+        amplitude *= AMPLITUDE_SHRINK
+        traj = excitation_trajectory(lower, upper, neutral, **dict(options, amplitude=amplitude))
+    return traj

@@ -3,11 +3,15 @@
 import numpy as np
 import pytest
 
+from adaptive_rfpt.dynamics import RigidBodyDynamics
 from adaptive_rfpt.robots import STANDARD_ARMS, load_robot
 from adaptive_rfpt.scenarios import Scenario
 from adaptive_rfpt.trajectories import (
     EXCITATION_BAND,
+    HOME_LOAD,
     MARGIN_FRACTION,
+    MOTION_LOAD,
+    effort_load,
     excitation_trajectory,
     home_position,
     joint_margins,
@@ -104,3 +108,38 @@ def test_gripper_fingers_get_an_excitation_inside_their_limits(name, narrow):
         width = hi[j] - lo[j]
         # the finger moves over a good part of the middle half of its range
         assert 0.3 * width < np.ptp(q[:, j]) <= 0.5 * width + 1e-12
+
+
+def _loads(robot, dynamics, traj):
+    effort = np.asarray(robot.effort_limits, dtype=float)
+    home = effort_load(dynamics.gravity(traj.offsets), effort)
+    motion = max(effort_load(dynamics.inverse_dynamics(*traj(float(t))), effort)
+                 for t in np.arange(0.0, 30.0, 0.05))
+    return home, motion
+
+
+@pytest.mark.parametrize("name", ["talos_arm", "bravo7_no_ee"])
+def test_the_default_excitation_respects_the_effort_limits(name):
+    """talos_arm's and bravo7's mid-range homes hold the shoulder horizontal: gravity
+    alone needs 97 % / 125 % of its effort limit there, so the plain excitation
+    saturates; with the robot's dynamics the home moves to a lower gravity load."""
+    robot = load_robot(name)
+    dynamics = RigidBodyDynamics(robot)
+    plain = robot_excitation_trajectory(robot)
+    assert _loads(robot, dynamics, plain)[0] > 0.9
+    aware = robot_excitation_trajectory(robot, dynamics)
+    home, motion = _loads(robot, dynamics, aware)
+    assert home <= HOME_LOAD and motion <= MOTION_LOAD, (home, motion)
+    q = np.array([aware(t)[0] for t in np.linspace(0.0, 60.0, 3001)])
+    lo, hi = robot.lower_limits, robot.upper_limits
+    finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo)
+    assert np.all(q[:, finite] > lo[finite]) and np.all(q[:, finite] < hi[finite])
+
+
+@pytest.mark.parametrize("name", ["ur5", "panda"])
+def test_a_lightly_loaded_robot_keeps_its_excitation(name):
+    robot = load_robot(name)
+    plain = robot_excitation_trajectory(robot)
+    aware = robot_excitation_trajectory(robot, RigidBodyDynamics(robot))
+    np.testing.assert_array_equal(aware.offsets, plain.offsets)
+    np.testing.assert_array_equal(aware.amplitudes, plain.amplitudes)

@@ -79,7 +79,10 @@ def build(scenario) -> BuiltScenario:
             check_run_budget(spec.duration, spec.dt, spec.log_every, robot.n, space.dim)
         except RunBudgetError as exc:
             raise ValueError(f"{exc}: raise log_every or shorten the duration") from None
-    trajectory = _trajectory(spec, robot, plant_dynamics.n)
+    torque_limit = _torque_limit(spec, robot)
+    # With saturation on, the default excitation respects the effort limits (§13).
+    trajectory = _trajectory(spec, robot, plant_dynamics.n,
+                             None if torque_limit is None else plant_dynamics)
     names = list(plant_dynamics.joint_names)
     q0, dq0 = resolve_initial_state(spec.initial_state, robot, at("initial_state"))
     # A relative K_D is taken at the trajectory's start (docs/method.md §13).
@@ -90,7 +93,7 @@ def build(scenario) -> BuiltScenario:
         joints = [_joint_index(j, names, here.at("joints")) for j in d.joints]
         with reported_at(here):
             friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
-    plant = Plant(plant_dynamics, friction=friction, torque_limit=_torque_limit(spec, robot))
+    plant = Plant(plant_dynamics, friction=friction, torque_limit=torque_limit)
     sensor = _sensor(spec, names)
     events = []
     for i, event in enumerate(spec.events):
@@ -210,7 +213,7 @@ def _joint_index(joint, names: list[str], where: Where) -> int:
     return int(joint)
 
 
-def _trajectory(spec, robot, n: int):
+def _trajectory(spec, robot, n: int, dynamics=None):
     trajectory = spec.trajectory
     where = spec.where.at("trajectory")
     if trajectory.kind == "paper":
@@ -223,7 +226,7 @@ def _trajectory(spec, robot, n: int):
         if "band" in options:
             options["band"] = tuple(options["band"])
         with reported_at(where):
-            return robot_excitation_trajectory(robot, **options)
+            return robot_excitation_trajectory(robot, dynamics, **options)
     with reported_at(where):
         sines = SumOfSines(**options)
     if sines.n != n:
