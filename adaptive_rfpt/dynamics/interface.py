@@ -1,18 +1,49 @@
 """The generic rigid-body dynamics interface every other layer consumes.
 
-``H(q) ddq + C(q, dq) dq + g(q) = tau`` (SPEC section 1), all arrays in model
-joint order, SI units (N, N m, rad, m).
+``H(q) ddq + C(q, dq) dq + g(q) = tau`` (docs/method.md §1), all arrays in
+model joint order, SI units (N, N m, rad, m).
 """
 
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
 
 class SingularInertiaError(FloatingPointError):
     """Forward dynamics met an inertia matrix that is not positive definite."""
+
+
+@dataclass
+class ForwardDynamicsPlan:
+    """Forward dynamics bound to fixed input arrays, for a loop that calls it every cycle.
+
+    ``call()`` computes ``ddq = H⁻¹(tau − C dq − g)`` for the current contents of
+    the bound ``q, dq, tau`` into ``ddq`` (n,), which stays the same array. A
+    Pinocchio plan does not check the result: a singular inertia matrix or a
+    non-finite input gives a non-finite ``ddq`` (:meth:`failure` says why);
+    other engines may raise :class:`SingularInertiaError` from ``call``.
+    """
+
+    call: Callable[[], object]
+    ddq: np.ndarray
+    dynamics: Dynamics
+    q: np.ndarray
+    dq: np.ndarray
+    tau: np.ndarray
+
+    def failure(self) -> SingularInertiaError:
+        """The error of a non-finite ``ddq`` (the dynamics' own message)."""
+        try:
+            self.dynamics.forward_dynamics(self.q.copy(), self.dq.copy(), self.tau.copy())
+        except SingularInertiaError as exc:
+            return exc
+        return SingularInertiaError(
+            f"forward dynamics is not finite at q={self.q}, dq={self.dq}, tau={self.tau}"
+        )
 
 
 class Dynamics(ABC):
@@ -53,3 +84,14 @@ class Dynamics(ABC):
         except np.linalg.LinAlgError:
             raise SingularInertiaError(f"singular inertia matrix at q={q}") from None
         return ddq
+
+    def forward_dynamics_plan(self, q: np.ndarray, dq: np.ndarray,
+                              tau: np.ndarray) -> ForwardDynamicsPlan:
+        """:meth:`forward_dynamics` bound to the arrays ``q, dq, tau`` (n,) (see
+        :class:`ForwardDynamicsPlan`)."""
+        ddq = np.zeros(self.n)
+
+        def call():
+            ddq[:] = self.forward_dynamics(q, dq, tau)
+
+        return ForwardDynamicsPlan(call, ddq, self, q, dq, tau)

@@ -1,24 +1,41 @@
-"""Parameter spaces: a parameter vector Θ and its regressors (SPEC section 3).
+"""Parameter spaces: a parameter vector Θ and its regressors (docs/method.md §4).
 
 A space gives ``names``, ``dim``, the regressor ``Z(q, dq, ddq)`` with
 ``Z Θ = H ddq + C dq + g`` and the Slotine-Li regressor
-``Y(q, dq, v, dv)`` with ``Y Θ = H dv + C(q, dq) v + g``, both (n, dim), and
-:meth:`ParameterSpace.parameters_of`, the Θ of a physical model.
+``Y(q, dq, v, dv)`` with ``Y Θ = H dv + C(q, dq) v + g``, both (n, dim), the
+inertia basis ``B(q)`` (n, n, dim) with ``H(q) = B(q) @ Θ``, each also as a
+preallocating ``*_into`` method, and :meth:`ParameterSpace.parameters_of`,
+the Θ of a physical model.
+
+The spaces over a Pinocchio model describe their columns by a
+:class:`~.column_maps.ColumnMap` (:meth:`ParameterSpace.column_map`) of raw
+Pinocchio regressor columns; their regressors are assembled from
+:class:`~.regressor_terms.RegressorTerms` blocks. A space without a map (the
+closed-form paper space) implements ``regressor`` and
+``slotine_li_regressor`` itself and its terms wrap them.
 """
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
+from abc import ABC
 
 import numpy as np
 
 from ..robots.cart_beam_hamper import JOINT_NAMES as CART_BEAM_HAMPER_JOINTS
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
+from .column_maps import (
+    ColumnMap,
+    assemble_inertia_basis,
+    assemble_regressor,
+    assemble_slotine_li,
+    polarization_velocities,
+)
 from .interface import Dynamics
+from .regressor_terms import DirectTerms, PinocchioTerms, RegressorTerms
 from .rigid_body import RigidBodyDynamics
 
 #: Number of random states and relative pivot tolerance of the base space
-#: (SPEC section 3: cart-beam-hamper base dimension 7 / 11 with these values).
+#: (docs/method.md §4: cart-beam-hamper base dimension 7 / 11 with these values).
 BASE_SAMPLES = 300
 BASE_TOLERANCE = 1e-9
 #: Random states of the least-squares fit in :meth:`ParameterSpace.parameters_of`.
@@ -65,15 +82,79 @@ class ParameterSpace(ABC):
         """Number of parameters."""
         return len(self.names)
 
-    @abstractmethod
+    # -- how the regressors are computed ---------------------------------------------
+    def column_map(self) -> ColumnMap | None:
+        """The space's columns as a map of raw Pinocchio regressor columns, or None
+        (a space with its own closed-form regressors)."""
+        return None
+
+    def regressor_terms(self) -> RegressorTerms:
+        """A new set of raw blocks for this space's regressors (owned by the caller:
+        a compiled cycle fills and assembles them itself)."""
+        cmap = self.column_map()
+        if cmap is None:
+            return DirectTerms(self)
+        return PinocchioTerms(self.dynamics.model, cmap)
+
+    def _own_terms(self) -> RegressorTerms:
+        """The blocks of this space's own ``*_into`` methods (built once)."""
+        terms = self.__dict__.get("_terms")
+        if terms is None:
+            terms = self.__dict__["_terms"] = self.regressor_terms()
+        return terms
+
+    @property
+    def _has_column_map(self) -> bool:
+        return not isinstance(self._own_terms(), DirectTerms)
+
+    # -- the regressors --------------------------------------------------------------
     def regressor(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """``Z(q, dq, ddq)``, shape (n, dim)."""
+        out = np.empty((self.dynamics.n, self.dim))
+        self.regressor_into(q, dq, ddq, out)
+        return out
 
-    @abstractmethod
     def slotine_li_regressor(
         self, q: np.ndarray, dq: np.ndarray, v: np.ndarray, dv: np.ndarray
     ) -> np.ndarray:
         """``Y(q, dq, v, dv)``, shape (n, dim)."""
+        out = np.empty((self.dynamics.n, self.dim))
+        self.slotine_li_regressor_into(q, dq, v, dv, out)
+        return out
+
+    def regressor_into(self, q, dq, ddq, out: np.ndarray) -> None:
+        """:meth:`regressor` into ``out`` (n, dim)."""
+        t = self._own_terms()
+        t.response_blocks(q, dq, ddq)
+        cmap = t.column_map
+        assemble_regressor(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.G, t.x_values,
+                           _vector(dq), _vector(ddq), out)
+
+    def slotine_li_regressor_into(self, q, dq, v, dv, out: np.ndarray) -> None:
+        """:meth:`slotine_li_regressor` into ``out`` (n, dim)."""
+        t = self._own_terms()
+        dq, v = _vector(dq), _vector(v)
+        polarization_velocities(dq, v, t.plus, t.minus)
+        t.slotine_li_blocks(q, dq, v, dv, t.plus, t.minus)
+        cmap = t.column_map
+        assemble_slotine_li(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.M, t.G,
+                            t.x_values, dq, v, _vector(dv), out)
+
+    def inertia_basis(self, q: np.ndarray) -> np.ndarray:
+        """``B(q)`` of shape (n, n, dim) with ``H(q) = B(q) @ Θ`` (the model's inertia
+        matrix is linear in Θ: ``B[:, j] = Z(q, 0, e_j) − Z(q, 0, 0)``)."""
+        n = self.dynamics.n
+        out = np.empty((n, n, self.dim))
+        self.inertia_basis_into(q, out)
+        return out
+
+    def inertia_basis_into(self, q, out: np.ndarray) -> None:
+        """:meth:`inertia_basis` into ``out`` (n, n, dim)."""
+        t = self._own_terms()
+        t.inertia_blocks(q, t.inertia_raw)
+        cmap = t.column_map
+        assemble_inertia_basis(cmap.col_start, cmap.nonzeros, cmap.extras, t.inertia_raw,
+                               t.G_zero, t.x_values, out)
 
     def true_parameters(self) -> np.ndarray:
         """Θ of the space's own dynamics, shape (dim,)."""
@@ -110,6 +191,11 @@ class ParameterSpace(ABC):
         return f"{type(self).__name__}(dim={self.dim})"
 
 
+def _vector(x) -> np.ndarray:
+    """``x`` as a contiguous float64 vector (what the assembly laws are compiled for)."""
+    return np.ascontiguousarray(x, dtype=float)
+
+
 def _check_same_joints(own: Dynamics, model: Dynamics) -> None:
     if own.n != model.n:
         raise ValueError(
@@ -135,11 +221,10 @@ class FullSpace(ParameterSpace):
         self.dynamics = dynamics
         self.names = dynamics.inertial_parameter_names()
 
-    def regressor(self, q, dq, ddq):
-        return self.dynamics.regressor(q, dq, ddq)
-
-    def slotine_li_regressor(self, q, dq, v, dv):
-        return self.dynamics.slotine_li_regressor(q, dq, v, dv)
+    def column_map(self) -> ColumnMap:
+        """The identity on the R-block."""
+        p = len(self.names)
+        return ColumnMap(np.eye(p), n=self.dynamics.n, r_width=p)
 
     def parameters_of(self, model: Dynamics) -> np.ndarray:
         """The model's own inertias when its kinematics and gravity match; otherwise the fit."""
@@ -154,7 +239,8 @@ class SplitGravitySpace(ParameterSpace):
     """Inertial parameters plus a second copy for gravity (2 × 10 per joint).
 
     ``Z = [R(q, dq, ddq) - R(q, 0, 0),  R(q, 0, 0)]``, so the model's gravity
-    can be wrong independently of its inertias (SPEC section 3, item 2).
+    can be wrong independently of its inertias (docs/method.md §4); the first
+    block is the gravity-free model's ``R0(q, dq, ddq)``.
     """
 
     def __init__(self, dynamics: RigidBodyDynamics):
@@ -162,23 +248,10 @@ class SplitGravitySpace(ParameterSpace):
         names = dynamics.inertial_parameter_names()
         self.names = names + [f"{name}@gravity" for name in names]
 
-    def regressor(self, q, dq, ddq):
-        d = self.dynamics
-        return self._stack(d._inertial_regressor_view(q, dq, ddq), d._gravity_regressor_memo(q))
-
-    def slotine_li_regressor(self, q, dq, v, dv):
-        d = self.dynamics
-        inertial = d.inertial_slotine_li_regressor(q, dq, v, dv)
-        return self._stack(inertial, d._gravity_regressor_memo(q))
-
-    @staticmethod
-    def _stack(inertial: np.ndarray, gravity: np.ndarray) -> np.ndarray:
-        """``[inertial, gravity]`` side by side (what np.hstack gives, in one buffer)."""
-        n, p = inertial.shape
-        out = np.empty((n, 2 * p))
-        out[:, :p] = inertial
-        out[:, p:] = gravity
-        return out
+    def column_map(self) -> ColumnMap:
+        """The identity on ``[R-block (gravity-free) | G-block]``."""
+        p = len(self.names) // 2
+        return ColumnMap(np.eye(2 * p), n=self.dynamics.n, r_width=p, g_width=p)
 
     def parameters_of(self, model: Dynamics) -> np.ndarray:
         """``[φ, (g_model / g) φ]`` when the kinematics match and gravity is parallel."""
@@ -192,7 +265,7 @@ class SplitGravitySpace(ParameterSpace):
 
 
 class BaseSpace(ParameterSpace):
-    """The identifiable combinations of a parent space (SPEC section 3, item 3).
+    """The identifiable combinations of a parent space (docs/method.md §4).
 
     QR with column pivoting of the parent regressor stacked over ``samples``
     seeded random states; columns whose pivot is below ``tolerance`` times the
@@ -227,13 +300,19 @@ class BaseSpace(ParameterSpace):
         self.K = K
         self.names = [_combination_name(K[i], parent.names) for i in range(K.shape[0])]
 
+    def column_map(self) -> ColumnMap | None:
+        """The parent's map restricted to the independent columns."""
+        parent = self.parent.column_map()
+        return None if parent is None else parent.select(self.independent)
+
     def regressor(self, q, dq, ddq):
-        parent = self.parent
-        if type(parent) is FullSpace:  # Pinocchio's buffer: no copy before selecting columns
-            return parent.dynamics._regressor_view(q, dq, ddq)[:, self.independent]
-        return parent.regressor(q, dq, ddq)[:, self.independent]
+        if self._has_column_map:
+            return super().regressor(q, dq, ddq)
+        return self.parent.regressor(q, dq, ddq)[:, self.independent]
 
     def slotine_li_regressor(self, q, dq, v, dv):
+        if self._has_column_map:
+            return super().slotine_li_regressor(q, dq, v, dv)
         return self.parent.slotine_li_regressor(q, dq, v, dv)[:, self.independent]
 
     def from_parent(self, theta_parent: np.ndarray) -> np.ndarray:
@@ -282,7 +361,7 @@ def pivoted_independent_columns(W: np.ndarray, tolerance: float) -> np.ndarray:
 
 
 class LinearSpace(ParameterSpace):
-    """A structured space ``Θ_parent = T p``: ``Z = Z_parent T`` (SPEC section 3, item 4)."""
+    """A structured space ``Θ_parent = T p``: ``Z = Z_parent T`` (docs/method.md §4)."""
 
     def __init__(self, parent: ParameterSpace, T: np.ndarray, names: list[str] | tuple[str, ...]):
         T = np.asarray(T, dtype=float)
@@ -293,17 +372,26 @@ class LinearSpace(ParameterSpace):
         self.parent, self.T, self.names = parent, T, list(names)
         self.dynamics = parent.dynamics
 
+    def column_map(self) -> ColumnMap | None:
+        """The parent's map times ``T``."""
+        parent = self.parent.column_map()
+        return None if parent is None else parent.compose(self.T)
+
     def regressor(self, q, dq, ddq):
+        if self._has_column_map:
+            return super().regressor(q, dq, ddq)
         return self.parent.regressor(q, dq, ddq) @ self.T
 
     def slotine_li_regressor(self, q, dq, v, dv):
+        if self._has_column_map:
+            return super().slotine_li_regressor(q, dq, v, dv)
         return self.parent.slotine_li_regressor(q, dq, v, dv) @ self.T
 
 
 def paper_space(dynamics: RigidBodyDynamics) -> LinearSpace:
     """The paper's Θ = [m L, m L² + θ, θ, M + m, m g L] over split gravity.
 
-    Structural assumptions (SPEC section 3, item 4): the cart carries the total
+    Structural assumptions (docs/method.md §4): the cart carries the total
     translating mass Θ4; the massless beam carries the first moment Θ1 along
     its axis and the rotational inertia Θ2 - Θ3 about its pivot; the hamper's
     mass centre is on its axle and its inertia is Θ3; the gravity copy of the

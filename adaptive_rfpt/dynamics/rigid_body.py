@@ -7,11 +7,13 @@ workspace per model, so it is not thread-safe: give each thread its own.
 
 from __future__ import annotations
 
+from functools import partial
+
 import numpy as np
 import pinocchio as pin
 
 from ..robots import Robot
-from .interface import Dynamics, SingularInertiaError
+from .interface import Dynamics, ForwardDynamicsPlan, SingularInertiaError
 
 #: Names of Pinocchio's 10 dynamic parameters of one body, in its order.
 INERTIAL_PARAMETER_NAMES = ("m", "mcx", "mcy", "mcz", "Ixx", "Ixy", "Iyy", "Ixz", "Iyz", "Izz")
@@ -70,6 +72,14 @@ class RigidBodyDynamics(Dynamics):
             )
         return ddq.copy()
 
+    def forward_dynamics_plan(self, q: np.ndarray, dq: np.ndarray,
+                              tau: np.ndarray) -> ForwardDynamicsPlan:
+        """ABA bound to ``q, dq, tau`` on a ``pinocchio.Data`` of its own; ``ddq`` is
+        that data's acceleration buffer (no copy, no finiteness check)."""
+        data = self.model.createData()
+        call = partial(pin.aba, self.model, data, q, dq, tau)
+        return ForwardDynamicsPlan(call, data.ddq, self, q, dq, tau)
+
     def nonlinear_effects(self, q: np.ndarray, dq: np.ndarray) -> np.ndarray:
         """``C(q, dq) dq + g(q)``, shape (n,)."""
         return pin.nonLinearEffects(self.model, self.data, q, dq).copy()
@@ -97,15 +107,17 @@ class RigidBodyDynamics(Dynamics):
         """``R(q, 0, 0)``, shape (n, 10 n)."""
         return self._gravity_regressor_memo(q).copy()
 
-    # Views for this layer's parameter spaces: Pinocchio's own buffer, valid until
-    # the next regressor call on the same data, so the caller uses it at once.
+    # Pinocchio returns a (1, 10) regressor of a one-joint model as a vector:
+    # these always give (n, 10 n).
     def _regressor_view(self, q, dq, ddq) -> np.ndarray:
-        return pin.computeJointTorqueRegressor(self.model, self.data, q, dq, ddq)
+        R = pin.computeJointTorqueRegressor(self.model, self.data, q, dq, ddq)
+        return R.reshape(self.n, -1)
 
     def _inertial_regressor_view(self, q, dq, ddq) -> np.ndarray:
-        return pin.computeJointTorqueRegressor(
+        R = pin.computeJointTorqueRegressor(
             self._model_no_gravity, self._data_no_gravity, q, dq, ddq
         )
+        return R.reshape(self.n, -1)
 
     def _gravity_regressor_memo(self, q) -> np.ndarray:
         """``R(q, 0, 0)`` from the one-entry memo (do not modify the array)."""
@@ -113,7 +125,7 @@ class RigidBodyDynamics(Dynamics):
         if key != self._gravity_key:
             self._gravity_value = pin.computeJointTorqueRegressor(
                 self.model, self.data, q, self._zero, self._zero
-            ).copy()
+            ).reshape(self.n, -1).copy()
             self._gravity_key = key
         return self._gravity_value
 
@@ -124,7 +136,7 @@ class RigidBodyDynamics(Dynamics):
 
         Not ``R(q, v, dv)``, which gives ``C(q, v) v``. The velocity term of
         ``R`` is a quadratic form ``N(x)`` whose polar bilinear form is
-        ``C(q, x) y`` (Pinocchio's C is Christoffel-consistent, SPEC section 1),
+        ``C(q, x) y`` (Pinocchio's C is Christoffel-consistent, docs/method.md §3),
         so ``C(q, dq) v = N((dq + v)/2) - N((dq - v)/2)``: two regressor calls,
         the second on the gravity-free model.
         """
@@ -137,11 +149,12 @@ class RigidBodyDynamics(Dynamics):
         return self._slotine_li(self._model_no_gravity, self._data_no_gravity, q, dq, v, dv)
 
     def _slotine_li(self, model, data, q, dq, v, dv) -> np.ndarray:
-        plus = pin.computeJointTorqueRegressor(model, data, q, 0.5 * (dq + v), dv).copy()
+        plus = pin.computeJointTorqueRegressor(model, data, q, 0.5 * (dq + v), dv)
+        plus = plus.reshape(self.n, -1).copy()
         minus = pin.computeJointTorqueRegressor(
             self._model_no_gravity, self._data_no_gravity, q, 0.5 * (dq - v), self._zero
         )
-        plus -= minus
+        plus -= minus.reshape(self.n, -1)
         return plus
 
 

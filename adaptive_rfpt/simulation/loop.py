@@ -204,15 +204,7 @@ def simulate(
     event_records: list[dict[str, Any]] = []
     original_dynamics = plant.dynamics
     runner = None
-    if fast is None or fast:
-        from ._fast_loop import HAVE_NUMBA, fast_runner
-
-        if fast or HAVE_NUMBA:
-            runner, why = fast_runner(plant, controller, trajectory, integrator=integrator,
-                                      sensor=sensor, events=events)
-            if runner is None and fast:
-                raise ValueError(f"fast=True but this run does not fit the fast path: {why}")
-    meta["fast"] = runner is not None
+    meta["fast"] = False
 
     # Finite, so that an infinite state fails the loop's fast test too.
     fast_bound = min(float(divergence_bound), sys.float_info.max)

@@ -1,0 +1,213 @@
+"""A parameter space's columns as a fixed sparse map of raw regressor columns (docs/method.md §4).
+
+Every regressor of a space is ``[R-block | G-block | X-block] · M``:
+
+- R-block: the dynamics' own regressor columns (Pinocchio's joint-torque
+  regressor, 10 per joint; for split-gravity spaces on the gravity-free model;
+  for a closed-form space its own regressor, with ``M`` the identity);
+- G-block: ``R(q, 0, 0)`` (split-gravity spaces only);
+- X-block: optional per-joint extra columns ``(joint, kind)`` with kind in
+  :data:`EXTRA_KINDS`, non-zero in row ``joint`` only: in the Slotine-Li
+  regressor ``Y(q, dq, v, a)`` armature ``a_j``, viscous ``v_j``, coulomb
+  ``σ(dq_j)``, offset 1; in ``Z(q, dq, ddq)`` armature ``ddq_j``, viscous
+  ``dq_j``, coulomb ``σ(dq_j)``, offset 1, with the smooth sign
+  ``σ(x) = tanh(x / scale)``.
+
+:class:`ColumnMap` holds ``M`` in compressed-column form; the assembly laws
+below build a regressor from the raw blocks in one pass. The Slotine-Li
+R-block is ``P − M_`` with ``P = R'(q, ½(dq + v), a)`` and
+``M_ = R0(q, ½(dq − v), 0)``, the polarization of docs/method.md §3
+(:func:`polarization_velocities`).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..kernels import kernel
+
+#: Kinds of extra (X-block) columns.
+EXTRA_KINDS = ("armature", "viscous", "coulomb", "offset")
+ARMATURE, VISCOUS, COULOMB, OFFSET = range(4)
+#: Default velocity scale of the Coulomb column's smooth sign [rad/s or m/s].
+COULOMB_SCALE = 1e-3
+
+#: One non-zero of ``M``: its raw column and value (the row of ``M``).
+NONZERO = np.dtype([("raw", np.int64), ("value", np.float64)])
+#: One extra column: its joint, kind (index into :data:`EXTRA_KINDS`) and Coulomb scale.
+EXTRA = np.dtype([("joint", np.int64), ("kind", np.int64), ("scale", np.float64)])
+
+
+class ColumnMap:
+    """``M`` of shape (raw width, dim) as compressed columns.
+
+    ``matrix``: dense ``M`` over the raw columns ``[R (r_width) | G (g_width) |
+    X (one per extra)]``; ``extras``: ``(joint, kind)`` or ``(joint, kind,
+    scale)`` per X column (kind a name of :data:`EXTRA_KINDS`). Arrays for the
+    kernels: ``col_start`` (dim + 1,) int64, ``nonzeros`` (nnz,)
+    :data:`NONZERO` (column ``j`` is ``nonzeros[col_start[j]:col_start[j+1]]``,
+    by increasing raw column), ``extras`` (x_width,) :data:`EXTRA`.
+    """
+
+    def __init__(self, matrix, *, n: int, r_width: int, g_width: int = 0,
+                 extras: Sequence = ()):
+        M = np.asarray(matrix, dtype=float)
+        self.n, self.r_width, self.g_width = int(n), int(r_width), int(g_width)
+        table = np.zeros(len(extras), dtype=EXTRA)
+        for m, spec in enumerate(extras):
+            joint, kind = spec[0], spec[1]
+            scale = spec[2] if len(spec) > 2 else COULOMB_SCALE
+            if kind not in EXTRA_KINDS:
+                raise ValueError(f"extra column kind {kind!r}: choose one of {EXTRA_KINDS}")
+            if not 0 <= int(joint) < self.n:
+                raise ValueError(f"extra column joint {joint} must be in 0..{self.n - 1}")
+            if not (math.isfinite(scale) and scale > 0.0):
+                raise ValueError(f"extra column scale must be finite and > 0, got {scale!r}")
+            table[m] = (int(joint), EXTRA_KINDS.index(kind), float(scale))
+        self.extras = table
+        self.x_width = len(table)
+        raw_width = self.r_width + self.g_width + self.x_width
+        if M.ndim != 2 or M.shape[0] != raw_width:
+            raise ValueError(f"the map needs {raw_width} rows (raw columns), got shape {M.shape}")
+        self.dim = M.shape[1]
+        starts, entries = [0], []
+        for j in range(self.dim):
+            for i in np.flatnonzero(M[:, j]):
+                entries.append((int(i), float(M[i, j])))
+            starts.append(len(entries))
+        self.col_start = np.array(starts, dtype=np.int64)
+        self.nonzeros = np.array(entries, dtype=NONZERO)
+
+    def matrix(self) -> np.ndarray:
+        """The dense ``M``, shape (raw width, dim)."""
+        M = np.zeros((self.r_width + self.g_width + self.x_width, self.dim))
+        for j in range(self.dim):
+            for nz in self.nonzeros[self.col_start[j]:self.col_start[j + 1]]:
+                M[nz["raw"], j] = nz["value"]
+        return M
+
+    def _extra_specs(self) -> list[tuple[int, str, float]]:
+        return [(int(x["joint"]), EXTRA_KINDS[int(x["kind"])], float(x["scale"]))
+                for x in self.extras]
+
+    def select(self, columns) -> ColumnMap:
+        """The map of the columns ``columns`` (a base space's independent columns)."""
+        return ColumnMap(self.matrix()[:, np.asarray(columns, dtype=int)], n=self.n,
+                         r_width=self.r_width, g_width=self.g_width, extras=self._extra_specs())
+
+    def compose(self, T: np.ndarray) -> ColumnMap:
+        """The map of a linear space ``Θ = T p`` over this one: ``M T``."""
+        return ColumnMap(self.matrix() @ np.asarray(T, dtype=float), n=self.n,
+                         r_width=self.r_width, g_width=self.g_width, extras=self._extra_specs())
+
+    def __repr__(self) -> str:
+        return (f"ColumnMap(n={self.n}, dim={self.dim}, R {self.r_width}, G {self.g_width}, "
+                f"X {self.x_width}, {len(self.nonzeros)} non-zeros)")
+
+
+# -- the laws ---------------------------------------------------------------------------
+
+
+@kernel
+def polarization_velocities(dq, v, plus, minus):
+    """``plus = ½(dq + v)``, ``minus = ½(dq − v)``: where Pinocchio's regressor is
+    evaluated for the Slotine-Li regressor (docs/method.md §3). Shapes (n,)."""
+    for i in range(dq.shape[0]):
+        plus[i] = 0.5 * (dq[i] + v[i])
+        minus[i] = 0.5 * (dq[i] - v[i])
+
+
+@kernel
+def extra_values(extras, dq, velocity, acceleration, out):
+    """The X-block's values in their joint's row: armature ``acceleration_j``,
+    viscous ``velocity_j``, coulomb ``tanh(dq_j / scale)``, offset 1; into ``out``."""
+    for m in range(extras.shape[0]):
+        x = extras[m]
+        j = x["joint"]
+        kind = x["kind"]
+        if kind == ARMATURE:
+            out[m] = acceleration[j]
+        elif kind == VISCOUS:
+            out[m] = velocity[j]
+        elif kind == COULOMB:
+            out[m] = math.tanh(dq[j] / x["scale"])
+        else:
+            out[m] = 1.0
+
+
+@kernel
+def assemble_columns(col_start, nonzeros, extras, P, M, G, x_values, subtract, out):
+    """``out = [P (− M if subtract) | G | X] · map``, shape (n, dim); ``x_values``
+    from :func:`extra_values` (row ``extras[m]['joint']`` of X column m)."""
+    n = out.shape[0]
+    r_width = P.shape[1]
+    g_end = r_width + G.shape[1]
+    for j in range(out.shape[1]):
+        first, stop = col_start[j], col_start[j + 1]
+        for i in range(n):
+            acc = 0.0
+            for m in range(first, stop):
+                nz = nonzeros[m]
+                c = nz["raw"]
+                if c < r_width:
+                    x = P[i, c] - M[i, c] if subtract else P[i, c]
+                elif c < g_end:
+                    x = G[i, c - r_width]
+                else:
+                    e = c - g_end
+                    x = x_values[e] if extras[e]["joint"] == i else 0.0
+                acc += x * nz["value"]
+            out[i, j] = acc
+
+
+@kernel
+def assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, a, out):
+    """``Y(q, dq, v, a)`` from the raw blocks of ``slotine_li_blocks`` (R-block ``P − M``)."""
+    extra_values(extras, dq, v, a, x_values)
+    assemble_columns(col_start, nonzeros, extras, P, M, G, x_values, True, out)
+
+
+@kernel
+def assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, ddq, out):
+    """``Z(q, dq, ddq)`` from the raw blocks of ``response_blocks`` (R-block ``P``)."""
+    extra_values(extras, dq, dq, ddq, x_values)
+    assemble_columns(col_start, nonzeros, extras, P, P, G, x_values, False, out)
+
+
+@kernel
+def assemble_inertia_basis(col_start, nonzeros, extras, raw, G_zero, x_values, out):
+    """``out[:, j, :] = Z(q, 0, e_j) − Z(q, 0, 0)``, so that ``H^(q) = out @ Θ``.
+
+    ``raw[j]`` (n, r_width): the R-block of column j of the inertia matrix;
+    the G-block contributes nothing (``G_zero``: zeros of shape (n, g_width)),
+    of the X-block only the armature of joint j (value 1 in its row).
+    """
+    n = raw.shape[0]
+    for j in range(n):
+        for m in range(extras.shape[0]):
+            x = extras[m]
+            x_values[m] = 1.0 if x["kind"] == ARMATURE and x["joint"] == j else 0.0
+        assemble_columns(col_start, nonzeros, extras, raw[j], raw[j], G_zero, x_values, False,
+                         out[:, j, :])
+
+
+__all__ = [
+    "ARMATURE",
+    "COULOMB",
+    "COULOMB_SCALE",
+    "EXTRA",
+    "EXTRA_KINDS",
+    "NONZERO",
+    "OFFSET",
+    "VISCOUS",
+    "ColumnMap",
+    "assemble_columns",
+    "assemble_inertia_basis",
+    "assemble_regressor",
+    "assemble_slotine_li",
+    "extra_values",
+    "polarization_velocities",
+]

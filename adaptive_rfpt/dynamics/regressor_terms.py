@@ -1,0 +1,162 @@
+"""The raw regressor blocks of a parameter space and their column map (docs/method.md §3-4).
+
+A :class:`RegressorTerms` object is how every parameter space computes its
+regressors: a method fills its persistent raw blocks ``P, M, G`` (arrays it
+owns, valid until its next call), and the assembly laws of
+:mod:`.column_maps` turn them into ``Y`` or ``Z`` with the space's
+:class:`~.column_maps.ColumnMap`. The compiled control cycle calls the block
+methods between its kernels and assembles inside them; the spaces' own
+``*_into`` methods do the same in one call. Blocks are Fortran-ordered
+float64 arrays, so one compilation of the assembly serves every space.
+
+- :class:`PinocchioTerms`: the joint-torque regressor ``R`` of a Pinocchio
+  model (on the gravity-free copy ``R0`` for split-gravity maps). Each block
+  has its own ``pinocchio.Data``, so no other call overwrites it.
+- :class:`DirectTerms`: a space with a closed-form regressor; the R-block is
+  that regressor (``M`` the identity, the ``M`` block zero).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from .column_maps import ColumnMap
+
+
+class RegressorTerms:
+    """Raw blocks ``P`` (n, r_width), ``M`` (n, r_width), ``G`` (n, g_width) and work
+    arrays for one column map.
+
+    After :meth:`slotine_li_blocks` the Slotine-Li regressor's R-block is
+    ``P − M``; after :meth:`response_blocks` the regressor's R-block is ``P``;
+    ``G`` is the G-block of both. ``x_values`` (x_width,) is the assembly's
+    work buffer; ``plus``/``minus`` hold polarization velocities for the
+    spaces' own ``slotine_li_regressor_into``.
+    """
+
+    column_map: ColumnMap
+    P: np.ndarray
+    M: np.ndarray
+    G: np.ndarray
+
+    def _allocate_work(self) -> None:
+        cmap = self.column_map
+        self.x_values = np.zeros(cmap.x_width)
+        self.G_zero = np.zeros((cmap.n, cmap.g_width), order="F")
+        self.plus = np.zeros(cmap.n)
+        self.minus = np.zeros(cmap.n)
+        self.inertia_raw = np.zeros((cmap.n, cmap.n, cmap.r_width))
+
+    @property
+    def arrays(self) -> tuple:
+        """``(col_start, nonzeros, extras, P, M, G, x_values)``: what the assembly laws take."""
+        cmap = self.column_map
+        return (cmap.col_start, cmap.nonzeros, cmap.extras, self.P, self.M, self.G,
+                self.x_values)
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        """Fill the blocks of ``Y(q, dq, v, a)``; ``plus, minus`` must hold
+        :func:`~.column_maps.polarization_velocities` of ``dq, v``."""
+        raise NotImplementedError
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        """Fill the blocks of ``Z(q, dq, ddq)``; ``gravity=False`` keeps ``G`` from the
+        previous call (the caller guarantees it was at the same ``q``)."""
+        raise NotImplementedError
+
+    def inertia_blocks(self, q, raw) -> None:
+        """``raw[j]`` (n, r_width): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``."""
+        raise NotImplementedError
+
+
+class PinocchioTerms(RegressorTerms):
+    """Blocks from ``pinocchio.computeJointTorqueRegressor`` (see the module docstring)."""
+
+    def __init__(self, model, column_map: ColumnMap):
+        n = model.nv
+        if column_map.n != n or column_map.r_width != 10 * (model.njoints - 1):
+            raise ValueError(f"{column_map} does not fit a model with {n} joints")
+        self.column_map = column_map
+        self.split = column_map.g_width > 0
+        self.model = model
+        self.model_no_gravity = model.copy()
+        self.model_no_gravity.gravity.linear = np.zeros(3)
+        p_model = self.model_no_gravity if self.split else model
+        self._p = (p_model, p_model.createData())
+        self._m = (self.model_no_gravity, self.model_no_gravity.createData())
+        self._g = (model, model.createData())
+        self._i = (self.model_no_gravity, self.model_no_gravity.createData())
+        self.P = _regressor_buffer(self._p[1], n)
+        self.M = _regressor_buffer(self._m[1], n)
+        self.G = _regressor_buffer(self._g[1], n) if self.split else np.zeros((n, 0), order="F")
+        self._inertia = _regressor_buffer(self._i[1], n)
+        self._zero = np.zeros(n)
+        self._unit = np.eye(n)
+        self._allocate_work()
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        regressor = pin.computeJointTorqueRegressor
+        regressor(*self._p, q, plus, a)
+        regressor(*self._m, q, minus, self._zero)
+        if self.split:
+            regressor(*self._g, q, self._zero, self._zero)
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        pin.computeJointTorqueRegressor(*self._p, q, dq, ddq)
+        if self.split and gravity:
+            pin.computeJointTorqueRegressor(*self._g, q, self._zero, self._zero)
+
+    def inertia_blocks(self, q, raw) -> None:
+        # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).
+        for j in range(self.column_map.n):
+            pin.computeJointTorqueRegressor(*self._i, q, self._zero, self._unit[j])
+            raw[j] = self._inertia
+
+
+def _regressor_buffer(data, n: int) -> np.ndarray:
+    """The persistent (n, 10 n) view of ``data.jointTorqueRegressor`` (Fortran order).
+
+    Pinocchio writes every regressor call into this buffer (and returns a copy);
+    for a one-joint model NumPy sees it as a vector, reshaped here to one row.
+    """
+    view = data.jointTorqueRegressor
+    return view.reshape(n, -1) if view.ndim == 1 else view
+
+
+class DirectTerms(RegressorTerms):
+    """Blocks of a space whose ``regressor`` and ``slotine_li_regressor`` are its own
+    (a closed form): the R-block is that regressor, the map the identity."""
+
+    def __init__(self, space):
+        from .parameter_spaces import ParameterSpace
+
+        if type(space).regressor is ParameterSpace.regressor or (
+            type(space).slotine_li_regressor is ParameterSpace.slotine_li_regressor
+        ):
+            raise TypeError(f"{type(space).__name__} has no column map, so it must implement "
+                            "regressor() and slotine_li_regressor() itself")
+        n, dim = space.dynamics.n, space.dim
+        self.space = space
+        self.column_map = ColumnMap(np.eye(dim), n=n, r_width=dim)
+        self.P = np.zeros((n, dim), order="F")
+        self.M = np.zeros((n, dim), order="F")  # stays zero: P − M == P
+        self.G = np.zeros((n, 0), order="F")
+        self._zero = np.zeros(n)
+        self._unit = np.eye(n)
+        self._allocate_work()
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        self.P[:] = self.space.slotine_li_regressor(q, dq, v, a)
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        self.P[:] = self.space.regressor(q, dq, ddq)
+
+    def inertia_blocks(self, q, raw) -> None:
+        space, zero = self.space, self._zero
+        z0 = space.regressor(q, zero, zero)
+        for j in range(self.column_map.n):
+            raw[j] = space.regressor(q, zero, self._unit[j]) - z0
+
+
+__all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]
