@@ -50,6 +50,12 @@ def record(dtype: np.dtype) -> np.ndarray:
     return np.zeros(1, dtype=dtype)
 
 
+def as_array(x) -> np.ndarray:
+    """``x`` as a C-contiguous float64 array (the type kernels are compiled for; no
+    copy when it already is one)."""
+    return np.ascontiguousarray(x, dtype=np.float64)
+
+
 def specialise(func: Callable, args: Sequence) -> Callable:
     """``func`` compiled for the types of ``args``, as a callable that skips type dispatch.
 
@@ -67,4 +73,4 @@ def specialise(func: Callable, args: Sequence) -> Callable:
         return func
 
 
-__all__ = ["NO_NUMBA_ENV", "NUMBA_ENABLED", "kernel", "record", "specialise"]
+__all__ = ["NO_NUMBA_ENV", "NUMBA_ENABLED", "as_array", "kernel", "record", "specialise"]

@@ -1,7 +1,9 @@
 """Layer 4: controllers (they consume the dynamics interface, never Pinocchio)."""
 
+from .acceleration_estimate import DEFAULT_CUTOFF, AccelerationEstimator
 from .adaptive import (
     CONTROLLERS,
+    ControllerKernels,
     ControlOutput,
     RobotController,
     computed_torque,
@@ -19,7 +21,10 @@ from .tuning import GeometricTuning, LyapunovTuning, TuningLaw, gram_schmidt_ste
 
 __all__ = [
     "CONTROLLERS",
+    "DEFAULT_CUTOFF",
+    "AccelerationEstimator",
     "ControlOutput",
+    "ControllerKernels",
     "ErrorMetric",
     "ErrorSignals",
     "GainError",

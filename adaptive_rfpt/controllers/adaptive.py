@@ -1,26 +1,72 @@
-"""The controllers of SPEC section 4 as one small object with explicit state.
+"""The controllers of docs/method.md §6 as one small object with explicit state.
 
 A controller holds a parameter space (regressors only: it never sees
-Pinocchio), its estimate Θ^, the error metric, an optional RFPT deformation
-and an optional tuning law. Each cycle: :meth:`RobotController.step` returns
-the torque and its diagnostics; :meth:`RobotController.update` takes the
-plant's response ``ddq_n`` of that cycle (tuning, RFPT memory, ``ξ += δt e``).
+Pinocchio), its estimate Θ^, the error metric, an optional RFPT deformation,
+an optional tuning law and an optional inertia safeguard. Each cycle:
+:meth:`RobotController.step` returns the torque and its diagnostics;
+:meth:`RobotController.update` takes the plant's response ``ddq_n`` of that
+cycle (tuning, RFPT memory, ``ξ += δt e``).
+
+The cycle is written as four phase laws over the controller's explicit
+arrays (:class:`ControllerKernels`): :func:`controller_command` (error
+signals, the acceleration command), then the space's raw regressor blocks,
+:func:`controller_torque` (the regressor and the torque),
+:func:`controller_tune` (the tuning step, the safeguard's cycle count) and
+:func:`controller_finish` (Θ^, RFPT memory, ξ). ``step`` and ``update`` call
+them; the simulation's closed loop calls the same laws inside its own kernels.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
 
 import numpy as np
 
-from .error_metric import ErrorMetric, ErrorSignals
+from ..dynamics.column_maps import (
+    assemble_regressor,
+    assemble_slotine_li,
+    polarization_velocities,
+)
+from ..kernels import as_array, kernel, record
+from .error_metric import ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import diagonal_or_none, gain_matrix, positive_scalar
-from .rfpt import RFPTDeformation
-from .tuning import GeometricTuning, LyapunovTuning, TuningLaw
+from .rfpt import RFPTDeformation, rfpt_command, rfpt_observe
+from .safeguard import InertiaSafeguard, safeguard_limit
+from .torque import control_torque
+from .tuning import (
+    GEOMETRIC,
+    LYAPUNOV,
+    NO_TUNING,
+    GeometricTuning,
+    LyapunovTuning,
+    TuningLaw,
+    no_tuning,
+    tuning_rate,
+)
 
 #: Torque structures: Slotine-Li ``Y(q, dq, v, a) Θ^ + K_D S`` or computed
 #: torque ``Y(q, dq, dq, a) Θ^ = H^ a + C^ dq + g^``.
 STRUCTURES = ("slotine-li", "computed-torque")
+SLOTINE_LI, COMPUTED_TORQUE = range(2)
+#: Which regressor the tuning law uses: none, ``Z(q, dq, ddq_n)`` (geometric),
+#: ``Y(q, dq, v, dv)`` computed for it, or the torque's own ``Y`` (Lyapunov
+#: with the Slotine-Li torque and ``a = dv``).
+TUNE_NONE, TUNE_RESPONSE, TUNE_SLOTINE_LI, TUNE_TORQUE_REGRESSOR = range(4)
+#: Status codes of the phase laws.
+OK, STEPPED_TWICE, NOT_STEPPED, CHECK_DUE = range(4)
+
+#: Settings and state of a controller: ``structure`` (index into
+#: :data:`STRUCTURES`), ``has_rfpt``, ``diagonal_gain`` (K_D diagonal),
+#: ``tuning_kind`` (:mod:`.tuning` kinds), ``tuning_regressor`` (``TUNE_*``),
+#: ``polarize`` (compute ``½(dq ± v)`` for a Slotine-Li regressor),
+#: ``has_safeguard``, ``dt`` [s]; state ``stepped`` (a step awaits its update).
+CONTROLLER = np.dtype([
+    ("structure", np.int64), ("has_rfpt", np.bool_), ("diagonal_gain", np.bool_),
+    ("tuning_kind", np.int64), ("tuning_regressor", np.int64), ("polarize", np.bool_),
+    ("has_safeguard", np.bool_), ("dt", np.float64), ("stepped", np.bool_),
+])
 
 
 @dataclass
@@ -35,15 +81,162 @@ class ControlOutput:
     signals: ErrorSignals
 
 
+@dataclass
+class ControllerKernels:
+    """The arguments of the phase laws, built by :meth:`RobotController.reset`.
+
+    Tuples of the controller's own arrays (they stay the same arrays until the
+    next reset), each documented where it is unpacked: ``command``
+    (:func:`controller_command`), ``torque`` (:func:`controller_torque`),
+    ``tune`` (:func:`controller_tune`), ``finish`` (:func:`controller_finish`);
+    the parts' own: ``metric`` (ErrorMetric), ``rfpt`` (RFPTDeformation),
+    ``tuning`` (TuningLaw), ``guard`` and ``guard_check`` (InertiaSafeguard),
+    ``terms`` (the space's raw regressor blocks and column map).
+    """
+
+    command: tuple
+    metric: tuple
+    rfpt: tuple
+    torque: tuple
+    terms: tuple
+    tune: tuple
+    tuning: tuple
+    guard: tuple
+    guard_check: tuple
+    finish: tuple
+
+
+# -- the phase laws -----------------------------------------------------------------------
+
+
+@kernel
+def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
+    """Phase 1: store the measured state, the error signals (docs/method.md §5) and the
+    acceleration command ``a`` (``r`` of the RFPT, else ``dv`` for Slotine-Li,
+    ``ddq_des`` for computed torque; §6-7); ``½(dq ± v)`` for the regressor.
+
+    ``command = (record, q, dq, e, de, S, v, dv, ddq_des, a, plus, minus)``.
+    Returns :data:`STEPPED_TWICE` (and changes nothing) when the previous step
+    has not had its update.
+    """
+    rec, q, dq, e, de, S, v, dv, ddq_des, a, plus, minus = command
+    s = rec[0]
+    if s["stepped"]:
+        return STEPPED_TWICE
+    s["stepped"] = True
+    n = q.shape[0]
+    for i in range(n):
+        q[i] = q_in[i]
+        dq[i] = dq_in[i]
+    m_rec, Lambda, Lambda2, xi = metric
+    error_signals(m_rec, Lambda, Lambda2, xi, q, dq, qN, dqN, ddqN, e, de, S, v, dv, ddq_des)
+    if s["has_rfpt"]:
+        r_rec, r, realized, warnings = rfpt
+        rfpt_command(r_rec, ddq_des, realized, r, warnings)
+        for i in range(n):
+            a[i] = r[i]
+    elif s["structure"] == SLOTINE_LI:
+        for i in range(n):
+            a[i] = dv[i]
+    else:
+        for i in range(n):
+            a[i] = ddq_des[i]
+    if s["polarize"]:
+        polarization_velocities(dq, v, plus, minus)
+    return OK
+
+
+@kernel
+def controller_torque(torque, terms):
+    """Phase 2 (after the torque regressor's raw blocks): ``Y`` and the torque
+    (docs/method.md §6). ``torque = (record, dq, v, a, S, Y, theta, K_D, tau)``;
+    returns whether the torque is finite."""
+    rec, dq, v, a, S, Y, theta, K_D, tau = torque
+    col_start, nonzeros, extras, P, M, G, x_values = terms
+    s = rec[0]
+    slotine_li = s["structure"] == SLOTINE_LI
+    if slotine_li:
+        assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, a, Y)
+    else:
+        assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, a, Y)
+    return control_torque(slotine_li, s["diagonal_gain"], Y, theta, K_D, S, tau)
+
+
+@kernel
+def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
+    """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
+    law (docs/method.md §8) into ``theta_next``; counts the safeguard's cycles.
+
+    ``tune = (record, q, dq, v, dv, S, R, theta, theta_next)`` with ``R`` the
+    tuning's regressor; ``acceleration`` the plant's response ``ddq_n`` (or
+    its estimate), ``tau_used`` the torque the plant received. Returns
+    :data:`CHECK_DUE` when the safeguard checks this step (``q_next`` of
+    ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED` without a step.
+    """
+    rec, q, dq, v, dv, S, R, theta, theta_next = tune
+    s = rec[0]
+    if not s["stepped"]:
+        return NOT_STEPPED
+    if s["tuning_kind"] == NO_TUNING:
+        return OK
+    col_start, nonzeros, extras, P, M, G, x_values = terms
+    mode = s["tuning_regressor"]
+    if mode == TUNE_RESPONSE:
+        assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, acceleration, R)
+    elif mode == TUNE_SLOTINE_LI:
+        assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, dv, R)
+    tuning_rate(tuning, R, S, tau_used, theta)
+    rate = tuning[-1]
+    dt = s["dt"]
+    for k in range(theta.shape[0]):
+        theta_next[k] = theta[k] + dt * rate[k]
+    if s["has_safeguard"]:
+        g_rec, q_next = guard
+        g = g_rec[0]
+        g["cycle"] += 1
+        if g["cycle"] % g["every"] == 0:
+            for i in range(q.shape[0]):
+                q_next[i] = q[i] + dt * dq[i]
+            return CHECK_DUE
+    return OK
+
+
+@kernel
+def controller_finish(finish, acceleration):
+    """Phase 4: ``Θ^ ← Θ^_{n+1}``, the RFPT's memory ``f_n``, ``ξ += δt e``; the step is
+    done. ``finish = (record, e, xi, theta, theta_next, rfpt_record, realized)``."""
+    rec, e, xi, theta, theta_next, r_rec, realized = finish
+    s = rec[0]
+    if s["tuning_kind"] != NO_TUNING:
+        for k in range(theta.shape[0]):
+            theta[k] = theta_next[k]
+    if s["has_rfpt"]:
+        rfpt_observe(r_rec, acceleration, realized)
+    integrate_error(xi, e, s["dt"])
+    s["stepped"] = False
+
+
+# -- the controller -----------------------------------------------------------------------
+
+
 class RobotController:
     """Slotine-Li / computed-torque controller with optional RFPT and tuning.
 
-    ``space``: a parameter space (``regressor``, ``slotine_li_regressor``,
-    ``dim``); ``theta0``: initial estimate Θ^_0; ``Lambda`` [1/s] and
-    ``K_D`` [N s/m or N m s/rad]: scalars, per-joint vectors or matrices;
+    ``space``: a parameter space (regressors and raw blocks, ``dim``);
+    ``theta0``: initial estimate Θ^_0; ``Lambda`` [1/s] and ``K_D``
+    [N s/m or N m s/rad]: scalars, per-joint vectors or matrices;
     ``safeguard``: an optional
     :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard` that limits
-    every tuning step (None: the tuning law's step as it is).
+    every tuning step (None: the tuning law's step as it is; it may be
+    assigned before :meth:`reset`).
+
+    State (arrays of shape (n,) unless noted, the same arrays from one
+    :meth:`reset` to the next): ``record`` (:data:`CONTROLLER`), ``theta``
+    and ``theta_next`` (dim,), the measured ``q, dq`` of the current step,
+    the signals ``e, de, S, v, dv, ddq_des``, the command ``a``, the torque
+    ``tau``, the regressors ``Y`` (n, dim) and ``R_tuning`` (n, dim), ``plus``
+    and ``minus`` (``½(dq ± v)``), and ``acceleration``/``tau_used`` (what
+    :meth:`update` received).
     """
 
     def __init__(
@@ -64,19 +257,10 @@ class RobotController:
         n = space.dynamics.n
         self.space = space
         self.n = n
-        self.theta0 = np.array(theta0, dtype=float)
-        if self.theta0.shape != (space.dim,):
-            raise ValueError(
-                f"theta0 has {self.theta0.size} entries but the parameter space has {space.dim} "
-                f"({', '.join(space.names[:6])}{', ...' if space.dim > 6 else ''})"
-            )
-        if not np.all(np.isfinite(self.theta0)):
-            raise ValueError("theta0 must be finite")
+        self.theta0 = self._checked_theta(theta0)
         self.metric = ErrorMetric(Lambda, n)
         self.structure = structure
         self.K_D = gain_matrix(K_D, n, "K_D") if structure == "slotine-li" else None
-        # A diagonal K_D acts as a vector: K_D S == k * S to the last bit, and cheaper.
-        self._K_D_diag = diagonal_or_none(self.K_D) if self.K_D is not None else None
         self.rfpt = rfpt
         self.tuning = tuning
         # Optional InertiaSafeguard (controllers/safeguard.py): limits the
@@ -84,44 +268,160 @@ class RobotController:
         self.safeguard = safeguard
         self.name = name or _default_name(structure, rfpt, tuning)
         self.dt = np.nan
-        self.theta = self.theta0.copy()
-        self._last: ControlOutput | None = None
+        self.record = record(CONTROLLER)
+        self.terms = space.regressor_terms()
+        dim = space.dim
+        for key in ("q", "dq", "e", "de", "S", "v", "dv", "ddq_des", "a", "tau", "plus",
+                    "minus", "acceleration", "tau_used"):
+            setattr(self, key, np.zeros(n))
+        self._theta = self.theta0.copy()
+        self.theta_next = self.theta0.copy()
+        self.Y = np.zeros((n, dim))
+        self.R_tuning = np.zeros((n, dim))
+        self.kernels: ControllerKernels | None = None
+        self._torque_blocks: Callable[[], None] | None = None
+        self._tuning_blocks: Callable[[], None] | None = None
 
+    def _checked_theta(self, theta0) -> np.ndarray:
+        theta0 = np.array(theta0, dtype=float)
+        space = self.space
+        if theta0.shape != (space.dim,):
+            raise ValueError(
+                f"theta0 has {theta0.size} entries but the parameter space has {space.dim} "
+                f"({', '.join(space.names[:6])}{', ...' if space.dim > 6 else ''})"
+            )
+        if not np.all(np.isfinite(theta0)):
+            raise ValueError("theta0 must be finite")
+        return theta0
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The current estimate Θ^ (dim,) (assignments copy into it)."""
+        return self._theta
+
+    @theta.setter
+    def theta(self, value) -> None:
+        self._theta[:] = value
+
+    # -- set-up ------------------------------------------------------------------------
     def reset(self, dt: float, theta0: np.ndarray | None = None) -> None:
         """Start a run with control period ``dt`` [s]: ξ = 0, Θ^ = Θ^_0, RFPT cleared."""
         self.dt = positive_scalar(dt, "dt")
         if theta0 is not None:
-            self.theta0 = np.array(theta0, dtype=float)
-        self.theta = self.theta0.copy()
+            self.theta0 = self._checked_theta(theta0)
+        n, dim = self.n, self.space.dim
+        self._theta[:] = self.theta0
+        self.theta_next[:] = self.theta0
         self.metric.reset()
-        if self.rfpt is not None:
-            self.rfpt.reset()
-        if self.tuning is not None:
-            self.tuning.reset(self.theta0)
-        if self.safeguard is not None:
-            self.safeguard.reset(self.space, self.theta0)
-        self._last = None
-
-    def step(self, q, dq, qN, dqN, ddqN) -> ControlOutput:
-        """Torque of this cycle from the measured state and the nominal motion."""
-        sig = self.metric.signals(q, dq, qN, dqN, ddqN)
-        if self.rfpt is not None:
-            a = self.rfpt.command(sig.ddq_des)
-        elif self.structure == "slotine-li":
-            a = sig.dv
+        rfpt, tuning, safeguard = self.rfpt, self.tuning, self.safeguard
+        if rfpt is not None:
+            if not isinstance(rfpt, RFPTDeformation):
+                raise TypeError(f"rfpt must be an RFPTDeformation, got {type(rfpt).__name__}")
+            rfpt.reset(n)
+        if tuning is not None:
+            if not (isinstance(tuning, TuningLaw) and tuning.kind in (GEOMETRIC, LYAPUNOV)
+                    and type(tuning).step is TuningLaw.step):
+                raise TypeError(
+                    f"tuning must be a GeometricTuning or a LyapunovTuning (the cycle runs "
+                    f"their compiled laws), got {type(tuning).__name__}"
+                )
+            tuning.reset(self.theta0, n)
+        law = tuning if tuning is not None else no_tuning(n, dim)
+        if safeguard is not None:
+            safeguard.reset(self.space, self.theta0)
+        guard = safeguard if safeguard is not None and tuning is not None else None
+        s = self.record[0]
+        s["structure"] = STRUCTURES.index(self.structure)
+        s["has_rfpt"] = rfpt is not None
+        K_D = self.K_D if self.K_D is not None else np.zeros((n, n))
+        s["diagonal_gain"] = diagonal_or_none(K_D) is not None
+        s["tuning_kind"] = law.kind
+        if tuning is None:
+            mode = TUNE_NONE
+        elif tuning.needs_response_regressor:
+            mode = TUNE_RESPONSE
+        elif self.structure == "slotine-li" and rfpt is None:
+            mode = TUNE_TORQUE_REGRESSOR
         else:
-            a = sig.ddq_des
+            mode = TUNE_SLOTINE_LI
+        s["tuning_regressor"] = mode
+        s["polarize"] = self.structure == "slotine-li" or mode == TUNE_SLOTINE_LI
+        s["has_safeguard"] = guard is not None
+        s["dt"] = self.dt
+        s["stepped"] = False
+        self._K_D = K_D
+        R = self.Y if mode == TUNE_TORQUE_REGRESSOR else self.R_tuning
+        r_data = rfpt.kernel_data if rfpt is not None else RFPTDeformation().kernel_data
+        guard_part = guard if guard is not None else InertiaSafeguard()
+        rec = self.record
+        self.kernels = ControllerKernels(
+            command=(rec, self.q, self.dq, self.e, self.de, self.S, self.v, self.dv,
+                     self.ddq_des, self.a, self.plus, self.minus),
+            metric=self.metric.kernel_data,
+            rfpt=r_data,
+            torque=(rec, self.dq, self.v, self.a, self.S, self.Y, self._theta, K_D, self.tau),
+            terms=self.terms.arrays,
+            tune=(rec, self.q, self.dq, self.v, self.dv, self.S, R, self._theta,
+                  self.theta_next),
+            tuning=law.kernel_data,
+            guard=guard_part.kernel_data,
+            guard_check=guard_part.kernel_data_check,
+            finish=(rec, self.e, self.metric.xi, self._theta, self.theta_next, r_data[0],
+                    r_data[2]),
+        )
+        terms = self.terms
         if self.structure == "slotine-li":
-            Y = self.space.slotine_li_regressor(q, dq, sig.v, a)
-            damping = self.K_D @ sig.S if self._K_D_diag is None else self._K_D_diag * sig.S
-            tau = Y @ self.theta + damping
+            self._torque_blocks = partial(terms.slotine_li_blocks, self.q, self.dq, self.v,
+                                          self.a, self.plus, self.minus)
         else:
-            Y = self.space.regressor(q, dq, a)
-            tau = Y @ self.theta
-        out = ControlOutput(tau=tau, a=np.array(a), theta=self.theta.copy(), signals=sig)
-        self._last = out
-        self._q, self._dq, self._Y = q, dq, Y
-        return out
+            self._torque_blocks = partial(terms.response_blocks, self.q, self.dq, self.a)
+        self._tuning_blocks = self.tuning_blocks(self.acceleration)
+
+    def torque_blocks(self) -> Callable[[], None]:
+        """The raw-block call of the torque regressor (after :func:`controller_command`),
+        bound to the controller's arrays."""
+        self._require_reset()
+        return self._torque_blocks
+
+    def tuning_blocks(self, acceleration: np.ndarray) -> Callable[[], None] | None:
+        """The raw-block call of the tuning regressor for the response in the array
+        ``acceleration`` (None: the tuning needs none)."""
+        mode = self.record[0]["tuning_regressor"]
+        terms = self.terms
+        if mode == TUNE_RESPONSE:
+            # The torque's blocks computed R(q, 0, 0) at this q already.
+            return partial(terms.response_blocks, self.q, self.dq, acceleration, gravity=False)
+        if mode == TUNE_SLOTINE_LI:
+            return partial(terms.slotine_li_blocks, self.q, self.dq, self.v, self.dv,
+                           self.plus, self.minus)
+        return None
+
+    def _require_reset(self) -> None:
+        if self.kernels is None:
+            raise RuntimeError(f"controller {self.name!r}: call reset(dt) before step()")
+
+    # -- the cycle ---------------------------------------------------------------------
+    def step(self, q, dq, qN, dqN, ddqN) -> ControlOutput:
+        """Torque of this cycle from the measured state and the nominal motion
+        (the arrays of the result are copies)."""
+        self._require_reset()
+        k = self.kernels
+        code = controller_command(k.command, k.metric, k.rfpt, as_array(q), as_array(dq),
+                                  as_array(qN), as_array(dqN), as_array(ddqN))
+        if code == STEPPED_TWICE:
+            raise RuntimeError(
+                f"controller {self.name!r}: step() called again before update(): give it "
+                "the response of the previous step first (a lost tuning step otherwise)"
+            )
+        self._torque_blocks()
+        controller_torque(k.torque, k.terms)
+        return ControlOutput(
+            tau=self.tau.copy(),
+            a=self.a.copy(),
+            theta=self._theta.copy(),
+            signals=ErrorSignals(self.e.copy(), self.de.copy(), self.S.copy(), self.v.copy(),
+                                 self.dv.copy(), self.ddq_des.copy()),
+        )
 
     def update(self, ddq: np.ndarray, tau_applied: np.ndarray | None = None) -> None:
         """Take the plant's response ``ddq_n`` of this cycle (shape (n,)).
@@ -129,33 +429,21 @@ class RobotController:
         ``tau_applied`` is the torque the plant received (after saturation);
         the tuning uses it when given, else the commanded torque.
         """
-        out = self._last
-        if out is None:
+        self._require_reset()
+        if not self.record[0]["stepped"]:
             raise RuntimeError("update() needs a step() first in the same cycle")
-        sig = out.signals
-        if self.tuning is not None:
-            Z = None
-            if self.tuning.needs_response_regressor:
-                Z = self.space.regressor(self._q, self._dq, ddq)
-            Y = self._Y
-            if isinstance(self.tuning, LyapunovTuning) and (
-                self.structure != "slotine-li" or self.rfpt is not None
-            ):
-                Y = self.space.slotine_li_regressor(self._q, self._dq, sig.v, sig.dv)
-            tau = out.tau if tau_applied is None else tau_applied
-            theta_next = self.theta + self.dt * self.tuning.step(
-                self.theta, Y=Y, S=sig.S, Z=Z, tau=tau
-            )
-            # -- safeguard hook (controllers/safeguard.py) --
-            if self.safeguard is not None:
-                theta_next = self.safeguard.limit(
-                    self.theta, theta_next, q=self._q, dq=self._dq, dt=self.dt
-                )
-            self.theta = theta_next
-        if self.rfpt is not None:
-            self.rfpt.observe(ddq)
-        self.metric.integrate(sig.e, self.dt)
-        self._last = None
+        self.acceleration[:] = ddq
+        self.tau_used[:] = self.tau if tau_applied is None else tau_applied
+        k = self.kernels
+        if self._tuning_blocks is not None:
+            self._tuning_blocks()
+        code = controller_tune(k.tune, k.terms, k.tuning, k.guard, self.acceleration,
+                               self.tau_used)
+        if code == CHECK_DUE:
+            guard = self.safeguard
+            self.space.inertia_basis_into(guard.q_next, guard.basis)
+            safeguard_limit(k.guard_check, self.theta_next)
+        controller_finish(k.finish, self.acceleration)
 
 
 def _default_name(structure, rfpt, tuning) -> str:
@@ -168,7 +456,7 @@ def _default_name(structure, rfpt, tuning) -> str:
     return "slotine-li-fixed"
 
 
-# -- the named controllers of SPEC section 4 ------------------------------------------
+# -- the named controllers of docs/method.md §6 ------------------------------------------
 
 
 def computed_torque(space, theta, *, Lambda=10.0) -> RobotController:

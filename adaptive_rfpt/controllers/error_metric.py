@@ -1,4 +1,4 @@
-"""The error metric of the Slotine-Li family (SPEC section 4, paper 2.1)."""
+"""The error metric of the Slotine-Li family (docs/method.md §5, paper 2.1)."""
 
 from __future__ import annotations
 
@@ -6,7 +6,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..kernels import as_array, kernel, record
 from .gains import diagonal_or_none, gain_matrix
+
+#: Settings record of :class:`ErrorMetric`: whether Λ is diagonal (then it acts
+#: as a vector: the same numbers as the matrix products, fewer operations).
+METRIC = np.dtype([("diagonal", np.bool_)])
 
 
 @dataclass
@@ -25,53 +30,99 @@ class ErrorSignals:
     ddq_des: np.ndarray
 
 
+@kernel
+def error_signals(settings, Lambda, Lambda2, xi, q, dq, qN, dqN, ddqN, e, de, S, v, dv, ddq_des):
+    """The signals of :class:`ErrorSignals` into their arrays (docs/method.md §5).
+
+    [fix] ``v`` uses ``2Λe`` (the paper prints ``2Λξ``); [choice] the kinematic
+    block ``ddq_des = dv + ΛS`` makes ``(d/dt + Λ)³ ξ = 0``. ``Lambda2 = Λ²``.
+    """
+    n = q.shape[0]
+    for i in range(n):
+        e[i] = qN[i] - q[i]
+        de[i] = dqN[i] - dq[i]
+    if settings[0]["diagonal"]:
+        for i in range(n):
+            lam = Lambda[i, i]
+            lam2 = lam * lam
+            two_lam = 2.0 * lam  # 2 (Λ x) == (2 Λ) x: doubling is exact
+            integral = lam2 * xi[i]
+            two_le = two_lam * e[i]
+            S[i] = (de[i] + two_le) + integral
+            v[i] = (dqN[i] + two_le) + integral
+            dv[i] = (ddqN[i] + two_lam * de[i]) + lam2 * e[i]
+            ddq_des[i] = dv[i] + lam * S[i]
+        return
+    for i in range(n):
+        integral = 0.0
+        le = 0.0
+        lde = 0.0
+        l2e = 0.0
+        for j in range(n):
+            integral += Lambda2[i, j] * xi[j]
+            le += Lambda[i, j] * e[j]
+            lde += Lambda[i, j] * de[j]
+            l2e += Lambda2[i, j] * e[j]
+        two_le = 2.0 * le
+        S[i] = (de[i] + two_le) + integral
+        v[i] = (dqN[i] + two_le) + integral
+        dv[i] = (ddqN[i] + 2.0 * lde) + l2e
+    for i in range(n):
+        ls = 0.0
+        for j in range(n):
+            ls += Lambda[i, j] * S[j]
+        ddq_des[i] = dv[i] + ls
+
+
+@kernel
+def integrate_error(xi, e, dt):
+    """``ξ += δt e`` (explicit Euler, docs/method.md §12)."""
+    for i in range(xi.shape[0]):
+        xi[i] = xi[i] + dt * e[i]
+
+
 class ErrorMetric:
     """``S = (d/dt + Λ)² ξ`` with the integrated error ξ as explicit state.
 
-    ``Lambda`` [1/s]: scalar, per-joint vector or positive-definite matrix.
-    [fix] ``v`` uses ``2Λe`` (the paper prints ``2Λξ``). [choice] the kinematic
-    block ``ddq_des = dv + ΛS`` makes ``(d/dt + Λ)³ ξ = 0``.
+    ``Lambda`` [1/s]: scalar, per-joint vector or positive-definite matrix,
+    kept as the (n, n) matrix ``Lambda`` with ``Lambda2 = Λ²``; ``settings``
+    (:data:`METRIC`) says whether it is diagonal; ``xi`` (n,) is the state
+    (one array for the whole life of the metric: assignments copy into it).
     """
 
     def __init__(self, Lambda, n: int):
         self.Lambda = gain_matrix(Lambda, n, "Lambda")
         self.Lambda2 = self.Lambda @ self.Lambda
-        # A diagonal Λ (the usual case) acts as vectors: the same numbers, fewer operations.
-        self._lam = diagonal_or_none(self.Lambda)
-        self._lam2 = None if self._lam is None else self._lam * self._lam
-        # 2 (Λ x) == (2 Λ) x exactly: doubling is exact in binary floating point.
-        self._two_lam = None if self._lam is None else 2.0 * self._lam
+        self.settings = record(METRIC)
+        self.settings[0]["diagonal"] = diagonal_or_none(self.Lambda) is not None
         self.n = n
-        self.xi = np.zeros(n)
+        self._xi = np.zeros(n)
+
+    @property
+    def xi(self) -> np.ndarray:
+        """The integrated error ξ (n,)."""
+        return self._xi
+
+    @xi.setter
+    def xi(self, value) -> None:
+        self._xi[:] = value
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(settings, Lambda, Lambda2, xi)``: the arguments of :func:`error_signals`."""
+        return (self.settings, self.Lambda, self.Lambda2, self._xi)
 
     def reset(self, xi0: np.ndarray | None = None) -> None:
         """Set the integrated error ξ (zero by default)."""
-        self.xi = np.zeros(self.n) if xi0 is None else np.array(xi0, dtype=float)
+        self._xi[:] = 0.0 if xi0 is None else np.asarray(xi0, dtype=float)
 
     def signals(self, q, dq, qN, dqN, ddqN) -> ErrorSignals:
         """The cycle's signals from the state and the nominal motion."""
-        e = qN - q
-        de = dqN - dq
-        lam, lam2 = self._lam, self._lam2
-        if lam is None:
-            L, L2 = self.Lambda, self.Lambda2
-            integral = L2 @ self.xi
-            two_le = 2.0 * (L @ e)
-            S = de + two_le + integral
-            v = dqN + two_le + integral
-            dv = ddqN + 2.0 * (L @ de) + L2 @ e
-            return ErrorSignals(e=e, de=de, S=S, v=v, dv=dv, ddq_des=dv + L @ S)
-        two_lam = self._two_lam
-        integral = lam2 * self.xi
-        two_le = two_lam * e
-        S = de + two_le
-        S += integral
-        v = dqN + two_le
-        v += integral
-        dv = ddqN + two_lam * de
-        dv += lam2 * e
-        return ErrorSignals(e=e, de=de, S=S, v=v, dv=dv, ddq_des=dv + lam * S)
+        out = ErrorSignals(*(np.empty(self.n) for _ in range(6)))
+        error_signals(*self.kernel_data, *(as_array(x) for x in (q, dq, qN, dqN, ddqN)),
+                      out.e, out.de, out.S, out.v, out.dv, out.ddq_des)
+        return out
 
     def integrate(self, e: np.ndarray, dt: float) -> None:
-        """``ξ += δt e`` (explicit Euler, SPEC section 5)."""
-        self.xi = self.xi + dt * e
+        """``ξ += δt e`` (explicit Euler)."""
+        integrate_error(self._xi, as_array(e), float(dt))

@@ -1,4 +1,4 @@
-"""Physically safe tuning: keep the model's inertia matrix positive definite.
+"""Physically safe tuning: keep the model's inertia matrix positive definite (docs/method.md §9).
 
 The geometric (and the Lyapunov) tuning move Θ^ wherever the data push it;
 nothing stops them at estimates whose inertia matrix ``H^(q)`` is no longer
@@ -15,13 +15,11 @@ contraction and the tracking error grows to the size of the motion.
 at the configuration where the new estimate is used. The second form implies
 ``λ_min(H^(q)) ≥ ρ λ_min(H^_0(q))`` and needs no units, so it is the default
 (ρ = 0.1). Both conditions are linear matrix inequalities in Θ^, because
-``H^(q)`` is linear in Θ^ and is read off the parameter space's regressor:
-
-    H^(q) e_j = Z(q, 0, e_j) Θ^ − Z(q, 0, 0) Θ^       (n + 1 regressor calls)
-
-so the set of admissible Θ^ is convex and every search below is a search on a
-segment whose admissible part is one interval. At a check, with ``Θ_c`` the
-estimate after the previous check and ``Θ_new`` the candidate:
+``H^(q) = B(q) @ Θ^`` with the parameter space's inertia basis ``B``
+(``inertia_basis_into``), so the set of admissible Θ^ is convex and every
+search below is a search on a segment whose admissible part is one interval.
+At a check, with ``Θ_c`` the estimate after the previous check and ``Θ_new``
+the candidate (the law :func:`safeguard_limit`):
 
 1. ``Θ_new`` admissible: keep it.
 2. else, ``Θ_c`` admissible: backtrack the step ``Θ_new − Θ_c`` by halving it
@@ -33,19 +31,124 @@ estimate after the previous check and ``Θ_new`` the candidate:
    candidate is kept and the check is counted as failed.
 
 Admissibility is tested with a Cholesky factorisation of ``H^(Θ) − μ I`` and
-of ``H^(Θ − ρ Θ^_0)``. Checks run every ``every`` cycles (default 10, i.e.
-1 ms at δt = 1e-4 s; the regressor calls are the cost) at the configuration
-predicted for the next cycle, ``q + δt dq`` (exact for explicit Euler);
-between checks the steps pass unchecked (they are δt α small).
+of ``H^(Θ − ρ Θ^_0)`` (:mod:`.matrix_checks`). Checks run every ``every``
+cycles (default 10, i.e. 1 ms at δt = 1e-4 s; the basis's ``n`` regressor
+calls are the cost) at the configuration predicted for the next cycle,
+``q + δt dq`` (exact for explicit Euler); between checks the steps pass
+unchecked (they are δt α small).
 """
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
 
+from ..kernels import as_array, kernel, record
 from .gains import positive_scalar
+from .matrix_checks import cholesky_succeeds, model_inertia, smallest_eigenvalue
+
+#: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
+#: state (``cycle``: tuning steps seen, the counters and minima of
+#: :meth:`InertiaSafeguard.diagnostics`) of a safeguard.
+SAFEGUARD = np.dtype([
+    ("mu", np.float64), ("relative", np.float64), ("every", np.int64),
+    ("halvings", np.int64), ("bisections", np.int64),
+    ("cycle", np.int64), ("checks", np.int64), ("interventions", np.int64),
+    ("backtracks", np.int64), ("projections", np.int64), ("failures", np.int64),
+    ("min_lambda", np.float64), ("min_bound", np.float64), ("min_margin", np.float64),
+])
+
+
+@kernel
+def admissible(rec, B, anchor, theta, H, L, tmp):
+    """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones)."""
+    s = rec[0]
+    if s["mu"] > 0.0:
+        model_inertia(B, theta, H)
+        if not cholesky_succeeds(H, s["mu"], L):
+            return False
+    if s["relative"] > 0.0:
+        for k in range(theta.shape[0]):
+            tmp[k] = theta[k] - s["relative"] * anchor[k]
+        model_inertia(B, tmp, H)
+        if not cholesky_succeeds(H, 0.0, L):
+            return False
+    return True
+
+
+@kernel
+def inertia_bound(rec, B, anchor, H, L):
+    """``μ(q)``: the lower bound on ``λ_min(H^(q))`` that the conditions imply."""
+    s = rec[0]
+    b = s["mu"]
+    if s["relative"] > 0.0:
+        model_inertia(B, anchor, H)
+        b = max(b, s["relative"] * smallest_eigenvalue(H, L))
+    return b
+
+
+@kernel
+def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
+    """Steps 2 and 3 of the module docstring: the admissible estimate into ``out``."""
+    s = rec[0]
+    p = candidate.shape[0]
+    if admissible(rec, B, anchor, start, H, L, tmp):
+        s["backtracks"] += 1
+        for k in range(p):
+            step[k] = candidate[k] - start[k]
+        for _ in range(s["halvings"]):
+            for k in range(p):
+                step[k] = 0.5 * step[k]
+                trial[k] = start[k] + step[k]
+            if admissible(rec, B, anchor, trial, H, L, tmp):
+                out[:] = trial
+                return
+        out[:] = start
+        return
+    if not admissible(rec, B, anchor, anchor, H, L, tmp):
+        s["failures"] += 1
+        out[:] = candidate
+        return
+    s["projections"] += 1
+    lo, hi = 0.0, 1.0  # fraction of the way to the anchor: hi admissible
+    for k in range(p):
+        step[k] = anchor[k] - candidate[k]
+    for _ in range(s["bisections"]):
+        mid = 0.5 * (lo + hi)
+        for k in range(p):
+            trial[k] = candidate[k] + mid * step[k]
+        if admissible(rec, B, anchor, trial, H, L, tmp):
+            hi = mid
+        else:
+            lo = mid
+    for k in range(p):
+        out[k] = candidate[k] + hi * step[k]
+
+
+@kernel
+def safeguard_limit(guard, theta_next):
+    """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
+
+    ``guard = (record, q_next, anchor, checked, basis, H, L, candidate, step,
+    trial, tmp)`` with ``basis`` the inertia basis at ``q_next``
+    (:meth:`InertiaSafeguard.kernel_data_check`).
+    """
+    rec, q_next, anchor, checked, B, H, L, candidate, step, trial, tmp = guard
+    s = rec[0]
+    s["checks"] += 1
+    candidate[:] = theta_next
+    if not admissible(rec, B, anchor, candidate, H, L, tmp):
+        s["interventions"] += 1
+        _repair(rec, B, anchor, checked, candidate, theta_next, H, L, step, trial, tmp)
+    checked[:] = theta_next
+    model_inertia(B, theta_next, H)
+    lam = smallest_eigenvalue(H, L)
+    bound = inertia_bound(rec, B, anchor, H, L)
+    s["min_lambda"] = min(s["min_lambda"], lam)
+    s["min_bound"] = min(s["min_bound"], bound)
+    s["min_margin"] = min(s["min_margin"], lam - bound)
 
 
 class InertiaSafeguard:
@@ -55,6 +158,10 @@ class InertiaSafeguard:
     [0, 1) (None or 0: off; at least one must be on), ``every`` cycles
     between checks, ``halvings`` of a rejected step, ``bisections`` of the
     projection towards Θ^_0.
+
+    State: ``record`` (:data:`SAFEGUARD`) and, after :meth:`reset`, the arrays
+    ``anchor`` (Θ^_0), ``checked`` (the estimate after the last check),
+    ``q_next`` and ``basis`` (where the next check looks) plus work arrays.
     """
 
     def __init__(
@@ -66,129 +173,112 @@ class InertiaSafeguard:
         halvings: int = 12,
         bisections: int = 20,
     ):
-        self.mu = 0.0 if mu is None else positive_scalar(mu, "safeguard mu", allow_zero=True)
-        self.relative = (
+        mu = 0.0 if mu is None else positive_scalar(mu, "safeguard mu", allow_zero=True)
+        relative = (
             0.0 if relative is None else positive_scalar(relative, "safeguard relative",
                                                          allow_zero=True)
         )
-        if self.relative >= 1.0:
+        if relative >= 1.0:
             raise ValueError(f"safeguard relative must be < 1, got {relative!r}")
-        if self.mu == 0.0 and self.relative == 0.0:
+        if mu == 0.0 and relative == 0.0:
             raise ValueError("the safeguard needs mu > 0 or relative > 0")
         if int(every) != every or every < 1:
             raise ValueError(f"safeguard every must be a whole number >= 1, got {every!r}")
-        self.every = int(every)
-        self.halvings = int(halvings)
-        self.bisections = int(bisections)
+        self.record = record(SAFEGUARD)
+        s = self.record[0]
+        s["mu"], s["relative"], s["every"] = mu, relative, int(every)
+        s["halvings"], s["bisections"] = int(halvings), int(bisections)
         self.space = None
         self.anchor: np.ndarray | None = None
+        self._allocate(0, 0)
         self.reset_statistics()
 
+    mu = property(lambda self: float(self.record[0]["mu"]))
+    relative = property(lambda self: float(self.record[0]["relative"]))
+    every = property(lambda self: int(self.record[0]["every"]))
+    halvings = property(lambda self: int(self.record[0]["halvings"]))
+    bisections = property(lambda self: int(self.record[0]["bisections"]))
+    checks = property(lambda self: int(self.record[0]["checks"]))
+    interventions = property(lambda self: int(self.record[0]["interventions"]))
+    backtracks = property(lambda self: int(self.record[0]["backtracks"]))
+    projections = property(lambda self: int(self.record[0]["projections"]))
+    failures = property(lambda self: int(self.record[0]["failures"]))
+    min_lambda = property(lambda self: float(self.record[0]["min_lambda"]))
+    min_bound = property(lambda self: float(self.record[0]["min_bound"]))
+    min_margin = property(lambda self: float(self.record[0]["min_margin"]))
+
     # -- set-up ----------------------------------------------------------------------
+    def _allocate(self, n: int, dim: int) -> None:
+        self.q_next = np.zeros(n)
+        self.checked = np.zeros(dim)
+        self.basis = np.zeros((n, n, dim))
+        self._work = (np.zeros((n, n)), np.zeros((n, n)), np.zeros(dim), np.zeros(dim),
+                      np.zeros(dim), np.zeros(dim))
+
     def reset(self, space, theta0: np.ndarray) -> None:
-        """Start a run: the space's regressor gives ``H^``; ``theta0`` is the anchor."""
+        """Start a run: the space's inertia basis gives ``H^``; ``theta0`` is the anchor."""
         self.space = space
         self.n = space.dynamics.n
-        self.anchor = np.array(theta0, dtype=float)
-        self._eye = np.eye(self.n)
-        self._zero = np.zeros(self.n)
-        self._cycle = 0
-        self._checked = self.anchor.copy()
+        theta0 = np.array(theta0, dtype=float)
+        self._allocate(self.n, theta0.size)
+        self.anchor = theta0
+        self.checked[:] = theta0
+        self.record[0]["cycle"] = 0
         self.reset_statistics()
 
     def reset_statistics(self) -> None:
         """Clear the counters (:meth:`diagnostics`)."""
-        self.checks = 0
-        self.interventions = 0
-        self.backtracks = 0
-        self.projections = 0
-        self.failures = 0
-        self.min_lambda = np.inf
-        self.min_bound = np.inf
-        self.min_margin = np.inf
-        #: (λ_min(H^), μ(q)) at every check, in order.
-        self.history: list[tuple[float, float]] = []
+        s = self.record[0]
+        for key in ("checks", "interventions", "backtracks", "projections", "failures"):
+            s[key] = 0
+        s["min_lambda"] = s["min_bound"] = s["min_margin"] = math.inf
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(record, q_next)``: what the tuning step needs to count cycles and say where
+        the next check looks."""
+        return (self.record, self.q_next)
+
+    @property
+    def kernel_data_check(self) -> tuple:
+        """The argument of :func:`safeguard_limit` (``basis`` filled at ``q_next``)."""
+        H, L, candidate, step, trial, tmp = self._work
+        anchor = self.anchor if self.anchor is not None else np.zeros(0)
+        return (self.record, self.q_next, anchor, self.checked, self.basis, H, L, candidate,
+                step, trial, tmp)
 
     # -- the model's inertia matrix ----------------------------------------------------
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
-        """``B`` of shape (n, n, dim) with ``H^(q) = B @ Θ^`` (column j: ``B[:, j]``)."""
-        space, zero = self.space, self._zero
-        z0 = space.regressor(q, zero, zero)
-        return np.stack([space.regressor(q, zero, e) - z0 for e in self._eye], axis=1)
+        """``B`` of shape (n, n, dim) with ``H^(q) = B @ Θ^`` (the space's inertia basis)."""
+        return self.space.inertia_basis(as_array(q))
 
     def model_inertia(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """``H^(q)`` of the estimate ``theta`` (symmetrised), shape (n, n)."""
-        return _sym(self.inertia_basis(q) @ theta)
+        H = np.empty((self.n, self.n))
+        model_inertia(self.inertia_basis(q), as_array(theta), H)
+        return H
 
     def bound(self, q: np.ndarray) -> float:
         """``μ(q)``: the lower bound on ``λ_min(H^(q))`` the conditions imply."""
-        return self._bound(self.inertia_basis(q))
-
-    def _bound(self, B: np.ndarray) -> float:
-        b = self.mu
-        if self.relative > 0.0:
-            lam0 = float(np.linalg.eigvalsh(_sym(B @ self.anchor))[0])
-            b = max(b, self.relative * lam0)
-        return b
-
-    def _admissible(self, B: np.ndarray, theta: np.ndarray) -> bool:
-        if self.mu > 0.0 and not _positive_definite(_sym(B @ theta) - self.mu * self._eye):
-            return False
-        if self.relative > 0.0 and not _positive_definite(
-            _sym(B @ (theta - self.relative * self.anchor))
-        ):
-            return False
-        return True
+        H, L = self._work[0], self._work[1]
+        return float(inertia_bound(self.record, self.inertia_basis(q), self.anchor, H, L))
 
     # -- the hook ----------------------------------------------------------------------
     def limit(self, theta: np.ndarray, candidate: np.ndarray, *, q, dq, dt: float) -> np.ndarray:
         """The admissible estimate to use instead of ``candidate`` (the tuning's
         ``Θ^_{n+1}``; ``theta`` is ``Θ^_n``); ``q, dq`` this cycle's state, ``dt``
-        the control period."""
+        the control period. Not a check cycle: ``candidate`` itself."""
         if self.anchor is None:
             raise RuntimeError("InertiaSafeguard.limit() needs reset(space, theta0) first")
-        self._cycle += 1
-        if self._cycle % self.every:
+        s = self.record[0]
+        s["cycle"] += 1
+        if s["cycle"] % s["every"]:
             return candidate
-        q_next = np.asarray(q, dtype=float) + dt * np.asarray(dq, dtype=float)
-        B = self.inertia_basis(q_next)
-        self.checks += 1
-        out = candidate
-        if not self._admissible(B, candidate):
-            self.interventions += 1
-            out = self._repair(B, candidate)
-        self._checked = np.array(out, dtype=float)
-        lam = float(np.linalg.eigvalsh(_sym(B @ out))[0])
-        bound = self._bound(B)
-        self.history.append((lam, bound))
-        self.min_lambda = min(self.min_lambda, lam)
-        self.min_bound = min(self.min_bound, bound)
-        self.min_margin = min(self.min_margin, lam - bound)
+        self.q_next[:] = as_array(q) + dt * as_array(dq)
+        self.space.inertia_basis_into(self.q_next, self.basis)
+        out = np.array(candidate, dtype=float)
+        safeguard_limit(self.kernel_data_check, out)
         return out
-
-    def _repair(self, B: np.ndarray, candidate: np.ndarray) -> np.ndarray:
-        start = self._checked
-        if self._admissible(B, start):
-            self.backtracks += 1
-            step = candidate - start
-            for _ in range(self.halvings):
-                step = 0.5 * step
-                if self._admissible(B, start + step):
-                    return start + step
-            return start.copy()
-        if not self._admissible(B, self.anchor):
-            self.failures += 1
-            return candidate
-        self.projections += 1
-        lo, hi = 0.0, 1.0  # fraction of the way to the anchor: hi admissible
-        direction = self.anchor - candidate
-        for _ in range(self.bisections):
-            mid = 0.5 * (lo + hi)
-            if self._admissible(B, candidate + mid * direction):
-                hi = mid
-            else:
-                lo = mid
-        return candidate + hi * direction
 
     def diagnostics(self) -> dict[str, Any]:
         """Counters of the run (JSON-able)."""
@@ -217,20 +307,8 @@ class InertiaSafeguard:
         }
 
 
-def _sym(H: np.ndarray) -> np.ndarray:
-    return 0.5 * (H + H.T)
-
-
-def _positive_definite(M: np.ndarray) -> bool:
-    try:
-        np.linalg.cholesky(M)
-    except np.linalg.LinAlgError:
-        return False
-    return True
-
-
 def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-__all__ = ["InertiaSafeguard"]
+__all__ = ["SAFEGUARD", "InertiaSafeguard", "admissible", "inertia_bound", "safeguard_limit"]

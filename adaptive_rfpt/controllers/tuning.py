@@ -1,37 +1,193 @@
-"""Parameter tuning laws of the adaptive controllers (SPEC section 4)."""
+"""Parameter tuning laws of the adaptive controllers (docs/method.md §8).
+
+The laws are :func:`gram_schmidt_projection` (with :func:`geometric_rate`)
+and :func:`lyapunov_rate`; :func:`tuning_rate` applies the one a tuning
+record names. :class:`GeometricTuning` and :class:`LyapunovTuning` own the
+settings and the work arrays.
+"""
 
 from __future__ import annotations
 
-from abc import ABC, abstractmethod
-
 import numpy as np
 
+from ..kernels import as_array, kernel, record
 from .gains import gain_matrix, positive_scalar
 
-#: Regulariser of the Gram-Schmidt tuning (SPEC section 4 [choice]).
+#: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = 1e-6
+#: Tuning kinds of the :data:`TUNING` record.
+NO_TUNING, GEOMETRIC, LYAPUNOV = range(3)
+
+#: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
+#: :data:`LYAPUNOV`), the geometric law's rate ``alpha`` [1/s], ``epsilon`` and
+#: whether it runs ``scaled``.
+TUNING = np.dtype([("kind", np.int64), ("alpha", np.float64), ("epsilon", np.float64),
+                   ("scaled", np.bool_)])
 
 
-class TuningLaw(ABC):
-    """A rule ``Θ^_{n+1} = Θ^_n + δt · step`` applied after the plant's response."""
+@kernel
+def gram_schmidt_projection(Z, b, epsilon, norms2, out):
+    """``out = Σ_i z~_i b~_i / (‖z~_i‖² + ε)`` over the Gram-Schmidt rows of ``Z``.
+
+    ``b`` is carried along the orthogonalisation so that ``b~_i = z~_i · (Θ − Θ^)``
+    when ``b = Z (Θ − Θ^)`` (paper 2.2, docs/method.md §8). Works in place:
+    ``Z`` (n, p) becomes the rows ``z~``, ``b`` (n,) the weights
+    ``b~_i / (‖z~_i‖² + ε)``; ``norms2`` (n,) work, ``out`` (p,).
+    """
+    n, p = Z.shape
+    for i in range(n):
+        for j in range(i):
+            nj = norms2[j]
+            if nj > epsilon:
+                d = 0.0
+                for k in range(p):
+                    d += Z[i, k] * Z[j, k]
+                c = d / nj
+                for k in range(p):
+                    Z[i, k] -= c * Z[j, k]
+                b[i] -= c * b[j]
+        d = 0.0
+        for k in range(p):
+            d += Z[i, k] * Z[i, k]
+        norms2[i] = d
+    for i in range(n):
+        b[i] = b[i] / (norms2[i] + epsilon)
+    for k in range(p):
+        acc = 0.0
+        for i in range(n):
+            acc += Z[i, k] * b[i]
+        out[k] = acc
+
+
+@kernel
+def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
+    """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (dim,).
+
+    ``b = Q − Z(q, dq, ddq_n) Θ^_n`` projected by :func:`gram_schmidt_projection`
+    with rate ``alpha``; with ``scaled``, in coordinates ``Θ = diag(s) p``:
+    ``Z diag(s)`` in the Gram-Schmidt and the step times ``α s``. ``Z`` is
+    overwritten.
+    """
+    s = settings[0]
+    n, p = Z.shape
+    for i in range(n):
+        acc = 0.0
+        for k in range(p):
+            acc += Z[i, k] * theta[k]
+        b[i] = tau[i] - acc
+    alpha = s["alpha"]
+    if s["scaled"]:
+        for i in range(n):
+            for k in range(p):
+                Z[i, k] = Z[i, k] * scale[k]
+        gram_schmidt_projection(Z, b, s["epsilon"], norms2, rate)
+        for k in range(p):
+            rate[k] = (alpha * scale[k]) * rate[k]
+    else:
+        gram_schmidt_projection(Z, b, s["epsilon"], norms2, rate)
+        if alpha != 1.0:  # 1 * x == x
+            for k in range(p):
+                rate[k] = alpha * rate[k]
+
+
+@kernel
+def lyapunov_rate(Gamma_inv, Y, S, work, rate):
+    """``dΘ^/dt = Γ⁻¹ Yᵀ(q, dq, v, dv) S`` (classic ASLRC, paper 2.1) into ``rate``;
+    ``work`` (dim,)."""
+    n, p = Y.shape
+    for k in range(p):
+        acc = 0.0
+        for i in range(n):
+            acc += Y[i, k] * S[i]
+        work[k] = acc
+    for k in range(p):
+        acc = 0.0
+        for j in range(p):
+            acc += Gamma_inv[k, j] * work[j]
+        rate[k] = acc
+
+
+@kernel
+def tuning_rate(tuning, R, S, tau, theta):
+    """``dΘ^/dt`` of the law of ``tuning = (settings, scale, Gamma_inv, b, norms2,
+    work, rate)`` into its ``rate``; ``R`` the law's regressor (Z for the
+    geometric law, which overwrites it; Y for Lyapunov)."""
+    settings, scale, Gamma_inv, b, norms2, work, rate = tuning
+    kind = settings[0]["kind"]
+    if kind == GEOMETRIC:
+        geometric_rate(settings, scale, R, tau, theta, b, norms2, rate)
+    elif kind == LYAPUNOV:
+        lyapunov_rate(Gamma_inv, R, S, work, rate)
+
+
+class TuningLaw:
+    """A rule ``Θ^_{n+1} = Θ^_n + δt · rate`` applied after the plant's response.
+
+    ``settings`` (:data:`TUNING`) and the work arrays sized by :meth:`reset`
+    are what the compiled cycle passes to :func:`tuning_rate`
+    (:attr:`kernel_data`). The laws are compiled: a subclass chooses one by
+    its ``kind``, it does not override :meth:`step`.
+    """
 
     #: True when the law needs ``Z(q, dq, ddq_n)`` (the realised acceleration).
     needs_response_regressor: bool = False
+    kind = NO_TUNING
 
-    def reset(self, theta0: np.ndarray) -> None:  # noqa: B027 (an optional hook)
-        """Called with the initial estimate at the start of a run."""
+    def __init__(self):
+        self.settings = record(TUNING)
+        self.settings[0]["kind"] = self.kind
+        self._work: tuple = self._allocate(0, 0)
 
-    @abstractmethod
-    def step(
-        self,
-        theta: np.ndarray,
-        *,
-        Y: np.ndarray,
-        S: np.ndarray,
-        Z: np.ndarray | None,
-        tau: np.ndarray,
-    ) -> np.ndarray:
-        """``dΘ^/dt`` for this cycle, shape (dim,)."""
+    def reset(self, theta0: np.ndarray, n: int | None = None) -> None:
+        """Start a run from the initial estimate ``theta0`` (``n`` joints: the size of
+        the work arrays; default: as before)."""
+        theta0 = np.asarray(theta0, dtype=float)
+        self._start(theta0)
+        self._work = self._allocate(self._work[3].size if n is None else n, theta0.size)
+
+    def _start(self, theta0: np.ndarray) -> None:
+        """The law's own preparation from Θ^_0 (nothing by default)."""
+
+    def _allocate(self, n: int, dim: int) -> tuple:
+        """``(scale, Gamma_inv, b, norms2, work, rate)`` for n joints, dim parameters."""
+        return (np.ones(dim), np.zeros((0, 0)), np.zeros(n), np.zeros(n), np.zeros(dim),
+                np.zeros(dim))
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(settings, scale, Gamma_inv, b, norms2, work, rate)``: the argument of
+        :func:`tuning_rate`."""
+        return (self.settings, *self._work)
+
+    def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
+        """``dΘ^/dt`` for this cycle, shape (dim,) (``Z`` and ``tau`` for the geometric
+        law, ``Y`` and ``S`` for Lyapunov; ``tau`` the torque the plant received)."""
+        theta = as_array(theta)
+        R = np.array(Z if self.needs_response_regressor else Y, dtype=float)  # overwritten
+        n = R.shape[0]
+        if self._work[3].shape != (n,) or self._work[-1].shape != theta.shape:
+            self._work = self._allocate(n, theta.size)
+        data = self.kernel_data
+        zeros = np.zeros(n)
+        tuning_rate(data, R, zeros if S is None else as_array(S),
+                    zeros if tau is None else as_array(tau), theta)
+        return data[-1].copy()
+
+
+def no_tuning(n: int, dim: int) -> TuningLaw:
+    """The placeholder law of a controller without tuning (its kernel data only)."""
+    law = TuningLaw()
+    law.reset(np.zeros(dim), n)
+    return law
+
+
+def gram_schmidt_step(Z: np.ndarray, b: np.ndarray, epsilon: float = EPSILON) -> np.ndarray:
+    """:func:`gram_schmidt_projection` of ``Z`` (n, p) and ``b`` (n,) (copies), shape (p,)."""
+    Z = np.array(Z, dtype=float)
+    b = np.array(b, dtype=float)
+    out = np.empty(Z.shape[1])
+    gram_schmidt_projection(Z, b, float(epsilon), np.empty(Z.shape[0]), out)
+    return out
 
 
 class LyapunovTuning(TuningLaw):
@@ -40,60 +196,32 @@ class LyapunovTuning(TuningLaw):
     ``Gamma``: scalar, per-parameter vector or positive-definite matrix.
     """
 
+    kind = LYAPUNOV
+
     def __init__(self, Gamma=1.0):
         if np.ndim(Gamma) == 0:
             positive_scalar(Gamma, "Gamma")
         self.Gamma = Gamma
-        self._Gamma_inv: np.ndarray | None = None
+        super().__init__()
 
-    def reset(self, theta0: np.ndarray) -> None:
-        G = gain_matrix(self.Gamma, theta0.size, "Gamma")
-        self._Gamma_inv = np.linalg.inv(G)
-
-    def step(self, theta, *, Y, S, Z, tau):
-        if self._Gamma_inv is None:
-            self.reset(theta)
-        return self._Gamma_inv @ (Y.T @ S)
-
-
-def gram_schmidt_step(Z: np.ndarray, b: np.ndarray, epsilon: float = EPSILON) -> np.ndarray:
-    """``Σ_i z~_i b~_i / (‖z~_i‖² + ε)`` over the Gram-Schmidt rows of ``Z``.
-
-    ``b`` is carried along the orthogonalisation so that ``b~_i = z~_i · (Θ − Θ^)``
-    when ``b = Z (Θ − Θ^)`` (paper 2.2, SPEC section 4). ``Z`` (n, p), ``b`` (n,).
-    """
-    n = Z.shape[0]
-    zt = np.array(Z, dtype=float)
-    # Row views and Python floats: the same arithmetic, bit for bit, as indexing
-    # ``zt[i]`` and a NumPy ``bt`` every time, without that indexing overhead.
-    rows = list(zt)
-    bt = [float(x) for x in b]
-    norms2 = [0.0] * n
-    for i in range(n):
-        zi = rows[i]
-        for j in range(i):
-            nj = norms2[j]
-            if nj > epsilon:
-                zj = rows[j]
-                c = zi.dot(zj) / nj
-                zi -= c * zj
-                bt[i] -= c * bt[j]
-        norms2[i] = zi.dot(zi)
-    weights = [bi / (ni + epsilon) for bi, ni in zip(bt, norms2, strict=True)]
-    return zt.T @ np.array(weights)
+    def _allocate(self, n: int, dim: int) -> tuple:
+        Gamma_inv = np.linalg.inv(gain_matrix(self.Gamma, dim, "Gamma")) if dim else np.zeros(
+            (0, 0))
+        return (np.ones(0), Gamma_inv, np.zeros(n), np.zeros(n), np.zeros(dim), np.zeros(dim))
 
 
 class GeometricTuning(TuningLaw):
     """Modified Slotine-Li tuning (paper 2.2): Gram-Schmidt projections of
     ``b = Q − Z(q, dq, ddq_n) Θ^_n`` with rate ``alpha`` [1/s].
 
-    With ``scaling`` (SPEC section 4 [choice]) the rule runs in coordinates
+    With ``scaling`` (docs/method.md §8 [choice]) the rule runs in coordinates
     ``Θ = diag(s) p``: ``Z diag(s)`` in the Gram-Schmidt and the step times
     ``diag(s)``; ``s = |Θ^_0|`` (entries that are zero count as 1) unless
     ``scale`` gives ``s``.
     """
 
     needs_response_regressor = True
+    kind = GEOMETRIC
 
     def __init__(
         self,
@@ -102,13 +230,16 @@ class GeometricTuning(TuningLaw):
         scaling: bool = False,
         scale: np.ndarray | None = None,
     ):
+        self.scale: np.ndarray | None = None
+        super().__init__()
         self.alpha = positive_scalar(alpha, "alpha")
         self.epsilon = positive_scalar(epsilon, "epsilon")
         self.scaling = bool(scaling) or scale is not None
         self._given_scale = None if scale is None else np.asarray(scale, dtype=float)
-        self.scale: np.ndarray | None = None
+        s = self.settings[0]
+        s["alpha"], s["epsilon"], s["scaled"] = self.alpha, self.epsilon, self.scaling
 
-    def reset(self, theta0: np.ndarray) -> None:
+    def _start(self, theta0: np.ndarray) -> None:
         if not self.scaling:
             self.scale = None
             return
@@ -117,9 +248,7 @@ class GeometricTuning(TuningLaw):
             raise ValueError(f"scale needs {theta0.size} entries, got {s.size}")
         self.scale = np.where(s > 0.0, s, 1.0)
 
-    def step(self, theta, *, Y, S, Z, tau):
-        b = tau - Z @ theta
-        if self.scale is None:
-            step = gram_schmidt_step(Z, b, self.epsilon)
-            return step if self.alpha == 1.0 else self.alpha * step  # 1 * x == x
-        return self.alpha * self.scale * gram_schmidt_step(Z * self.scale, b, self.epsilon)
+    def _allocate(self, n: int, dim: int) -> tuple:
+        scale = np.ones(dim) if self.scale is None or self.scale.size != dim else self.scale
+        return (scale.copy(), np.zeros((0, 0)), np.zeros(n), np.zeros(n), np.zeros(dim),
+                np.zeros(dim))

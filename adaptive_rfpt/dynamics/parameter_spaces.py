@@ -21,6 +21,7 @@ from abc import ABC
 
 import numpy as np
 
+from ..kernels import as_array
 from ..robots.cart_beam_hamper import JOINT_NAMES as CART_BEAM_HAMPER_JOINTS
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
 from .column_maps import (
@@ -128,17 +129,17 @@ class ParameterSpace(ABC):
         t.response_blocks(q, dq, ddq)
         cmap = t.column_map
         assemble_regressor(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.G, t.x_values,
-                           _vector(dq), _vector(ddq), out)
+                           as_array(dq), as_array(ddq), out)
 
     def slotine_li_regressor_into(self, q, dq, v, dv, out: np.ndarray) -> None:
         """:meth:`slotine_li_regressor` into ``out`` (n, dim)."""
         t = self._own_terms()
-        dq, v = _vector(dq), _vector(v)
+        dq, v = as_array(dq), as_array(v)
         polarization_velocities(dq, v, t.plus, t.minus)
         t.slotine_li_blocks(q, dq, v, dv, t.plus, t.minus)
         cmap = t.column_map
         assemble_slotine_li(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.M, t.G,
-                            t.x_values, dq, v, _vector(dv), out)
+                            t.x_values, dq, v, as_array(dv), out)
 
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
         """``B(q)`` of shape (n, n, dim) with ``H(q) = B(q) @ Θ`` (the model's inertia
@@ -189,11 +190,6 @@ class ParameterSpace(ABC):
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(dim={self.dim})"
-
-
-def _vector(x) -> np.ndarray:
-    """``x`` as a contiguous float64 vector (what the assembly laws are compiled for)."""
-    return np.ascontiguousarray(x, dtype=float)
 
 
 def _check_same_joints(own: Dynamics, model: Dynamics) -> None:

@@ -73,7 +73,7 @@ def test_an_estimate_the_motion_made_unsafe_is_projected_towards_the_start(paper
     q, dq = np.zeros(3), np.zeros(3)
     bad = np.array([80.0, 175.0, 50.0, 30.0, 400.0])  # Θ1² > Θ4 (Θ2 − Θ3) at cos q1 = 1
     assert _lam(g.model_inertia(q, bad)) < 0.0
-    g._checked = bad.copy()  # as if accepted at an earlier configuration
+    g.checked[:] = bad  # as if accepted at an earlier configuration
     out = g.limit(bad, bad, q=q, dq=dq, dt=1e-4)
     moved = THETA_INI != bad
     beta = (out - bad)[moved] / (THETA_INI - bad)[moved]
@@ -127,9 +127,8 @@ def _offline_lambdas(built, result):
     g.reset(built.controller.space, built.controller.theta0)
     lam, bound = [], []
     for q, th in zip(result.q, result.theta_hat, strict=True):
-        B = g.inertia_basis(q)
-        lam.append(_lam(B @ th))
-        bound.append(g._bound(B))
+        lam.append(_lam(g.model_inertia(q, th)))
+        bound.append(g.bound(q))
     return np.array(lam), np.array(bound)
 
 

@@ -63,8 +63,8 @@ def test_diagonal_gains_as_vectors_are_exact(rng):
     lam = np.array([10.0, 3.3, 7.1, 0.9])
     vector_path = ErrorMetric(lam, n)
     matrix_path = ErrorMetric(lam, n)
-    matrix_path._lam = None  # force the (n, n) products
-    assert vector_path._lam is not None
+    matrix_path.settings[0]["diagonal"] = False  # force the (n, n) products
+    assert vector_path.settings[0]["diagonal"]
     xi = rng.standard_normal(n)
     vector_path.reset(xi)
     matrix_path.reset(xi)
@@ -99,7 +99,11 @@ def test_gram_schmidt_equals_the_indexed_formulation(rng, shape):
             Z[-1] = 0.5 * Z[0] + 1e-5 * Z[1]  # nearly dependent
         if trial % 5 == 0:
             Z[1] = 0.0  # a zero row is skipped
-        np.testing.assert_array_equal(gram_schmidt_step(Z, b), _gram_schmidt_indexed(Z, b))
+        # the law sums in loop order, NumPy's dot products in BLAS order: equal to
+        # rounding, which the nearly dependent row amplifies (its z~ has norm ~1e-5)
+        rtol = 1e-6 if trial % 3 == 0 else 1e-12
+        np.testing.assert_allclose(gram_schmidt_step(Z, b), _gram_schmidt_indexed(Z, b),
+                                   rtol=rtol, atol=1e-12)
 
 
 def test_log_preallocates_exactly_the_rows_asked_for():

@@ -1,0 +1,109 @@
+"""An acceleration estimate from measured velocities (docs/method.md §11).
+
+Real robots measure ``q`` (encoders) and usually ``dq``, never ``ddq``; the
+tuning law and the RFPT's realised acceleration ``f_{n−1}`` need it. The
+estimate is the backward difference of the measured velocity through a
+first-order low-pass of cut-off ``cutoff`` [Hz], ``τ = 1 / (2π cutoff)``,
+discretised by backward Euler:
+
+    d_n = (dq_n − dq_last) / (gap · δt),   â_n = â_{n−1} + β (d_n − â_{n−1}),
+    β = δt / (τ + δt)      (cutoff = inf: no filter, β = 1)
+
+with ``dq_last`` the last valid sample of the joint and ``gap`` the cycles
+since it (1 when every sample is valid). The first sample only initialises
+the difference (``â_0 = 0``). A sample marked invalid (a sensor fault) holds
+that joint's estimate. The estimate lags the truth: the backward difference
+is centred half a cycle back and the filter adds about ``τ`` seconds (a
+group delay of 0.8 ms at the default 200 Hz).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..kernels import as_array, kernel, record
+
+#: Default cut-off [Hz] of the estimate's low-pass.
+DEFAULT_CUTOFF = 200.0
+
+#: Settings and state of an estimator: the control period ``dt`` [s], the filter
+#: gain ``beta`` and whether a first sample was seen (``started``).
+ESTIMATOR = np.dtype([("dt", np.float64), ("beta", np.float64), ("started", np.bool_)])
+
+
+@kernel
+def estimate_acceleration(rec, last, gap, estimate, dq, valid):
+    """One cycle of the estimate (module docstring) into ``estimate`` (n,).
+
+    ``last`` (n,) the last valid velocity sample of each joint and ``gap`` (n,
+    int) the cycles since it are updated; ``valid`` (n, bool) marks this
+    cycle's usable samples of ``dq``.
+    """
+    s = rec[0]
+    started = s["started"]
+    for i in range(dq.shape[0]):
+        g = gap[i] + 1
+        if valid[i]:
+            if started:
+                raw = (dq[i] - last[i]) / (g * s["dt"])
+                estimate[i] = estimate[i] + s["beta"] * (raw - estimate[i])
+            last[i] = dq[i]
+            gap[i] = 0
+        else:
+            gap[i] = g
+    s["started"] = True
+
+
+class AccelerationEstimator:
+    """Backward difference of the measured velocity through a first-order low-pass.
+
+    ``cutoff`` [Hz] (``inf``: no filter). Call :meth:`reset` with the control
+    period and the velocity at the start, then :meth:`update` once per cycle
+    with the measured velocity; its result (and :attr:`estimate`) is the
+    acceleration of the cycle that just ended, what a controller's
+    ``update`` takes. State: ``record`` (:data:`ESTIMATOR`), ``last``, ``gap``
+    and ``estimate`` (n,).
+    """
+
+    def __init__(self, cutoff: float = DEFAULT_CUTOFF):
+        cutoff = float(cutoff)
+        if not cutoff > 0.0:
+            raise ValueError(f"cutoff must be > 0 Hz (inf: no filter), got {cutoff!r}")
+        self.cutoff = cutoff
+        self.record = record(ESTIMATOR)
+        self._allocate(0)
+
+    def _allocate(self, n: int) -> None:
+        self.last = np.zeros(n)
+        self.gap = np.zeros(n, dtype=np.int64)
+        self.estimate = np.zeros(n)
+        self.all_valid = np.ones(n, dtype=np.bool_)
+
+    def reset(self, dt: float, dq0: np.ndarray) -> None:
+        """Start with control period ``dt`` [s] at velocity ``dq0`` (n,); the estimate is 0."""
+        dt = float(dt)
+        if not (math.isfinite(dt) and dt > 0.0):
+            raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
+        dq0 = as_array(dq0)
+        self._allocate(dq0.size)
+        self.last[:] = dq0
+        tau = 0.0 if math.isinf(self.cutoff) else 1.0 / (2.0 * math.pi * self.cutoff)
+        s = self.record[0]
+        s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), False
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(record, last, gap, estimate)``: the state arguments of
+        :func:`estimate_acceleration`."""
+        return (self.record, self.last, self.gap, self.estimate)
+
+    def update(self, dq: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
+        """Take this cycle's measured velocity (``valid``: per joint, default all);
+        returns the estimate (a copy), shape (n,)."""
+        if self.record[0]["dt"] == 0.0:
+            raise RuntimeError("AccelerationEstimator.update() needs reset(dt, dq0) first")
+        mask = self.all_valid if valid is None else np.asarray(valid, dtype=np.bool_)
+        estimate_acceleration(*self.kernel_data, as_array(dq), mask)
+        return self.estimate.copy()

@@ -1,0 +1,37 @@
+"""The torque of the Slotine-Li family and of computed torque (docs/method.md §6)."""
+
+from __future__ import annotations
+
+import math
+
+from ..kernels import kernel
+
+
+@kernel
+def control_torque(slotine_li, diagonal_gain, Y, theta, K_D, S, tau):
+    """``τ = Y Θ^ + K_D S`` (``slotine_li``) or ``τ = Y Θ^`` into ``tau`` (n,).
+
+    With the Slotine-Li regressor ``Y(q, dq, v, a)`` this is
+    ``H^ a + C^(q, dq) v + g^ + K_D S``; with ``Y = Z(q, dq, a)`` computed
+    torque ``H^ a + C^ dq + g^``. ``K_D`` (n, n); ``diagonal_gain``: use its
+    diagonal only (the same numbers when it is diagonal). Returns whether
+    every entry of ``tau`` is finite.
+    """
+    n, p = Y.shape
+    finite = True
+    for i in range(n):
+        acc = 0.0
+        for k in range(p):
+            acc += Y[i, k] * theta[k]
+        if slotine_li:
+            if diagonal_gain:
+                damping = K_D[i, i] * S[i]
+            else:
+                damping = 0.0
+                for j in range(n):
+                    damping += K_D[i, j] * S[j]
+            acc = acc + damping
+        tau[i] = acc
+        if not math.isfinite(acc):
+            finite = False
+    return finite
