@@ -1,17 +1,85 @@
-"""Unmodelled forces of the plant: friction and external generalized forces.
+"""Unmodelled forces of the plant: friction and external generalized forces (docs/method.md §10).
 
 Each friction model acts on a set of joints and may carry an internal state
 (LuGre's bristle deflection ``z``) that belongs to the plant, never to the
 controller. ``evaluate(dq, state)`` returns the friction force (n,) opposing
-the motion (subtracted from the torque, SPEC section 5) and ``d state / dt``.
+the motion (subtracted from the torque) and ``d state / dt``. The law of all
+models is :func:`friction_forces` over a friction table (:func:`friction_table`:
+one :data:`FRICTION` entry per model and joint).
 """
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
+
+from .kernels import as_array, kernel
+
+#: Friction kinds of a :data:`FRICTION` entry.
+LUGRE, VISCOUS_COULOMB = range(2)
+#: One friction term: ``kind``, the ``joint`` it acts on, its ``state`` index in
+#: the plant's friction state (-1: none) and the parameters of its kind (the
+#: fields of :class:`LuGreFriction` or :class:`ViscousCoulombFriction`).
+FRICTION = np.dtype([
+    ("kind", np.int64), ("joint", np.int64), ("state", np.int64),
+    ("sigma0", np.float64), ("sigma1", np.float64), ("sigma2", np.float64),
+    ("Fc", np.float64), ("Fs", np.float64), ("vs", np.float64),
+    ("viscous", np.float64), ("coulomb", np.float64), ("v_eps", np.float64),
+])
+
+
+@kernel
+def friction_forces(table, dq, z, force, dz):
+    """Total friction ``force`` (n,) and the states' ``dz`` at velocities ``dq``.
+
+    LuGre (Canudas de Wit et al. 1995): ``dz = v − σ0 |v| z / G(v)``,
+    ``G(v) = Fc + (Fs − Fc) exp(−(v/vs)²)``, ``F = σ0 z + σ1 dz + σ2 v``;
+    viscous-Coulomb: ``F = b v + Fc tanh(v / v_eps)``. Terms on one joint add
+    up in table order.
+    """
+    for i in range(force.shape[0]):
+        force[i] = 0.0
+    for m in range(table.shape[0]):
+        f = table[m]
+        j = f["joint"]
+        v = dq[j]
+        if f["kind"] == LUGRE:
+            x = v / f["vs"]
+            G = f["Fc"] + (f["Fs"] - f["Fc"]) * math.exp(-(x * x))
+            k = f["state"]
+            zk = z[k]
+            d = v - f["sigma0"] * abs(v) * zk / G
+            dz[k] = d
+            force[j] += f["sigma0"] * zk + f["sigma1"] * d + f["sigma2"] * v
+        else:
+            force[j] += f["viscous"] * v + f["coulomb"] * math.tanh(v / f["v_eps"])
+
+
+def friction_table(models: Sequence, n: int) -> tuple[np.ndarray, int]:
+    """The :data:`FRICTION` table of ``models`` on a robot with ``n`` joints and the
+    size of their state (LuGre models take one state per joint, in model order)."""
+    entries, state = [], 0
+    for model in models:
+        if isinstance(model, LuGreFriction):
+            idx = _joint_indices(model.joints, n, "LuGre")
+            for j in idx:
+                entries.append((LUGRE, int(j), state, model.sigma0, model.sigma1, model.sigma2,
+                                model.Fc, model.Fs, model.vs, 0.0, 0.0, 1.0))
+                state += 1
+        elif isinstance(model, ViscousCoulombFriction):
+            idx = _joint_indices(model.joints, n, "friction")
+            for j in idx:
+                entries.append((VISCOUS_COULOMB, int(j), -1, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+                                model.viscous, model.coulomb, model.v_eps))
+        else:
+            raise TypeError(
+                f"friction models must be LuGreFriction or ViscousCoulombFriction, got "
+                f"{type(model).__name__}"
+            )
+    return np.array(entries, dtype=FRICTION), state
 
 
 def _joint_indices(joints: Sequence[int], n: int, what: str) -> np.ndarray:
@@ -21,14 +89,13 @@ def _joint_indices(joints: Sequence[int], n: int, what: str) -> np.ndarray:
     return idx
 
 
-def _cached_indices(model, n: int, what: str) -> np.ndarray:
-    """:func:`_joint_indices` of ``model.joints``, checked once per (joints, n)."""
-    key = (tuple(model.joints), n)
-    cache = model.__dict__.get("_index_cache")
-    if cache is None or cache[0] != key:
-        cache = (key, _joint_indices(model.joints, n, what))
-        model.__dict__["_index_cache"] = cache
-    return cache[1]
+def _evaluate(model, dq, z) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`friction_forces` of one model (its own state ``z``)."""
+    dq = as_array(dq)
+    table, size = friction_table([model], dq.size)
+    force, dz = np.empty(dq.size), np.zeros(size)
+    friction_forces(table, dq, as_array(z) if size else np.zeros(0), force, dz)
+    return force, dz
 
 
 @dataclass
@@ -37,7 +104,7 @@ class LuGreFriction:
 
     ``dz = v − σ0 |v| z / G(v)``, ``G(v) = Fc + (Fs − Fc) exp(−(v/vs)²)``,
     ``F = σ0 z + σ1 dz + σ2 v``. Defaults: the paper scenario's values at the
-    cart (SPEC section 5 [choice]): σ0 = 1e5 N/m, σ1 = √1e5 N s/m,
+    cart (docs/method.md §10 [choice]): σ0 = 1e5 N/m, σ1 = √1e5 N s/m,
     σ2 = 0.4 N s/m, Fc = 10 N, Fs = 15 N, vs = 0.01 m/s.
     """
 
@@ -65,13 +132,7 @@ class LuGreFriction:
 
     def evaluate(self, dq: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Friction (n,) and ``dz`` (state_size,) at joint velocities ``dq``."""
-        idx = _cached_indices(self, dq.size, "LuGre")
-        v = dq[idx]
-        G = self.Fc + (self.Fs - self.Fc) * np.exp(-((v / self.vs) ** 2))
-        dz = v - self.sigma0 * np.abs(v) * z / G
-        force = np.zeros(dq.size)
-        force[idx] = self.sigma0 * z + self.sigma1 * dz + self.sigma2 * v
-        return force, dz
+        return _evaluate(self, dq, z)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "lugre"``)."""
@@ -108,11 +169,8 @@ class ViscousCoulombFriction:
     state_size = 0
 
     def evaluate(self, dq: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        idx = _cached_indices(self, dq.size, "friction")
-        v = dq[idx]
-        force = np.zeros(dq.size)
-        force[idx] = self.viscous * v + self.coulomb * np.tanh(v / self.v_eps)
-        return force, np.zeros(0)
+        """Friction (n,) at joint velocities ``dq`` (no state: ``dz`` is empty)."""
+        return _evaluate(self, dq, z)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "viscous-coulomb"``)."""

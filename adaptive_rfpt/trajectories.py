@@ -2,15 +2,49 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels import as_array, kernel
 from .robots.cart_beam_hamper import MODEL_FROM_PAPER
 
 #: A trajectory maps time [s] to ``(qN, dqN, ddqN)``, each shape (n,).
 Trajectory = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@kernel
+def sum_of_sines(amplitudes, frequencies, phases, offsets, t, q, dq, ddq):
+    """``qN, dqN, ddqN`` of :class:`SumOfSines` at time ``t`` [s] into ``q, dq, ddq`` (n,).
+
+    The sines of a joint add up in order (as NumPy's ``add.reduce`` over up to 7
+    terms does).
+    """
+    n, K = amplitudes.shape
+    for i in range(n):
+        sq = 0.0
+        sd = 0.0
+        sa = 0.0
+        for k in range(K):
+            w = frequencies[i, k]
+            arg = w * t + phases[i, k]
+            s = math.sin(arg)
+            c = math.cos(arg)
+            A = amplitudes[i, k]
+            Aw = A * w
+            if k == 0:
+                sq = A * s
+                sd = Aw * c
+                sa = (Aw * w) * s
+            else:
+                sq += A * s
+                sd += Aw * c
+                sa += (Aw * w) * s
+        q[i] = offsets[i] + sq
+        dq[i] = sd
+        ddq[i] = -sa
 
 
 @dataclass
@@ -49,17 +83,18 @@ class SumOfSines:
         for name in ("amplitudes", "frequencies", "phases", "offsets"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"trajectory {name} must be finite")
+            setattr(self, name, as_array(getattr(self, name)))
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        A, w = self.amplitudes, self.frequencies
-        arg = w * t + self.phases
-        s, c = np.sin(arg), np.cos(arg)
-        Aw = A * w
-        # np.add.reduce is np.sum without its Python-level overhead.
-        q = self.offsets + np.add.reduce(A * s, axis=1)
-        dq = np.add.reduce(Aw * c, axis=1)
-        ddq = -np.add.reduce(Aw * w * s, axis=1)
+        q, dq, ddq = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        sum_of_sines(*self.kernel_data, float(t), q, dq, ddq)
         return q, dq, ddq
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(amplitudes, frequencies, phases, offsets)``: the settings of
+        :func:`sum_of_sines`."""
+        return (self.amplitudes, self.frequencies, self.phases, self.offsets)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "sines"``)."""
@@ -73,7 +108,7 @@ class SumOfSines:
 
 
 def paper_trajectory() -> SumOfSines:
-    """The nominal motion of SPEC section 6, in the model's joint order.
+    """The nominal motion of docs/method.md §13, in the model's joint order.
 
     Paper order (rad, rad, m)::
 

@@ -31,18 +31,21 @@ DEFAULT_CUTOFF = 200.0
 #: Settings and state of an estimator: the control period ``dt`` [s], the filter
 #: gain ``beta`` and whether a first sample was seen (``started``).
 ESTIMATOR = np.dtype([("dt", np.float64), ("beta", np.float64), ("started", np.bool_)])
+#: Per joint: the ``last`` valid velocity sample and the cycles since it (``gap``).
+ESTIMATOR_JOINT = np.dtype([("last", np.float64), ("gap", np.int64)])
 
 
 @kernel
-def estimate_acceleration(rec, last, gap, estimate, dq, valid):
+def estimate_acceleration(rec, joints, estimate, dq, valid):
     """One cycle of the estimate (module docstring) into ``estimate`` (n,).
 
-    ``last`` (n,) the last valid velocity sample of each joint and ``gap`` (n,
-    int) the cycles since it are updated; ``valid`` (n, bool) marks this
-    cycle's usable samples of ``dq``.
+    ``joints`` (n,) :data:`ESTIMATOR_JOINT` is updated; ``valid`` (n, bool)
+    marks this cycle's usable samples of ``dq``.
     """
     s = rec[0]
     started = s["started"]
+    last = joints["last"]
+    gap = joints["gap"]
     for i in range(dq.shape[0]):
         g = gap[i] + 1
         if valid[i]:
@@ -63,8 +66,8 @@ class AccelerationEstimator:
     period and the velocity at the start, then :meth:`update` once per cycle
     with the measured velocity; its result (and :attr:`estimate`) is the
     acceleration of the cycle that just ended, what a controller's
-    ``update`` takes. State: ``record`` (:data:`ESTIMATOR`), ``last``, ``gap``
-    and ``estimate`` (n,).
+    ``update`` takes. State: ``record`` (:data:`ESTIMATOR`), ``joints`` (n,)
+    :data:`ESTIMATOR_JOINT` and ``estimate`` (n,).
     """
 
     def __init__(self, cutoff: float = DEFAULT_CUTOFF):
@@ -76,8 +79,7 @@ class AccelerationEstimator:
         self._allocate(0)
 
     def _allocate(self, n: int) -> None:
-        self.last = np.zeros(n)
-        self.gap = np.zeros(n, dtype=np.int64)
+        self.joints = np.zeros(n, dtype=ESTIMATOR_JOINT)
         self.estimate = np.zeros(n)
         self.all_valid = np.ones(n, dtype=np.bool_)
 
@@ -88,16 +90,16 @@ class AccelerationEstimator:
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
         dq0 = as_array(dq0)
         self._allocate(dq0.size)
-        self.last[:] = dq0
+        self.joints["last"] = dq0
         tau = 0.0 if math.isinf(self.cutoff) else 1.0 / (2.0 * math.pi * self.cutoff)
         s = self.record[0]
         s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), False
 
     @property
     def kernel_data(self) -> tuple:
-        """``(record, last, gap, estimate)``: the state arguments of
+        """``(record, joints, estimate)``: the state arguments of
         :func:`estimate_acceleration`."""
-        return (self.record, self.last, self.gap, self.estimate)
+        return (self.record, self.joints, self.estimate)
 
     def update(self, dq: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
         """Take this cycle's measured velocity (``valid``: per joint, default all);

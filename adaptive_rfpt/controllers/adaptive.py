@@ -67,6 +67,16 @@ CONTROLLER = np.dtype([
     ("tuning_kind", np.int64), ("tuning_regressor", np.int64), ("polarize", np.bool_),
     ("has_safeguard", np.bool_), ("dt", np.float64), ("stepped", np.bool_),
 ])
+#: A controller's vectors, joint by joint: the measured state ``q, dq`` of the
+#: current step, the error signals ``e, de, S, v, dv, ddq_des`` (docs/method.md
+#: §5), the command ``a``, the torque ``tau``, the polarization velocities
+#: ``plus, minus`` (``½(dq ± v)``), and what :meth:`RobotController.update`
+#: received: ``acceleration`` and ``tau_used``.
+CONTROLLER_JOINT = np.dtype([(k, np.float64) for k in (
+    "q", "dq", "e", "de", "S", "v", "dv", "ddq_des", "a", "tau", "plus", "minus",
+    "acceleration", "tau_used")])
+#: Per parameter: the estimate ``theta`` (Θ^_n) and the tuning's ``theta_next``.
+PARAMETER = np.dtype([("theta", np.float64), ("theta_next", np.float64)])
 
 
 @dataclass
@@ -85,8 +95,8 @@ class ControlOutput:
 class ControllerKernels:
     """The arguments of the phase laws, built by :meth:`RobotController.reset`.
 
-    Tuples of the controller's own arrays (they stay the same arrays until the
-    next reset), each documented where it is unpacked: ``command``
+    Tuples of the controller's own arrays (the same arrays until the next
+    reset), each documented where it is unpacked: ``command``
     (:func:`controller_command`), ``torque`` (:func:`controller_torque`),
     ``tune`` (:func:`controller_tune`), ``finish`` (:func:`controller_finish`);
     the parts' own: ``metric`` (ErrorMetric), ``rfpt`` (RFPTDeformation),
@@ -115,24 +125,28 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
     acceleration command ``a`` (``r`` of the RFPT, else ``dv`` for Slotine-Li,
     ``ddq_des`` for computed torque; §6-7); ``½(dq ± v)`` for the regressor.
 
-    ``command = (record, q, dq, e, de, S, v, dv, ddq_des, a, plus, minus)``.
-    Returns :data:`STEPPED_TWICE` (and changes nothing) when the previous step
-    has not had its update.
+    ``command = (record, joints)`` (:data:`CONTROLLER`, (n,)
+    :data:`CONTROLLER_JOINT`). Returns :data:`STEPPED_TWICE` (and changes
+    nothing) when the previous step has not had its update.
     """
-    rec, q, dq, e, de, S, v, dv, ddq_des, a, plus, minus = command
+    rec, joints = command
     s = rec[0]
     if s["stepped"]:
         return STEPPED_TWICE
     s["stepped"] = True
+    q, dq, a, v, dv = joints["q"], joints["dq"], joints["a"], joints["v"], joints["dv"]
+    ddq_des = joints["ddq_des"]
     n = q.shape[0]
     for i in range(n):
         q[i] = q_in[i]
         dq[i] = dq_in[i]
-    m_rec, Lambda, Lambda2, xi = metric
-    error_signals(m_rec, Lambda, Lambda2, xi, q, dq, qN, dqN, ddqN, e, de, S, v, dv, ddq_des)
+    m_rec, gains, xi = metric
+    error_signals(m_rec, gains["Lambda"], gains["Lambda2"], xi, q, dq, qN, dqN, ddqN,
+                  joints["e"], joints["de"], joints["S"], v, dv, ddq_des)
     if s["has_rfpt"]:
-        r_rec, r, realized, warnings = rfpt
-        rfpt_command(r_rec, ddq_des, realized, r, warnings)
+        r_rec, vectors, warnings = rfpt
+        r = vectors["r"]
+        rfpt_command(r_rec, ddq_des, vectors["realized"], r, warnings)
         for i in range(n):
             a[i] = r[i]
     elif s["structure"] == SLOTINE_LI:
@@ -142,24 +156,27 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
         for i in range(n):
             a[i] = ddq_des[i]
     if s["polarize"]:
-        polarization_velocities(dq, v, plus, minus)
+        polarization_velocities(dq, v, joints["plus"], joints["minus"])
     return OK
 
 
 @kernel
 def controller_torque(torque, terms):
     """Phase 2 (after the torque regressor's raw blocks): ``Y`` and the torque
-    (docs/method.md §6). ``torque = (record, dq, v, a, S, Y, theta, K_D, tau)``;
-    returns whether the torque is finite."""
-    rec, dq, v, a, S, Y, theta, K_D, tau = torque
-    col_start, nonzeros, extras, P, M, G, x_values = terms
+    (docs/method.md §6). ``torque = (record, joints, parameters, Y, K_D)``
+    (parameters: (dim,) :data:`PARAMETER`); returns whether the torque is
+    finite."""
+    rec, joints, parameters, Y, K_D = torque
+    nonzeros, extras, P, M, G = terms
     s = rec[0]
+    dq, a = joints["dq"], joints["a"]
     slotine_li = s["structure"] == SLOTINE_LI
     if slotine_li:
-        assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, a, Y)
+        assemble_slotine_li(nonzeros, extras, P, M, G, dq, joints["v"], a, Y)
     else:
-        assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, a, Y)
-    return control_torque(slotine_li, s["diagonal_gain"], Y, theta, K_D, S, tau)
+        assemble_regressor(nonzeros, extras, P, G, dq, a, Y)
+    return control_torque(slotine_li, s["diagonal_gain"], Y, parameters["theta"], K_D,
+                          joints["S"], joints["tau"])
 
 
 @kernel
@@ -167,26 +184,28 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
     law (docs/method.md §8) into ``theta_next``; counts the safeguard's cycles.
 
-    ``tune = (record, q, dq, v, dv, S, R, theta, theta_next)`` with ``R`` the
-    tuning's regressor; ``acceleration`` the plant's response ``ddq_n`` (or
-    its estimate), ``tau_used`` the torque the plant received. Returns
+    ``tune = (record, joints, parameters, R)`` with ``R`` the tuning's
+    regressor; ``acceleration`` the plant's response ``ddq_n`` (or its
+    estimate), ``tau_used`` the torque the plant received. Returns
     :data:`CHECK_DUE` when the safeguard checks this step (``q_next`` of
     ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED` without a step.
     """
-    rec, q, dq, v, dv, S, R, theta, theta_next = tune
+    rec, joints, parameters, R = tune
     s = rec[0]
     if not s["stepped"]:
         return NOT_STEPPED
     if s["tuning_kind"] == NO_TUNING:
         return OK
-    col_start, nonzeros, extras, P, M, G, x_values = terms
+    nonzeros, extras, P, M, G = terms
+    q, dq = joints["q"], joints["dq"]
     mode = s["tuning_regressor"]
     if mode == TUNE_RESPONSE:
-        assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, acceleration, R)
+        assemble_regressor(nonzeros, extras, P, G, dq, acceleration, R)
     elif mode == TUNE_SLOTINE_LI:
-        assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, dv, R)
-    tuning_rate(tuning, R, S, tau_used, theta)
-    rate = tuning[-1]
+        assemble_slotine_li(nonzeros, extras, P, M, G, dq, joints["v"], joints["dv"], R)
+    theta, theta_next = parameters["theta"], parameters["theta_next"]
+    tuning_rate(tuning, R, joints["S"], tau_used, theta)
+    rate = tuning[1]["rate"]
     dt = s["dt"]
     for k in range(theta.shape[0]):
         theta_next[k] = theta[k] + dt * rate[k]
@@ -204,15 +223,16 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
 @kernel
 def controller_finish(finish, acceleration):
     """Phase 4: ``Θ^ ← Θ^_{n+1}``, the RFPT's memory ``f_n``, ``ξ += δt e``; the step is
-    done. ``finish = (record, e, xi, theta, theta_next, rfpt_record, realized)``."""
-    rec, e, xi, theta, theta_next, r_rec, realized = finish
+    done. ``finish = (record, joints, parameters, xi, rfpt_record, rfpt_vectors)``."""
+    rec, joints, parameters, xi, r_rec, r_vectors = finish
     s = rec[0]
     if s["tuning_kind"] != NO_TUNING:
+        theta, theta_next = parameters["theta"], parameters["theta_next"]
         for k in range(theta.shape[0]):
             theta[k] = theta_next[k]
     if s["has_rfpt"]:
-        rfpt_observe(r_rec, acceleration, realized)
-    integrate_error(xi, e, s["dt"])
+        rfpt_observe(r_rec, acceleration, r_vectors["realized"])
+    integrate_error(xi, joints["e"], s["dt"])
     s["stepped"] = False
 
 
@@ -230,13 +250,12 @@ class RobotController:
     every tuning step (None: the tuning law's step as it is; it may be
     assigned before :meth:`reset`).
 
-    State (arrays of shape (n,) unless noted, the same arrays from one
-    :meth:`reset` to the next): ``record`` (:data:`CONTROLLER`), ``theta``
-    and ``theta_next`` (dim,), the measured ``q, dq`` of the current step,
-    the signals ``e, de, S, v, dv, ddq_des``, the command ``a``, the torque
-    ``tau``, the regressors ``Y`` (n, dim) and ``R_tuning`` (n, dim), ``plus``
-    and ``minus`` (``½(dq ± v)``), and ``acceleration``/``tau_used`` (what
-    :meth:`update` received).
+    State (the same arrays from one :meth:`reset` to the next): ``record``
+    (:data:`CONTROLLER`), ``joints`` (n,) :data:`CONTROLLER_JOINT` (each field
+    also an attribute: ``controller.e`` is ``controller.joints['e']``),
+    ``parameters`` (dim,) :data:`PARAMETER` (``theta``, ``theta_next``), the
+    regressors ``Y`` (n, dim) of the torque and ``R_tuning`` (n, dim) of the
+    tuning.
     """
 
     def __init__(
@@ -270,14 +289,14 @@ class RobotController:
         self.dt = np.nan
         self.record = record(CONTROLLER)
         self.terms = space.regressor_terms()
-        dim = space.dim
-        for key in ("q", "dq", "e", "de", "S", "v", "dv", "ddq_des", "a", "tau", "plus",
-                    "minus", "acceleration", "tau_used"):
-            setattr(self, key, np.zeros(n))
-        self._theta = self.theta0.copy()
-        self.theta_next = self.theta0.copy()
-        self.Y = np.zeros((n, dim))
-        self.R_tuning = np.zeros((n, dim))
+        self.joints = np.zeros(n, dtype=CONTROLLER_JOINT)
+        for key in CONTROLLER_JOINT.names:
+            setattr(self, key, self.joints[key])
+        self.parameters = np.zeros(space.dim, dtype=PARAMETER)
+        self.parameters["theta"] = self.theta0
+        self.theta_next = self.parameters["theta_next"]
+        self.Y = np.zeros((n, space.dim))
+        self.R_tuning = np.zeros((n, space.dim))
         self.kernels: ControllerKernels | None = None
         self._torque_blocks: Callable[[], None] | None = None
         self._tuning_blocks: Callable[[], None] | None = None
@@ -296,12 +315,13 @@ class RobotController:
 
     @property
     def theta(self) -> np.ndarray:
-        """The current estimate Θ^ (dim,) (assignments copy into it)."""
-        return self._theta
+        """The current estimate Θ^ (dim,) (a view of ``parameters``; assignments copy
+        into it)."""
+        return self.parameters["theta"]
 
     @theta.setter
     def theta(self, value) -> None:
-        self._theta[:] = value
+        self.parameters["theta"] = value
 
     # -- set-up ------------------------------------------------------------------------
     def reset(self, dt: float, theta0: np.ndarray | None = None) -> None:
@@ -310,8 +330,8 @@ class RobotController:
         if theta0 is not None:
             self.theta0 = self._checked_theta(theta0)
         n, dim = self.n, self.space.dim
-        self._theta[:] = self.theta0
-        self.theta_next[:] = self.theta0
+        self.parameters["theta"] = self.theta0
+        self.parameters["theta_next"] = self.theta0
         self.metric.reset()
         rfpt, tuning, safeguard = self.rfpt, self.tuning, self.safeguard
         if rfpt is not None:
@@ -351,23 +371,20 @@ class RobotController:
         s["stepped"] = False
         self._K_D = K_D
         R = self.Y if mode == TUNE_TORQUE_REGRESSOR else self.R_tuning
-        r_data = rfpt.kernel_data if rfpt is not None else RFPTDeformation().kernel_data
-        guard_part = guard if guard is not None else InertiaSafeguard()
-        rec = self.record
+        r_data = rfpt.kernel_data if rfpt is not None else _NO_RFPT.kernel_data
+        guard_part = guard if guard is not None else _NO_SAFEGUARD
+        rec, joints, parameters = self.record, self.joints, self.parameters
         self.kernels = ControllerKernels(
-            command=(rec, self.q, self.dq, self.e, self.de, self.S, self.v, self.dv,
-                     self.ddq_des, self.a, self.plus, self.minus),
+            command=(rec, joints),
             metric=self.metric.kernel_data,
             rfpt=r_data,
-            torque=(rec, self.dq, self.v, self.a, self.S, self.Y, self._theta, K_D, self.tau),
+            torque=(rec, joints, parameters, self.Y, K_D),
             terms=self.terms.arrays,
-            tune=(rec, self.q, self.dq, self.v, self.dv, self.S, R, self._theta,
-                  self.theta_next),
+            tune=(rec, joints, parameters, R),
             tuning=law.kernel_data,
             guard=guard_part.kernel_data,
             guard_check=guard_part.kernel_data_check,
-            finish=(rec, self.e, self.metric.xi, self._theta, self.theta_next, r_data[0],
-                    r_data[2]),
+            finish=(rec, joints, parameters, self.metric.xi, r_data[0], r_data[1]),
         )
         terms = self.terms
         if self.structure == "slotine-li":
@@ -418,7 +435,7 @@ class RobotController:
         return ControlOutput(
             tau=self.tau.copy(),
             a=self.a.copy(),
-            theta=self._theta.copy(),
+            theta=self.theta.copy(),
             signals=ErrorSignals(self.e.copy(), self.de.copy(), self.S.copy(), self.v.copy(),
                                  self.dv.copy(), self.ddq_des.copy()),
         )
@@ -444,6 +461,11 @@ class RobotController:
             self.space.inertia_basis_into(guard.q_next, guard.basis)
             safeguard_limit(k.guard_check, self.theta_next)
         controller_finish(k.finish, self.acceleration)
+
+
+#: Placeholders whose kernel data stand in for an absent RFPT or safeguard.
+_NO_RFPT = RFPTDeformation()
+_NO_SAFEGUARD = InertiaSafeguard()
 
 
 def _default_name(structure, rfpt, tuning) -> str:

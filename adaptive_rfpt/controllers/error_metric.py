@@ -12,6 +12,8 @@ from .gains import diagonal_or_none, gain_matrix
 #: Settings record of :class:`ErrorMetric`: whether Λ is diagonal (then it acts
 #: as a vector: the same numbers as the matrix products, fewer operations).
 METRIC = np.dtype([("diagonal", np.bool_)])
+#: The gain matrices, entry by entry: ``Lambda`` (Λ) and ``Lambda2`` (Λ²).
+GAINS = np.dtype([("Lambda", np.float64), ("Lambda2", np.float64)])
 
 
 @dataclass
@@ -85,16 +87,21 @@ class ErrorMetric:
     """``S = (d/dt + Λ)² ξ`` with the integrated error ξ as explicit state.
 
     ``Lambda`` [1/s]: scalar, per-joint vector or positive-definite matrix,
-    kept as the (n, n) matrix ``Lambda`` with ``Lambda2 = Λ²``; ``settings``
-    (:data:`METRIC`) says whether it is diagonal; ``xi`` (n,) is the state
-    (one array for the whole life of the metric: assignments copy into it).
+    kept in ``gains`` (n, n) of :data:`GAINS` with ``Lambda2 = Λ²``
+    (``Lambda`` and ``Lambda2`` are views of it); ``settings`` (:data:`METRIC`)
+    says whether it is diagonal; ``xi`` (n,) is the state (one array for the
+    whole life of the metric: assignments copy into it).
     """
 
     def __init__(self, Lambda, n: int):
-        self.Lambda = gain_matrix(Lambda, n, "Lambda")
-        self.Lambda2 = self.Lambda @ self.Lambda
+        L = gain_matrix(Lambda, n, "Lambda")
+        self.gains = np.zeros((n, n), dtype=GAINS)
+        self.gains["Lambda"] = L
+        self.gains["Lambda2"] = L @ L
+        self.Lambda = self.gains["Lambda"]
+        self.Lambda2 = self.gains["Lambda2"]
         self.settings = record(METRIC)
-        self.settings[0]["diagonal"] = diagonal_or_none(self.Lambda) is not None
+        self.settings[0]["diagonal"] = diagonal_or_none(L) is not None
         self.n = n
         self._xi = np.zeros(n)
 
@@ -109,8 +116,9 @@ class ErrorMetric:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(settings, Lambda, Lambda2, xi)``: the arguments of :func:`error_signals`."""
-        return (self.settings, self.Lambda, self.Lambda2, self._xi)
+        """``(settings, gains, xi)``: what :func:`error_signals` takes (with
+        ``gains['Lambda'], gains['Lambda2']``)."""
+        return (self.settings, self.gains, self._xi)
 
     def reset(self, xi0: np.ndarray | None = None) -> None:
         """Set the integrated error ξ (zero by default)."""
@@ -119,7 +127,8 @@ class ErrorMetric:
     def signals(self, q, dq, qN, dqN, ddqN) -> ErrorSignals:
         """The cycle's signals from the state and the nominal motion."""
         out = ErrorSignals(*(np.empty(self.n) for _ in range(6)))
-        error_signals(*self.kernel_data, *(as_array(x) for x in (q, dq, qN, dqN, ddqN)),
+        error_signals(self.settings, self.Lambda, self.Lambda2, self._xi,
+                      *(as_array(x) for x in (q, dq, qN, dqN, ddqN)),
                       out.e, out.de, out.S, out.v, out.dv, out.ddq_des)
         return out
 

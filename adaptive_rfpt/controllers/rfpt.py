@@ -64,6 +64,9 @@ RFPT = np.dtype([
     ("h_start", np.float64), ("envelope", np.float64), ("rising", np.int64),
     ("warning_count", np.int64),
 ])
+#: The deformation's vectors, joint by joint: the last command ``r`` and the last
+#: response ``realized``.
+RFPT_JOINT = np.dtype([("r", np.float64), ("realized", np.float64)])
 #: One recorded detection: cycle index, ‖h‖, growth since the rise began, rising cycles.
 WARNING = np.dtype([("cycle", np.int64), ("h_norm", np.float64), ("growth", np.float64),
                     ("rising_cycles", np.int64)])
@@ -159,9 +162,10 @@ class RFPTDeformation:
     ``window``, ``growth``, ``fallback``: the convergence monitor (module
     docstring; ``window=None`` switches it off).
 
-    State: ``record`` (:data:`RFPT`, settings and scalar state), the arrays
-    ``r`` (the last command) and ``realized`` (the last response), each (n,),
-    and ``warning_buffer`` (:data:`MAX_WARNINGS`,) of :data:`WARNING`.
+    State: ``record`` (:data:`RFPT`, settings and scalar state), ``vectors``
+    (n,) of :data:`RFPT_JOINT` (the last command ``r``, the last response
+    ``realized``) and ``warning_buffer`` (:data:`MAX_WARNINGS`,) of
+    :data:`WARNING`.
     """
 
     def __init__(
@@ -176,8 +180,7 @@ class RFPTDeformation:
         s["A_c"] = positive_scalar(A_c, "A_c")
         s["h_min"] = positive_scalar(h_min, "h_min", allow_zero=True)
         self.warning_buffer = np.zeros(MAX_WARNINGS, dtype=WARNING)
-        self._r = np.zeros(0)
-        self._realized = np.zeros(0)
+        self.vectors = np.zeros(0, dtype=RFPT_JOINT)
         self.monitor(window=window, growth=growth, fallback=fallback)
         self.reset()
 
@@ -230,24 +233,24 @@ class RFPTDeformation:
             self._allocate(n)
 
     def _allocate(self, n: int) -> None:
-        if self._r.shape != (n,):
-            self._r = np.zeros(n)
-            self._realized = np.zeros(n)
+        if self.vectors.shape != (n,):
+            self.vectors = np.zeros(n, dtype=RFPT_JOINT)
 
     @property
     def kernel_data(self) -> tuple:
-        """``(record, r, realized, warning_buffer)``: the arguments of :func:`rfpt_command`."""
-        return (self.record, self._r, self._realized, self.warning_buffer)
+        """``(record, vectors, warning_buffer)``: what :func:`rfpt_command` takes (with
+        ``vectors['realized'], vectors['r']``)."""
+        return (self.record, self.vectors, self.warning_buffer)
 
     @property
     def r(self) -> np.ndarray | None:
         """The last command ``r_n`` (None before the first)."""
-        return self._r if self.record[0]["has_command"] else None
+        return self.vectors["r"] if self.record[0]["has_command"] else None
 
     @property
     def realized(self) -> np.ndarray | None:
         """The last response ``f_n`` given to :meth:`observe` (None before the first)."""
-        return self._realized if self.record[0]["has_response"] else None
+        return self.vectors["realized"] if self.record[0]["has_response"] else None
 
     cycle = property(lambda self: int(self.record[0]["cycle"]))
     h_norm = property(lambda self: float(self.record[0]["h_norm"]))
@@ -266,17 +269,18 @@ class RFPTDeformation:
     def command(self, ddq_des: np.ndarray) -> np.ndarray:
         """The deformed command ``r_n`` for this cycle, shape (n,) (a copy)."""
         ddq_des = as_array(ddq_des)
-        if self._r.shape != ddq_des.shape:
+        if self.vectors.shape != ddq_des.shape:
             self._allocate(ddq_des.size)
             self.record[0]["has_command"] = self.record[0]["has_response"] = False
-        rfpt_command(self.record, ddq_des, self._realized, self._r, self.warning_buffer)
-        return self._r.copy()
+        v = self.vectors
+        rfpt_command(self.record, ddq_des, v["realized"], v["r"], self.warning_buffer)
+        return v["r"].copy()
 
     def observe(self, realized: np.ndarray) -> None:
         """Store the acceleration the plant realised in this cycle (``f_n``)."""
         realized = as_array(realized)
         self._allocate(realized.size)
-        rfpt_observe(self.record, realized, self._realized)
+        rfpt_observe(self.record, realized, self.vectors["realized"])
 
     def diagnostics(self, dt: float | None = None) -> dict:
         """The monitor's settings and detections (JSON-able); with ``dt`` [s] each

@@ -59,6 +59,12 @@ SAFEGUARD = np.dtype([
     ("backtracks", np.int64), ("projections", np.int64), ("failures", np.int64),
     ("min_lambda", np.float64), ("min_bound", np.float64), ("min_margin", np.float64),
 ])
+#: Per parameter: the ``anchor`` Θ^_0, the estimate ``checked`` at the last check,
+#: and the repair's work vectors.
+SAFEGUARD_PARAMETER = np.dtype([(k, np.float64) for k in (
+    "anchor", "checked", "candidate", "step", "trial", "tmp")])
+#: Per entry of the inertia matrix: ``H^`` and its Cholesky factor ``L`` (work).
+SAFEGUARD_MATRIX = np.dtype([("H", np.float64), ("L", np.float64)])
 
 
 @kernel
@@ -131,11 +137,14 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
 def safeguard_limit(guard, theta_next):
     """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
 
-    ``guard = (record, q_next, anchor, checked, basis, H, L, candidate, step,
-    trial, tmp)`` with ``basis`` the inertia basis at ``q_next``
-    (:meth:`InertiaSafeguard.kernel_data_check`).
+    ``guard = (record, q_next, parameters, basis, matrices)`` with ``basis`` the
+    inertia basis at ``q_next`` (:attr:`InertiaSafeguard.kernel_data_check`).
     """
-    rec, q_next, anchor, checked, B, H, L, candidate, step, trial, tmp = guard
+    rec, q_next, parameters, B, matrices = guard
+    anchor, checked, candidate = parameters["anchor"], parameters["checked"], \
+        parameters["candidate"]
+    step, trial, tmp = parameters["step"], parameters["trial"], parameters["tmp"]
+    H, L = matrices["H"], matrices["L"]
     s = rec[0]
     s["checks"] += 1
     candidate[:] = theta_next
@@ -159,9 +168,10 @@ class InertiaSafeguard:
     between checks, ``halvings`` of a rejected step, ``bisections`` of the
     projection towards Θ^_0.
 
-    State: ``record`` (:data:`SAFEGUARD`) and, after :meth:`reset`, the arrays
-    ``anchor`` (Θ^_0), ``checked`` (the estimate after the last check),
-    ``q_next`` and ``basis`` (where the next check looks) plus work arrays.
+    State: ``record`` (:data:`SAFEGUARD`) and, after :meth:`reset`,
+    ``parameters`` (dim,) :data:`SAFEGUARD_PARAMETER` (``anchor`` Θ^_0,
+    ``checked``: the estimate after the last check), ``q_next`` and ``basis``
+    (where the next check looks) and ``matrices`` (n, n) :data:`SAFEGUARD_MATRIX`.
     """
 
     def __init__(
@@ -210,10 +220,10 @@ class InertiaSafeguard:
     # -- set-up ----------------------------------------------------------------------
     def _allocate(self, n: int, dim: int) -> None:
         self.q_next = np.zeros(n)
-        self.checked = np.zeros(dim)
+        self.parameters = np.zeros(dim, dtype=SAFEGUARD_PARAMETER)
+        self.checked = self.parameters["checked"]
         self.basis = np.zeros((n, n, dim))
-        self._work = (np.zeros((n, n)), np.zeros((n, n)), np.zeros(dim), np.zeros(dim),
-                      np.zeros(dim), np.zeros(dim))
+        self.matrices = np.zeros((n, n), dtype=SAFEGUARD_MATRIX)
 
     def reset(self, space, theta0: np.ndarray) -> None:
         """Start a run: the space's inertia basis gives ``H^``; ``theta0`` is the anchor."""
@@ -221,7 +231,8 @@ class InertiaSafeguard:
         self.n = space.dynamics.n
         theta0 = np.array(theta0, dtype=float)
         self._allocate(self.n, theta0.size)
-        self.anchor = theta0
+        self.parameters["anchor"] = theta0
+        self.anchor = self.parameters["anchor"]
         self.checked[:] = theta0
         self.record[0]["cycle"] = 0
         self.reset_statistics()
@@ -241,11 +252,9 @@ class InertiaSafeguard:
 
     @property
     def kernel_data_check(self) -> tuple:
-        """The argument of :func:`safeguard_limit` (``basis`` filled at ``q_next``)."""
-        H, L, candidate, step, trial, tmp = self._work
-        anchor = self.anchor if self.anchor is not None else np.zeros(0)
-        return (self.record, self.q_next, anchor, self.checked, self.basis, H, L, candidate,
-                step, trial, tmp)
+        """``(record, q_next, parameters, basis, matrices)``: the argument of
+        :func:`safeguard_limit` (``basis`` filled at ``q_next``)."""
+        return (self.record, self.q_next, self.parameters, self.basis, self.matrices)
 
     # -- the model's inertia matrix ----------------------------------------------------
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
@@ -260,7 +269,7 @@ class InertiaSafeguard:
 
     def bound(self, q: np.ndarray) -> float:
         """``μ(q)``: the lower bound on ``λ_min(H^(q))`` the conditions imply."""
-        H, L = self._work[0], self._work[1]
+        H, L = self.matrices["H"], self.matrices["L"]
         return float(inertia_bound(self.record, self.inertia_basis(q), self.anchor, H, L))
 
     # -- the hook ----------------------------------------------------------------------

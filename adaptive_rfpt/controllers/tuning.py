@@ -23,6 +23,11 @@ NO_TUNING, GEOMETRIC, LYAPUNOV = range(3)
 #: whether it runs ``scaled``.
 TUNING = np.dtype([("kind", np.int64), ("alpha", np.float64), ("epsilon", np.float64),
                    ("scaled", np.bool_)])
+#: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
+#: vector and the ``rate`` ``dΘ^/dt`` it computes.
+TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate", np.float64)])
+#: Per-joint work of the geometric law: the carried ``b`` and the row norms ``norms2``.
+TUNING_JOINT = np.dtype([("b", np.float64), ("norms2", np.float64)])
 
 
 @kernel
@@ -109,15 +114,17 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 @kernel
 def tuning_rate(tuning, R, S, tau, theta):
-    """``dΘ^/dt`` of the law of ``tuning = (settings, scale, Gamma_inv, b, norms2,
-    work, rate)`` into its ``rate``; ``R`` the law's regressor (Z for the
-    geometric law, which overwrites it; Y for Lyapunov)."""
-    settings, scale, Gamma_inv, b, norms2, work, rate = tuning
+    """``dΘ^/dt`` of the law of ``tuning = (settings, parameters, joints, Gamma_inv)``
+    (:attr:`TuningLaw.kernel_data`) into ``parameters['rate']``; ``R`` the
+    law's regressor (Z for the geometric law, which overwrites it; Y for
+    Lyapunov)."""
+    settings, parameters, joints, Gamma_inv = tuning
     kind = settings[0]["kind"]
     if kind == GEOMETRIC:
-        geometric_rate(settings, scale, R, tau, theta, b, norms2, rate)
+        geometric_rate(settings, parameters["scale"], R, tau, theta, joints["b"],
+                       joints["norms2"], parameters["rate"])
     elif kind == LYAPUNOV:
-        lyapunov_rate(Gamma_inv, R, S, work, rate)
+        lyapunov_rate(Gamma_inv, R, S, parameters["work"], parameters["rate"])
 
 
 class TuningLaw:
@@ -136,28 +143,30 @@ class TuningLaw:
     def __init__(self):
         self.settings = record(TUNING)
         self.settings[0]["kind"] = self.kind
-        self._work: tuple = self._allocate(0, 0)
+        self._allocate(0, 0)
 
     def reset(self, theta0: np.ndarray, n: int | None = None) -> None:
         """Start a run from the initial estimate ``theta0`` (``n`` joints: the size of
         the work arrays; default: as before)."""
         theta0 = np.asarray(theta0, dtype=float)
         self._start(theta0)
-        self._work = self._allocate(self._work[3].size if n is None else n, theta0.size)
+        self._allocate(self.joints.size if n is None else n, theta0.size)
 
     def _start(self, theta0: np.ndarray) -> None:
         """The law's own preparation from Θ^_0 (nothing by default)."""
 
-    def _allocate(self, n: int, dim: int) -> tuple:
-        """``(scale, Gamma_inv, b, norms2, work, rate)`` for n joints, dim parameters."""
-        return (np.ones(dim), np.zeros((0, 0)), np.zeros(n), np.zeros(n), np.zeros(dim),
-                np.zeros(dim))
+    def _allocate(self, n: int, dim: int) -> None:
+        """``parameters`` (dim,) :data:`TUNING_PARAMETER`, ``joints`` (n,)
+        :data:`TUNING_JOINT` and ``Gamma_inv``."""
+        self.parameters = np.zeros(dim, dtype=TUNING_PARAMETER)
+        self.parameters["scale"] = 1.0
+        self.joints = np.zeros(n, dtype=TUNING_JOINT)
+        self.Gamma_inv = np.zeros((0, 0))
 
     @property
     def kernel_data(self) -> tuple:
-        """``(settings, scale, Gamma_inv, b, norms2, work, rate)``: the argument of
-        :func:`tuning_rate`."""
-        return (self.settings, *self._work)
+        """``(settings, parameters, joints, Gamma_inv)``: the argument of :func:`tuning_rate`."""
+        return (self.settings, self.parameters, self.joints, self.Gamma_inv)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         """``dΘ^/dt`` for this cycle, shape (dim,) (``Z`` and ``tau`` for the geometric
@@ -165,13 +174,12 @@ class TuningLaw:
         theta = as_array(theta)
         R = np.array(Z if self.needs_response_regressor else Y, dtype=float)  # overwritten
         n = R.shape[0]
-        if self._work[3].shape != (n,) or self._work[-1].shape != theta.shape:
-            self._work = self._allocate(n, theta.size)
-        data = self.kernel_data
+        if self.joints.shape != (n,) or self.parameters.shape != theta.shape:
+            self._allocate(n, theta.size)
         zeros = np.zeros(n)
-        tuning_rate(data, R, zeros if S is None else as_array(S),
+        tuning_rate(self.kernel_data, R, zeros if S is None else as_array(S),
                     zeros if tau is None else as_array(tau), theta)
-        return data[-1].copy()
+        return self.parameters["rate"].copy()
 
 
 def no_tuning(n: int, dim: int) -> TuningLaw:
@@ -204,10 +212,10 @@ class LyapunovTuning(TuningLaw):
         self.Gamma = Gamma
         super().__init__()
 
-    def _allocate(self, n: int, dim: int) -> tuple:
-        Gamma_inv = np.linalg.inv(gain_matrix(self.Gamma, dim, "Gamma")) if dim else np.zeros(
-            (0, 0))
-        return (np.ones(0), Gamma_inv, np.zeros(n), np.zeros(n), np.zeros(dim), np.zeros(dim))
+    def _allocate(self, n: int, dim: int) -> None:
+        super()._allocate(n, dim)
+        if dim:
+            self.Gamma_inv = np.linalg.inv(gain_matrix(self.Gamma, dim, "Gamma"))
 
 
 class GeometricTuning(TuningLaw):
@@ -248,7 +256,7 @@ class GeometricTuning(TuningLaw):
             raise ValueError(f"scale needs {theta0.size} entries, got {s.size}")
         self.scale = np.where(s > 0.0, s, 1.0)
 
-    def _allocate(self, n: int, dim: int) -> tuple:
-        scale = np.ones(dim) if self.scale is None or self.scale.size != dim else self.scale
-        return (scale.copy(), np.zeros((0, 0)), np.zeros(n), np.zeros(n), np.zeros(dim),
-                np.zeros(dim))
+    def _allocate(self, n: int, dim: int) -> None:
+        super()._allocate(n, dim)
+        if self.scale is not None and self.scale.size == dim:
+            self.parameters["scale"] = self.scale

@@ -35,10 +35,13 @@ ARMATURE, VISCOUS, COULOMB, OFFSET = range(4)
 #: Default velocity scale of the Coulomb column's smooth sign [rad/s or m/s].
 COULOMB_SCALE = 1e-3
 
-#: One non-zero of ``M``: its raw column and value (the row of ``M``).
-NONZERO = np.dtype([("raw", np.int64), ("value", np.float64)])
-#: One extra column: its joint, kind (index into :data:`EXTRA_KINDS`) and Coulomb scale.
-EXTRA = np.dtype([("joint", np.int64), ("kind", np.int64), ("scale", np.float64)])
+#: One non-zero of ``M``: the space's ``column``, the ``raw`` column (the row of
+#: ``M``) and the ``value``.
+NONZERO = np.dtype([("column", np.int64), ("raw", np.int64), ("value", np.float64)])
+#: One extra column: its joint, kind (index into :data:`EXTRA_KINDS`), Coulomb
+#: scale and ``value`` (the assembly's work: its entry in the joint's row).
+EXTRA = np.dtype([("joint", np.int64), ("kind", np.int64), ("scale", np.float64),
+                  ("value", np.float64)])
 
 
 class ColumnMap:
@@ -47,9 +50,8 @@ class ColumnMap:
     ``matrix``: dense ``M`` over the raw columns ``[R (r_width) | G (g_width) |
     X (one per extra)]``; ``extras``: ``(joint, kind)`` or ``(joint, kind,
     scale)`` per X column (kind a name of :data:`EXTRA_KINDS`). Arrays for the
-    kernels: ``col_start`` (dim + 1,) int64, ``nonzeros`` (nnz,)
-    :data:`NONZERO` (column ``j`` is ``nonzeros[col_start[j]:col_start[j+1]]``,
-    by increasing raw column), ``extras`` (x_width,) :data:`EXTRA`.
+    kernels: ``nonzeros`` (nnz,) :data:`NONZERO` by increasing column, then raw
+    column; ``extras`` (x_width,) :data:`EXTRA`.
     """
 
     def __init__(self, matrix, *, n: int, r_width: int, g_width: int = 0,
@@ -66,27 +68,21 @@ class ColumnMap:
                 raise ValueError(f"extra column joint {joint} must be in 0..{self.n - 1}")
             if not (math.isfinite(scale) and scale > 0.0):
                 raise ValueError(f"extra column scale must be finite and > 0, got {scale!r}")
-            table[m] = (int(joint), EXTRA_KINDS.index(kind), float(scale))
+            table[m] = (int(joint), EXTRA_KINDS.index(kind), float(scale), 0.0)
         self.extras = table
         self.x_width = len(table)
         raw_width = self.r_width + self.g_width + self.x_width
         if M.ndim != 2 or M.shape[0] != raw_width:
             raise ValueError(f"the map needs {raw_width} rows (raw columns), got shape {M.shape}")
         self.dim = M.shape[1]
-        starts, entries = [0], []
-        for j in range(self.dim):
-            for i in np.flatnonzero(M[:, j]):
-                entries.append((int(i), float(M[i, j])))
-            starts.append(len(entries))
-        self.col_start = np.array(starts, dtype=np.int64)
+        entries = [(j, int(i), float(M[i, j])) for j in range(self.dim)
+                   for i in np.flatnonzero(M[:, j])]
         self.nonzeros = np.array(entries, dtype=NONZERO)
 
     def matrix(self) -> np.ndarray:
         """The dense ``M``, shape (raw width, dim)."""
         M = np.zeros((self.r_width + self.g_width + self.x_width, self.dim))
-        for j in range(self.dim):
-            for nz in self.nonzeros[self.col_start[j]:self.col_start[j + 1]]:
-                M[nz["raw"], j] = nz["value"]
+        M[self.nonzeros["raw"], self.nonzeros["column"]] = self.nonzeros["value"]
         return M
 
     def _extra_specs(self) -> list[tuple[int, str, float]]:
@@ -121,64 +117,74 @@ def polarization_velocities(dq, v, plus, minus):
 
 
 @kernel
-def extra_values(extras, dq, velocity, acceleration, out):
-    """The X-block's values in their joint's row: armature ``acceleration_j``,
-    viscous ``velocity_j``, coulomb ``tanh(dq_j / scale)``, offset 1; into ``out``."""
+def extra_values(extras, dq, velocity, acceleration):
+    """The X-block's values in their joint's row into ``extras['value']``: armature
+    ``acceleration_j``, viscous ``velocity_j``, coulomb ``tanh(dq_j / scale)``,
+    offset 1."""
     for m in range(extras.shape[0]):
         x = extras[m]
         j = x["joint"]
         kind = x["kind"]
         if kind == ARMATURE:
-            out[m] = acceleration[j]
+            x["value"] = acceleration[j]
         elif kind == VISCOUS:
-            out[m] = velocity[j]
+            x["value"] = velocity[j]
         elif kind == COULOMB:
-            out[m] = math.tanh(dq[j] / x["scale"])
+            x["value"] = math.tanh(dq[j] / x["scale"])
         else:
-            out[m] = 1.0
+            x["value"] = 1.0
 
 
 @kernel
-def assemble_columns(col_start, nonzeros, extras, P, M, G, x_values, subtract, out):
-    """``out = [P (− M if subtract) | G | X] · map``, shape (n, dim); ``x_values``
-    from :func:`extra_values` (row ``extras[m]['joint']`` of X column m)."""
+def assemble_columns(nonzeros, extras, P, M, G, subtract, out):
+    """``out = [P (− M if subtract) | G | X] · map``, shape (n, dim), with the X values
+    of :func:`extra_values` (column m non-zero in row ``extras[m]['joint']`` only).
+
+    Each entry is the sum over its column's non-zeros in order, from 0.
+    """
     n = out.shape[0]
     r_width = P.shape[1]
     g_end = r_width + G.shape[1]
-    for j in range(out.shape[1]):
-        first, stop = col_start[j], col_start[j + 1]
-        for i in range(n):
-            acc = 0.0
-            for m in range(first, stop):
-                nz = nonzeros[m]
-                c = nz["raw"]
-                if c < r_width:
-                    x = P[i, c] - M[i, c] if subtract else P[i, c]
-                elif c < g_end:
-                    x = G[i, c - r_width]
-                else:
-                    e = c - g_end
-                    x = x_values[e] if extras[e]["joint"] == i else 0.0
-                acc += x * nz["value"]
-            out[i, j] = acc
+    for i in range(n):
+        for j in range(out.shape[1]):
+            out[i, j] = 0.0
+    for m in range(nonzeros.shape[0]):
+        nz = nonzeros[m]
+        j = nz["column"]
+        c = nz["raw"]
+        value = nz["value"]
+        if c < r_width:
+            if subtract:
+                for i in range(n):
+                    out[i, j] += (P[i, c] - M[i, c]) * value
+            else:
+                for i in range(n):
+                    out[i, j] += P[i, c] * value
+        elif c < g_end:
+            for i in range(n):
+                out[i, j] += G[i, c - r_width] * value
+        else:
+            x = extras[c - g_end]
+            for i in range(n):
+                out[i, j] += (x["value"] if x["joint"] == i else 0.0) * value
 
 
 @kernel
-def assemble_slotine_li(col_start, nonzeros, extras, P, M, G, x_values, dq, v, a, out):
+def assemble_slotine_li(nonzeros, extras, P, M, G, dq, v, a, out):
     """``Y(q, dq, v, a)`` from the raw blocks of ``slotine_li_blocks`` (R-block ``P − M``)."""
-    extra_values(extras, dq, v, a, x_values)
-    assemble_columns(col_start, nonzeros, extras, P, M, G, x_values, True, out)
+    extra_values(extras, dq, v, a)
+    assemble_columns(nonzeros, extras, P, M, G, True, out)
 
 
 @kernel
-def assemble_regressor(col_start, nonzeros, extras, P, G, x_values, dq, ddq, out):
+def assemble_regressor(nonzeros, extras, P, G, dq, ddq, out):
     """``Z(q, dq, ddq)`` from the raw blocks of ``response_blocks`` (R-block ``P``)."""
-    extra_values(extras, dq, dq, ddq, x_values)
-    assemble_columns(col_start, nonzeros, extras, P, P, G, x_values, False, out)
+    extra_values(extras, dq, dq, ddq)
+    assemble_columns(nonzeros, extras, P, P, G, False, out)
 
 
 @kernel
-def assemble_inertia_basis(col_start, nonzeros, extras, raw, G_zero, x_values, out):
+def assemble_inertia_basis(nonzeros, extras, raw, G_zero, out):
     """``out[:, j, :] = Z(q, 0, e_j) − Z(q, 0, 0)``, so that ``H^(q) = out @ Θ``.
 
     ``raw[j]`` (n, r_width): the R-block of column j of the inertia matrix;
@@ -189,9 +195,8 @@ def assemble_inertia_basis(col_start, nonzeros, extras, raw, G_zero, x_values, o
     for j in range(n):
         for m in range(extras.shape[0]):
             x = extras[m]
-            x_values[m] = 1.0 if x["kind"] == ARMATURE and x["joint"] == j else 0.0
-        assemble_columns(col_start, nonzeros, extras, raw[j], raw[j], G_zero, x_values, False,
-                         out[:, j, :])
+            x["value"] = 1.0 if x["kind"] == ARMATURE and x["joint"] == j else 0.0
+        assemble_columns(nonzeros, extras, raw[j], raw[j], G_zero, False, out[:, j, :])
 
 
 __all__ = [

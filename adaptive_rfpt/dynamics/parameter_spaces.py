@@ -127,9 +127,8 @@ class ParameterSpace(ABC):
         """:meth:`regressor` into ``out`` (n, dim)."""
         t = self._own_terms()
         t.response_blocks(q, dq, ddq)
-        cmap = t.column_map
-        assemble_regressor(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.G, t.x_values,
-                           as_array(dq), as_array(ddq), out)
+        assemble_regressor(t.column_map.nonzeros, t.extras, t.P, t.G, as_array(dq),
+                           as_array(ddq), out)
 
     def slotine_li_regressor_into(self, q, dq, v, dv, out: np.ndarray) -> None:
         """:meth:`slotine_li_regressor` into ``out`` (n, dim)."""
@@ -137,9 +136,8 @@ class ParameterSpace(ABC):
         dq, v = as_array(dq), as_array(v)
         polarization_velocities(dq, v, t.plus, t.minus)
         t.slotine_li_blocks(q, dq, v, dv, t.plus, t.minus)
-        cmap = t.column_map
-        assemble_slotine_li(cmap.col_start, cmap.nonzeros, cmap.extras, t.P, t.M, t.G,
-                            t.x_values, dq, v, as_array(dv), out)
+        assemble_slotine_li(t.column_map.nonzeros, t.extras, t.P, t.M, t.G, dq, v,
+                            as_array(dv), out)
 
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
         """``B(q)`` of shape (n, n, dim) with ``H(q) = B(q) @ Θ`` (the model's inertia
@@ -153,9 +151,7 @@ class ParameterSpace(ABC):
         """:meth:`inertia_basis` into ``out`` (n, n, dim)."""
         t = self._own_terms()
         t.inertia_blocks(q, t.inertia_raw)
-        cmap = t.column_map
-        assemble_inertia_basis(cmap.col_start, cmap.nonzeros, cmap.extras, t.inertia_raw,
-                               t.G_zero, t.x_values, out)
+        assemble_inertia_basis(t.column_map.nonzeros, t.extras, t.inertia_raw, t.G_zero, out)
 
     def true_parameters(self) -> np.ndarray:
         """Θ of the space's own dynamics, shape (dim,)."""

@@ -30,9 +30,10 @@ class RegressorTerms:
 
     After :meth:`slotine_li_blocks` the Slotine-Li regressor's R-block is
     ``P − M``; after :meth:`response_blocks` the regressor's R-block is ``P``;
-    ``G`` is the G-block of both. ``x_values`` (x_width,) is the assembly's
-    work buffer; ``plus``/``minus`` hold polarization velocities for the
-    spaces' own ``slotine_li_regressor_into``.
+    ``G`` is the G-block of both. ``extras`` is this object's copy of the
+    map's X-block table (the assembly writes its values); ``plus``/``minus``
+    hold polarization velocities for the spaces' own
+    ``slotine_li_regressor_into``.
     """
 
     column_map: ColumnMap
@@ -42,7 +43,7 @@ class RegressorTerms:
 
     def _allocate_work(self) -> None:
         cmap = self.column_map
-        self.x_values = np.zeros(cmap.x_width)
+        self.extras = cmap.extras.copy()
         self.G_zero = np.zeros((cmap.n, cmap.g_width), order="F")
         self.plus = np.zeros(cmap.n)
         self.minus = np.zeros(cmap.n)
@@ -50,10 +51,8 @@ class RegressorTerms:
 
     @property
     def arrays(self) -> tuple:
-        """``(col_start, nonzeros, extras, P, M, G, x_values)``: what the assembly laws take."""
-        cmap = self.column_map
-        return (cmap.col_start, cmap.nonzeros, cmap.extras, self.P, self.M, self.G,
-                self.x_values)
+        """``(nonzeros, extras, P, M, G)``: what the assembly laws take."""
+        return (self.column_map.nonzeros, self.extras, self.P, self.M, self.G)
 
     def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
         """Fill the blocks of ``Y(q, dq, v, a)``; ``plus, minus`` must hold

@@ -1,4 +1,4 @@
-"""The simulated plant: true dynamics plus disturbances (SPEC section 5)."""
+"""The simulated plant: true dynamics plus disturbances (docs/method.md §10)."""
 
 from __future__ import annotations
 
@@ -6,20 +6,37 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from ..disturbances import ExternalForce
+from ..disturbances import ExternalForce, friction_forces, friction_table
+from ..kernels import as_array, kernel
+
+
+@kernel
+def saturate(limit, tau, out, saturated):
+    """``out = min(max(τ, −limit), limit)`` per joint; ``saturated`` (n, int) counts the
+    joints clipped. Returns whether any was."""
+    hit = False
+    for i in range(tau.shape[0]):
+        x = tau[i]
+        y = min(max(x, -limit[i]), limit[i])
+        out[i] = y
+        if y != x:
+            saturated[i] += 1
+            hit = True
+    return hit
 
 
 class Plant:
     """``ddq = H⁻¹(q)(Q − C dq − g − F_friction + Q_ext(t))`` on the true model.
 
     ``dynamics``: any :class:`~adaptive_rfpt.dynamics.Dynamics` (Pinocchio's ABA
-    for a URDF); ``friction``: models with ``evaluate(dq, z)`` and
-    ``state_size``; ``external_force``: time [s] -> generalized force (n,).
-    The friction states ``z`` are the plant's own. ``torque_limit`` (n,)
-    [N m or N]: the actuators' effort limits (``inf`` where a joint has
-    none; None: no saturation); the simulation loop clips the controller's
-    torque to ``[-limit, limit]`` before the plant gets it
-    (:func:`effort_limits` reads them from a URDF).
+    for a URDF); ``friction``: :class:`~adaptive_rfpt.disturbances.LuGreFriction`
+    and :class:`~adaptive_rfpt.disturbances.ViscousCoulombFriction` models;
+    ``external_force``: time [s] -> generalized force (n,). The friction states
+    ``z`` are the plant's own. ``torque_limit`` (n,) [N m or N]: the
+    actuators' effort limits (``inf`` where a joint has none; None: no
+    saturation); the simulation loop clips the controller's torque to
+    ``[-limit, limit]`` before the plant gets it (:func:`effort_limits` reads
+    them from a URDF).
     """
 
     def __init__(
@@ -40,38 +57,29 @@ class Plant:
                     f"{torque_limit.tolist()}"
                 )
         self.torque_limit = torque_limit
-        sizes = [int(f.state_size) for f in self.friction]
-        self._slices = []
-        start = 0
-        for size in sizes:
-            self._slices.append(slice(start, start + size))
-            start += size
-        self.state_size = start
+        self.state_size = sum(int(f.state_size) for f in self.friction)
 
     def initial_state(self) -> np.ndarray:
         """Friction states at rest (``z_0 = 0``), shape (state_size,)."""
         return np.zeros(self.state_size)
 
+    def friction_table(self) -> np.ndarray:
+        """The friction models as one :data:`~adaptive_rfpt.disturbances.FRICTION` table
+        (checks their joints)."""
+        return friction_table(self.friction, self.n)[0]
+
     def friction_force(self, dq: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Total friction (n,) and ``dz`` (state_size,)."""
-        force = np.zeros(self.n)
-        dz = np.empty(self.state_size)
-        for model, sl in zip(self.friction, self._slices, strict=True):
-            f, d = model.evaluate(dq, z[sl])
-            force += f
-            dz[sl] = d
+        force, dz = np.empty(self.n), np.zeros(self.state_size)
+        friction_forces(self.friction_table(), as_array(dq), as_array(z), force, dz)
         return force, dz
 
     def acceleration(
         self, t: float, q: np.ndarray, dq: np.ndarray, z: np.ndarray, tau: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(ddq, friction force, dz)`` of the plant at this state under ``tau``."""
-        if self.friction:
-            force, dz = self.friction_force(dq, z)
-            applied = tau - force
-        else:
-            force, dz = np.zeros(self.n), np.zeros(0)
-            applied = tau
+        force, dz = self.friction_force(dq, z)
+        applied = as_array(tau) - force
         if self.external_force is not None:
             applied = applied + np.asarray(self.external_force(t), dtype=float)
         return self.dynamics.forward_dynamics(q, dq, applied), force, dz

@@ -16,11 +16,16 @@ estimate of ``ddq``, never the plant's true values. Per cycle ``n``:
    ``d_n = (dq^m_n − dq^m_{n−1}) / δt`` (0 at ``n = 0``) through a first-order
    low-pass of cut-off ``cutoff`` [Hz], ``τ = 1 / (2π cutoff)``, discretised
    by backward Euler: ``â_n = â_{n−1} + β (d_n − â_{n−1})``,
-   ``β = δt / (τ + δt)`` (``cutoff = inf``: no filter, ``β = 1``).
+   ``β = δt / (τ + δt)`` (``cutoff = inf``: no filter, ``β = 1``): the
+   controllers' :class:`~adaptive_rfpt.controllers.AccelerationEstimator`,
+   the one a real robot uses too.
 
 The estimate lags the truth: the backward difference is centred half a cycle
 back, the delay adds ``delay`` cycles and the filter about ``τ`` seconds
-(a group delay of 0.8 ms at the default 200 Hz).
+(a group delay of 0.8 ms at the default 200 Hz). The law of steps 1-3 and of
+the faults below is :func:`sensor_measure` (docs/method.md §11); the noise is
+drawn in blocks of :data:`NOISE_BLOCK` cycles from the seeded generator, the
+same numbers in the same order as one draw per cycle.
 
 Units follow the joints: rad, rad/s for revolute and m, m/s for prismatic
 joints.
@@ -52,20 +57,205 @@ described above.
 from __future__ import annotations
 
 import math
-from collections import deque
 from dataclasses import asdict, dataclass, field
 from typing import Any
 
 import numpy as np
 
-#: Default cut-off [Hz] of the acceleration estimate's low-pass.
-DEFAULT_CUTOFF = 200.0
+from ..controllers.acceleration_estimate import (
+    DEFAULT_CUTOFF,
+    AccelerationEstimator,
+    estimate_acceleration,
+)
+from ..kernels import as_array, kernel, record
+
 #: Fault types of :attr:`SensorModel.faults`.
 FAULT_TYPES = ("drop", "freeze", "nan")
+DROP, FREEZE, NAN = range(3)
 #: Keys of one fault.
 FAULT_KEYS = ("type", "start", "cycles", "joints")
 #: What a faulty sample is replaced with (documented in the module docstring).
 FAULT_POLICY = "hold last valid value"
+#: Cycles of noise drawn at a time.
+NOISE_BLOCK = 1024
+#: :func:`sensor_measure` status: the noise block is used up (draw the next).
+NEEDS_NOISE = 1
+
+#: Settings (the resolutions, noise deviations, delay, ``dt``, whether there are
+#: faults) and state of a sensor: the delay line's ``ring_index``, the noise
+#: block's ``noise_row``, the fault counters (``injected_*``, ``detected_*``,
+#: ``undetected``) and the ``first``/``last`` faulty cycle (-1: none).
+SENSOR = np.dtype([
+    ("q_resolution", np.float64), ("dq_resolution", np.float64), ("q_noise", np.float64),
+    ("dq_noise", np.float64), ("delay", np.int64), ("dt", np.float64),
+    ("has_faults", np.bool_), ("ring_index", np.int64), ("noise_row", np.int64),
+    ("cycle", np.int64), ("started", np.bool_),
+    ("injected_drop", np.int64), ("injected_freeze", np.int64), ("injected_nan", np.int64),
+    ("detected_drop", np.int64), ("detected_freeze", np.int64), ("detected_nan", np.int64),
+    ("undetected", np.int64), ("first", np.int64), ("last", np.int64),
+])
+#: One scheduled fault: ``kind`` (index into :data:`FAULT_TYPES`), its cycles
+#: ``[first, stop)`` and whether a freeze has ``captured`` its value.
+FAULT = np.dtype([("kind", np.int64), ("first", np.int64), ("stop", np.int64),
+                  ("captured", np.bool_)])
+#: Per fault and joint: whether the fault hits the joint (``mask``) and the frozen
+#: values ``q, dq`` of a freeze.
+FAULT_JOINT = np.dtype([("mask", np.bool_), ("q", np.float64), ("dq", np.float64)])
+#: The delay line, per delayed cycle and joint.
+DELAYED = np.dtype([("q", np.float64), ("dq", np.float64)])
+#: Per joint: the delivered (held) ``valid_q, valid_dq``; what the sensor delivered
+#: last, ``out_q, out_dq``; the fault detector's ``repeats`` and ``held``
+#: counts; this cycle's sample ``q, dq`` and its flags ``missing``, ``injected``,
+#: ``valid``.
+SENSOR_JOINT = np.dtype([
+    ("valid_q", np.float64), ("valid_dq", np.float64), ("out_q", np.float64),
+    ("out_dq", np.float64), ("repeats", np.int64), ("held", np.int64), ("q", np.float64),
+    ("dq", np.float64), ("missing", np.bool_), ("injected", np.bool_), ("valid", np.bool_),
+])
+
+
+@kernel
+def _inject_faults(s, schedule, faults, joints, c):
+    """The faults scheduled for cycle ``c`` into this cycle's samples."""
+    qs, dqs, out_q, out_dq = joints["q"], joints["dq"], joints["out_q"], joints["out_dq"]
+    missing, injected = joints["missing"], joints["injected"]
+    mask, frozen_q, frozen_dq = faults["mask"], faults["q"], faults["dq"]
+    n = qs.shape[0]
+    for i in range(n):
+        missing[i] = False
+        injected[i] = False
+    for f in range(schedule.shape[0]):
+        fs = schedule[f]
+        if not (fs["first"] <= c < fs["stop"]):
+            continue
+        kind = fs["kind"]
+        if kind == FREEZE and not fs["captured"]:
+            for i in range(n):  # the last value the sensor delivered before the fault
+                frozen_q[f, i] = out_q[i]
+                frozen_dq[f, i] = out_dq[i]
+            fs["captured"] = True
+        for i in range(n):
+            if not mask[f, i]:
+                continue
+            injected[i] = True
+            if kind == DROP:
+                s["injected_drop"] += 1
+                missing[i] = True
+            elif kind == NAN:
+                s["injected_nan"] += 1
+                qs[i] = math.nan
+                dqs[i] = math.nan
+            else:
+                s["injected_freeze"] += 1
+                qs[i] = frozen_q[f, i]
+                dqs[i] = frozen_dq[f, i]
+
+
+@kernel
+def _detect_faults(s, joints, c):
+    """Which samples are faulty (missing, not finite or frozen); the counters."""
+    qs, dqs, out_q, out_dq = joints["q"], joints["dq"], joints["out_q"], joints["out_dq"]
+    missing, injected, valid = joints["missing"], joints["injected"], joints["valid"]
+    valid_dq, repeats, held = joints["valid_dq"], joints["repeats"], joints["held"]
+    any_faulty = False
+    for i in range(qs.shape[0]):
+        nonfinite = not (math.isfinite(qs[i]) and math.isfinite(dqs[i])) and not missing[i]
+        same = (s["started"] and qs[i] == out_q[i] and dqs[i] == out_dq[i]
+                and not missing[i] and not nonfinite)
+        repeats[i] = repeats[i] + 1 if same else 0
+        frozen = same and repeats[i] * s["dt"] * abs(valid_dq[i]) > s["q_resolution"]
+        faulty = missing[i] or nonfinite or frozen
+        if missing[i]:
+            s["detected_drop"] += 1
+        if nonfinite:
+            s["detected_nan"] += 1
+        if frozen:
+            s["detected_freeze"] += 1
+        if injected[i] and not faulty:
+            s["undetected"] += 1
+        if not missing[i]:
+            out_q[i] = qs[i]
+            out_dq[i] = dqs[i]
+        if faulty:
+            held[i] += 1
+            any_faulty = True
+        valid[i] = not faulty
+    if any_faulty:
+        if s["first"] < 0:
+            s["first"] = c
+        s["last"] = c
+
+
+@kernel
+def sensor_measure(sensor, estimator, q, dq):
+    """One measurement (module docstring) of the true state ``q, dq`` (n,): the held
+    values ``valid_q, valid_dq`` of ``sensor`` are what the controller sees,
+    the ``estimator`` (:class:`AccelerationEstimator` data) gets the valid
+    velocity samples. Returns :data:`NEEDS_NOISE` when the noise block is used
+    up (the caller draws the next before the next measurement), else 0.
+
+    ``sensor = (record, delayed, noise, schedule, faults, joints)``
+    (:attr:`SensorModel.kernel_data`: :data:`SENSOR`, (delay, n)
+    :data:`DELAYED`, the noise block, (F,) :data:`FAULT`, (F, n)
+    :data:`FAULT_JOINT`, (n,) :data:`SENSOR_JOINT`).
+    """
+    rec, delayed, noise, schedule, faults, joints = sensor
+    ring_q, ring_dq = delayed["q"], delayed["dq"]
+    qs, dqs, valid = joints["q"], joints["dq"], joints["valid"]
+    s = rec[0]
+    n = q.shape[0]
+    delay = s["delay"]
+    if delay > 0:  # the state of cycle n − delay
+        k = s["ring_index"]
+        for i in range(n):
+            qs[i] = ring_q[k, i]
+            dqs[i] = ring_dq[k, i]
+            ring_q[k, i] = q[i]
+            ring_dq[k, i] = dq[i]
+        s["ring_index"] = (k + 1) % delay
+    else:
+        for i in range(n):
+            qs[i] = q[i]
+            dqs[i] = dq[i]
+    step = s["q_resolution"]
+    if step != 0.0:
+        for i in range(n):
+            qs[i] = np.rint(qs[i] / step) * step
+    step = s["dq_resolution"]
+    if step != 0.0:
+        for i in range(n):
+            dqs[i] = np.rint(dqs[i] / step) * step
+    status = 0
+    if s["q_noise"] != 0.0 or s["dq_noise"] != 0.0:
+        row = s["noise_row"]
+        col = 0
+        if s["q_noise"] != 0.0:
+            for i in range(n):
+                qs[i] = qs[i] + s["q_noise"] * noise[row, i]
+            col = n
+        if s["dq_noise"] != 0.0:
+            for i in range(n):
+                dqs[i] = dqs[i] + s["dq_noise"] * noise[row, col + i]
+        s["noise_row"] = row + 1
+        if row + 1 == noise.shape[0]:
+            status = NEEDS_NOISE
+    if s["has_faults"]:
+        c = s["cycle"]
+        _inject_faults(s, schedule, faults, joints, c)
+        _detect_faults(s, joints, c)
+    else:
+        for i in range(n):
+            valid[i] = True
+    s["cycle"] += 1
+    e_rec, e_joints, estimate = estimator
+    estimate_acceleration(e_rec, e_joints, estimate, dqs, valid)
+    valid_q, valid_dq = joints["valid_q"], joints["valid_dq"]
+    for i in range(n):
+        if valid[i]:
+            valid_q[i] = qs[i]
+            valid_dq[i] = dqs[i]
+    s["started"] = True
+    return status
 
 
 @dataclass
@@ -79,6 +269,10 @@ class SensorModel:
     random generator seed; ``faults``: injected measurement faults (see the
     module docstring), e.g. ``[{"type": "nan", "start": 0.5, "cycles": 10,
     "joints": [0]}]``.
+
+    State after :meth:`reset`: ``record`` (:data:`SENSOR`), the estimator and
+    the arrays of :attr:`kernel_data` (the delivered values are
+    ``joints['valid_q'], joints['valid_dq']``).
     """
 
     q_resolution: float = 0.0
@@ -106,56 +300,77 @@ class SensorModel:
             raise ValueError(f"sensor cutoff must be > 0 Hz (inf: no filter), got {self.cutoff!r}")
         self.seed = int(self.seed)
         self.faults = [_checked_fault(f, i) for i, f in enumerate(self.faults or [])]
-        self._fault_state: _FaultState | None = None
-        self._rng = np.random.default_rng(self.seed)
-        self._buffer: deque = deque()
-        self._dq_prev: np.ndarray | None = None
-        self._estimate: np.ndarray | None = None
-        self._beta = 1.0
+        self.estimator = AccelerationEstimator(self.cutoff)
+        self.record = record(SENSOR)
+        self.kernel_data: tuple | None = None
         self.dt = math.nan
 
     def reset(self, dt: float, q0: np.ndarray, dq0: np.ndarray) -> None:
         """Start a run with period ``dt`` [s] from the state ``(q0, dq0)``:
         the delay line holds that state, the estimate is 0, the noise restarts."""
         self.dt = float(dt)
+        q0, dq0 = np.array(as_array(q0)), np.array(as_array(dq0))
+        n = q0.size
+        schedule, fault_joints = self._schedule(n)
+        s = self.record[0]
+        s["q_resolution"], s["dq_resolution"] = self.q_resolution, self.dq_resolution
+        s["q_noise"], s["dq_noise"] = self.q_noise, self.dq_noise
+        s["delay"], s["dt"], s["has_faults"] = self.delay, self.dt, bool(self.faults)
+        for key in ("ring_index", "noise_row", "cycle", "injected_drop", "injected_freeze",
+                    "injected_nan", "detected_drop", "detected_freeze", "detected_nan",
+                    "undetected"):
+            s[key] = 0
+        s["first"] = s["last"] = -1
+        s["started"] = False
         self._rng = np.random.default_rng(self.seed)
-        q0, dq0 = np.array(q0, dtype=float), np.array(dq0, dtype=float)
-        self._buffer = deque([(q0, dq0)] * self.delay, maxlen=self.delay + 1)
-        self._dq_prev = None
-        self._estimate = np.zeros_like(dq0)
-        tau = 0.0 if math.isinf(self.cutoff) else 1.0 / (2.0 * math.pi * self.cutoff)
-        self._beta = self.dt / (tau + self.dt)
-        self._fault_state = _FaultState(self, q0, dq0) if self.faults else None
+        width = n * ((self.q_noise != 0.0) + (self.dq_noise != 0.0))
+        noise = np.zeros((NOISE_BLOCK if width else 0, width))
+        if width:
+            self._rng.standard_normal(out=noise)
+        self.estimator.reset(dt, dq0)
+        delayed = np.zeros((self.delay, n), dtype=DELAYED)
+        delayed["q"], delayed["dq"] = q0, dq0
+        joints = np.zeros(n, dtype=SENSOR_JOINT)
+        for key, value in (("valid_q", q0), ("valid_dq", dq0), ("out_q", q0), ("out_dq", dq0)):
+            joints[key] = value
+        self.joints = joints
+        self.kernel_data = (self.record, delayed, noise, schedule, fault_joints, joints)
 
-    def _quantise(self, x: np.ndarray, step: float) -> np.ndarray:
-        return x if step == 0.0 else np.round(x / step) * step
+    def _schedule(self, n: int) -> tuple[np.ndarray, np.ndarray]:
+        schedule = np.zeros(len(self.faults), dtype=FAULT)
+        fault_joints = np.zeros((len(self.faults), n), dtype=FAULT_JOINT)
+        mask = fault_joints["mask"]
+        for i, f in enumerate(self.faults):
+            joints = list(range(n)) if f["joints"] is None else f["joints"]
+            if max(joints) >= n:
+                raise ValueError(f"sensor fault {i} names joint {max(joints)}, but the robot "
+                                 f"has {n} joints (indices 0..{n - 1})")
+            mask[i, joints] = True
+            first = int(round(f["start"] / self.dt))
+            schedule[i] = (FAULT_TYPES.index(f["type"]), first, first + f["cycles"], False)
+        return schedule, fault_joints
+
+    def draw_noise(self) -> None:
+        """The next block of noise (after :func:`sensor_measure` said :data:`NEEDS_NOISE`)."""
+        self._rng.standard_normal(out=self.kernel_data[2])
+        self.record[0]["noise_row"] = 0
 
     def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The measured ``(q, dq)`` of this cycle from the true state; also
+        """The measured ``(q, dq)`` of this cycle from the true state (copies); also
         advances the acceleration estimate (:meth:`acceleration`)."""
-        if self._estimate is None:
+        if self.kernel_data is None:
             raise RuntimeError("SensorModel.measure() needs reset(dt, q0, dq0) first")
-        self._buffer.append((np.array(q, dtype=float), np.array(dq, dtype=float)))
-        q_d, dq_d = self._buffer.popleft()
-        q_m = self._quantise(q_d, self.q_resolution)
-        dq_m = self._quantise(dq_d, self.dq_resolution)
-        if self.q_noise:
-            q_m = q_m + self.q_noise * self._rng.standard_normal(q_m.shape)
-        if self.dq_noise:
-            dq_m = dq_m + self.dq_noise * self._rng.standard_normal(dq_m.shape)
-        if self._fault_state is not None:
-            return self._fault_state.measure(self, q_m, dq_m)
-        if self._dq_prev is not None:
-            raw = (dq_m - self._dq_prev) / self.dt
-            self._estimate = self._estimate + self._beta * (raw - self._estimate)
-        self._dq_prev = dq_m
-        return q_m, dq_m
+        status = sensor_measure(self.kernel_data, self.estimator.kernel_data, as_array(q),
+                                as_array(dq))
+        if status == NEEDS_NOISE:
+            self.draw_noise()
+        return self.joints["valid_q"].copy(), self.joints["valid_dq"].copy()
 
     def acceleration(self) -> np.ndarray:
         """The current estimate of ``ddq`` (what the tuning and the RFPT use), shape (n,)."""
-        if self._estimate is None:
+        if self.kernel_data is None:
             raise RuntimeError("SensorModel.acceleration() needs reset(dt, q0, dq0) first")
-        return self._estimate.copy()
+        return self.estimator.estimate.copy()
 
     def to_dict(self) -> dict:
         """The settings (a scenario's ``sensor`` table)."""
@@ -167,10 +382,19 @@ class SensorModel:
         whose sample was replaced by the last valid one), ``undetected`` (injected
         faulty samples that passed as valid: a frozen joint at rest), the times of
         the first and last detection [s] and the ``policy``."""
-        state = self._fault_state
-        if state is None:
+        if not self.faults or self.kernel_data is None:
             return None
-        return state.statistics(self.dt)
+        s = self.record[0]
+        first, last = int(s["first"]), int(s["last"])
+        return {
+            "policy": FAULT_POLICY,
+            "injected": {k: int(s[f"injected_{k}"]) for k in FAULT_TYPES},
+            "detected": {k: int(s[f"detected_{k}"]) for k in FAULT_TYPES},
+            "undetected": int(s["undetected"]),
+            "held_cycles": self.joints["held"].tolist(),
+            "first_time": None if first < 0 else first * self.dt,
+            "last_time": None if last < 0 else last * self.dt,
+        }
 
 
 def _checked_fault(fault, index: int) -> dict[str, Any]:
@@ -203,104 +427,6 @@ def _checked_fault(fault, index: int) -> dict[str, Any]:
             )
         joints = [int(j) for j in joints]
     return {"type": kind, "start": float(start), "cycles": int(cycles), "joints": joints}
-
-
-class _FaultState:
-    """Fault injection, detection and the hold policy of one run."""
-
-    def __init__(self, sensor: SensorModel, q0: np.ndarray, dq0: np.ndarray):
-        n = q0.size
-        self.n = n
-        self.cycle = 0
-        self.schedule = []
-        for i, f in enumerate(sensor.faults):
-            joints = list(range(n)) if f["joints"] is None else f["joints"]
-            if max(joints) >= n:
-                raise ValueError(f"sensor fault {i} names joint {max(joints)}, but the robot "
-                                 f"has {n} joints (indices 0..{n - 1})")
-            mask = np.zeros(n, dtype=bool)
-            mask[joints] = True
-            first = int(round(f["start"] / sensor.dt))
-            self.schedule.append((f["type"], first, first + f["cycles"], mask))
-        self.valid_q = np.array(q0, dtype=float)
-        self.valid_dq = np.array(dq0, dtype=float)
-        self.out_q = self.valid_q.copy()  # what the sensor delivered last (raw)
-        self.out_dq = self.valid_dq.copy()
-        self.frozen_q: dict[int, np.ndarray] = {}
-        self.frozen_dq: dict[int, np.ndarray] = {}
-        self.gap = np.zeros(n, dtype=int)  # cycles since the last valid sample
-        self.repeats = np.zeros(n, dtype=int)
-        self.started = False
-        self.injected = dict.fromkeys(FAULT_TYPES, 0)
-        self.detected = dict.fromkeys(FAULT_TYPES, 0)
-        self.undetected = 0
-        self.held = np.zeros(n, dtype=int)
-        self.first: int | None = None
-        self.last: int | None = None
-
-    def measure(self, sensor: SensorModel, q_m: np.ndarray, dq_m: np.ndarray):
-        c = self.cycle
-        self.cycle += 1
-        q_m, dq_m = q_m.copy(), dq_m.copy()
-        missing = np.zeros(self.n, dtype=bool)
-        injected = np.zeros(self.n, dtype=bool)
-        for index, (kind, first, stop, mask) in enumerate(self.schedule):
-            if not first <= c < stop:
-                continue
-            injected |= mask
-            self.injected[kind] += int(mask.sum())
-            if kind == "drop":
-                missing |= mask
-            elif kind == "nan":
-                q_m[mask] = np.nan
-                dq_m[mask] = np.nan
-            else:  # freeze: the last delivered value, kept for the fault's duration
-                if index not in self.frozen_q:
-                    self.frozen_q[index] = self.out_q.copy()
-                    self.frozen_dq[index] = self.out_dq.copy()
-                q_m[mask] = self.frozen_q[index][mask]
-                dq_m[mask] = self.frozen_dq[index][mask]
-        # -- detection (the schedule is not consulted, except for missing samples) --
-        nonfinite = ~(np.isfinite(q_m) & np.isfinite(dq_m)) & ~missing
-        same = (q_m == self.out_q) & (dq_m == self.out_dq) & ~missing & ~nonfinite
-        same &= self.started  # nothing was delivered before the first cycle
-        self.repeats = np.where(same, self.repeats + 1, 0)
-        resolution = sensor.q_resolution
-        frozen = same & (self.repeats * sensor.dt * np.abs(self.valid_dq) > resolution)
-        faulty = missing | nonfinite | frozen
-        self.detected["drop"] += int(missing.sum())
-        self.detected["nan"] += int(nonfinite.sum())
-        self.detected["freeze"] += int(frozen.sum())
-        self.undetected += int((injected & ~faulty).sum())
-        self.out_q = np.where(missing, self.out_q, q_m)
-        self.out_dq = np.where(missing, self.out_dq, dq_m)
-        if faulty.any():
-            self.held += faulty
-            self.first = c if self.first is None else self.first
-            self.last = c
-        valid = ~faulty
-        # -- the acceleration estimate, per joint, over the gap since the last valid sample --
-        gap = self.gap + 1
-        if self.started:
-            raw = (dq_m - self.valid_dq) / (gap * sensor.dt)
-            est = sensor._estimate
-            sensor._estimate = np.where(valid, est + sensor._beta * (raw - est), est)
-        self.gap = np.where(valid, 0, gap)
-        self.valid_q = np.where(valid, q_m, self.valid_q)
-        self.valid_dq = np.where(valid, dq_m, self.valid_dq)
-        self.started = True
-        return self.valid_q.copy(), self.valid_dq.copy()
-
-    def statistics(self, dt: float) -> dict[str, Any]:
-        return {
-            "policy": FAULT_POLICY,
-            "injected": dict(self.injected),
-            "detected": dict(self.detected),
-            "undetected": int(self.undetected),
-            "held_cycles": self.held.tolist(),
-            "first_time": None if self.first is None else self.first * dt,
-            "last_time": None if self.last is None else self.last * dt,
-        }
 
 
 __all__ = ["DEFAULT_CUTOFF", "FAULT_KEYS", "FAULT_POLICY", "FAULT_TYPES", "SensorModel"]

@@ -118,7 +118,7 @@ def test_extra_columns_on_a_hand_made_map(ur5_dyn, rng):
     n = ur5_dyn.n
     cmap, extras = _extras_map(n)
     terms = PinocchioTerms(ur5_dyn.model, cmap)
-    cs, nz, ex, P, M, G, xv = terms.arrays
+    nz, ex, P, M, G = terms.arrays
     q, dq, v, a = (rng.standard_normal(n) for _ in range(4))
     scales = np.array([1.0, 2.0, -3.0, 0.5])
     # Y(q, dq, v, a): armature a_j, viscous v_j, coulomb tanh(dq_j / scale), offset 1
@@ -127,14 +127,14 @@ def test_extra_columns_on_a_hand_made_map(ur5_dyn, rng):
     np.testing.assert_array_equal(plus, 0.5 * (dq + v))
     terms.slotine_li_blocks(q, dq, v, a, plus, minus)
     Y = np.empty((n, cmap.dim))
-    assemble_slotine_li(cs, nz, ex, P, M, G, xv, dq, v, a, Y)
+    assemble_slotine_li(nz, ex, P, M, G, dq, v, a, Y)
     np.testing.assert_array_equal(Y[:, :10 * n], ur5_dyn.slotine_li_regressor(q, dq, v, a))
     np.testing.assert_allclose(Y[:, 10 * n:], _extra_columns(n, extras, scales, v, a, dq),
                                rtol=1e-15, atol=0)
     # Z(q, dq, ddq): armature ddq_j, viscous dq_j, coulomb tanh(dq_j / scale), offset 1
     terms.response_blocks(q, dq, a)
     Z = np.empty((n, cmap.dim))
-    assemble_regressor(cs, nz, ex, P, G, xv, dq, a, Z)
+    assemble_regressor(nz, ex, P, G, dq, a, Z)
     np.testing.assert_array_equal(Z[:, :10 * n], ur5_dyn.regressor(q, dq, a))
     np.testing.assert_allclose(Z[:, 10 * n:], _extra_columns(n, extras, scales, dq, a, dq),
                                rtol=1e-15, atol=0)
@@ -142,7 +142,7 @@ def test_extra_columns_on_a_hand_made_map(ur5_dyn, rng):
     raw = np.empty((n, n, 10 * n))
     terms.inertia_blocks(q, raw)
     B = np.empty((n, n, cmap.dim))
-    assemble_inertia_basis(cs, nz, ex, raw, terms.G_zero, xv, B)
+    assemble_inertia_basis(nz, ex, raw, terms.G_zero, B)
     np.testing.assert_allclose(B[:, :, :10 * n] @ ur5_dyn.inertial_parameters(),
                                ur5_dyn.inertia(q), rtol=1e-12, atol=1e-12)
     expected = np.zeros((n, n, 4))
