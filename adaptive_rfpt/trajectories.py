@@ -13,26 +13,30 @@ from .robots.cart_beam_hamper import MODEL_FROM_PAPER
 
 #: A trajectory maps time [s] to ``(qN, dqN, ddqN)``, each shape (n,).
 Trajectory = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+#: One sine of a :class:`SumOfSines` (per joint and term).
+SINE = np.dtype([("amplitude", np.float64), ("frequency", np.float64), ("phase", np.float64)])
 
 
 @kernel
-def sum_of_sines(amplitudes, frequencies, phases, offsets, t, q, dq, ddq):
-    """``qN, dqN, ddqN`` of :class:`SumOfSines` at time ``t`` [s] into ``q, dq, ddq`` (n,).
+def sum_of_sines(sines, offsets, t, q, dq, ddq):
+    """``qN, dqN, ddqN`` of :class:`SumOfSines` at time ``t`` [s] into ``q, dq, ddq`` (n,);
+    ``sines`` (n, K) of :data:`SINE`.
 
     The sines of a joint add up in order (as NumPy's ``add.reduce`` over up to 7
     terms does).
     """
-    n, K = amplitudes.shape
+    n, K = sines.shape
     for i in range(n):
         sq = 0.0
         sd = 0.0
         sa = 0.0
         for k in range(K):
-            w = frequencies[i, k]
-            arg = w * t + phases[i, k]
+            sine = sines[i, k]
+            A = sine["amplitude"]
+            w = sine["frequency"]
+            arg = w * t + sine["phase"]
             s = math.sin(arg)
             c = math.cos(arg)
-            A = amplitudes[i, k]
             Aw = A * w
             if k == 0:
                 sq = A * s
@@ -52,7 +56,8 @@ class SumOfSines:
     """``qN_i(t) = offset_i + Σ_k A_ik sin(ω_ik t + φ_ik)`` with exact derivatives.
 
     ``amplitudes``, ``frequencies`` [rad/s] and ``phases`` [rad] have shape
-    (n, K) (pad with zero amplitudes); ``offsets`` shape (n,).
+    (n, K) (pad with zero amplitudes); ``offsets`` shape (n,). They are kept in
+    ``sines`` (n, K) of :data:`SINE` (the three attributes are its fields).
     """
 
     amplitudes: np.ndarray
@@ -83,7 +88,12 @@ class SumOfSines:
         for name in ("amplitudes", "frequencies", "phases", "offsets"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"trajectory {name} must be finite")
-            setattr(self, name, as_array(getattr(self, name)))
+        self.sines = np.zeros(shape, dtype=SINE)
+        for name, key in (("amplitudes", "amplitude"), ("frequencies", "frequency"),
+                          ("phases", "phase")):
+            self.sines[key] = getattr(self, name)
+            setattr(self, name, self.sines[key])
+        self.offsets = as_array(self.offsets)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, dq, ddq = np.empty(self.n), np.empty(self.n), np.empty(self.n)
@@ -92,9 +102,8 @@ class SumOfSines:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(amplitudes, frequencies, phases, offsets)``: the settings of
-        :func:`sum_of_sines`."""
-        return (self.amplitudes, self.frequencies, self.phases, self.offsets)
+        """``(sines, offsets)``: the settings of :func:`sum_of_sines`."""
+        return (self.sines, self.offsets)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "sines"``)."""

@@ -82,3 +82,35 @@ def draw_state(rng):
         return rng.uniform(lower, upper), rng.standard_normal(n), rng.standard_normal(n)
 
     return draw
+
+
+def _user_loop(plant, controller, trajectory, *, cycles, dt, q0=None, dq0=None,
+               use_applied=True):
+    """A user's own loop around the controller's per-cycle API (explicit Euler, the
+    plant's effort limits applied by hand). Returns the estimates the torques
+    used and the torques the plant got, each one row per cycle."""
+    from adaptive_rfpt.simulation import explicit_euler
+
+    qN, dqN, _ = trajectory(0.0)
+    q = np.array(qN if q0 is None else q0, dtype=float)
+    dq = np.array(dqN if dq0 is None else dq0, dtype=float)
+    z = plant.initial_state()
+    limit = plant.torque_limit
+    controller.reset(dt)
+    thetas, taus = [], []
+    for k in range(cycles):
+        t = k * dt
+        out = controller.step(q, dq, *trajectory(t))
+        tau = out.tau if limit is None else np.minimum(np.maximum(out.tau, -limit), limit)
+        ddq, _, dz = plant.acceleration(t, q, dq, z, tau)
+        controller.update(ddq, tau if use_applied else None)
+        thetas.append(out.theta)
+        taus.append(tau)
+        q, dq, z = explicit_euler(plant, t, dt, q, dq, z, tau, ddq, dz)
+    return np.array(thetas), np.array(taus)
+
+
+@pytest.fixture
+def user_loop():
+    """``user_loop(plant, controller, trajectory, cycles=, dt=, ...)``: see ``_user_loop``."""
+    return _user_loop

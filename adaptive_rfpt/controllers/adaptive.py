@@ -20,7 +20,6 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
 
 import numpy as np
 
@@ -388,10 +387,10 @@ class RobotController:
         )
         terms = self.terms
         if self.structure == "slotine-li":
-            self._torque_blocks = partial(terms.slotine_li_blocks, self.q, self.dq, self.v,
-                                          self.a, self.plus, self.minus)
+            self._torque_blocks = terms.slotine_li_call(self.q, self.dq, self.v, self.a,
+                                                        self.plus, self.minus)
         else:
-            self._torque_blocks = partial(terms.response_blocks, self.q, self.dq, self.a)
+            self._torque_blocks = terms.response_call(self.q, self.dq, self.a)
         self._tuning_blocks = self.tuning_blocks(self.acceleration)
 
     def torque_blocks(self) -> Callable[[], None]:
@@ -407,10 +406,10 @@ class RobotController:
         terms = self.terms
         if mode == TUNE_RESPONSE:
             # The torque's blocks computed R(q, 0, 0) at this q already.
-            return partial(terms.response_blocks, self.q, self.dq, acceleration, gravity=False)
+            return terms.response_call(self.q, self.dq, acceleration, gravity=False)
         if mode == TUNE_SLOTINE_LI:
-            return partial(terms.slotine_li_blocks, self.q, self.dq, self.v, self.dv,
-                           self.plus, self.minus)
+            return terms.slotine_li_call(self.q, self.dq, self.v, self.dv, self.plus,
+                                         self.minus)
         return None
 
     def _require_reset(self) -> None:

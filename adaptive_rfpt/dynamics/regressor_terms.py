@@ -18,6 +18,9 @@ float64 arrays, so one compilation of the assembly serves every space.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import numpy as np
 import pinocchio as pin
 
@@ -68,6 +71,15 @@ class RegressorTerms:
         """``raw[j]`` (n, r_width): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``."""
         raise NotImplementedError
 
+    # Bound forms for a loop that calls them every cycle with the same arrays.
+    def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
+        """:meth:`slotine_li_blocks` bound to these arrays (read at each call)."""
+        return partial(self.slotine_li_blocks, q, dq, v, a, plus, minus)
+
+    def response_call(self, q, dq, ddq, *, gravity: bool = True) -> Callable[[], None]:
+        """:meth:`response_blocks` bound to these arrays (read at each call)."""
+        return partial(self.response_blocks, q, dq, ddq, gravity=gravity)
+
 
 class PinocchioTerms(RegressorTerms):
     """Blocks from ``pinocchio.computeJointTorqueRegressor`` (see the module docstring)."""
@@ -105,6 +117,35 @@ class PinocchioTerms(RegressorTerms):
         pin.computeJointTorqueRegressor(*self._p, q, dq, ddq)
         if self.split and gravity:
             pin.computeJointTorqueRegressor(*self._g, q, self._zero, self._zero)
+
+    def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
+        R = pin.computeJointTorqueRegressor
+        p = partial(R, *self._p, q, plus, a)
+        m = partial(R, *self._m, q, minus, self._zero)
+        if not self.split:
+            def call():
+                p()
+                m()
+            return call
+        g = partial(R, *self._g, q, self._zero, self._zero)
+
+        def call_split():
+            p()
+            m()
+            g()
+        return call_split
+
+    def response_call(self, q, dq, ddq, *, gravity: bool = True) -> Callable[[], None]:
+        R = pin.computeJointTorqueRegressor
+        p = partial(R, *self._p, q, dq, ddq)
+        if not (self.split and gravity):
+            return p
+        g = partial(R, *self._g, q, self._zero, self._zero)
+
+        def call():
+            p()
+            g()
+        return call
 
     def inertia_blocks(self, q, raw) -> None:
         # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).

@@ -1,8 +1,9 @@
-"""Layer 5: the closed loop, integrators and the result object."""
+"""Layer 5: the closed loop, integrators, the log and the result object."""
 
+from .closed_loop import DIVERGENCE_BOUND, ClosedLoop, CycleOutput, Diverged
+from .cycle_log import CycleLog
 from .integrators import INTEGRATORS, explicit_euler, get_integrator, rk4, semi_implicit_euler
 from .loop import (
-    DIVERGENCE_BOUND,
     DivergenceError,
     Progress,
     SimulationError,
@@ -18,6 +19,10 @@ __all__ = [
     "DIVERGENCE_BOUND",
     "INTEGRATORS",
     "JOINT_ARRAYS",
+    "ClosedLoop",
+    "CycleLog",
+    "CycleOutput",
+    "Diverged",
     "DivergenceError",
     "Plant",
     "SensorModel",

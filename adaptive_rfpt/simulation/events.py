@@ -141,17 +141,23 @@ def event_from_dict(spec: dict[str, Any]) -> PayloadChange:
     return PayloadChange(**spec)
 
 
-def event_schedule(events, plant, dt: float, cycles: int, *, space=None, theta_true=None):
+def event_cycle(event, dt: float) -> int:
+    """The cycle an event happens in: the first ``k`` with ``k dt >= time``."""
+    return max(0, math.ceil(event.time / dt - 1e-9))
+
+
+def event_schedule(events, plant, dt: float, cycles: int | None, *, space=None,
+                   theta_true=None):
     """The loop's plan: ``[(cycle, event, record), ...]`` in time order, each event at
-    the first cycle ``k`` with ``k dt >= time``. Builds the chained dynamics of
-    payload events up front; with ``space`` and ``theta_true`` given, each record
-    also holds the plant's Θ after the event (``theta_true``). ``ValueError`` for
-    an event at or after the end of the run."""
+    :func:`event_cycle`. Builds the chained dynamics of payload events up front;
+    with ``space`` and ``theta_true`` given, each record also holds the plant's
+    Θ after the event (``theta_true``). ``ValueError`` for an event at or after
+    the end of a run of ``cycles`` cycles (None: no end)."""
     schedule = []
     dynamics = plant.dynamics
     for event in sorted(events, key=lambda e: e.time):
-        k = max(0, math.ceil(event.time / dt - 1e-9))
-        if k >= cycles:
+        k = event_cycle(event, dt)
+        if cycles is not None and k >= cycles:
             raise ValueError(
                 f"the event at t = {event.time:g} s is not before the end of the run "
                 f"({cycles * dt:g} s): it would never happen"
@@ -262,6 +268,7 @@ def payload_response(
 __all__ = [
     "EVENT_TYPES",
     "PayloadChange",
+    "event_cycle",
     "event_from_dict",
     "event_schedule",
     "fire_events",

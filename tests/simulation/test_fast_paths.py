@@ -1,8 +1,9 @@
-"""The shortcuts of the fast control cycle (issue 7) give the same numbers, bit for bit.
+"""The shortcuts of the control cycle give the same numbers as the plain computation.
 
-Each shortcut is checked against the plain computation it replaces: the
-memo of R(q, 0, 0), the regressor views of the parameter spaces, diagonal
-gains as vectors, the Gram-Schmidt on row views, and the preallocated log.
+Each shortcut is checked against what it replaces: the memo of R(q, 0, 0), the
+parameter spaces' regressors, diagonal gains as vectors (bit for bit), the
+Gram-Schmidt law against NumPy's indexed formulation (to rounding: BLAS sums
+in another order), and the preallocated log.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ from adaptive_rfpt.controllers import ErrorMetric, gram_schmidt_step
 from adaptive_rfpt.controllers.gains import diagonal_or_none
 from adaptive_rfpt.dynamics import BaseSpace, FullSpace, SplitGravitySpace, paper_space
 from adaptive_rfpt.scenarios import get_scenario
-from adaptive_rfpt.simulation.loop import _Log
+from adaptive_rfpt.simulation import CycleLog
+from adaptive_rfpt.simulation.cycle_log import log_row
 
 
 def test_gravity_regressor_memo_is_exact_and_private(ur5_dyn, rng):
@@ -107,17 +109,28 @@ def test_gram_schmidt_equals_the_indexed_formulation(rng, shape):
 
 
 def test_log_preallocates_exactly_the_rows_asked_for():
-    log = _Log(cycles=1001, every=10, n=3, p=5)
+    log = CycleLog(cycles=1001, every=10, n=3, p=5, chunk=16)
     assert log.t.shape == (101,) and log.theta_hat.shape == (101, 5)
-    values = {name: np.zeros(3) for name in log.joint}
+    zeros = np.zeros(3)
+    written = 0
     for k in range(1001):
-        if log.due(k):
-            log.record(k, 0.0, values, np.zeros(5))
-    assert log.rows == 101
+        vectors = [np.full(3, float(k))] * 12
+        if log_row(log.kernel_data, k * 1e-4, *vectors[:11], np.full(5, float(k))):
+            log.flush()
+        written += k % 10 == 0
+    log.flush()
+    assert log.rows == written == 101
+    np.testing.assert_array_equal(log.joint["q"][:, 0], np.arange(0, 1001, 10))
+    np.testing.assert_array_equal(log.joint["e"], 0.0)  # e = qN − q
+    np.testing.assert_array_equal(log.theta_hat[:, 4], np.arange(0, 1001, 10))
+    assert not log_row(log.kernel_data, 0.0, *[zeros] * 11, np.zeros(5))
     with pytest.raises(RuntimeError, match="log full"):
-        log.record(1010, 0.0, values, np.zeros(5))
+        for _ in range(10):
+            log_row(log.kernel_data, 0.0, *[zeros] * 11, np.zeros(5))
+        log.flush()
+    log.record[0]["row"] = 0
     result = log.result(joint_names=["a", "b", "c"], parameter_names=list("abcde"))
-    assert result.q.base is log.joint["q"] or result.q is log.joint["q"]  # no copy when full
+    assert result.q is log.joint["q"]  # no copy when full
 
 
 def test_simulation_keeps_only_the_logged_rows():

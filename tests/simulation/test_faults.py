@@ -26,19 +26,11 @@ from adaptive_rfpt.simulation.sensors import SensorModel
 # -- torque saturation ---------------------------------------------------------------
 
 
-def test_saturation_clips_logs_counts_and_tunes_with_the_applied_torque(monkeypatch):
+def test_saturation_clips_logs_counts_and_tunes_with_the_applied_torque(user_loop):
     built = get_scenario("paper-nominal-rfpt").replace(duration=0.3, log_every=1).build()
     assert built.plant.torque_limit is None  # auto: off for the paper plant
     limit = np.array([60.0, 150.0, 20.0])
     built.plant.torque_limit = limit
-    seen = []
-    update = type(built.controller).update
-
-    def spy(self, ddq, tau_applied=None):
-        seen.append(None if tau_applied is None else np.array(tau_applied))
-        return update(self, ddq, tau_applied)
-
-    monkeypatch.setattr(type(built.controller), "update", spy)
     result = built.run()
     sat = result.metadata["saturation"]
     assert sat["limit"] == limit.tolist() and sat["cycles"] == 3000
@@ -47,9 +39,19 @@ def test_saturation_clips_logs_counts_and_tunes_with_the_applied_torque(monkeypa
     assert np.all(np.abs(result.tau) <= limit + 1e-12)  # the logged torque is the applied one
     at_limit = np.isclose(np.abs(result.tau), limit, rtol=0, atol=1e-12)
     np.testing.assert_array_equal(at_limit.sum(axis=0), counts)
-    # the tuning got exactly the applied torque, every cycle
-    assert len(seen) == 3000 and all(s is not None for s in seen)
-    np.testing.assert_array_equal(np.array(seen), result.tau)
+    # the tuning got exactly the applied torque, every cycle: the same estimates as a
+    # loop that gives the controller's update() the clipped torque, and not the
+    # estimates of one that gives it the commanded torque
+    run = dict(cycles=3000, dt=1e-4, q0=built.q0, dq0=built.dq0)
+    thetas, taus = user_loop(built.plant, built.controller, built.trajectory, **run)
+    np.testing.assert_array_equal(taus, result.tau)
+    np.testing.assert_array_equal(thetas, result.theta_hat)
+    first = int(round(sat["first_time"] / 1e-4))
+    run["cycles"] = first + 20
+    commanded, _ = user_loop(built.plant, built.controller, built.trajectory,
+                             use_applied=False, **run)
+    np.testing.assert_array_equal(commanded[:first + 1], result.theta_hat[:first + 1])
+    assert not np.array_equal(commanded[first + 1:], result.theta_hat[first + 1:first + 20])
 
 
 def test_saturation_is_on_for_arms_and_off_for_the_paper_plant():
@@ -193,17 +195,10 @@ def test_a_nan_measurement_never_reaches_the_controller():
 
 def test_the_loop_refuses_a_non_finite_torque():
     built = get_scenario("paper-nominal").replace(duration=0.01).build()
-    step = built.controller.step
-
-    def poisoned(*args):
-        out = step(*args)
-        out.tau = np.full_like(out.tau, np.nan)
-        return out
-
-    built.controller.step = poisoned
+    built.controller.theta0 = np.full(5, 1e308)  # finite, but Y Θ^ overflows
     with pytest.raises(DivergenceError, match="torque is not finite") as info:
         built.run()
-    assert info.value.result.status == "diverged"
+    assert info.value.result.status == "diverged" and len(info.value.result.t) == 0
 
 
 # -- the RFPT's convergence region -----------------------------------------------------

@@ -1,0 +1,502 @@
+"""The closed loop, one control cycle at a time (docs/method.md §12).
+
+:class:`ClosedLoop` runs a :class:`~adaptive_rfpt.controllers.RobotController`
+on a :class:`~adaptive_rfpt.simulation.plant.Plant` along a trajectory. One
+cycle ``k`` (``t_k = k δt``), in this order:
+
+1. events due in this cycle (payload changes) are applied;
+2. reference ``qN, dqN, ddqN`` at ``t_k``;
+3. sensor: the measured ``q, dq`` and the acceleration estimate (optional);
+4. control: the error signals, the command, the controller's torque;
+5. saturation to the effort limits, friction, the external force;
+6. plant: the forward dynamics ``ddq_k``;
+7. tuning with ``ddq_k`` (or the estimate), the safeguard, the RFPT memory,
+   ``ξ += δt e``; the log row of cycle k;
+8. integration (explicit Euler, semi-implicit Euler or RK4) and the
+   divergence test.
+
+The work is done by three compiled entry kernels (:func:`cycle_start`,
+:func:`cycle_torque`, :func:`cycle_finish`, which call the laws of the
+controllers, the plant and the sensor) around the Pinocchio calls of the
+parameter space's raw regressor blocks and of the forward dynamics; every
+tenth cycle (the safeguard's default) a check adds the inertia basis and
+:func:`cycle_finish_checked`. :meth:`ClosedLoop.step` runs one cycle and
+returns what it computed; :meth:`ClosedLoop.run` runs many with the same
+per-cycle code, logging into a :class:`~.cycle_log.CycleLog`.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..controllers.adaptive import (
+    CHECK_DUE,
+    STEPPED_TWICE,
+    RobotController,
+    controller_command,
+    controller_finish,
+    controller_torque,
+    controller_tune,
+)
+from ..controllers.safeguard import safeguard_limit
+from ..disturbances import friction_forces
+from ..dynamics import SingularInertiaError
+from ..kernels import as_array, kernel, record, specialise
+from ..trajectories import SumOfSines, sum_of_sines
+from .cycle_log import CycleLog, log_row
+from .events import event_schedule, fire_events
+from .integrators import INTEGRATORS, euler_update, rk4, semi_implicit_euler_update, within_bound
+from .plant import Plant, saturate
+from .sensors import NEEDS_NOISE, SensorModel, sensor_measure
+
+#: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence.
+DIVERGENCE_BOUND = 1e4
+#: Integrator codes of the :data:`LOOP` record (the order of ``INTEGRATORS``).
+EULER, SEMI_IMPLICIT_EULER, RK4 = range(3)
+
+#: Status bits of the entry kernels (0: the cycle went through).
+FLUSH = 1  # the log's chunk is full
+CHECK = 2  # the safeguard checks this cycle: the basis, then cycle_finish_checked
+NEEDS_RK4 = 4  # the integration is left to the Python RK4
+NOISE = 8  # the sensor's noise block is used up
+NOT_FINITE_TORQUE = 16
+NOT_FINITE_DDQ = 32
+OUT_OF_BOUND = 64
+DOUBLE_STEP = 128  # the controller was stepped outside the loop
+
+#: Settings and state of a loop: ``dt`` [s], the divergence ``bound``, the
+#: ``integrator``, whether the reference is a compiled sum of sines, whether
+#: the plant saturates (``has_limit``) or has an external force, and the
+#: time of the first saturated cycle (``saturation_first``, -1: none).
+LOOP = np.dtype([
+    ("dt", np.float64), ("bound", np.float64), ("integrator", np.int64),
+    ("compiled_reference", np.bool_), ("has_limit", np.bool_), ("has_external", np.bool_),
+    ("saturation_first", np.float64),
+])
+#: The loop's vectors, joint by joint: the reference ``qN, dqN, ddqN``, the
+#: torque the plant receives ``tau`` (after saturation), the friction
+#: ``force``, the external force ``ext``, the effort ``limit`` and the count of
+#: ``saturated`` cycles.
+LOOP_JOINT = np.dtype([(k, np.float64) for k in ("qN", "dqN", "ddqN", "tau", "force", "ext",
+                                                  "limit")] + [("saturated", np.int64)])
+#: The plant's friction states ``z`` and their derivatives ``dz``.
+FRICTION_STATE = np.dtype([("z", np.float64), ("dz", np.float64)])
+
+
+class Diverged(RuntimeError):
+    """A cycle found a non-finite torque or acceleration, or the state left the bound;
+    ``time`` [s] is when."""
+
+    def __init__(self, t: float, cause: str):
+        super().__init__(f"diverged at t = {t:.6g} s: {cause}")
+        self.time = t
+
+
+@dataclass
+class CycleOutput:
+    """What one cycle computed (copies): the time ``t`` [s] and state ``q, dq`` at
+    the start of the cycle, the plant's ``ddq``, the reference, ``e = qN − q``,
+    ``S``, the torque the plant received ``tau``, ``ddq_des``, the command
+    ``a``, the ``friction`` and the estimate ``theta`` the torque used."""
+
+    t: float
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    qN: np.ndarray
+    dqN: np.ndarray
+    ddqN: np.ndarray
+    e: np.ndarray
+    S: np.ndarray
+    tau: np.ndarray
+    ddq_des: np.ndarray
+    a: np.ndarray
+    friction: np.ndarray
+    theta: np.ndarray
+
+
+# -- the entry kernels --------------------------------------------------------------------
+
+
+@kernel
+def _reference(loop, reference, t):
+    rec, q, dq, joints, applied, friction = loop
+    if rec[0]["compiled_reference"]:
+        sines, offsets = reference
+        sum_of_sines(sines, offsets, t, joints["qN"], joints["dqN"], joints["ddqN"])
+
+
+@kernel
+def cycle_start(t, loop, reference, command, metric, rfpt):
+    """Steps 2 and 4 (first half): reference and the controller's command, from the
+    true state. ``loop = (record, q, dq, joints, applied, friction)``
+    (:attr:`ClosedLoop.kernel_data`), ``reference = (sines, offsets)``."""
+    _reference(loop, reference, t)
+    rec, q, dq, joints, applied, friction = loop
+    code = controller_command(command, metric, rfpt, q, dq, joints["qN"], joints["dqN"],
+                              joints["ddqN"])
+    return DOUBLE_STEP if code == STEPPED_TWICE else 0
+
+
+@kernel
+def cycle_start_sensed(t, loop, reference, sensor, estimator, command, metric, rfpt):
+    """:func:`cycle_start` with the sensor: the controller sees the measurement."""
+    _reference(loop, reference, t)
+    rec, q, dq, joints, applied, friction = loop
+    status = NOISE if sensor_measure(sensor, estimator, q, dq) == NEEDS_NOISE else 0
+    measured = sensor[-1]
+    code = controller_command(command, metric, rfpt, measured["valid_q"], measured["valid_dq"],
+                              joints["qN"], joints["dqN"], joints["ddqN"])
+    return status | (DOUBLE_STEP if code == STEPPED_TWICE else 0)
+
+
+@kernel
+def cycle_torque(t, loop, table, torque, terms):
+    """Steps 4 (second half) and 5: the torque, saturation, friction and the torque
+    ``applied`` that the plant's forward dynamics gets."""
+    if not controller_torque(torque, terms):
+        return NOT_FINITE_TORQUE
+    rec, q, dq, joints, applied, friction = loop
+    s = rec[0]
+    commanded = torque[1]["tau"]
+    tau = joints["tau"]
+    if s["has_limit"]:
+        if saturate(joints["limit"], commanded, tau, joints["saturated"]):
+            if s["saturation_first"] < 0.0:
+                s["saturation_first"] = t
+    else:
+        for i in range(tau.shape[0]):
+            tau[i] = commanded[i]
+    force = joints["force"]
+    friction_forces(table, dq, friction["z"], force, friction["dz"])
+    ext = joints["ext"]
+    external = s["has_external"]
+    for i in range(tau.shape[0]):
+        x = tau[i] - force[i]
+        if external:
+            x = x + ext[i]
+        applied[i] = x
+    return 0
+
+
+@kernel
+def _cycle_tail(loop, finish, acceleration, ddq):
+    """Steps 7 (end) and 8: the controller's finish, integration, divergence test."""
+    controller_finish(finish, acceleration)
+    rec, q, dq, joints, applied, friction = loop
+    s = rec[0]
+    z, dz = friction["z"], friction["dz"]
+    if s["integrator"] == EULER:
+        euler_update(s["dt"], q, dq, ddq, z, dz)
+    elif s["integrator"] == SEMI_IMPLICIT_EULER:
+        semi_implicit_euler_update(s["dt"], q, dq, ddq, z, dz)
+    else:
+        return NEEDS_RK4
+    if not within_bound(q, dq, z, s["bound"]):
+        return OUT_OF_BOUND
+    return 0
+
+
+@kernel
+def cycle_finish(t, loop, log, tune, terms, tuning, guard, finish, acceleration, ddq):
+    """Steps 7 and 8 after the plant's ``ddq`` (and the tuning regressor's blocks):
+    the log row, tuning, and unless the safeguard checks this cycle
+    (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest."""
+    rec, q, dq, joints, applied, friction = loop
+    for i in range(ddq.shape[0]):
+        if not math.isfinite(ddq[i]):
+            return NOT_FINITE_DDQ
+    c_joints, parameters = tune[1], tune[2]
+    full = log_row(log, t, q, dq, ddq, joints["qN"], joints["dqN"], joints["ddqN"],
+                   c_joints["S"], joints["tau"], c_joints["ddq_des"], c_joints["a"],
+                   joints["force"], parameters["theta"])
+    status = FLUSH if full else 0
+    if controller_tune(tune, terms, tuning, guard, acceleration, joints["tau"]) == CHECK_DUE:
+        return status | CHECK
+    return status | _cycle_tail(loop, finish, acceleration, ddq)
+
+
+@kernel
+def cycle_finish_checked(loop, guard_check, finish, acceleration, ddq):
+    """The rest of :func:`cycle_finish` after the safeguard's inertia basis."""
+    safeguard_limit(guard_check, finish[2]["theta_next"])
+    return _cycle_tail(loop, finish, acceleration, ddq)
+
+
+# -- the loop -----------------------------------------------------------------------------
+
+
+class ClosedLoop:
+    """``controller`` on ``plant`` along ``trajectory`` with control period ``dt`` [s].
+
+    ``integrator``: a name of :data:`~.integrators.INTEGRATORS`; ``sensor``: a
+    :class:`~.sensors.SensorModel` (the controller then sees measurements;
+    the log keeps the plant's true state and ``e = qN − q_true``); ``events``:
+    plant events applied at the start of their cycle (``theta_true`` and the
+    space give their records the plant's Θ after the event);
+    ``divergence_bound``: the largest ``|q|, |dq|`` [rad, m, rad/s, m/s]
+    before a run counts as diverged.
+
+    Call :meth:`reset` (state at the start; default: the reference at t = 0),
+    then :meth:`step` per cycle or :meth:`run` for many. State:
+    ``record`` (:data:`LOOP`), the plant's ``q, dq`` (n,), ``joints`` (n,)
+    :data:`LOOP_JOINT`, ``applied`` (n,) (the plant's input), ``friction``
+    (state,) :data:`FRICTION_STATE`; ``cycle`` (cycles done) and ``t``.
+    """
+
+    def __init__(self, plant: Plant, controller: RobotController, trajectory, *, dt: float,
+                 integrator: str = "euler", sensor: SensorModel | None = None, events=(),
+                 divergence_bound: float = DIVERGENCE_BOUND, theta_true=None):
+        if not isinstance(controller, RobotController):
+            raise TypeError(
+                f"ClosedLoop runs a RobotController, got {type(controller).__name__}; a "
+                "controller of your own runs in a loop of your own (examples/robot_loop.py)"
+            )
+        for key in ("step", "update"):
+            if key in controller.__dict__:
+                raise TypeError(f"the controller's {key}() was replaced on the instance: the "
+                                "loop runs its compiled phase laws, not the method")
+        if integrator not in INTEGRATORS:
+            raise ValueError(f"unknown integrator {integrator!r}: choose one of "
+                             f"{', '.join(INTEGRATORS)}")
+        if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
+        if controller.n != plant.n:
+            raise ValueError(f"the controller has {controller.n} joints but the plant has "
+                             f"{plant.n}")
+        if sensor is not None and not isinstance(sensor, SensorModel):
+            raise TypeError(f"sensor must be a SensorModel, got {type(sensor).__name__}")
+        self.plant, self.controller, self.trajectory = plant, controller, trajectory
+        self.dt = float(dt)
+        self.integrator = integrator
+        self.sensor = sensor
+        self.events = list(events)
+        self.theta_true = theta_true
+        self.divergence_bound = float(divergence_bound)
+        self._base_dynamics = plant.dynamics
+        self._ready = False
+        self.cycle = 0
+        self.event_records: list[dict] = []
+
+    @property
+    def t(self) -> float:
+        """Time [s] of the next cycle."""
+        return self.cycle * self.dt
+
+    # -- set-up ------------------------------------------------------------------------
+    def reset(self, q0=None, dq0=None) -> None:
+        """Start at ``q0, dq0`` (default: the reference at t = 0); the controller,
+        the sensor and the plant's friction states start anew, the plant's
+        dynamics are those it had when the loop was made."""
+        plant, n = self.plant, self.plant.n
+        plant.dynamics = self._base_dynamics
+        qN, dqN, _ = self.trajectory(0.0)
+        self.q = np.array(as_array(qN if q0 is None else q0)).reshape(n)
+        self.dq = np.array(as_array(dqN if dq0 is None else dq0)).reshape(n)
+        self.controller.reset(self.dt)
+        if self.sensor is not None:
+            self.sensor.reset(self.dt, self.q, self.dq)
+        self.record = record(LOOP)
+        s = self.record[0]
+        s["dt"] = self.dt
+        s["bound"] = min(self.divergence_bound, sys.float_info.max)
+        s["integrator"] = list(INTEGRATORS).index(self.integrator)
+        traj = self.trajectory
+        compiled = type(traj).__call__ is SumOfSines.__call__ and traj.n == n
+        s["compiled_reference"] = compiled
+        limit = plant.torque_limit
+        s["has_limit"] = limit is not None
+        s["has_external"] = plant.external_force is not None
+        s["saturation_first"] = -1.0
+        self.joints = np.zeros(n, dtype=LOOP_JOINT)
+        if limit is not None:
+            self.joints["limit"] = limit
+        self.applied = np.zeros(n)
+        self.friction = np.zeros(plant.state_size, dtype=FRICTION_STATE)
+        self._table = plant.friction_table()
+        self._reference = traj.kernel_data if compiled else SumOfSines([[0.0]], [[0.0]]
+                                                                       ).kernel_data
+        self._python_reference = None if compiled else traj
+        self._schedule = event_schedule(self.events, plant, self.dt, None,
+                                        space=self.controller.space, theta_true=self.theta_true)
+        self._next_event = self._schedule[0][0] if self._schedule else -1
+        self.event_records = []
+        self.cycle = 0
+        self._ready = True
+        self._step_log = CycleLog(1, 1, n, self.controller.space.dim, chunk=1)
+        self._bind(self._step_log)
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(record, q, dq, joints, applied, friction)``: the loop's part of the kernels'
+        arguments."""
+        return (self.record, self.q, self.dq, self.joints, self.applied, self.friction)
+
+    def _bind(self, log: CycleLog) -> None:
+        """The per-cycle calls with their arguments, for the current plant dynamics."""
+        self._log = log
+        c = self.controller
+        k = c.kernels
+        loop = self.kernel_data
+        self._plan = self.plant.dynamics.forward_dynamics_plan(self.q, self.dq, self.applied)
+        ddq = self._plan.ddq
+        if self.sensor is None:
+            acceleration = ddq
+            self._start_args = (loop, self._reference, k.command, k.metric, k.rfpt)
+            start = cycle_start
+        else:
+            acceleration = self.sensor.estimator.estimate
+            self._start_args = (loop, self._reference, self.sensor.kernel_data,
+                                self.sensor.estimator.kernel_data, k.command, k.metric, k.rfpt)
+            start = cycle_start_sensed
+        self._torque_args = (loop, self._table, k.torque, k.terms)
+        self._finish_args = (loop, log.kernel_data, k.tune, k.terms, k.tuning, k.guard,
+                             k.finish, acceleration, ddq)
+        self._checked_args = (loop, k.guard_check, k.finish, acceleration, ddq)
+        t0 = 0.0
+        self._start = specialise(start, (t0, *self._start_args))
+        self._torque = specialise(cycle_torque, (t0, *self._torque_args))
+        self._finish = specialise(cycle_finish, (t0, *self._finish_args))
+        self._finish_checked = specialise(cycle_finish_checked, self._checked_args)
+        self._torque_blocks = c.torque_blocks()
+        self._tuning_blocks = c.tuning_blocks(acceleration)
+
+    # -- one cycle ---------------------------------------------------------------------
+    def _run_cycle(self) -> None:
+        """Cycle ``self.cycle``; raises :class:`Diverged` (the cycle does not count)."""
+        k = self.cycle
+        t = k * self.dt
+        if k == self._next_event:
+            self._next_event = fire_events(self._schedule, k, self.plant, self.event_records)
+            self._bind(self._log)
+        reference = self._python_reference
+        if reference is not None:
+            qN, dqN, ddqN = reference(t)
+            j = self.joints
+            j["qN"], j["dqN"], j["ddqN"] = qN, dqN, ddqN
+        code = self._start(t, *self._start_args)
+        if code:
+            if code & DOUBLE_STEP:
+                raise RuntimeError(
+                    f"controller {self.controller.name!r} was stepped outside the loop "
+                    "without its update(): the loop cannot run its cycle"
+                )
+            self.sensor.draw_noise()
+        self._torque_blocks()
+        external = self.plant.external_force
+        if external is not None:
+            self.joints["ext"] = np.asarray(external(t), dtype=float)
+        if self._torque(t, *self._torque_args):
+            raise Diverged(t, f"the controller's torque is not finite ({self.controller.tau})")
+        try:
+            self._plan.call()
+        except SingularInertiaError as exc:
+            raise Diverged(t, str(exc)) from None
+        if self._tuning_blocks is not None:
+            self._tuning_blocks()
+        code = self._finish(t, *self._finish_args)
+        if code:
+            self._finish_cycle(code, t)
+        self.cycle = k + 1
+
+    def _finish_cycle(self, code: int, t: float) -> None:
+        """The rare outcomes of :func:`cycle_finish`."""
+        if code & NOT_FINITE_DDQ:
+            raise Diverged(t, str(self._plan.failure()))
+        if code & FLUSH:
+            self._log.flush()
+        if code & CHECK:
+            guard = self.controller.safeguard
+            self.controller.space.inertia_basis_into(guard.q_next, guard.basis)
+            code = self._finish_checked(*self._checked_args)
+        if code & NEEDS_RK4:
+            self._integrate_rk4(t)
+            code = 0 if within_bound(self.q, self.dq, self.friction["z"],
+                                     self.record[0]["bound"]) else OUT_OF_BOUND
+        if code & OUT_OF_BOUND:  # the cycle's row is logged; the state is the next one's
+            check_state(t + self.dt, self.q, self.dq, self.friction["z"],
+                        self.divergence_bound)
+            raise Diverged(t + self.dt, "the state left the bound")
+
+    def _integrate_rk4(self, t: float) -> None:
+        z = self.friction["z"]
+        q, dq, z_next = rk4(self.plant, t, self.dt, self.q, self.dq, z, self.joints["tau"],
+                            self._plan.ddq.copy(), self.friction["dz"])
+        self.q[:], self.dq[:] = q, dq
+        self.friction["z"] = z_next
+
+    def step(self) -> CycleOutput:
+        """Run one cycle; what it computed (see :class:`CycleOutput`)."""
+        if not self._ready:
+            raise RuntimeError("ClosedLoop.step() needs reset() first")
+        if self._log is not self._step_log:
+            self._bind(self._step_log)
+        log = self._step_log
+        log.rows = 0
+        log.record[0]["countdown"] = 0
+        self._run_cycle()
+        log.flush()
+        j = log.joint
+        return CycleOutput(t=float(log.t[0]), theta=log.theta_hat[0].copy(),
+                           **{name: arr[0].copy() for name, arr in j.items()})
+
+    def run(self, cycles: int, log: CycleLog,
+            report: Callable[[int, float], None] | None = None,
+            report_every: float = 0.1) -> None:
+        """Run ``cycles`` cycles, logging into ``log``; ``report(cycles_done, wall)`` is
+        called every ``report_every`` seconds of wall time. Raises
+        :class:`Diverged` and ``KeyboardInterrupt``; ``cycle`` says how far it got
+        (the log holds the rows written so far: flush it)."""
+        if not self._ready:
+            raise RuntimeError("ClosedLoop.run() needs reset() first")
+        self._bind(log)
+        cycle = self._run_cycle
+        stop = self.cycle + int(cycles)
+        try:
+            if report is None:
+                while self.cycle < stop:
+                    cycle()
+                return
+            wall0 = time.perf_counter()
+            next_report = wall0 + report_every
+            while self.cycle < stop:
+                cycle()
+                now = time.perf_counter()
+                if now >= next_report:
+                    report(self.cycle, now - wall0)
+                    next_report = time.perf_counter() + report_every
+        finally:
+            log.flush()
+
+    # -- reports -----------------------------------------------------------------------
+    def saturation(self) -> dict | None:
+        """The saturation counters of the run (None without effort limits)."""
+        limit = self.plant.torque_limit
+        if limit is None:
+            return None
+        first = float(self.record[0]["saturation_first"])
+        return {
+            "limit": [float(x) if math.isfinite(x) else None for x in limit],
+            "saturated_cycles": self.joints["saturated"].tolist(),
+            "cycles": int(self.cycle),
+            "first_time": None if first < 0.0 else first,
+        }
+
+
+def check_state(t: float, q, dq, z, bound: float) -> None:
+    """Raise :class:`Diverged` naming what is not finite or beyond ``bound``."""
+    for name, x in (("q", q), ("dq", dq), ("friction state z", z)):
+        if not np.all(np.isfinite(x)):
+            raise Diverged(t, f"{name} is not finite ({np.asarray(x)})")
+    worst = max(float(np.max(np.abs(q))), float(np.max(np.abs(dq))))
+    if worst > bound:
+        raise Diverged(t, f"|q| or |dq| reached {worst:.3g}, beyond the bound {bound:g}")
+
+
+__all__ = ["DIVERGENCE_BOUND", "ClosedLoop", "CycleOutput", "Diverged", "check_state"]
