@@ -1,0 +1,80 @@
+"""Compiled and plain-Python laws give the same numbers, bit for bit.
+
+Two fresh processes run the same short runs, one with numba and one with
+``ADAPTIVE_RFPT_NO_NUMBA=1`` (numba not imported, every law plain Python):
+0.5 s of each paper scenario, 0.1 s of the ``ur5`` built-in (inertia
+safeguard, effort limits, a full K_D matrix) and 0.1 s of a run with the
+sensor model (quantisation, noise, delay and one fault of each type).
+Every logged array must be equal, and so must the reports in the metadata.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.kernels import NO_NUMBA_ENV
+from adaptive_rfpt.simulation import ARRAYS
+
+ROOT = Path(__file__).resolve().parents[2]
+
+SCRIPT = """
+import json, sys
+import numpy as np
+from adaptive_rfpt.scenarios import get_scenario
+
+SENSOR = {"q_resolution": 1e-5, "dq_resolution": 1e-4, "q_noise": 1e-5, "dq_noise": 1e-3,
+          "delay": 1, "cutoff": 200.0, "seed": 7,
+          "faults": [{"type": "nan", "start": 0.02, "cycles": 5, "joints": [1]},
+                     {"type": "drop", "start": 0.04, "cycles": 10},
+                     {"type": "freeze", "start": 0.06, "cycles": 20, "joints": [0]}]}
+RUNS = {name: get_scenario(name).replace(duration=0.5)
+        for name in ("paper-nominal", "paper-nominal-rfpt", "paper-lugre", "paper-lugre-rfpt")}
+RUNS["ur5"] = get_scenario("ur5").replace(duration=0.1)
+RUNS["sensor"] = get_scenario("paper-lugre-rfpt").replace(duration=0.1, sensor=SENSOR)
+REPORTS = ("rfpt_monitor", "rfpt_warnings", "saturation", "sensor_faults", "safeguard",
+           "compiled")
+arrays, reports = {}, {}
+for name, scenario in RUNS.items():
+    result = scenario.run()
+    for key in sys.argv[2:]:
+        arrays[f"{name}/{key}"] = getattr(result, key)
+    reports[name] = {k: result.metadata.get(k) for k in REPORTS}
+np.savez(sys.argv[1], **arrays)
+print(json.dumps(reports))
+"""
+
+
+def _run(path: Path, no_numba: bool) -> dict:
+    env = dict(os.environ)
+    env.pop(NO_NUMBA_ENV, None)
+    if no_numba:
+        env[NO_NUMBA_ENV] = "1"
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    done = subprocess.run([sys.executable, "-c", SCRIPT, str(path), *ARRAYS], env=env,
+                          capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr
+    return json.loads(done.stdout.strip().splitlines()[-1])
+
+
+@pytest.mark.slow
+def test_compiled_and_plain_python_runs_are_identical(tmp_path):
+    compiled = _run(tmp_path / "compiled.npz", no_numba=False)
+    plain = _run(tmp_path / "plain.npz", no_numba=True)
+    for name in compiled:
+        assert compiled[name].pop("compiled") is True, name
+        assert plain[name].pop("compiled") is False, name
+    assert compiled == plain
+    assert compiled["ur5"]["safeguard"]["checks"] > 0
+    assert sum(compiled["sensor"]["sensor_faults"]["injected"].values()) > 0
+    with np.load(tmp_path / "compiled.npz") as a, np.load(tmp_path / "plain.npz") as b:
+        assert sorted(a.files) == sorted(b.files) and len(a.files) == 6 * len(ARRAYS)
+        for key in a.files:
+            assert a[key].size > 0, key
+            np.testing.assert_array_equal(a[key], b[key], err_msg=key)
