@@ -42,7 +42,7 @@ def kernel(func):
     """``numba.njit(cache=True)(func)``, or ``func`` itself without numba."""
     if _numba is None:
         return func
-    return _numba.njit(cache=True)(func)
+    return _numba.njit(cache=True, inline="always")(func)
 
 
 def record(dtype: np.dtype) -> np.ndarray:

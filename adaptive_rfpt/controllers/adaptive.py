@@ -166,14 +166,14 @@ def controller_torque(torque, terms):
     (parameters: (dim,) :data:`PARAMETER`); returns whether the torque is
     finite."""
     rec, joints, parameters, Y, K_D = torque
-    nonzeros, extras, P, M, G = terms
+    nonzeros, extras, PT, MT, GT = terms
     s = rec[0]
     dq, a = joints["dq"], joints["a"]
     slotine_li = s["structure"] == SLOTINE_LI
     if slotine_li:
-        assemble_slotine_li(nonzeros, extras, P, M, G, dq, joints["v"], a, Y)
+        assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], a, Y)
     else:
-        assemble_regressor(nonzeros, extras, P, G, dq, a, Y)
+        assemble_regressor(nonzeros, extras, PT, GT, dq, a, Y)
     return control_torque(slotine_li, s["diagonal_gain"], Y, parameters["theta"], K_D,
                           joints["S"], joints["tau"])
 
@@ -195,13 +195,13 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
         return NOT_STEPPED
     if s["tuning_kind"] == NO_TUNING:
         return OK
-    nonzeros, extras, P, M, G = terms
+    nonzeros, extras, PT, MT, GT = terms
     q, dq = joints["q"], joints["dq"]
     mode = s["tuning_regressor"]
     if mode == TUNE_RESPONSE:
-        assemble_regressor(nonzeros, extras, P, G, dq, acceleration, R)
+        assemble_regressor(nonzeros, extras, PT, GT, dq, acceleration, R)
     elif mode == TUNE_SLOTINE_LI:
-        assemble_slotine_li(nonzeros, extras, P, M, G, dq, joints["v"], joints["dv"], R)
+        assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], joints["dv"], R)
     theta, theta_next = parameters["theta"], parameters["theta_next"]
     tuning_rate(tuning, R, joints["S"], tau_used, theta)
     rate = tuning[1]["rate"]

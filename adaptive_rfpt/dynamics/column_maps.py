@@ -136,15 +136,17 @@ def extra_values(extras, dq, velocity, acceleration):
 
 
 @kernel
-def assemble_columns(nonzeros, extras, P, M, G, subtract, out):
+def assemble_columns(nonzeros, extras, PT, MT, GT, subtract, out):
     """``out = [P (− M if subtract) | G | X] · map``, shape (n, dim), with the X values
     of :func:`extra_values` (column m non-zero in row ``extras[m]['joint']`` only).
 
-    Each entry is the sum over its column's non-zeros in order, from 0.
+    The raw blocks come transposed: ``PT``, ``MT`` (r_width, n), ``GT``
+    (g_width, n). Each entry is the sum over its column's non-zeros in order,
+    from 0.
     """
     n = out.shape[0]
-    r_width = P.shape[1]
-    g_end = r_width + G.shape[1]
+    r_width = PT.shape[0]
+    g_end = r_width + GT.shape[0]
     for i in range(n):
         for j in range(out.shape[1]):
             out[i, j] = 0.0
@@ -156,13 +158,13 @@ def assemble_columns(nonzeros, extras, P, M, G, subtract, out):
         if c < r_width:
             if subtract:
                 for i in range(n):
-                    out[i, j] += (P[i, c] - M[i, c]) * value
+                    out[i, j] += (PT[c, i] - MT[c, i]) * value
             else:
                 for i in range(n):
-                    out[i, j] += P[i, c] * value
+                    out[i, j] += PT[c, i] * value
         elif c < g_end:
             for i in range(n):
-                out[i, j] += G[i, c - r_width] * value
+                out[i, j] += GT[c - r_width, i] * value
         else:
             x = extras[c - g_end]
             for i in range(n):
@@ -170,33 +172,34 @@ def assemble_columns(nonzeros, extras, P, M, G, subtract, out):
 
 
 @kernel
-def assemble_slotine_li(nonzeros, extras, P, M, G, dq, v, a, out):
+def assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, v, a, out):
     """``Y(q, dq, v, a)`` from the raw blocks of ``slotine_li_blocks`` (R-block ``P − M``)."""
     extra_values(extras, dq, v, a)
-    assemble_columns(nonzeros, extras, P, M, G, True, out)
+    assemble_columns(nonzeros, extras, PT, MT, GT, True, out)
 
 
 @kernel
-def assemble_regressor(nonzeros, extras, P, G, dq, ddq, out):
+def assemble_regressor(nonzeros, extras, PT, GT, dq, ddq, out):
     """``Z(q, dq, ddq)`` from the raw blocks of ``response_blocks`` (R-block ``P``)."""
     extra_values(extras, dq, dq, ddq)
-    assemble_columns(nonzeros, extras, P, P, G, False, out)
+    assemble_columns(nonzeros, extras, PT, PT, GT, False, out)
 
 
 @kernel
-def assemble_inertia_basis(nonzeros, extras, raw, G_zero, out):
+def assemble_inertia_basis(nonzeros, extras, rawT, GT_zero, out):
     """``out[:, j, :] = Z(q, 0, e_j) − Z(q, 0, 0)``, so that ``H^(q) = out @ Θ``.
 
-    ``raw[j]`` (n, r_width): the R-block of column j of the inertia matrix;
-    the G-block contributes nothing (``G_zero``: zeros of shape (n, g_width)),
-    of the X-block only the armature of joint j (value 1 in its row).
+    ``rawT[j]`` (r_width, n): the R-block of column j of the inertia matrix,
+    transposed; the G-block contributes nothing (``GT_zero``: zeros of shape
+    (g_width, n)), of the X-block only the armature of joint j (value 1 in
+    its row).
     """
-    n = raw.shape[0]
+    n = rawT.shape[0]
     for j in range(n):
         for m in range(extras.shape[0]):
             x = extras[m]
             x["value"] = 1.0 if x["kind"] == ARMATURE and x["joint"] == j else 0.0
-        assemble_columns(nonzeros, extras, raw[j], raw[j], G_zero, False, out[:, j, :])
+        assemble_columns(nonzeros, extras, rawT[j], rawT[j], GT_zero, False, out[:, j, :])
 
 
 __all__ = [

@@ -127,7 +127,7 @@ class ParameterSpace(ABC):
         """:meth:`regressor` into ``out`` (n, dim)."""
         t = self._own_terms()
         t.response_blocks(q, dq, ddq)
-        assemble_regressor(t.column_map.nonzeros, t.extras, t.P, t.G, as_array(dq),
+        assemble_regressor(t.column_map.nonzeros, t.extras, t.PT, t.GT, as_array(dq),
                            as_array(ddq), out)
 
     def slotine_li_regressor_into(self, q, dq, v, dv, out: np.ndarray) -> None:
@@ -136,7 +136,7 @@ class ParameterSpace(ABC):
         dq, v = as_array(dq), as_array(v)
         polarization_velocities(dq, v, t.plus, t.minus)
         t.slotine_li_blocks(q, dq, v, dv, t.plus, t.minus)
-        assemble_slotine_li(t.column_map.nonzeros, t.extras, t.P, t.M, t.G, dq, v,
+        assemble_slotine_li(t.column_map.nonzeros, t.extras, t.PT, t.MT, t.GT, dq, v,
                             as_array(dv), out)
 
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
@@ -150,8 +150,8 @@ class ParameterSpace(ABC):
     def inertia_basis_into(self, q, out: np.ndarray) -> None:
         """:meth:`inertia_basis` into ``out`` (n, n, dim)."""
         t = self._own_terms()
-        t.inertia_blocks(q, t.inertia_raw)
-        assemble_inertia_basis(t.column_map.nonzeros, t.extras, t.inertia_raw, t.G_zero, out)
+        t.inertia_blocks(q, t.inertia_rawT)
+        assemble_inertia_basis(t.column_map.nonzeros, t.extras, t.inertia_rawT, t.GT_zero, out)
 
     def true_parameters(self) -> np.ndarray:
         """Θ of the space's own dynamics, shape (dim,)."""

@@ -33,10 +33,10 @@ class RegressorTerms:
 
     After :meth:`slotine_li_blocks` the Slotine-Li regressor's R-block is
     ``P − M``; after :meth:`response_blocks` the regressor's R-block is ``P``;
-    ``G`` is the G-block of both. ``extras`` is this object's copy of the
-    map's X-block table (the assembly writes its values); ``plus``/``minus``
-    hold polarization velocities for the spaces' own
-    ``slotine_li_regressor_into``.
+    ``G`` is the G-block of both (``PT, MT, GT``: the same buffers transposed).
+    ``extras`` is this object's copy of the map's X-block table (the assembly
+    writes its values); ``plus``/``minus`` hold polarization velocities for
+    the spaces' own ``slotine_li_regressor_into``.
     """
 
     column_map: ColumnMap
@@ -46,16 +46,17 @@ class RegressorTerms:
 
     def _allocate_work(self) -> None:
         cmap = self.column_map
+        self.PT, self.MT, self.GT = self.P.T, self.M.T, self.G.T
         self.extras = cmap.extras.copy()
-        self.G_zero = np.zeros((cmap.n, cmap.g_width), order="F")
+        self.GT_zero = np.zeros((cmap.g_width, cmap.n))
         self.plus = np.zeros(cmap.n)
         self.minus = np.zeros(cmap.n)
-        self.inertia_raw = np.zeros((cmap.n, cmap.n, cmap.r_width))
+        self.inertia_rawT = np.zeros((cmap.n, cmap.r_width, cmap.n))
 
     @property
     def arrays(self) -> tuple:
-        """``(nonzeros, extras, P, M, G)``: what the assembly laws take."""
-        return (self.column_map.nonzeros, self.extras, self.P, self.M, self.G)
+        """``(nonzeros, extras, PT, MT, GT)``: what the assembly laws take."""
+        return (self.column_map.nonzeros, self.extras, self.PT, self.MT, self.GT)
 
     def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
         """Fill the blocks of ``Y(q, dq, v, a)``; ``plus, minus`` must hold
@@ -67,8 +68,9 @@ class RegressorTerms:
         previous call (the caller guarantees it was at the same ``q``)."""
         raise NotImplementedError
 
-    def inertia_blocks(self, q, raw) -> None:
-        """``raw[j]`` (n, r_width): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``."""
+    def inertia_blocks(self, q, rawT) -> None:
+        """``rawT[j]`` (r_width, n): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``,
+        transposed."""
         raise NotImplementedError
 
     # Bound forms for a loop that calls them every cycle with the same arrays.
@@ -147,11 +149,11 @@ class PinocchioTerms(RegressorTerms):
             g()
         return call
 
-    def inertia_blocks(self, q, raw) -> None:
+    def inertia_blocks(self, q, rawT) -> None:
         # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).
         for j in range(self.column_map.n):
             pin.computeJointTorqueRegressor(*self._i, q, self._zero, self._unit[j])
-            raw[j] = self._inertia
+            rawT[j] = self._inertia.T
 
 
 def _regressor_buffer(data, n: int) -> np.ndarray:
@@ -192,11 +194,11 @@ class DirectTerms(RegressorTerms):
     def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
         self.P[:] = self.space.regressor(q, dq, ddq)
 
-    def inertia_blocks(self, q, raw) -> None:
+    def inertia_blocks(self, q, rawT) -> None:
         space, zero = self.space, self._zero
         z0 = space.regressor(q, zero, zero)
         for j in range(self.column_map.n):
-            raw[j] = space.regressor(q, zero, self._unit[j]) - z0
+            rawT[j] = (space.regressor(q, zero, self._unit[j]) - z0).T
 
 
 __all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]

@@ -72,10 +72,11 @@ DOUBLE_STEP = 128  # the controller was stepped outside the loop
 
 #: Settings and state of a loop: ``dt`` [s], the divergence ``bound``, the
 #: ``integrator``, whether the reference is a compiled sum of sines, whether
-#: the plant saturates (``has_limit``) or has an external force, and the
-#: time of the first saturated cycle (``saturation_first``, -1: none).
+#: the plant saturates (``has_limit``) or has an external force, the time of
+#: the first saturated cycle (``saturation_first``, -1: none) and the number
+#: of the current ``cycle`` (its time is ``cycle · dt``).
 LOOP = np.dtype([
-    ("dt", np.float64), ("bound", np.float64), ("integrator", np.int64),
+    ("cycle", np.int64), ("dt", np.float64), ("bound", np.float64), ("integrator", np.int64),
     ("compiled_reference", np.bool_), ("has_limit", np.bool_), ("has_external", np.bool_),
     ("saturation_first", np.float64),
 ])
@@ -125,19 +126,21 @@ class CycleOutput:
 
 
 @kernel
-def _reference(loop, reference, t):
+def _reference(loop, reference):
     rec, q, dq, joints, applied, friction = loop
-    if rec[0]["compiled_reference"]:
+    s = rec[0]
+    if s["compiled_reference"]:
         sines, offsets = reference
-        sum_of_sines(sines, offsets, t, joints["qN"], joints["dqN"], joints["ddqN"])
+        sum_of_sines(sines, offsets, s["cycle"] * s["dt"], joints["qN"], joints["dqN"],
+                     joints["ddqN"])
 
 
 @kernel
-def cycle_start(t, loop, reference, command, metric, rfpt):
+def cycle_start(loop, reference, command, metric, rfpt):
     """Steps 2 and 4 (first half): reference and the controller's command, from the
     true state. ``loop = (record, q, dq, joints, applied, friction)``
     (:attr:`ClosedLoop.kernel_data`), ``reference = (sines, offsets)``."""
-    _reference(loop, reference, t)
+    _reference(loop, reference)
     rec, q, dq, joints, applied, friction = loop
     code = controller_command(command, metric, rfpt, q, dq, joints["qN"], joints["dqN"],
                               joints["ddqN"])
@@ -145,9 +148,9 @@ def cycle_start(t, loop, reference, command, metric, rfpt):
 
 
 @kernel
-def cycle_start_sensed(t, loop, reference, sensor, estimator, command, metric, rfpt):
+def cycle_start_sensed(loop, reference, sensor, estimator, command, metric, rfpt):
     """:func:`cycle_start` with the sensor: the controller sees the measurement."""
-    _reference(loop, reference, t)
+    _reference(loop, reference)
     rec, q, dq, joints, applied, friction = loop
     status = NOISE if sensor_measure(sensor, estimator, q, dq) == NEEDS_NOISE else 0
     measured = sensor[-1]
@@ -157,7 +160,7 @@ def cycle_start_sensed(t, loop, reference, sensor, estimator, command, metric, r
 
 
 @kernel
-def cycle_torque(t, loop, table, torque, terms):
+def cycle_torque(loop, table, torque, terms):
     """Steps 4 (second half) and 5: the torque, saturation, friction and the torque
     ``applied`` that the plant's forward dynamics gets."""
     if not controller_torque(torque, terms):
@@ -169,7 +172,7 @@ def cycle_torque(t, loop, table, torque, terms):
     if s["has_limit"]:
         if saturate(joints["limit"], commanded, tau, joints["saturated"]):
             if s["saturation_first"] < 0.0:
-                s["saturation_first"] = t
+                s["saturation_first"] = s["cycle"] * s["dt"]
     else:
         for i in range(tau.shape[0]):
             tau[i] = commanded[i]
@@ -187,10 +190,12 @@ def cycle_torque(t, loop, table, torque, terms):
 
 @kernel
 def _cycle_tail(loop, finish, acceleration, ddq):
-    """Steps 7 (end) and 8: the controller's finish, integration, divergence test."""
+    """Steps 7 (end) and 8: the controller's finish, integration, divergence test;
+    the next cycle's number."""
     controller_finish(finish, acceleration)
     rec, q, dq, joints, applied, friction = loop
     s = rec[0]
+    s["cycle"] += 1
     z, dz = friction["z"], friction["dz"]
     if s["integrator"] == EULER:
         euler_update(s["dt"], q, dq, ddq, z, dz)
@@ -204,7 +209,7 @@ def _cycle_tail(loop, finish, acceleration, ddq):
 
 
 @kernel
-def cycle_finish(t, loop, log, tune, terms, tuning, guard, finish, acceleration, ddq):
+def cycle_finish(loop, log, tune, terms, tuning, guard, finish, acceleration, ddq):
     """Steps 7 and 8 after the plant's ``ddq`` (and the tuning regressor's blocks):
     the log row, tuning, and unless the safeguard checks this cycle
     (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest."""
@@ -213,9 +218,10 @@ def cycle_finish(t, loop, log, tune, terms, tuning, guard, finish, acceleration,
         if not math.isfinite(ddq[i]):
             return NOT_FINITE_DDQ
     c_joints, parameters = tune[1], tune[2]
-    full = log_row(log, t, q, dq, ddq, joints["qN"], joints["dqN"], joints["ddqN"],
-                   c_joints["S"], joints["tau"], c_joints["ddq_des"], c_joints["a"],
-                   joints["force"], parameters["theta"])
+    s = rec[0]
+    full = log_row(log, s["cycle"] * s["dt"], q, dq, ddq, joints["qN"], joints["dqN"],
+                   joints["ddqN"], c_joints["S"], joints["tau"], c_joints["ddq_des"],
+                   c_joints["a"], joints["force"], parameters["theta"])
     status = FLUSH if full else 0
     if controller_tune(tune, terms, tuning, guard, acceleration, joints["tau"]) == CHECK_DUE:
         return status | CHECK
@@ -328,6 +334,7 @@ class ClosedLoop:
         self._next_event = self._schedule[0][0] if self._schedule else -1
         self.event_records = []
         self.cycle = 0
+        s["cycle"] = 0
         self._ready = True
         self._step_log = CycleLog(1, 1, n, self.controller.space.dim, chunk=1)
         self._bind(self._step_log)
@@ -339,71 +346,83 @@ class ClosedLoop:
         return (self.record, self.q, self.dq, self.joints, self.applied, self.friction)
 
     def _bind(self, log: CycleLog) -> None:
-        """The per-cycle calls with their arguments, for the current plant dynamics."""
+        """The per-cycle function with its calls and arguments, for the current plant
+        dynamics and this log."""
         self._log = log
         c = self.controller
         k = c.kernels
         loop = self.kernel_data
-        self._plan = self.plant.dynamics.forward_dynamics_plan(self.q, self.dq, self.applied)
-        ddq = self._plan.ddq
-        if self.sensor is None:
+        self._plan = plan = self.plant.dynamics.forward_dynamics_plan(self.q, self.dq,
+                                                                      self.applied)
+        ddq = plan.ddq
+        sensor = self.sensor
+        if sensor is None:
             acceleration = ddq
-            self._start_args = (loop, self._reference, k.command, k.metric, k.rfpt)
-            start = cycle_start
+            start_args = (loop, self._reference, k.command, k.metric, k.rfpt)
+            start = specialise(cycle_start, start_args)
         else:
-            acceleration = self.sensor.estimator.estimate
-            self._start_args = (loop, self._reference, self.sensor.kernel_data,
-                                self.sensor.estimator.kernel_data, k.command, k.metric, k.rfpt)
-            start = cycle_start_sensed
-        self._torque_args = (loop, self._table, k.torque, k.terms)
-        self._finish_args = (loop, log.kernel_data, k.tune, k.terms, k.tuning, k.guard,
-                             k.finish, acceleration, ddq)
+            acceleration = sensor.estimator.estimate
+            start_args = (loop, self._reference, sensor.kernel_data,
+                          sensor.estimator.kernel_data, k.command, k.metric, k.rfpt)
+            start = specialise(cycle_start_sensed, start_args)
+        torque_args = (loop, self._table, k.torque, k.terms)
+        torque = specialise(cycle_torque, torque_args)
+        finish_args = (loop, log.kernel_data, k.tune, k.terms, k.tuning, k.guard, k.finish,
+                       acceleration, ddq)
+        finish = specialise(cycle_finish, finish_args)
         self._checked_args = (loop, k.guard_check, k.finish, acceleration, ddq)
-        t0 = 0.0
-        self._start = specialise(start, (t0, *self._start_args))
-        self._torque = specialise(cycle_torque, (t0, *self._torque_args))
-        self._finish = specialise(cycle_finish, (t0, *self._finish_args))
         self._finish_checked = specialise(cycle_finish_checked, self._checked_args)
-        self._torque_blocks = c.torque_blocks()
-        self._tuning_blocks = c.tuning_blocks(acceleration)
-
-    # -- one cycle ---------------------------------------------------------------------
-    def _run_cycle(self) -> None:
-        """Cycle ``self.cycle``; raises :class:`Diverged` (the cycle does not count)."""
-        k = self.cycle
-        t = k * self.dt
-        if k == self._next_event:
-            self._next_event = fire_events(self._schedule, k, self.plant, self.event_records)
-            self._bind(self._log)
+        torque_blocks = c.torque_blocks()
+        tuning_blocks = c.tuning_blocks(acceleration)
+        aba = plan.call
         reference = self._python_reference
-        if reference is not None:
-            qN, dqN, ddqN = reference(t)
-            j = self.joints
-            j["qN"], j["dqN"], j["ddqN"] = qN, dqN, ddqN
-        code = self._start(t, *self._start_args)
-        if code:
-            if code & DOUBLE_STEP:
-                raise RuntimeError(
-                    f"controller {self.controller.name!r} was stepped outside the loop "
-                    "without its update(): the loop cannot run its cycle"
-                )
-            self.sensor.draw_noise()
-        self._torque_blocks()
+        reference_views = (self.joints["qN"], self.joints["dqN"], self.joints["ddqN"])
         external = self.plant.external_force
-        if external is not None:
-            self.joints["ext"] = np.asarray(external(t), dtype=float)
-        if self._torque(t, *self._torque_args):
-            raise Diverged(t, f"the controller's torque is not finite ({self.controller.tau})")
-        try:
-            self._plan.call()
-        except SingularInertiaError as exc:
-            raise Diverged(t, str(exc)) from None
-        if self._tuning_blocks is not None:
-            self._tuning_blocks()
-        code = self._finish(t, *self._finish_args)
-        if code:
-            self._finish_cycle(code, t)
-        self.cycle = k + 1
+        ext = self.joints["ext"]
+        dt = self.dt
+        owner = self
+
+        def run_cycle() -> None:
+            k = owner.cycle
+            if k == owner._next_event:
+                owner._next_event = fire_events(owner._schedule, k, owner.plant,
+                                                owner.event_records)
+                owner._bind(owner._log)
+                return owner._run_cycle()
+            if reference is not None:
+                for view, value in zip(reference_views, reference(k * dt), strict=True):
+                    view[:] = value
+            code = start(*start_args)
+            if code:
+                owner._after_start(code)
+            torque_blocks()
+            if external is not None:
+                ext[:] = np.asarray(external(k * dt), dtype=float)
+            if torque(*torque_args):
+                raise Diverged(k * dt, "the controller's torque is not finite "
+                                       f"({owner.controller.tau})")
+            try:
+                aba()
+            except SingularInertiaError as exc:
+                raise Diverged(k * dt, str(exc)) from None
+            if tuning_blocks is not None:
+                tuning_blocks()
+            code = finish(*finish_args)
+            if code:
+                owner._finish_cycle(code, k * dt)
+            owner.cycle = k + 1
+
+        self._run_cycle = run_cycle
+
+    def _after_start(self, code: int) -> None:
+        """The rare outcomes of the start kernel."""
+        if code & DOUBLE_STEP:
+            raise RuntimeError(
+                f"controller {self.controller.name!r} was stepped outside the loop without "
+                "its update(): the loop cannot run its cycle"
+            )
+        if code & NOISE:
+            self.sensor.draw_noise()
 
     def _finish_cycle(self, code: int, t: float) -> None:
         """The rare outcomes of :func:`cycle_finish`."""
@@ -456,17 +475,16 @@ class ClosedLoop:
         if not self._ready:
             raise RuntimeError("ClosedLoop.run() needs reset() first")
         self._bind(log)
-        cycle = self._run_cycle
         stop = self.cycle + int(cycles)
         try:
             if report is None:
                 while self.cycle < stop:
-                    cycle()
+                    self._run_cycle()
                 return
             wall0 = time.perf_counter()
             next_report = wall0 + report_every
             while self.cycle < stop:
-                cycle()
+                self._run_cycle()
                 now = time.perf_counter()
                 if now >= next_report:
                     report(self.cycle, now - wall0)

@@ -139,10 +139,10 @@ def test_extra_columns_on_a_hand_made_map(ur5_dyn, rng):
     np.testing.assert_allclose(Z[:, 10 * n:], _extra_columns(n, extras, scales, dq, a, dq),
                                rtol=1e-15, atol=0)
     # inertia basis: only the armature column, 1 in (joint, joint) times its scale
-    raw = np.empty((n, n, 10 * n))
-    terms.inertia_blocks(q, raw)
+    rawT = np.empty((n, 10 * n, n))
+    terms.inertia_blocks(q, rawT)
     B = np.empty((n, n, cmap.dim))
-    assemble_inertia_basis(nz, ex, raw, terms.G_zero, B)
+    assemble_inertia_basis(nz, ex, rawT, terms.GT_zero, B)
     np.testing.assert_allclose(B[:, :, :10 * n] @ ur5_dyn.inertial_parameters(),
                                ur5_dyn.inertia(q), rtol=1e-12, atol=1e-12)
     expected = np.zeros((n, n, 4))
