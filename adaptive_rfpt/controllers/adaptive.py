@@ -220,10 +220,12 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
 
 
 @kernel
-def controller_finish(finish, acceleration):
+def controller_finish(tune, finish, acceleration):
     """Phase 4: ``Θ^ ← Θ^_{n+1}``, the RFPT's memory ``f_n``, ``ξ += δt e``; the step is
-    done. ``finish = (record, joints, parameters, xi, rfpt_record, rfpt_vectors)``."""
-    rec, joints, parameters, xi, r_rec, r_vectors = finish
+    done. ``tune`` as for :func:`controller_tune`, ``finish = (xi, rfpt_record,
+    rfpt_vectors)``."""
+    rec, joints, parameters, R = tune
+    xi, r_rec, r_vectors = finish
     s = rec[0]
     if s["tuning_kind"] != NO_TUNING:
         theta, theta_next = parameters["theta"], parameters["theta_next"]
@@ -383,7 +385,7 @@ class RobotController:
             tuning=law.kernel_data,
             guard=guard_part.kernel_data,
             guard_check=guard_part.kernel_data_check,
-            finish=(rec, joints, parameters, self.metric.xi, r_data[0], r_data[1]),
+            finish=(self.metric.xi, r_data[0], r_data[1]),
         )
         terms = self.terms
         if self.structure == "slotine-li":
@@ -459,7 +461,7 @@ class RobotController:
             guard = self.safeguard
             self.space.inertia_basis_into(guard.q_next, guard.basis)
             safeguard_limit(k.guard_check, self.theta_next)
-        controller_finish(k.finish, self.acceleration)
+        controller_finish(k.tune, k.finish, self.acceleration)
 
 
 #: Placeholders whose kernel data stand in for an absent RFPT or safeguard.

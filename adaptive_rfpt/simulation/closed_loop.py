@@ -126,8 +126,8 @@ class CycleOutput:
 
 
 @kernel
-def _reference(loop, reference):
-    rec, q, dq, joints, applied, friction = loop
+def _reference(state, reference):
+    rec, q, dq, joints = state
     s = rec[0]
     if s["compiled_reference"]:
         sines, offsets = reference
@@ -136,22 +136,22 @@ def _reference(loop, reference):
 
 
 @kernel
-def cycle_start(loop, reference, command, metric, rfpt):
+def cycle_start(state, reference, command, metric, rfpt):
     """Steps 2 and 4 (first half): reference and the controller's command, from the
-    true state. ``loop = (record, q, dq, joints, applied, friction)``
-    (:attr:`ClosedLoop.kernel_data`), ``reference = (sines, offsets)``."""
-    _reference(loop, reference)
-    rec, q, dq, joints, applied, friction = loop
+    true state. ``state = (record, q, dq, joints)`` (the loop's), ``reference =
+    (sines, offsets)``."""
+    _reference(state, reference)
+    rec, q, dq, joints = state
     code = controller_command(command, metric, rfpt, q, dq, joints["qN"], joints["dqN"],
                               joints["ddqN"])
     return DOUBLE_STEP if code == STEPPED_TWICE else 0
 
 
 @kernel
-def cycle_start_sensed(loop, reference, sensor, estimator, command, metric, rfpt):
+def cycle_start_sensed(state, reference, sensor, estimator, command, metric, rfpt):
     """:func:`cycle_start` with the sensor: the controller sees the measurement."""
-    _reference(loop, reference)
-    rec, q, dq, joints, applied, friction = loop
+    _reference(state, reference)
+    rec, q, dq, joints = state
     status = NOISE if sensor_measure(sensor, estimator, q, dq) == NEEDS_NOISE else 0
     measured = sensor[-1]
     code = controller_command(command, metric, rfpt, measured["valid_q"], measured["valid_dq"],
@@ -160,12 +160,13 @@ def cycle_start_sensed(loop, reference, sensor, estimator, command, metric, rfpt
 
 
 @kernel
-def cycle_torque(loop, table, torque, terms):
+def cycle_torque(plant, torque, terms):
     """Steps 4 (second half) and 5: the torque, saturation, friction and the torque
-    ``applied`` that the plant's forward dynamics gets."""
+    ``applied`` that the plant's forward dynamics gets. ``plant = (record, dq,
+    joints, applied, friction, table)`` (the loop's)."""
     if not controller_torque(torque, terms):
         return NOT_FINITE_TORQUE
-    rec, q, dq, joints, applied, friction = loop
+    rec, dq, joints, applied, friction, table = plant
     s = rec[0]
     commanded = torque[1]["tau"]
     tau = joints["tau"]
@@ -189,11 +190,11 @@ def cycle_torque(loop, table, torque, terms):
 
 
 @kernel
-def _cycle_tail(loop, finish, acceleration, ddq):
+def _cycle_tail(step, tune, finish, acceleration, ddq):
     """Steps 7 (end) and 8: the controller's finish, integration, divergence test;
     the next cycle's number."""
-    controller_finish(finish, acceleration)
-    rec, q, dq, joints, applied, friction = loop
+    controller_finish(tune, finish, acceleration)
+    rec, q, dq, joints, friction = step
     s = rec[0]
     s["cycle"] += 1
     z, dz = friction["z"], friction["dz"]
@@ -209,30 +210,53 @@ def _cycle_tail(loop, finish, acceleration, ddq):
 
 
 @kernel
-def cycle_finish(loop, log, tune, terms, tuning, guard, finish, acceleration, ddq):
-    """Steps 7 and 8 after the plant's ``ddq`` (and the tuning regressor's blocks):
-    the log row, tuning, and unless the safeguard checks this cycle
-    (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest."""
-    rec, q, dq, joints, applied, friction = loop
-    for i in range(ddq.shape[0]):
-        if not math.isfinite(ddq[i]):
-            return NOT_FINITE_DDQ
+def _log_cycle(step, log, tune, ddq):
+    """The log row of this cycle; whether the log's chunk is full."""
+    rec, q, dq, joints, friction = step
     c_joints, parameters = tune[1], tune[2]
     s = rec[0]
-    full = log_row(log, s["cycle"] * s["dt"], q, dq, ddq, joints["qN"], joints["dqN"],
+    return log_row(log, s["cycle"] * s["dt"], q, dq, ddq, joints["qN"], joints["dqN"],
                    joints["ddqN"], c_joints["S"], joints["tau"], c_joints["ddq_des"],
                    c_joints["a"], joints["force"], parameters["theta"])
-    status = FLUSH if full else 0
-    if controller_tune(tune, terms, tuning, guard, acceleration, joints["tau"]) == CHECK_DUE:
-        return status | CHECK
-    return status | _cycle_tail(loop, finish, acceleration, ddq)
 
 
 @kernel
-def cycle_finish_checked(loop, guard_check, finish, acceleration, ddq):
+def _finite(ddq):
+    for i in range(ddq.shape[0]):
+        if not math.isfinite(ddq[i]):
+            return False
+    return True
+
+
+@kernel
+def cycle_finish(step, log, tune, terms, tuning, guard, finish, acceleration, ddq):
+    """Steps 7 and 8 after the plant's ``ddq`` (and the tuning regressor's blocks):
+    the log row, tuning, and unless the safeguard checks this cycle
+    (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest. ``step =
+    (record, q, dq, joints, friction)`` (the loop's)."""
+    if not _finite(ddq):
+        return NOT_FINITE_DDQ
+    status = FLUSH if _log_cycle(step, log, tune, ddq) else 0
+    tau = step[3]["tau"]
+    if controller_tune(tune, terms, tuning, guard, acceleration, tau) == CHECK_DUE:
+        return status | CHECK
+    return status | _cycle_tail(step, tune, finish, acceleration, ddq)
+
+
+@kernel
+def cycle_finish_fixed(step, log, tune, finish, acceleration, ddq):
+    """:func:`cycle_finish` of a controller without tuning (fewer arguments)."""
+    if not _finite(ddq):
+        return NOT_FINITE_DDQ
+    status = FLUSH if _log_cycle(step, log, tune, ddq) else 0
+    return status | _cycle_tail(step, tune, finish, acceleration, ddq)
+
+
+@kernel
+def cycle_finish_checked(step, guard_check, tune, finish, acceleration, ddq):
     """The rest of :func:`cycle_finish` after the safeguard's inertia basis."""
-    safeguard_limit(guard_check, finish[2]["theta_next"])
-    return _cycle_tail(loop, finish, acceleration, ddq)
+    safeguard_limit(guard_check, tune[2]["theta_next"])
+    return _cycle_tail(step, tune, finish, acceleration, ddq)
 
 
 # -- the loop -----------------------------------------------------------------------------
@@ -340,10 +364,14 @@ class ClosedLoop:
         self._bind(self._step_log)
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(record, q, dq, joints, applied, friction)``: the loop's part of the kernels'
-        arguments."""
-        return (self.record, self.q, self.dq, self.joints, self.applied, self.friction)
+    def kernel_data(self) -> dict[str, tuple]:
+        """The loop's parts of the kernels' arguments: ``state`` (record, q, dq,
+        joints), ``plant`` (record, dq, joints, applied, friction, friction
+        table), ``step`` (record, q, dq, joints, friction)."""
+        rec, q, dq, joints = self.record, self.q, self.dq, self.joints
+        return {"state": (rec, q, dq, joints),
+                "plant": (rec, dq, joints, self.applied, self.friction, self._table),
+                "step": (rec, q, dq, joints, self.friction)}
 
     def _bind(self, log: CycleLog) -> None:
         """The per-cycle function with its calls and arguments, for the current plant
@@ -358,19 +386,23 @@ class ClosedLoop:
         sensor = self.sensor
         if sensor is None:
             acceleration = ddq
-            start_args = (loop, self._reference, k.command, k.metric, k.rfpt)
+            start_args = (loop["state"], self._reference, k.command, k.metric, k.rfpt)
             start = specialise(cycle_start, start_args)
         else:
             acceleration = sensor.estimator.estimate
-            start_args = (loop, self._reference, sensor.kernel_data,
+            start_args = (loop["state"], self._reference, sensor.kernel_data,
                           sensor.estimator.kernel_data, k.command, k.metric, k.rfpt)
             start = specialise(cycle_start_sensed, start_args)
-        torque_args = (loop, self._table, k.torque, k.terms)
+        torque_args = (loop["plant"], k.torque, k.terms)
         torque = specialise(cycle_torque, torque_args)
-        finish_args = (loop, log.kernel_data, k.tune, k.terms, k.tuning, k.guard, k.finish,
-                       acceleration, ddq)
-        finish = specialise(cycle_finish, finish_args)
-        self._checked_args = (loop, k.guard_check, k.finish, acceleration, ddq)
+        if c.tuning is not None:
+            finish_args = (loop["step"], log.kernel_data, k.tune, k.terms, k.tuning, k.guard,
+                           k.finish, acceleration, ddq)
+            finish = specialise(cycle_finish, finish_args)
+        else:
+            finish_args = (loop["step"], log.kernel_data, k.tune, k.finish, acceleration, ddq)
+            finish = specialise(cycle_finish_fixed, finish_args)
+        self._checked_args = (loop["step"], k.guard_check, k.tune, k.finish, acceleration, ddq)
         self._finish_checked = specialise(cycle_finish_checked, self._checked_args)
         torque_blocks = c.torque_blocks()
         tuning_blocks = c.tuning_blocks(acceleration)
@@ -477,14 +509,17 @@ class ClosedLoop:
         self._bind(log)
         stop = self.cycle + int(cycles)
         try:
-            if report is None:
-                while self.cycle < stop:
-                    self._run_cycle()
+            if report is None and not self._schedule:
+                run_cycle = self._run_cycle  # no event can rebind it
+                for _ in range(int(cycles)):
+                    run_cycle()
                 return
             wall0 = time.perf_counter()
             next_report = wall0 + report_every
             while self.cycle < stop:
                 self._run_cycle()
+                if report is None:
+                    continue
                 now = time.perf_counter()
                 if now >= next_report:
                     report(self.cycle, now - wall0)
