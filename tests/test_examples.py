@@ -13,6 +13,7 @@ RUNS = {
     "reproduce_paper.py": (["0.5"], "RFPT improves tracking"),
     "urdf_arm.py": (["0.3"], "base-parameter error"),
     "replay.py": (["0.5", "replay.html"], "wrote replay.html"),
+    "robot_loop.py": (["0.3"], "controller latency per cycle [us]: p50"),
 }
 
 
