@@ -84,7 +84,7 @@ def main(duration: float = 5.0):
     estimator = AccelerationEstimator(cutoff=200.0)
     limit = effort_limits(robot)
     q, dq = arm.read()
-    estimator.reset(DT, dq)
+    estimator.reset(DT, dq, first_sample=True)  # the velocity read before the first cycle
     cycles = int(round(duration / DT))
     latency = np.empty(cycles)
     errors = np.empty((cycles, robot.n))

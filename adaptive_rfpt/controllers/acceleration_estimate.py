@@ -11,8 +11,8 @@ discretised by backward Euler:
 
 with ``dq_last`` the last valid sample of the joint and ``gap`` the cycles
 since it (1 when every sample is valid). The first sample only initialises
-the difference (``â_0 = 0``). A sample marked invalid (a sensor fault) holds
-that joint's estimate. The estimate lags the truth: the backward difference
+the difference (``â_0 = 0``), unless the velocity given at the reset counts as
+one. A sample marked invalid (a sensor fault) holds that joint's estimate. The estimate lags the truth: the backward difference
 is centred half a cycle back and the filter adds about ``τ`` seconds (a
 group delay of 0.8 ms at the default 200 Hz).
 """
@@ -83,8 +83,14 @@ class AccelerationEstimator:
         self.estimate = np.zeros(n)
         self.all_valid = np.ones(n, dtype=np.bool_)
 
-    def reset(self, dt: float, dq0: np.ndarray) -> None:
-        """Start with control period ``dt`` [s] at velocity ``dq0`` (n,); the estimate is 0."""
+    def reset(self, dt: float, dq0: np.ndarray, *, first_sample: bool = False) -> None:
+        """Start with control period ``dt`` [s] at velocity ``dq0`` (n,); the estimate is 0.
+
+        ``first_sample``: ``dq0`` is a measurement, the next :meth:`update`
+        differences against it (a robot read before its first cycle); else
+        ``dq0`` is only held for joints whose first samples are invalid and the
+        first update initialises the difference.
+        """
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be a positive number of seconds, got {dt!r}")
@@ -93,7 +99,7 @@ class AccelerationEstimator:
         self.joints["last"] = dq0
         tau = 0.0 if math.isinf(self.cutoff) else 1.0 / (2.0 * math.pi * self.cutoff)
         s = self.record[0]
-        s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), False
+        s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), bool(first_sample)
 
     @property
     def kernel_data(self) -> tuple:

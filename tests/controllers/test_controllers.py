@@ -83,10 +83,31 @@ def test_xi_integrates_error(cbh_dyn, state):
 
 def test_update_needs_step(cbh_dyn):
     space = paper_space(cbh_dyn)
-    ctrl = modified_slotine_li(space, space.true_parameters())
+    ctrl = modified_slotine_li(space, 1.5 * space.true_parameters())
+    with pytest.raises(RuntimeError, match="reset"):
+        ctrl.step(*[np.zeros(3)] * 5)
     ctrl.reset(1e-3)
     with pytest.raises(RuntimeError, match="step"):
         ctrl.update(np.zeros(3))
+    theta = ctrl.theta.copy()
+    ctrl.step(*[np.ones(3)] * 5)
+    with pytest.raises(RuntimeError, match="before update"):  # a lost tuning step otherwise
+        ctrl.step(*[np.ones(3)] * 5)
+    ctrl.update(np.zeros(3))
+    assert not np.array_equal(ctrl.theta, theta)  # the one step was tuned
+
+
+def test_only_compiled_tuning_laws(cbh_dyn):
+    from adaptive_rfpt.controllers import RobotController, TuningLaw
+
+    class MyLaw(TuningLaw):
+        def step(self, theta, *, Y, S, Z, tau):
+            return np.zeros_like(theta)
+
+    space = paper_space(cbh_dyn)
+    ctrl = RobotController(space, space.true_parameters(), tuning=MyLaw())
+    with pytest.raises(TypeError, match="GeometricTuning or a LyapunovTuning"):
+        ctrl.reset(1e-3)
 
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))

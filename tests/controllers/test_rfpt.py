@@ -57,3 +57,33 @@ def test_converges_on_a_scalar_linear_plant():
 def test_invalid_parameters(kwargs, match):
     with pytest.raises(GainError, match=match):
         RFPTDeformation(**kwargs)
+
+
+def _diverging(rfpt, cycles=60, n=2):
+    """Feed responses that grow 1.8x a cycle away from the desired zero: the monitor
+    detects the divergence; returns the commands."""
+    rfpt.reset()
+    out = [rfpt.command(np.zeros(n))]
+    for k in range(cycles):
+        rfpt.observe(np.array([1e-3 * 1.8**k] + [0.0] * (n - 1)))
+        out.append(rfpt.command(np.full(n, 0.25)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("fallback", ["none", "reset", "off"])
+def test_fallbacks_after_a_detection(fallback):
+    rfpt = RFPTDeformation(K_c=-1e3, B_c=1.0, A_c=1e-2, fallback=fallback)
+    commands = _diverging(rfpt)
+    report = rfpt.diagnostics(1e-4)
+    assert report["count"] >= 1 and report["fallback"] == fallback
+    first = report["warnings"][0]["cycle"]  # the index of the detecting command
+    if fallback == "none":  # the deformation goes on
+        assert not np.allclose(commands[first], 0.25)
+    elif fallback == "reset":  # r restarts from ddq_des, then deforms again
+        np.testing.assert_array_equal(commands[first], [0.25, 0.25])
+        assert not np.allclose(commands[first + 1], 0.25)
+    else:  # switched off: ddq_des itself from then on, until reset()
+        np.testing.assert_array_equal(commands[first:], np.full((len(commands) - first, 2), 0.25))
+        assert report["count"] == 1
+        rfpt.reset()
+        assert rfpt.warning_count == 0 and rfpt.r is None and rfpt.realized is None
