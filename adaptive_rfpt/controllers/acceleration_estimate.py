@@ -12,9 +12,10 @@ discretised by backward Euler:
 with ``dq_last`` the last valid sample of the joint and ``gap`` the cycles
 since it (1 when every sample is valid). The first sample only initialises
 the difference (``â_0 = 0``), unless the velocity given at the reset counts as
-one. A sample marked invalid (a sensor fault) holds that joint's estimate. The estimate lags the truth: the backward difference
-is centred half a cycle back and the filter adds about ``τ`` seconds (a
-group delay of 0.8 ms at the default 200 Hz).
+one. A sample marked invalid (a sensor fault) holds that joint's estimate.
+The estimate lags the truth: the backward difference is centred half a cycle
+back and the filter adds about ``τ`` seconds (a group delay of 0.8 ms at the
+default 200 Hz).
 """
 
 from __future__ import annotations
