@@ -13,7 +13,7 @@ Every regressor of a space is ``[R-block | G-block | X-block] · M``:
   ``dq_j``, coulomb ``σ(dq_j)``, offset 1, with the smooth sign
   ``σ(x) = tanh(x / scale)``.
 
-:class:`ColumnMap` holds ``M`` in compressed-column form; the assembly laws
+:class:`ColumnMap` holds the non-zeros of ``M`` by column; the assembly laws
 below build a regressor from the raw blocks in one pass. The Slotine-Li
 R-block is ``P − M_`` with ``P = R'(q, ½(dq + v), a)`` and
 ``M_ = R0(q, ½(dq − v), 0)``, the polarization of docs/method.md §3
@@ -45,7 +45,7 @@ EXTRA = np.dtype([("joint", np.int64), ("kind", np.int64), ("scale", np.float64)
 
 
 class ColumnMap:
-    """``M`` of shape (raw width, dim) as compressed columns.
+    """``M`` of shape (raw width, dim) as its non-zeros, column by column.
 
     ``matrix``: dense ``M`` over the raw columns ``[R (r_width) | G (g_width) |
     X (one per extra)]``; ``extras``: ``(joint, kind)`` or ``(joint, kind,

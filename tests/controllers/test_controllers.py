@@ -1,4 +1,4 @@
-"""The controllers of SPEC section 4 against the dynamics they stand on."""
+"""The controllers of docs/method.md §6 against the dynamics they stand on."""
 
 import numpy as np
 import pytest

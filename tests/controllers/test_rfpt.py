@@ -1,4 +1,4 @@
-"""The RFPT deformation of SPEC section 4 (paper eq. 9)."""
+"""The RFPT deformation of docs/method.md §7 (paper eq. 9)."""
 
 import numpy as np
 import pytest

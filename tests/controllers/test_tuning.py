@@ -1,4 +1,4 @@
-"""Tuning laws of SPEC section 4: Gram-Schmidt projection and Lyapunov."""
+"""Tuning laws of docs/method.md §8: Gram-Schmidt projection and Lyapunov."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The closed loop of SPEC section 5."""
+"""The closed loop of docs/method.md §12."""
 
 import numpy as np
 import pytest

@@ -1,4 +1,4 @@
-"""The plant and its disturbances (SPEC section 5)."""
+"""The plant and its disturbances (docs/method.md §10)."""
 
 import numpy as np
 import pytest
