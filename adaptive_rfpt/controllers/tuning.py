@@ -31,6 +31,17 @@ TUNING_JOINT = np.dtype([("b", np.float64), ("norms2", np.float64)])
 
 
 @kernel
+def transposed_times(A, x, out):
+    """``out = Aᵀ x`` for ``A`` (n, p), ``x`` (n,), summed over the rows in order."""
+    n, p = A.shape
+    for k in range(p):
+        acc = 0.0
+        for i in range(n):
+            acc += A[i, k] * x[i]
+        out[k] = acc
+
+
+@kernel
 def gram_schmidt_projection(Z, b, epsilon, norms2, out):
     """``out = Σ_i z~_i b~_i / (‖z~_i‖² + ε)`` over the Gram-Schmidt rows of ``Z``.
 
@@ -57,11 +68,7 @@ def gram_schmidt_projection(Z, b, epsilon, norms2, out):
         norms2[i] = d
     for i in range(n):
         b[i] = b[i] / (norms2[i] + epsilon)
-    for k in range(p):
-        acc = 0.0
-        for i in range(n):
-            acc += Z[i, k] * b[i]
-        out[k] = acc
+    transposed_times(Z, b, out)
 
 
 @kernel
@@ -99,12 +106,8 @@ def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
 def lyapunov_rate(Gamma_inv, Y, S, work, rate):
     """``dΘ^/dt = Γ⁻¹ Yᵀ(q, dq, v, dv) S`` (classic ASLRC, paper 2.1) into ``rate``;
     ``work`` (dim,)."""
-    n, p = Y.shape
-    for k in range(p):
-        acc = 0.0
-        for i in range(n):
-            acc += Y[i, k] * S[i]
-        work[k] = acc
+    p = Y.shape[1]
+    transposed_times(Y, S, work)
     for k in range(p):
         acc = 0.0
         for j in range(p):

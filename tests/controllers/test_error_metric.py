@@ -24,7 +24,8 @@ def test_metric_identities(rng, Lambda):
     q, dq, qN, dqN, ddqN = _draw(rng)
     s = metric.signals(q, dq, qN, dqN, ddqN)
     L = metric.Lambda
-    np.testing.assert_allclose(s.v - dq, s.S, atol=1e-12)  # v − dq = S (the [fix] of docs/method.md §5)
+    # v − dq = S (the [fix] of docs/method.md §5)
+    np.testing.assert_allclose(s.v - dq, s.S, atol=1e-12)
     e, de, xi = qN - q, dqN - dq, metric.xi
     np.testing.assert_allclose(s.S, de + 2 * L @ e + L @ L @ xi, atol=1e-12)
     # ddq_des = ddqN + 3Λde + 3Λ²e + Λ³ξ: the kinematic block (d/dt + Λ)³ ξ = 0
