@@ -2,11 +2,22 @@
 
 Every law of the control cycle is written once, as a function over explicit
 arrays and scalar records in the subset of Python that numba compiles.
-:func:`kernel` compiles such a function with ``numba.njit(cache=True)`` (the
-machine code goes to numba's on-disk cache, so only the first run of a new
-installation pays for compiling). With the environment variable
-``ADAPTIVE_RFPT_NO_NUMBA=1`` numba is not imported and the same functions run
-as plain Python: slow, for debugging, and bit for bit the same numbers.
+:func:`kernel` compiles such a function with ``numba.njit(cache=True,
+inline="always")``: a law called from another kernel is compiled into it
+(a call between separately compiled functions costs about 0.02 µs per array
+argument), and the machine code goes to numba's on-disk cache, so only the
+first run of an installation pays for compiling. ``kernel(inline=False)`` is
+for laws that run rarely and would make their callers long to compile (the
+inertia safeguard's searches). With the environment
+variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` numba is not imported and the same
+functions run as plain Python: slow, for debugging, and bit for bit the same
+numbers.
+
+The cache lives in a directory named after a digest of every source file of
+the package that defines a kernel (:func:`kernel_cache_dir`): numba itself
+notices a change of a function's own file only, not of the laws compiled
+into it, so an edited law would otherwise leave stale machine code in the
+cache of its callers.
 
 Scalar settings and state live in *records*: NumPy structured arrays of shape
 (1,) with a fixed dtype (:func:`record`), read and written as ``rec[0]['name']``
@@ -21,28 +32,67 @@ control cycle with the same buffers every time.
 
 from __future__ import annotations
 
+import hashlib
 import os
 from collections.abc import Callable, Sequence
+from pathlib import Path
 
 import numpy as np
 
 #: Environment variable that runs every kernel as plain Python.
 NO_NUMBA_ENV = "ADAPTIVE_RFPT_NO_NUMBA"
+#: The package's source tree (whose kernels the cache digest covers).
+PACKAGE_DIR = Path(__file__).resolve().parent
+
+
+def kernel_sources_digest(root: Path = PACKAGE_DIR) -> str:
+    """A digest of the ``.py`` files below ``root`` that define kernels (their paths
+    and contents), 16 hex digits."""
+    digest = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        text = path.read_bytes()
+        if b"@kernel" in text:
+            digest.update(str(path.relative_to(root)).encode() + b"\0" + text + b"\0")
+    return digest.hexdigest()[:16]
+
+
+def kernel_cache_dir(root: Path = PACKAGE_DIR) -> Path:
+    """Where the compiled kernels are cached: ``$NUMBA_CACHE_DIR`` (default
+    ``$XDG_CACHE_HOME/adaptive_rfpt``, i.e. ``~/.cache/adaptive_rfpt``) plus a
+    subdirectory per :func:`kernel_sources_digest`."""
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"),
+        "adaptive_rfpt",
+    )
+    return Path(base) / f"kernels-{kernel_sources_digest(root)}"
+
 
 if os.environ.get(NO_NUMBA_ENV, "") not in ("", "0"):
     _numba = None
+    _CACHE_DIR = ""
 else:
     import numba as _numba
+
+    _CACHE_DIR = str(kernel_cache_dir())
 
 #: Whether kernels are compiled (numba imported and not switched off).
 NUMBA_ENABLED = _numba is not None
 
 
-def kernel(func):
-    """``numba.njit(cache=True)(func)``, or ``func`` itself without numba."""
+def kernel(func=None, *, inline: bool = True):
+    """``numba.njit(cache=True, inline="always")(func)`` (``inline=False``: called, not
+    compiled into its callers), or ``func`` itself without numba. Use as
+    ``@kernel`` or ``@kernel(inline=False)``."""
+    if func is None:
+        return lambda f: kernel(f, inline=inline)
     if _numba is None:
         return func
-    return _numba.njit(cache=True, inline="always")(func)
+    config = _numba.config
+    previous, config.CACHE_DIR = config.CACHE_DIR, _CACHE_DIR  # read when the cache is made
+    try:
+        return _numba.njit(cache=True, inline="always" if inline else "never")(func)
+    finally:
+        config.CACHE_DIR = previous
 
 
 def record(dtype: np.dtype) -> np.ndarray:
@@ -73,4 +123,13 @@ def specialise(func: Callable, args: Sequence) -> Callable:
         return func
 
 
-__all__ = ["NO_NUMBA_ENV", "NUMBA_ENABLED", "as_array", "kernel", "record", "specialise"]
+__all__ = [
+    "NO_NUMBA_ENV",
+    "NUMBA_ENABLED",
+    "as_array",
+    "kernel",
+    "kernel_cache_dir",
+    "kernel_sources_digest",
+    "record",
+    "specialise",
+]

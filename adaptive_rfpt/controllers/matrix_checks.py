@@ -1,7 +1,9 @@
 """Small symmetric-matrix laws for the inertia safeguard, written out (docs/method.md §9).
 
 Written as loops rather than NumPy's ``linalg``: numba's ``np.linalg`` needs
-SciPy, and LAPACK's blocked sums would differ from the plain-Python run.
+SciPy, and LAPACK's blocked sums would differ from the plain-Python run. They
+run at the safeguard's checks only, so they are called, not compiled into
+their callers.
 """
 
 from __future__ import annotations
@@ -11,7 +13,7 @@ import math
 from ..kernels import kernel
 
 
-@kernel
+@kernel(inline=False)
 def model_inertia(B, theta, H):
     """``H = sym(B @ Θ)``: the model's inertia matrix from the inertia basis ``B``
     (n, n, dim), symmetrised ``½(A + Aᵀ)``; ``H`` (n, n)."""
@@ -29,7 +31,7 @@ def model_inertia(B, theta, H):
             H[j, i] = s
 
 
-@kernel
+@kernel(inline=False)
 def cholesky_succeeds(A, shift, L):
     """Whether ``A − shift·I`` (n, n, symmetric) is positive definite: its Cholesky
     factor exists (written into the lower triangle of ``L``). Not a number
@@ -51,7 +53,7 @@ def cholesky_succeeds(A, shift, L):
     return True
 
 
-@kernel
+@kernel(inline=False)
 def smallest_eigenvalue(A, L):
     """The smallest eigenvalue of the symmetric ``A`` (n, n): the largest shift ``x``
     for which ``A − x I`` is positive definite, found by bisection between the

@@ -68,6 +68,12 @@ SAFEGUARD_MATRIX = np.dtype([("H", np.float64), ("L", np.float64)])
 
 
 @kernel
+def _copy(src, dst):
+    for k in range(src.shape[0]):
+        dst[k] = src[k]
+
+
+@kernel(inline=False)
 def admissible(rec, B, anchor, theta, H, L, tmp):
     """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones)."""
     s = rec[0]
@@ -84,7 +90,7 @@ def admissible(rec, B, anchor, theta, H, L, tmp):
     return True
 
 
-@kernel
+@kernel(inline=False)
 def inertia_bound(rec, B, anchor, H, L):
     """``μ(q)``: the lower bound on ``λ_min(H^(q))`` that the conditions imply."""
     s = rec[0]
@@ -95,7 +101,7 @@ def inertia_bound(rec, B, anchor, H, L):
     return b
 
 
-@kernel
+@kernel(inline=False)
 def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
     """Steps 2 and 3 of the module docstring: the admissible estimate into ``out``."""
     s = rec[0]
@@ -109,13 +115,13 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
                 step[k] = 0.5 * step[k]
                 trial[k] = start[k] + step[k]
             if admissible(rec, B, anchor, trial, H, L, tmp):
-                out[:] = trial
+                _copy(trial, out)
                 return
-        out[:] = start
+        _copy(start, out)
         return
     if not admissible(rec, B, anchor, anchor, H, L, tmp):
         s["failures"] += 1
-        out[:] = candidate
+        _copy(candidate, out)
         return
     s["projections"] += 1
     lo, hi = 0.0, 1.0  # fraction of the way to the anchor: hi admissible
@@ -133,7 +139,7 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
         out[k] = candidate[k] + hi * step[k]
 
 
-@kernel
+@kernel(inline=False)
 def safeguard_limit(guard, theta_next):
     """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
 
@@ -147,11 +153,11 @@ def safeguard_limit(guard, theta_next):
     H, L = matrices["H"], matrices["L"]
     s = rec[0]
     s["checks"] += 1
-    candidate[:] = theta_next
+    _copy(theta_next, candidate)
     if not admissible(rec, B, anchor, candidate, H, L, tmp):
         s["interventions"] += 1
         _repair(rec, B, anchor, checked, candidate, theta_next, H, L, step, trial, tmp)
-    checked[:] = theta_next
+    _copy(theta_next, checked)
     model_inertia(B, theta_next, H)
     lam = smallest_eigenvalue(H, L)
     bound = inertia_bound(rec, B, anchor, H, L)

@@ -1,0 +1,43 @@
+"""Layer 0: the kernel decorator's cache directory follows the kernels' sources."""
+
+from pathlib import Path
+
+import numpy as np
+
+from adaptive_rfpt import kernels
+from adaptive_rfpt.kernels import kernel_cache_dir, kernel_sources_digest, record, specialise
+
+
+def test_cache_directory_changes_with_any_kernel_source(tmp_path, monkeypatch):
+    (tmp_path / "laws.py").write_text("@kernel\ndef law(x):\n    return x\n")
+    (tmp_path / "other.py").write_text("def helper():\n    return 1\n")
+    sub = tmp_path / "sub"
+    sub.mkdir()
+    (sub / "more.py").write_text("@kernel(inline=False)\ndef more(x):\n    return x\n")
+    first = kernel_sources_digest(tmp_path)
+    (tmp_path / "other.py").write_text("def helper():\n    return 2\n")  # no kernel: same
+    assert kernel_sources_digest(tmp_path) == first
+    (sub / "more.py").write_text("@kernel(inline=False)\ndef more(x):\n    return 2 * x\n")
+    assert kernel_sources_digest(tmp_path) != first
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    assert kernel_cache_dir(tmp_path).parent == tmp_path / "cache"
+    assert kernel_cache_dir(tmp_path).name == f"kernels-{kernel_sources_digest(tmp_path)}"
+
+
+def test_the_package_cache_digest_covers_its_kernel_modules():
+    root = Path(kernels.__file__).parent
+    with_kernels = {p.relative_to(root).as_posix() for p in root.rglob("*.py")
+                    if b"@kernel" in p.read_bytes()}
+    assert {"controllers/rfpt.py", "controllers/tuning.py", "simulation/closed_loop.py",
+            "dynamics/column_maps.py", "trajectories.py", "disturbances.py"} <= with_kernels
+
+
+def test_specialise_calls_the_same_law():
+    @kernels.kernel
+    def add(rec, x):
+        rec[0]["value"] += x[0]
+        return rec[0]["value"]
+
+    rec = record(np.dtype([("value", np.float64)]))
+    fast = specialise(add, (rec, np.ones(1)))
+    assert fast(rec, np.ones(1)) == 1.0 and add(rec, np.full(1, 2.0)) == 3.0
