@@ -29,15 +29,16 @@ from ..dynamics.column_maps import (
     polarization_velocities,
 )
 from ..kernels import as_array, kernel, record
-from .error_metric import ErrorMetric, ErrorSignals, error_signals, integrate_error
+from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import diagonal_or_none, gain_matrix, positive_scalar
-from .rfpt import RFPTDeformation, rfpt_command, rfpt_observe
-from .safeguard import InertiaSafeguard, safeguard_limit
+from .rfpt import RFPT, RFPTDeformation, rfpt_command, rfpt_observe
+from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
 from .torque import control_torque
 from .tuning import (
     GEOMETRIC,
     LYAPUNOV,
     NO_TUNING,
+    TUNING,
     GeometricTuning,
     LyapunovTuning,
     TuningLaw,
@@ -60,11 +61,15 @@ OK, STEPPED_TWICE, NOT_STEPPED, CHECK_DUE = range(4)
 #: :data:`STRUCTURES`), ``has_rfpt``, ``diagonal_gain`` (K_D diagonal),
 #: ``tuning_kind`` (:mod:`.tuning` kinds), ``tuning_regressor`` (``TUNE_*``),
 #: ``polarize`` (compute ``½(dq ± v)`` for a Slotine-Li regressor),
-#: ``has_safeguard``, ``dt`` [s]; state ``stepped`` (a step awaits its update).
+#: ``has_safeguard``, ``dt`` [s]; state ``stepped`` (a step awaits its update);
+#: and the records of its parts side by side (one kernel argument for all):
+#: ``metric``, ``rfpt``, ``tuning``, ``safeguard`` (each part's ``record`` or
+#: ``settings`` is a view of its field after :meth:`RobotController.reset`).
 CONTROLLER = np.dtype([
     ("structure", np.int64), ("has_rfpt", np.bool_), ("diagonal_gain", np.bool_),
     ("tuning_kind", np.int64), ("tuning_regressor", np.int64), ("polarize", np.bool_),
     ("has_safeguard", np.bool_), ("dt", np.float64), ("stepped", np.bool_),
+    ("metric", METRIC), ("rfpt", RFPT), ("tuning", TUNING), ("safeguard", SAFEGUARD),
 ])
 #: A controller's vectors, joint by joint: the measured state ``q, dq`` of the
 #: current step, the error signals ``e, de, S, v, dv, ddq_des`` (docs/method.md
@@ -125,8 +130,9 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
     ``ddq_des`` for computed torque; §6-7); ``½(dq ± v)`` for the regressor.
 
     ``command = (record, joints)`` (:data:`CONTROLLER`, (n,)
-    :data:`CONTROLLER_JOINT`). Returns :data:`STEPPED_TWICE` (and changes
-    nothing) when the previous step has not had its update.
+    :data:`CONTROLLER_JOINT`), ``metric = (gains, xi)``, ``rfpt = (vectors,)``.
+    Returns :data:`STEPPED_TWICE` (and changes nothing) when the previous step
+    has not had its update.
     """
     rec, joints = command
     s = rec[0]
@@ -139,13 +145,13 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
     for i in range(n):
         q[i] = q_in[i]
         dq[i] = dq_in[i]
-    m_rec, gains, xi = metric
-    error_signals(m_rec, gains["Lambda"], gains["Lambda2"], xi, q, dq, qN, dqN, ddqN,
+    gains, xi = metric
+    error_signals(rec["metric"], gains["Lambda"], gains["Lambda2"], xi, q, dq, qN, dqN, ddqN,
                   joints["e"], joints["de"], joints["S"], v, dv, ddq_des)
     if s["has_rfpt"]:
-        r_rec, vectors, warnings = rfpt
+        vectors = rfpt[0]
         r = vectors["r"]
-        rfpt_command(r_rec, ddq_des, vectors["realized"], r, warnings)
+        rfpt_command(rec["rfpt"], ddq_des, vectors["realized"], r)
         for i in range(n):
             a[i] = r[i]
     elif s["structure"] == SLOTINE_LI:
@@ -184,8 +190,9 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
     law (docs/method.md §8) into ``theta_next``; counts the safeguard's cycles.
 
     ``tune = (record, joints, parameters, R)`` with ``R`` the tuning's
-    regressor; ``acceleration`` the plant's response ``ddq_n`` (or its
-    estimate), ``tau_used`` the torque the plant received. Returns
+    regressor, ``tuning = (parameters, joints, Gamma_inv)`` of the law,
+    ``guard = (q_next,)``; ``acceleration`` the plant's response ``ddq_n`` (or
+    its estimate), ``tau_used`` the torque the plant received. Returns
     :data:`CHECK_DUE` when the safeguard checks this step (``q_next`` of
     ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED` without a step.
     """
@@ -203,14 +210,14 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
     elif mode == TUNE_SLOTINE_LI:
         assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], joints["dv"], R)
     theta, theta_next = parameters["theta"], parameters["theta_next"]
-    tuning_rate(tuning, R, joints["S"], tau_used, theta)
-    rate = tuning[1]["rate"]
+    tuning_rate(rec["tuning"], tuning, R, joints["S"], tau_used, theta)
+    rate = tuning[0]["rate"]
     dt = s["dt"]
     for k in range(theta.shape[0]):
         theta_next[k] = theta[k] + dt * rate[k]
     if s["has_safeguard"]:
-        g_rec, q_next = guard
-        g = g_rec[0]
+        q_next = guard[0]
+        g = rec["safeguard"][0]
         g["cycle"] += 1
         if g["cycle"] % g["every"] == 0:
             for i in range(q.shape[0]):
@@ -222,17 +229,16 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
 @kernel
 def controller_finish(tune, finish, acceleration):
     """Phase 4: ``Θ^ ← Θ^_{n+1}``, the RFPT's memory ``f_n``, ``ξ += δt e``; the step is
-    done. ``tune`` as for :func:`controller_tune`, ``finish = (xi, rfpt_record,
-    rfpt_vectors)``."""
+    done. ``tune`` as for :func:`controller_tune`, ``finish = (xi, rfpt_vectors)``."""
     rec, joints, parameters, R = tune
-    xi, r_rec, r_vectors = finish
+    xi, r_vectors = finish
     s = rec[0]
     if s["tuning_kind"] != NO_TUNING:
         theta, theta_next = parameters["theta"], parameters["theta_next"]
         for k in range(theta.shape[0]):
             theta[k] = theta_next[k]
     if s["has_rfpt"]:
-        rfpt_observe(r_rec, acceleration, r_vectors["realized"])
+        rfpt_observe(rec["rfpt"], acceleration, r_vectors["realized"])
     integrate_error(xi, joints["e"], s["dt"])
     s["stepped"] = False
 
@@ -372,8 +378,13 @@ class RobotController:
         s["stepped"] = False
         self._K_D = K_D
         R = self.Y if mode == TUNE_TORQUE_REGRESSOR else self.R_tuning
-        r_data = rfpt.kernel_data if rfpt is not None else _NO_RFPT.kernel_data
-        guard_part = guard if guard is not None else _NO_SAFEGUARD
+        rfpt_part = rfpt if rfpt is not None else RFPTDeformation()
+        guard_part = guard if guard is not None else InertiaSafeguard()
+        self._adopt(self.metric, "settings", "metric")
+        self._adopt(rfpt_part, "record", "rfpt")
+        self._adopt(law, "settings", "tuning")
+        self._adopt(guard_part, "record", "safeguard")
+        r_data = rfpt_part.kernel_data
         rec, joints, parameters = self.record, self.joints, self.parameters
         self.kernels = ControllerKernels(
             command=(rec, joints),
@@ -385,7 +396,7 @@ class RobotController:
             tuning=law.kernel_data,
             guard=guard_part.kernel_data,
             guard_check=guard_part.kernel_data_check,
-            finish=(self.metric.xi, r_data[0], r_data[1]),
+            finish=(self.metric.xi, r_data[0]),
         )
         terms = self.terms
         if self.structure == "slotine-li":
@@ -394,6 +405,15 @@ class RobotController:
         else:
             self._torque_blocks = terms.response_call(self.q, self.dq, self.a)
         self._tuning_blocks = self.tuning_blocks(self.acceleration)
+
+    def _adopt(self, part, attribute: str, field: str) -> None:
+        """Move a part's record into the field ``field`` of the controller's record; the
+        part's ``attribute`` becomes a view of it (its values are kept)."""
+        own = getattr(part, attribute)
+        view = self.record[field]
+        if own is not view:
+            view[0] = own[0]
+            setattr(part, attribute, view)
 
     def torque_blocks(self) -> Callable[[], None]:
         """The raw-block call of the torque regressor (after :func:`controller_command`),
@@ -460,13 +480,8 @@ class RobotController:
         if code == CHECK_DUE:
             guard = self.safeguard
             self.space.inertia_basis_into(guard.q_next, guard.basis)
-            safeguard_limit(k.guard_check, self.theta_next)
+            safeguard_limit(guard.record, k.guard_check, self.theta_next)
         controller_finish(k.tune, k.finish, self.acceleration)
-
-
-#: Placeholders whose kernel data stand in for an absent RFPT or safeguard.
-_NO_RFPT = RFPTDeformation()
-_NO_SAFEGUARD = InertiaSafeguard()
 
 
 def _default_name(structure, rfpt, tuning) -> str:

@@ -116,9 +116,10 @@ class ErrorMetric:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(settings, gains, xi)``: what :func:`error_signals` takes (with
-        ``gains['Lambda'], gains['Lambda2']``)."""
-        return (self.settings, self.gains, self._xi)
+        """``(gains, xi)``: the arrays :func:`error_signals` takes besides ``settings``
+        (as ``gains['Lambda'], gains['Lambda2']``). A controller keeps ``settings`` in
+        a field of its own record, so ``settings`` may be a view."""
+        return (self.gains, self._xi)
 
     def reset(self, xi0: np.ndarray | None = None) -> None:
         """Set the integrated error ξ (zero by default)."""

@@ -50,26 +50,27 @@ MAX_WARNINGS = 100
 #: The window of a switched-off monitor: more cycles than any run has.
 _NEVER = 2**62
 
+#: One recorded detection: cycle index, ‖h‖, growth since the rise began, rising cycles.
+WARNING = np.dtype([("cycle", np.int64), ("h_norm", np.float64), ("growth", np.float64),
+                    ("rising_cycles", np.int64)])
 #: Settings and state of one deformation. Settings: ``K_c, B_c, A_c, h_min``,
 #: the monitor's ``window`` (cycles), ``growth`` and ``fallback`` (index into
 #: :data:`FALLBACKS`). State: ``cycle`` (commands so far), ``h_norm`` (‖h‖ of
 #: the last command), ``has_command`` / ``has_response`` (``r_{n−1}`` and
 #: ``f_{n−1}`` exist), ``off`` (fallback "off" happened), the monitor's
-#: ``h_last``, ``h_start``, ``envelope``, ``rising`` and ``warning_count``.
+#: ``h_last``, ``h_start``, ``envelope``, ``rising``, ``warning_count`` and the
+#: first :data:`MAX_WARNINGS` detections (``warnings``, of :data:`WARNING`).
 RFPT = np.dtype([
     ("K_c", np.float64), ("B_c", np.float64), ("A_c", np.float64), ("h_min", np.float64),
     ("window", np.int64), ("growth", np.float64), ("fallback", np.int64),
     ("cycle", np.int64), ("h_norm", np.float64), ("has_command", np.bool_),
     ("has_response", np.bool_), ("off", np.bool_), ("h_last", np.float64),
     ("h_start", np.float64), ("envelope", np.float64), ("rising", np.int64),
-    ("warning_count", np.int64),
+    ("warning_count", np.int64), ("warnings", WARNING, (MAX_WARNINGS,)),
 ])
 #: The deformation's vectors, joint by joint: the last command ``r`` and the last
 #: response ``realized``.
 RFPT_JOINT = np.dtype([("r", np.float64), ("realized", np.float64)])
-#: One recorded detection: cycle index, ‖h‖, growth since the rise began, rising cycles.
-WARNING = np.dtype([("cycle", np.int64), ("h_norm", np.float64), ("growth", np.float64),
-                    ("rising_cycles", np.int64)])
 
 
 def sigmoid(x: float) -> float:
@@ -78,15 +79,15 @@ def sigmoid(x: float) -> float:
 
 
 @kernel
-def rfpt_command(rec, ddq_des, realized, r, warnings):
+def rfpt_command(rec, ddq_des, realized, r):
     """The deformed command ``r_n`` into ``r`` (n,) (docs/method.md §7).
 
     ``h = f_{n−1} − ddq_des_n`` (``realized`` holds ``f_{n−1}``); if
     ``‖h‖ > h_min``: ``B = B_c σ(A_c ‖h‖)``, ``r_n = (1 + B) r_{n−1} +
     B K_c h / ‖h‖``; ``r_0 = ddq_des_0``. Runs the convergence monitor and its
     fallback (module docstring); returns 1 when it detected leaving the
-    convergence region in this cycle (recorded in ``warnings`` while there is
-    room), else 0.
+    convergence region in this cycle (recorded in the record's ``warnings``
+    while there is room), else 0.
     """
     s = rec[0]
     n = ddq_des.shape[0]
@@ -110,8 +111,8 @@ def rfpt_command(rec, ddq_des, realized, r, warnings):
         if s["rising"] >= s["window"] and norm >= s["growth"] * s["h_start"]:
             detected = 1
             count = s["warning_count"]
-            if count < warnings.shape[0]:
-                w = warnings[count]
+            if count < MAX_WARNINGS:
+                w = s["warnings"][count]
                 w["cycle"] = s["cycle"] - 1
                 w["h_norm"] = norm
                 w["growth"] = norm / s["h_start"] if s["h_start"] > 0.0 else math.inf
@@ -162,10 +163,11 @@ class RFPTDeformation:
     ``window``, ``growth``, ``fallback``: the convergence monitor (module
     docstring; ``window=None`` switches it off).
 
-    State: ``record`` (:data:`RFPT`, settings and scalar state), ``vectors``
-    (n,) of :data:`RFPT_JOINT` (the last command ``r``, the last response
-    ``realized``) and ``warning_buffer`` (:data:`MAX_WARNINGS`,) of
-    :data:`WARNING`.
+    State: ``record`` (:data:`RFPT`: settings, scalar state and the recorded
+    detections) and ``vectors`` (n,) of :data:`RFPT_JOINT` (the last command
+    ``r``, the last response ``realized``). A controller keeps ``record`` in
+    a field of its own record (one kernel argument), so ``record`` may be a
+    view.
     """
 
     def __init__(
@@ -179,7 +181,6 @@ class RFPTDeformation:
         s["B_c"] = finite_scalar(B_c, "B_c", nonzero=True)
         s["A_c"] = positive_scalar(A_c, "A_c")
         s["h_min"] = positive_scalar(h_min, "h_min", allow_zero=True)
-        self.warning_buffer = np.zeros(MAX_WARNINGS, dtype=WARNING)
         self.vectors = np.zeros(0, dtype=RFPT_JOINT)
         self.monitor(window=window, growth=growth, fallback=fallback)
         self.reset()
@@ -238,9 +239,9 @@ class RFPTDeformation:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(record, vectors, warning_buffer)``: what :func:`rfpt_command` takes (with
+        """``(vectors,)``: the arrays :func:`rfpt_command` takes besides the record (as
         ``vectors['realized'], vectors['r']``)."""
-        return (self.record, self.vectors, self.warning_buffer)
+        return (self.vectors,)
 
     @property
     def r(self) -> np.ndarray | None:
@@ -263,7 +264,7 @@ class RFPTDeformation:
         kept = min(self.warning_count, MAX_WARNINGS)
         return [{"cycle": int(w["cycle"]), "h_norm": float(w["h_norm"]),
                  "growth": float(w["growth"]), "rising_cycles": int(w["rising_cycles"]),
-                 "fallback": fallback} for w in self.warning_buffer[:kept]]
+                 "fallback": fallback} for w in self.record[0]["warnings"][:kept]]
 
     # -- the law -----------------------------------------------------------------------
     def command(self, ddq_des: np.ndarray) -> np.ndarray:
@@ -273,7 +274,7 @@ class RFPTDeformation:
             self._allocate(ddq_des.size)
             self.record[0]["has_command"] = self.record[0]["has_response"] = False
         v = self.vectors
-        rfpt_command(self.record, ddq_des, v["realized"], v["r"], self.warning_buffer)
+        rfpt_command(self.record, ddq_des, v["realized"], v["r"])
         return v["r"].copy()
 
     def observe(self, realized: np.ndarray) -> None:

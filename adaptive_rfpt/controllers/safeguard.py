@@ -140,13 +140,14 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
 
 
 @kernel(inline=False)
-def safeguard_limit(guard, theta_next):
+def safeguard_limit(rec, guard, theta_next):
     """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
 
-    ``guard = (record, q_next, parameters, basis, matrices)`` with ``basis`` the
-    inertia basis at ``q_next`` (:attr:`InertiaSafeguard.kernel_data_check`).
+    ``rec`` (:data:`SAFEGUARD`), ``guard = (q_next, parameters, basis, matrices)``
+    with ``basis`` the inertia basis at ``q_next``
+    (:attr:`InertiaSafeguard.kernel_data_check`).
     """
-    rec, q_next, parameters, B, matrices = guard
+    q_next, parameters, B, matrices = guard
     anchor, checked, candidate = parameters["anchor"], parameters["checked"], \
         parameters["candidate"]
     step, trial, tmp = parameters["step"], parameters["trial"], parameters["tmp"]
@@ -174,7 +175,8 @@ class InertiaSafeguard:
     between checks, ``halvings`` of a rejected step, ``bisections`` of the
     projection towards Θ^_0.
 
-    State: ``record`` (:data:`SAFEGUARD`) and, after :meth:`reset`,
+    State: ``record`` (:data:`SAFEGUARD`; a controller keeps it in a field of
+    its own record, so it may be a view) and, after :meth:`reset`,
     ``parameters`` (dim,) :data:`SAFEGUARD_PARAMETER` (``anchor`` Θ^_0,
     ``checked``: the estimate after the last check), ``q_next`` and ``basis``
     (where the next check looks) and ``matrices`` (n, n) :data:`SAFEGUARD_MATRIX`.
@@ -252,15 +254,15 @@ class InertiaSafeguard:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(record, q_next)``: what the tuning step needs to count cycles and say where
-        the next check looks."""
-        return (self.record, self.q_next)
+        """``(q_next,)``: where the tuning step says the next check looks (it counts the
+        cycles in the record)."""
+        return (self.q_next,)
 
     @property
     def kernel_data_check(self) -> tuple:
-        """``(record, q_next, parameters, basis, matrices)``: the argument of
+        """``(q_next, parameters, basis, matrices)``: the ``guard`` of
         :func:`safeguard_limit` (``basis`` filled at ``q_next``)."""
-        return (self.record, self.q_next, self.parameters, self.basis, self.matrices)
+        return (self.q_next, self.parameters, self.basis, self.matrices)
 
     # -- the model's inertia matrix ----------------------------------------------------
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
@@ -292,7 +294,7 @@ class InertiaSafeguard:
         self.q_next[:] = as_array(q) + dt * as_array(dq)
         self.space.inertia_basis_into(self.q_next, self.basis)
         out = np.array(candidate, dtype=float)
-        safeguard_limit(self.kernel_data_check, out)
+        safeguard_limit(self.record, self.kernel_data_check, out)
         return out
 
     def diagnostics(self) -> dict[str, Any]:

@@ -116,12 +116,12 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 
 @kernel
-def tuning_rate(tuning, R, S, tau, theta):
-    """``dΘ^/dt`` of the law of ``tuning = (settings, parameters, joints, Gamma_inv)``
-    (:attr:`TuningLaw.kernel_data`) into ``parameters['rate']``; ``R`` the
-    law's regressor (Z for the geometric law, which overwrites it; Y for
-    Lyapunov)."""
-    settings, parameters, joints, Gamma_inv = tuning
+def tuning_rate(settings, tuning, R, S, tau, theta):
+    """``dΘ^/dt`` of the law of ``settings`` (:data:`TUNING`) into ``parameters['rate']``
+    of ``tuning = (parameters, joints, Gamma_inv)`` (:attr:`TuningLaw.kernel_data`);
+    ``R`` the law's regressor (Z for the geometric law, which overwrites it; Y
+    for Lyapunov)."""
+    parameters, joints, Gamma_inv = tuning
     kind = settings[0]["kind"]
     if kind == GEOMETRIC:
         geometric_rate(settings, parameters["scale"], R, tau, theta, joints["b"],
@@ -135,8 +135,9 @@ class TuningLaw:
 
     ``settings`` (:data:`TUNING`) and the work arrays sized by :meth:`reset`
     are what the compiled cycle passes to :func:`tuning_rate`
-    (:attr:`kernel_data`). The laws are compiled: a subclass chooses one by
-    its ``kind``, it does not override :meth:`step`.
+    (:attr:`kernel_data`; a controller keeps ``settings`` in a field of its
+    own record, so ``settings`` may be a view). The laws are compiled: a
+    subclass chooses one by its ``kind``, it does not override :meth:`step`.
     """
 
     #: True when the law needs ``Z(q, dq, ddq_n)`` (the realised acceleration).
@@ -168,8 +169,8 @@ class TuningLaw:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(settings, parameters, joints, Gamma_inv)``: the argument of :func:`tuning_rate`."""
-        return (self.settings, self.parameters, self.joints, self.Gamma_inv)
+        """``(parameters, joints, Gamma_inv)``: the ``tuning`` of :func:`tuning_rate`."""
+        return (self.parameters, self.joints, self.Gamma_inv)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         """``dΘ^/dt`` for this cycle, shape (dim,) (``Z`` and ``tau`` for the geometric
@@ -180,7 +181,7 @@ class TuningLaw:
         if self.joints.shape != (n,) or self.parameters.shape != theta.shape:
             self._allocate(n, theta.size)
         zeros = np.zeros(n)
-        tuning_rate(self.kernel_data, R, zeros if S is None else as_array(S),
+        tuning_rate(self.settings, self.kernel_data, R, zeros if S is None else as_array(S),
                     zeros if tau is None else as_array(tau), theta)
         return self.parameters["rate"].copy()
 

@@ -20,9 +20,12 @@ The work is done by three compiled entry kernels (:func:`cycle_start`,
 controllers, the plant and the sensor) around the Pinocchio calls of the
 parameter space's raw regressor blocks and of the forward dynamics; every
 tenth cycle (the safeguard's default) a check adds the inertia basis and
-:func:`cycle_finish_checked`. :meth:`ClosedLoop.step` runs one cycle and
-returns what it computed; :meth:`ClosedLoop.run` runs many with the same
-per-cycle code, logging into a :class:`~.cycle_log.CycleLog`.
+:func:`cycle_finish_checked`. Each kernel takes the loop's
+:class:`~.cycle_arrays.CycleArrays`: every array of the loop, the
+controller, the sensor and the log, by name, as one argument.
+:meth:`ClosedLoop.step` runs one cycle and returns what it computed;
+:meth:`ClosedLoop.run` runs many with the same per-cycle code, logging into
+a :class:`~.cycle_log.CycleLog`.
 """
 
 from __future__ import annotations
@@ -49,6 +52,7 @@ from ..disturbances import friction_forces
 from ..dynamics import SingularInertiaError
 from ..kernels import as_array, kernel, record, specialise
 from ..trajectories import SumOfSines, sum_of_sines
+from .cycle_arrays import cycle_arrays
 from .cycle_log import CycleLog, log_row
 from .events import event_schedule, fire_events
 from .integrators import INTEGRATORS, euler_update, rk4, semi_implicit_euler_update, within_bound
@@ -72,13 +76,14 @@ DOUBLE_STEP = 128  # the controller was stepped outside the loop
 
 #: Settings and state of a loop: ``dt`` [s], the divergence ``bound``, the
 #: ``integrator``, whether the reference is a compiled sum of sines, whether
-#: the plant saturates (``has_limit``) or has an external force, the time of
-#: the first saturated cycle (``saturation_first``, -1: none) and the number
-#: of the current ``cycle`` (its time is ``cycle · dt``).
+#: there is a sensor, whether the plant saturates (``has_limit``) or has an
+#: external force, the time of the first saturated cycle
+#: (``saturation_first``, -1: none) and the number of the current ``cycle``
+#: (its time is ``cycle · dt``).
 LOOP = np.dtype([
     ("cycle", np.int64), ("dt", np.float64), ("bound", np.float64), ("integrator", np.int64),
-    ("compiled_reference", np.bool_), ("has_limit", np.bool_), ("has_external", np.bool_),
-    ("saturation_first", np.float64),
+    ("compiled_reference", np.bool_), ("has_sensor", np.bool_), ("has_limit", np.bool_),
+    ("has_external", np.bool_), ("saturation_first", np.float64),
 ])
 #: The loop's vectors, joint by joint: the reference ``qN, dqN, ddqN``, the
 #: torque the plant receives ``tau`` (after saturation), the friction
@@ -123,52 +128,45 @@ class CycleOutput:
 
 
 # -- the entry kernels --------------------------------------------------------------------
+# Each takes the loop's CycleArrays ``b`` and hands its fields to the laws.
 
 
 @kernel
-def _reference(state, reference):
-    rec, q, dq, joints = state
-    s = rec[0]
+def cycle_start(b):
+    """Steps 2 to 4 (first half): reference, sensor, the controller's command."""
+    s = b.loop_record[0]
+    j = b.loop_joints
+    qN, dqN, ddqN = j["qN"], j["dqN"], j["ddqN"]
     if s["compiled_reference"]:
-        sines, offsets = reference
-        sum_of_sines(sines, offsets, s["cycle"] * s["dt"], joints["qN"], joints["dqN"],
-                     joints["ddqN"])
-
-
-@kernel
-def cycle_start(state, reference, command, metric, rfpt):
-    """Steps 2 and 4 (first half): reference and the controller's command, from the
-    true state. ``state = (record, q, dq, joints)`` (the loop's), ``reference =
-    (sines, offsets)``."""
-    _reference(state, reference)
-    rec, q, dq, joints = state
-    code = controller_command(command, metric, rfpt, q, dq, joints["qN"], joints["dqN"],
-                              joints["ddqN"])
-    return DOUBLE_STEP if code == STEPPED_TWICE else 0
-
-
-@kernel
-def cycle_start_sensed(state, reference, sensor, estimator, command, metric, rfpt):
-    """:func:`cycle_start` with the sensor: the controller sees the measurement."""
-    _reference(state, reference)
-    rec, q, dq, joints = state
-    status = NOISE if sensor_measure(sensor, estimator, q, dq) == NEEDS_NOISE else 0
-    measured = sensor[-1]
-    code = controller_command(command, metric, rfpt, measured["valid_q"], measured["valid_dq"],
-                              joints["qN"], joints["dqN"], joints["ddqN"])
+        sum_of_sines(b.sines, b.offsets, s["cycle"] * s["dt"], qN, dqN, ddqN)
+    command = (b.controller_record, b.controller_joints)
+    metric = (b.gains, b.xi)
+    rfpt = (b.rfpt_vectors,)
+    status = 0
+    if s["has_sensor"]:
+        sensor = (b.sensor_record, b.delayed, b.noise, b.schedule, b.fault_joints,
+                  b.sensor_joints)
+        estimator = (b.estimator_record, b.estimator_joints, b.estimate)
+        if sensor_measure(sensor, estimator, b.q, b.dq) == NEEDS_NOISE:
+            status = NOISE
+        code = controller_command(command, metric, rfpt, b.sensor_joints["valid_q"],
+                                  b.sensor_joints["valid_dq"], qN, dqN, ddqN)
+    else:
+        code = controller_command(command, metric, rfpt, b.q, b.dq, qN, dqN, ddqN)
     return status | (DOUBLE_STEP if code == STEPPED_TWICE else 0)
 
 
 @kernel
-def cycle_torque(plant, torque, terms):
+def cycle_torque(b):
     """Steps 4 (second half) and 5: the torque, saturation, friction and the torque
-    ``applied`` that the plant's forward dynamics gets. ``plant = (record, dq,
-    joints, applied, friction, table)`` (the loop's)."""
+    ``applied`` that the plant's forward dynamics gets."""
+    torque = (b.controller_record, b.controller_joints, b.parameters, b.Y, b.K_D)
+    terms = (b.nonzeros, b.extras, b.PT, b.MT, b.GT)
     if not controller_torque(torque, terms):
         return NOT_FINITE_TORQUE
-    rec, dq, joints, applied, friction, table = plant
-    s = rec[0]
-    commanded = torque[1]["tau"]
+    s = b.loop_record[0]
+    joints = b.loop_joints
+    commanded = b.controller_joints["tau"]
     tau = joints["tau"]
     if s["has_limit"]:
         if saturate(joints["limit"], commanded, tau, joints["saturated"]):
@@ -178,9 +176,10 @@ def cycle_torque(plant, torque, terms):
         for i in range(tau.shape[0]):
             tau[i] = commanded[i]
     force = joints["force"]
-    friction_forces(table, dq, friction["z"], force, friction["dz"])
+    friction_forces(b.table, b.dq, b.friction["z"], force, b.friction["dz"])
     ext = joints["ext"]
     external = s["has_external"]
+    applied = b.applied
     for i in range(tau.shape[0]):
         x = tau[i] - force[i]
         if external:
@@ -190,14 +189,14 @@ def cycle_torque(plant, torque, terms):
 
 
 @kernel
-def _cycle_tail(step, tune, finish, acceleration, ddq):
+def _cycle_tail(b):
     """Steps 7 (end) and 8: the controller's finish, integration, divergence test;
     the next cycle's number."""
-    controller_finish(tune, finish, acceleration)
-    rec, q, dq, joints, friction = step
-    s = rec[0]
+    tune = (b.controller_record, b.controller_joints, b.parameters, b.R)
+    controller_finish(tune, (b.xi, b.rfpt_vectors), b.acceleration)
+    s = b.loop_record[0]
     s["cycle"] += 1
-    z, dz = friction["z"], friction["dz"]
+    q, dq, ddq, z, dz = b.q, b.dq, b.ddq, b.friction["z"], b.friction["dz"]
     if s["integrator"] == EULER:
         euler_update(s["dt"], q, dq, ddq, z, dz)
     elif s["integrator"] == SEMI_IMPLICIT_EULER:
@@ -210,53 +209,34 @@ def _cycle_tail(step, tune, finish, acceleration, ddq):
 
 
 @kernel
-def _log_cycle(step, log, tune, ddq):
-    """The log row of this cycle; whether the log's chunk is full."""
-    rec, q, dq, joints, friction = step
-    c_joints, parameters = tune[1], tune[2]
-    s = rec[0]
-    return log_row(log, s["cycle"] * s["dt"], q, dq, ddq, joints["qN"], joints["dqN"],
-                   joints["ddqN"], c_joints["S"], joints["tau"], c_joints["ddq_des"],
-                   c_joints["a"], joints["force"], parameters["theta"])
-
-
-@kernel
-def _finite(ddq):
-    for i in range(ddq.shape[0]):
-        if not math.isfinite(ddq[i]):
-            return False
-    return True
-
-
-@kernel
-def cycle_finish(step, log, tune, terms, tuning, guard, finish, acceleration, ddq):
+def cycle_finish(b):
     """Steps 7 and 8 after the plant's ``ddq`` (and the tuning regressor's blocks):
     the log row, tuning, and unless the safeguard checks this cycle
-    (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest. ``step =
-    (record, q, dq, joints, friction)`` (the loop's)."""
-    if not _finite(ddq):
-        return NOT_FINITE_DDQ
-    status = FLUSH if _log_cycle(step, log, tune, ddq) else 0
-    tau = step[3]["tau"]
-    if controller_tune(tune, terms, tuning, guard, acceleration, tau) == CHECK_DUE:
+    (:data:`CHECK`: then :func:`cycle_finish_checked`), the rest."""
+    ddq = b.ddq
+    for i in range(ddq.shape[0]):
+        if not math.isfinite(ddq[i]):
+            return NOT_FINITE_DDQ
+    s = b.loop_record[0]
+    j, c = b.loop_joints, b.controller_joints
+    log = (b.log_record, b.chunk, b.times, b.thetas)
+    full = log_row(log, s["cycle"] * s["dt"], b.q, b.dq, ddq, j["qN"], j["dqN"], j["ddqN"],
+                   c["S"], j["tau"], c["ddq_des"], c["a"], j["force"], b.parameters["theta"])
+    status = FLUSH if full else 0
+    tune = (b.controller_record, c, b.parameters, b.R)
+    terms = (b.nonzeros, b.extras, b.PT, b.MT, b.GT)
+    tuning = (b.tuning_parameters, b.tuning_joints, b.Gamma_inv)
+    if controller_tune(tune, terms, tuning, (b.q_next,), b.acceleration, j["tau"]) == CHECK_DUE:
         return status | CHECK
-    return status | _cycle_tail(step, tune, finish, acceleration, ddq)
+    return status | _cycle_tail(b)
 
 
 @kernel
-def cycle_finish_fixed(step, log, tune, finish, acceleration, ddq):
-    """:func:`cycle_finish` of a controller without tuning (fewer arguments)."""
-    if not _finite(ddq):
-        return NOT_FINITE_DDQ
-    status = FLUSH if _log_cycle(step, log, tune, ddq) else 0
-    return status | _cycle_tail(step, tune, finish, acceleration, ddq)
-
-
-@kernel
-def cycle_finish_checked(step, guard_check, tune, finish, acceleration, ddq):
+def cycle_finish_checked(b):
     """The rest of :func:`cycle_finish` after the safeguard's inertia basis."""
-    safeguard_limit(guard_check, tune[2]["theta_next"])
-    return _cycle_tail(step, tune, finish, acceleration, ddq)
+    guard = (b.q_next, b.guard_parameters, b.basis, b.guard_matrices)
+    safeguard_limit(b.controller_record["safeguard"], guard, b.parameters["theta_next"])
+    return _cycle_tail(b)
 
 
 # -- the loop -----------------------------------------------------------------------------
@@ -340,6 +320,10 @@ class ClosedLoop:
         traj = self.trajectory
         compiled = type(traj).__call__ is SumOfSines.__call__ and traj.n == n
         s["compiled_reference"] = compiled
+        s["has_sensor"] = self.sensor is not None
+        if self.sensor is None:  # its arrays stand in (types only)
+            self._no_sensor = SensorModel()
+            self._no_sensor.reset(self.dt, self.q, self.dq)
         limit = plant.torque_limit
         s["has_limit"] = limit is not None
         s["has_external"] = plant.external_force is not None
@@ -363,47 +347,47 @@ class ClosedLoop:
         self._step_log = CycleLog(1, 1, n, self.controller.space.dim, chunk=1)
         self._bind(self._step_log)
 
-    @property
-    def kernel_data(self) -> dict[str, tuple]:
-        """The loop's parts of the kernels' arguments: ``state`` (record, q, dq,
-        joints), ``plant`` (record, dq, joints, applied, friction, friction
-        table), ``step`` (record, q, dq, joints, friction)."""
-        rec, q, dq, joints = self.record, self.q, self.dq, self.joints
-        return {"state": (rec, q, dq, joints),
-                "plant": (rec, dq, joints, self.applied, self.friction, self._table),
-                "step": (rec, q, dq, joints, self.friction)}
-
     def _bind(self, log: CycleLog) -> None:
         """The per-cycle function with its calls and arguments, for the current plant
         dynamics and this log."""
         self._log = log
         c = self.controller
         k = c.kernels
-        loop = self.kernel_data
         self._plan = plan = self.plant.dynamics.forward_dynamics_plan(self.q, self.dq,
                                                                       self.applied)
-        ddq = plan.ddq
-        sensor = self.sensor
-        if sensor is None:
-            acceleration = ddq
-            start_args = (loop["state"], self._reference, k.command, k.metric, k.rfpt)
-            start = specialise(cycle_start, start_args)
-        else:
-            acceleration = sensor.estimator.estimate
-            start_args = (loop["state"], self._reference, sensor.kernel_data,
-                          sensor.estimator.kernel_data, k.command, k.metric, k.rfpt)
-            start = specialise(cycle_start_sensed, start_args)
-        torque_args = (loop["plant"], k.torque, k.terms)
-        torque = specialise(cycle_torque, torque_args)
-        if c.tuning is not None:
-            finish_args = (loop["step"], log.kernel_data, k.tune, k.terms, k.tuning, k.guard,
-                           k.finish, acceleration, ddq)
-            finish = specialise(cycle_finish, finish_args)
-        else:
-            finish_args = (loop["step"], log.kernel_data, k.tune, k.finish, acceleration, ddq)
-            finish = specialise(cycle_finish_fixed, finish_args)
-        self._checked_args = (loop["step"], k.guard_check, k.tune, k.finish, acceleration, ddq)
-        self._finish_checked = specialise(cycle_finish_checked, self._checked_args)
+        sensor = self.sensor if self.sensor is not None else self._no_sensor
+        acceleration = plan.ddq if self.sensor is None else sensor.estimator.estimate
+        controller_record, controller_joints = k.command
+        _, _, parameters, Y, K_D = k.torque
+        R = k.tune[3]
+        (gains, xi), (rfpt_vectors,) = k.metric, k.rfpt
+        tuning_parameters, tuning_joints, Gamma_inv = k.tuning
+        q_next, guard_parameters, basis, guard_matrices = k.guard_check
+        nonzeros, extras, PT, MT, GT = k.terms
+        (sensor_record, delayed, noise, schedule, fault_joints,
+         sensor_joints) = sensor.kernel_data
+        estimator_record, estimator_joints, estimate = sensor.estimator.kernel_data
+        log_record, chunk, times, thetas = log.kernel_data
+        sines, offsets = self._reference
+        self.arrays = b = cycle_arrays(
+            loop_record=self.record, q=self.q, dq=self.dq, loop_joints=self.joints,
+            applied=self.applied, friction=self.friction, table=self._table, sines=sines,
+            offsets=offsets, ddq=plan.ddq, acceleration=acceleration,
+            controller_record=controller_record, controller_joints=controller_joints,
+            parameters=parameters, Y=Y, R=R, K_D=K_D, gains=gains, xi=xi,
+            rfpt_vectors=rfpt_vectors, tuning_parameters=tuning_parameters,
+            tuning_joints=tuning_joints, Gamma_inv=Gamma_inv, q_next=q_next,
+            guard_parameters=guard_parameters, basis=basis, guard_matrices=guard_matrices,
+            nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
+            sensor_record=sensor_record, delayed=delayed, noise=noise, schedule=schedule,
+            fault_joints=fault_joints, sensor_joints=sensor_joints,
+            estimator_record=estimator_record, estimator_joints=estimator_joints,
+            estimate=estimate, log_record=log_record, chunk=chunk, times=times, thetas=thetas,
+        )
+        start = specialise(cycle_start, (b,))
+        torque = specialise(cycle_torque, (b,))
+        finish = specialise(cycle_finish, (b,))
+        self._finish_checked = None  # compiled at the first safeguard check
         torque_blocks = c.torque_blocks()
         tuning_blocks = c.tuning_blocks(acceleration)
         aba = plan.call
@@ -424,13 +408,13 @@ class ClosedLoop:
             if reference is not None:
                 for view, value in zip(reference_views, reference(k * dt), strict=True):
                     view[:] = value
-            code = start(*start_args)
+            code = start(b)
             if code:
                 owner._after_start(code)
             torque_blocks()
             if external is not None:
                 ext[:] = np.asarray(external(k * dt), dtype=float)
-            if torque(*torque_args):
+            if torque(b):
                 raise Diverged(k * dt, "the controller's torque is not finite "
                                        f"({owner.controller.tau})")
             try:
@@ -439,7 +423,7 @@ class ClosedLoop:
                 raise Diverged(k * dt, str(exc)) from None
             if tuning_blocks is not None:
                 tuning_blocks()
-            code = finish(*finish_args)
+            code = finish(b)
             if code:
                 owner._finish_cycle(code, k * dt)
             owner.cycle = k + 1
@@ -465,7 +449,9 @@ class ClosedLoop:
         if code & CHECK:
             guard = self.controller.safeguard
             self.controller.space.inertia_basis_into(guard.q_next, guard.basis)
-            code = self._finish_checked(*self._checked_args)
+            if self._finish_checked is None:
+                self._finish_checked = specialise(cycle_finish_checked, (self.arrays,))
+            code = self._finish_checked(self.arrays)
         if code & NEEDS_RK4:
             self._integrate_rk4(t)
             code = 0 if within_bound(self.q, self.dq, self.friction["z"],

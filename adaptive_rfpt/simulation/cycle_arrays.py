@@ -1,0 +1,81 @@
+"""All arrays of one closed loop, by name, as one kernel argument.
+
+Passing an array from Python to a compiled kernel costs about 0.05 µs, and a
+cycle of the closed loop touches some 45 arrays in three kernels. A
+:class:`CycleArrays` holds them all (the same arrays: it refers to them, it
+copies nothing) and crosses into a kernel in about 0.2 µs. With numba it is a
+``numba.experimental.structref`` struct; with ``ADAPTIVE_RFPT_NO_NUMBA=1`` a
+plain object with the same attributes. Each field is owned by the object
+named in :data:`FIELDS`; :func:`cycle_arrays` builds one (in
+:meth:`~adaptive_rfpt.simulation.closed_loop.ClosedLoop.reset` and when the
+plant or the log changes).
+"""
+
+from __future__ import annotations
+
+from ..kernels import NUMBA_ENABLED, kernel
+
+#: The fields, grouped by owner (see each owner's documentation):
+FIELDS = (
+    # the loop (ClosedLoop): record, the plant's state and input, its friction
+    # states and table, the reference's sines, the forward dynamics' output and
+    # the acceleration the controller gets (ddq, or the sensor's estimate)
+    "loop_record", "q", "dq", "loop_joints", "applied", "friction", "table", "sines",
+    "offsets", "ddq", "acceleration",
+    # the controller (RobotController, and its metric, RFPT, tuning law, safeguard)
+    "controller_record", "controller_joints", "parameters", "Y", "R", "K_D", "gains", "xi",
+    "rfpt_vectors", "tuning_parameters", "tuning_joints", "Gamma_inv", "q_next",
+    "guard_parameters", "basis", "guard_matrices",
+    # the raw regressor blocks and column map (RegressorTerms of the controller)
+    "nonzeros", "extras", "PT", "MT", "GT",
+    # the sensor (SensorModel and its AccelerationEstimator)
+    "sensor_record", "delayed", "noise", "schedule", "fault_joints", "sensor_joints",
+    "estimator_record", "estimator_joints", "estimate",
+    # the log (CycleLog)
+    "log_record", "chunk", "times", "thetas",
+)
+
+if NUMBA_ENABLED:
+    from numba.core import types
+    from numba.experimental import structref
+
+    @structref.register
+    class CycleArraysType(types.StructRef):
+        """The numba type of :class:`CycleArrays` (its fields' types)."""
+
+        def preprocess_fields(self, fields):
+            return tuple((name, types.unliteral(typ)) for name, typ in fields)
+
+    class CycleArrays(structref.StructRefProxy):
+        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
+
+    structref.define_proxy(CycleArrays, CycleArraysType, FIELDS)
+
+    @kernel(inline=False)
+    def _make(*fields):
+        return CycleArrays(*fields)
+
+else:
+
+    class CycleArrays:  # type: ignore[no-redef]
+        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
+
+        __slots__ = FIELDS
+
+        def __init__(self, *fields):
+            for name, value in zip(FIELDS, fields, strict=True):
+                setattr(self, name, value)
+
+    _make = CycleArrays
+
+
+def cycle_arrays(**arrays) -> CycleArrays:
+    """A :class:`CycleArrays` of the arrays named by :data:`FIELDS` (all of them)."""
+    missing = sorted(set(FIELDS) - set(arrays))
+    unknown = sorted(set(arrays) - set(FIELDS))
+    if missing or unknown:
+        raise TypeError(f"cycle arrays: missing {missing}, unknown {unknown}")
+    return _make(*(arrays[name] for name in FIELDS))
+
+
+__all__ = ["FIELDS", "CycleArrays", "cycle_arrays"]
