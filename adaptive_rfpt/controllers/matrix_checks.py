@@ -2,8 +2,8 @@
 
 Written as loops rather than NumPy's ``linalg``: numba's ``np.linalg`` needs
 SciPy, and LAPACK's blocked sums would differ from the plain-Python run. They
-run at the safeguard's checks only, so they are called, not compiled into
-their callers.
+run at the safeguard's checks only; the long ones are called, not compiled
+into their callers.
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def model_inertia(B, theta, H):
             H[j, i] = s
 
 
-@kernel(inline=False)
+@kernel
 def cholesky_succeeds(A, shift, L):
     """Whether ``A − shift·I`` (n, n, symmetric) is positive definite: its Cholesky
     factor exists (written into the lower triangle of ``L``). Not a number

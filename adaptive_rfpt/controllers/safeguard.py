@@ -31,7 +31,7 @@ the candidate (the law :func:`safeguard_limit`):
    candidate is kept and the check is counted as failed.
 
 Admissibility is tested with a Cholesky factorisation of ``H^(Θ) − μ I`` and
-of ``H^(Θ − ρ Θ^_0)`` (:mod:`.matrix_checks`). Checks run every ``every``
+of ``H^(Θ) − ρ H^_0`` (:mod:`.matrix_checks`). Checks run every ``every``
 cycles (default 10, i.e. 1 ms at δt = 1e-4 s; the basis's ``n`` regressor
 calls are the cost) at the configuration predicted for the next cycle,
 ``q + δt dq`` (exact for explicit Euler); between checks the steps pass
@@ -62,9 +62,11 @@ SAFEGUARD = np.dtype([
 #: Per parameter: the ``anchor`` Θ^_0, the estimate ``checked`` at the last check,
 #: and the repair's work vectors.
 SAFEGUARD_PARAMETER = np.dtype([(k, np.float64) for k in (
-    "anchor", "checked", "candidate", "step", "trial", "tmp")])
-#: Per entry of the inertia matrix: ``H^`` and its Cholesky factor ``L`` (work).
-SAFEGUARD_MATRIX = np.dtype([("H", np.float64), ("L", np.float64)])
+    "anchor", "checked", "candidate", "step", "trial")])
+#: Per entry of the inertia matrix: ``H0`` = H^_0(q) of the anchor, ``H`` of the
+#: estimate tested, and work: ``D`` (H − ρ H0) and a Cholesky factor ``L``.
+SAFEGUARD_MATRIX = np.dtype([("H0", np.float64), ("H", np.float64), ("D", np.float64),
+                             ("L", np.float64)])
 
 
 @kernel
@@ -74,39 +76,41 @@ def _copy(src, dst):
 
 
 @kernel(inline=False)
-def admissible(rec, B, anchor, theta, H, L, tmp):
-    """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones)."""
+def admissible(rec, B, theta, H0, H, D, L):
+    """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones);
+    ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
     s = rec[0]
-    if s["mu"] > 0.0:
-        model_inertia(B, theta, H)
-        if not cholesky_succeeds(H, s["mu"], L):
-            return False
-    if s["relative"] > 0.0:
-        for k in range(theta.shape[0]):
-            tmp[k] = theta[k] - s["relative"] * anchor[k]
-        model_inertia(B, tmp, H)
-        if not cholesky_succeeds(H, 0.0, L):
+    model_inertia(B, theta, H)
+    if s["mu"] > 0.0 and not cholesky_succeeds(H, s["mu"], L):
+        return False
+    rho = s["relative"]
+    if rho > 0.0:
+        n = H.shape[0]
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = H[i, j] - rho * H0[i, j]
+        if not cholesky_succeeds(D, 0.0, L):
             return False
     return True
 
 
 @kernel(inline=False)
-def inertia_bound(rec, B, anchor, H, L):
-    """``μ(q)``: the lower bound on ``λ_min(H^(q))`` that the conditions imply."""
+def inertia_bound(rec, H0, L):
+    """``μ(q)``: the lower bound on ``λ_min(H^(q))`` that the conditions imply
+    (``H0`` = H^_0(q))."""
     s = rec[0]
     b = s["mu"]
     if s["relative"] > 0.0:
-        model_inertia(B, anchor, H)
-        b = max(b, s["relative"] * smallest_eigenvalue(H, L))
+        b = max(b, s["relative"] * smallest_eigenvalue(H0, L))
     return b
 
 
 @kernel(inline=False)
-def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
+def _repair(rec, B, anchor, start, candidate, out, H0, H, D, L, step, trial):
     """Steps 2 and 3 of the module docstring: the admissible estimate into ``out``."""
     s = rec[0]
     p = candidate.shape[0]
-    if admissible(rec, B, anchor, start, H, L, tmp):
+    if admissible(rec, B, start, H0, H, D, L):
         s["backtracks"] += 1
         for k in range(p):
             step[k] = candidate[k] - start[k]
@@ -114,12 +118,12 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
             for k in range(p):
                 step[k] = 0.5 * step[k]
                 trial[k] = start[k] + step[k]
-            if admissible(rec, B, anchor, trial, H, L, tmp):
+            if admissible(rec, B, trial, H0, H, D, L):
                 _copy(trial, out)
                 return
         _copy(start, out)
         return
-    if not admissible(rec, B, anchor, anchor, H, L, tmp):
+    if not admissible(rec, B, anchor, H0, H, D, L):
         s["failures"] += 1
         _copy(candidate, out)
         return
@@ -131,7 +135,7 @@ def _repair(rec, B, anchor, start, candidate, out, H, L, step, trial, tmp):
         mid = 0.5 * (lo + hi)
         for k in range(p):
             trial[k] = candidate[k] + mid * step[k]
-        if admissible(rec, B, anchor, trial, H, L, tmp):
+        if admissible(rec, B, trial, H0, H, D, L):
             hi = mid
         else:
             lo = mid
@@ -150,18 +154,19 @@ def safeguard_limit(rec, guard, theta_next):
     q_next, parameters, B, matrices = guard
     anchor, checked, candidate = parameters["anchor"], parameters["checked"], \
         parameters["candidate"]
-    step, trial, tmp = parameters["step"], parameters["trial"], parameters["tmp"]
-    H, L = matrices["H"], matrices["L"]
+    step, trial = parameters["step"], parameters["trial"]
+    H0, H, D, L = matrices["H0"], matrices["H"], matrices["D"], matrices["L"]
     s = rec[0]
     s["checks"] += 1
+    model_inertia(B, anchor, H0)
     _copy(theta_next, candidate)
-    if not admissible(rec, B, anchor, candidate, H, L, tmp):
+    if not admissible(rec, B, candidate, H0, H, D, L):
         s["interventions"] += 1
-        _repair(rec, B, anchor, checked, candidate, theta_next, H, L, step, trial, tmp)
+        _repair(rec, B, anchor, checked, candidate, theta_next, H0, H, D, L, step, trial)
+        model_inertia(B, theta_next, H)
     _copy(theta_next, checked)
-    model_inertia(B, theta_next, H)
     lam = smallest_eigenvalue(H, L)
-    bound = inertia_bound(rec, B, anchor, H, L)
+    bound = inertia_bound(rec, H0, L)
     s["min_lambda"] = min(s["min_lambda"], lam)
     s["min_bound"] = min(s["min_bound"], bound)
     s["min_margin"] = min(s["min_margin"], lam - bound)
@@ -277,8 +282,9 @@ class InertiaSafeguard:
 
     def bound(self, q: np.ndarray) -> float:
         """``μ(q)``: the lower bound on ``λ_min(H^(q))`` the conditions imply."""
-        H, L = self.matrices["H"], self.matrices["L"]
-        return float(inertia_bound(self.record, self.inertia_basis(q), self.anchor, H, L))
+        H0, L = self.matrices["H0"], self.matrices["L"]
+        model_inertia(self.inertia_basis(q), self.anchor, H0)
+        return float(inertia_bound(self.record, H0, L))
 
     # -- the hook ----------------------------------------------------------------------
     def limit(self, theta: np.ndarray, candidate: np.ndarray, *, q, dq, dt: float) -> np.ndarray:

@@ -151,9 +151,11 @@ class PinocchioTerms(RegressorTerms):
 
     def inertia_blocks(self, q, rawT) -> None:
         # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).
-        for j in range(self.column_map.n):
-            pin.computeJointTorqueRegressor(*self._i, q, self._zero, self._unit[j])
-            rawT[j] = self._inertia.T
+        regressor = pin.computeJointTorqueRegressor
+        (model, data), zero, block = self._i, self._zero, self._inertia.T
+        for j, unit in enumerate(self._unit):
+            regressor(model, data, q, zero, unit)
+            rawT[j] = block
 
 
 def _regressor_buffer(data, n: int) -> np.ndarray:
