@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from ..kernels import kernel
 
 
@@ -54,33 +56,80 @@ def cholesky_succeeds(A, shift, L):
 
 
 @kernel(inline=False)
-def smallest_eigenvalue(A, L):
-    """The smallest eigenvalue of the symmetric ``A`` (n, n): the largest shift ``x``
-    for which ``A − x I`` is positive definite, found by bisection between the
-    Gershgorin bounds to a relative width of 1e-14 (or 1e-16 ‖A‖); ``L``: work."""
+def smallest_eigenvalue(A, W):
+    """The smallest eigenvalue of the symmetric ``A`` (n, n), ``W`` (n, n) work.
+
+    Householder reduction to a tridiagonal matrix (the same eigenvalues), then
+    bisection on the count of eigenvalues below a shift (the Sturm sequence of
+    the LDLᵀ pivots) between the tridiagonal's Gershgorin bounds, to a width of
+    1e-14 of the bounds' magnitude.
+    """
     n = A.shape[0]
-    lo = math.inf  # Gershgorin: A − lo I is positive semi-definite
-    hi = math.inf  # the smallest diagonal entry: λ_min <= hi
-    norm = 0.0  # a bound on ‖A‖
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = A[i, j]
+    p = np.empty(n)
+    for k in range(n - 2):
+        sigma = 0.0
+        for i in range(k + 1, n):
+            sigma += W[i, k] * W[i, k]
+        sigma = math.sqrt(sigma)
+        if sigma == 0.0:
+            continue
+        x0 = W[k + 1, k]
+        alpha = -sigma if x0 > 0.0 else sigma
+        # v = x − alpha e_1, kept in the column below the diagonal; h = vᵀv / 2
+        W[k + 1, k] = x0 - alpha
+        h = sigma * (sigma + abs(x0))
+        for i in range(k + 1, n):  # p = A' v / h
+            acc = 0.0
+            for j in range(k + 1, n):
+                acc += W[i, j] * W[j, k]
+            p[i] = acc / h
+        c = 0.0
+        for i in range(k + 1, n):
+            c += W[i, k] * p[i]
+        c = c / (2.0 * h)
+        for i in range(k + 1, n):  # q = p − c v
+            p[i] = p[i] - c * W[i, k]
+        for i in range(k + 1, n):  # A' −= v qᵀ + q vᵀ
+            for j in range(k + 1, n):
+                W[i, j] -= W[i, k] * p[j] + p[i] * W[j, k]
+        W[k + 1, k] = alpha
+    # the tridiagonal: diagonal W[i, i], off-diagonal W[i + 1, i]
+    lo = math.inf
+    hi = -math.inf
     for i in range(n):
         r = 0.0
-        for j in range(n):
-            if j != i:
-                r += abs(A[i, j])
-        lo = min(lo, A[i, i] - r)
-        hi = min(hi, A[i, i])
-        norm = max(norm, abs(A[i, i]) + r)
+        if i > 0:
+            r += abs(W[i, i - 1])
+        if i < n - 1:
+            r += abs(W[i + 1, i])
+        lo = min(lo, W[i, i] - r)
+        hi = max(hi, W[i, i] + r)
     if not (math.isfinite(lo) and math.isfinite(hi)):
         return math.nan
+    scale = max(abs(lo), abs(hi))
+    pivmin = 1e-300
     for _ in range(200):
-        width = hi - lo
-        if width <= 1e-14 * max(abs(lo), abs(hi)) or width <= 1e-16 * norm:
+        if hi - lo <= 1e-14 * scale:
             break
         mid = 0.5 * (lo + hi)
-        if cholesky_succeeds(A, mid, L):
-            lo = mid
-        else:
+        below = False  # any eigenvalue below mid (a negative LDLᵀ pivot)
+        q = W[0, 0] - mid
+        for i in range(n):
+            if i > 0:
+                if abs(q) < pivmin:
+                    q = -pivmin
+                e = W[i, i - 1]
+                q = W[i, i] - mid - e * e / q
+            if q < 0.0:
+                below = True
+                break
+        if below:
             hi = mid
+        else:
+            lo = mid
     return 0.5 * (lo + hi)
 
 
