@@ -59,7 +59,7 @@ def in_tmp(tmp_path, monkeypatch):
 def test_sigint_after_two_seconds_saves_the_partial_result(tmp_path):
     out = tmp_path / "run"
     process = subprocess.Popen(
-        [str(_script()), "run", "--duration", "20", "--no-replay", "--no-figures", "--out",
+        [str(_script()), "run", "--duration", "60", "--no-replay", "--no-figures", "--out",
          str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         assert "paper-nominal-rfpt" in process.stdout.readline()  # the simulation starts
@@ -74,7 +74,7 @@ def test_sigint_after_two_seconds_saves_the_partial_result(tmp_path):
     assert "interrupted at t = " in err and f"is in {partial}" in err
     result = SimulationResult.load(partial)
     assert result.status == "interrupted" and result.message.startswith("interrupted at t = ")
-    assert 0 < len(result.t) < 200_000
+    assert 0 < len(result.t) < 600_000
     assert not (out / "result.npz").exists()
 
 
