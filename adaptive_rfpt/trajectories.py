@@ -2,15 +2,53 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .kernels import as_array, kernel
 from .robots.cart_beam_hamper import MODEL_FROM_PAPER
 
 #: A trajectory maps time [s] to ``(qN, dqN, ddqN)``, each shape (n,).
 Trajectory = Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]]
+#: One sine of a :class:`SumOfSines` (per joint and term).
+SINE = np.dtype([("amplitude", np.float64), ("frequency", np.float64), ("phase", np.float64)])
+
+
+@kernel
+def sum_of_sines(sines, offsets, t, q, dq, ddq):
+    """``qN, dqN, ddqN`` of :class:`SumOfSines` at time ``t`` [s] into ``q, dq, ddq`` (n,);
+    ``sines`` (n, K) of :data:`SINE`.
+
+    The sines of a joint add up in order (as NumPy's ``add.reduce`` over up to 7
+    terms does).
+    """
+    n, K = sines.shape
+    for i in range(n):
+        sq = 0.0
+        sd = 0.0
+        sa = 0.0
+        for k in range(K):
+            sine = sines[i, k]
+            A = sine["amplitude"]
+            w = sine["frequency"]
+            arg = w * t + sine["phase"]
+            s = math.sin(arg)
+            c = math.cos(arg)
+            Aw = A * w
+            if k == 0:
+                sq = A * s
+                sd = Aw * c
+                sa = (Aw * w) * s
+            else:
+                sq += A * s
+                sd += Aw * c
+                sa += (Aw * w) * s
+        q[i] = offsets[i] + sq
+        dq[i] = sd
+        ddq[i] = -sa
 
 
 @dataclass
@@ -18,7 +56,8 @@ class SumOfSines:
     """``qN_i(t) = offset_i + Σ_k A_ik sin(ω_ik t + φ_ik)`` with exact derivatives.
 
     ``amplitudes``, ``frequencies`` [rad/s] and ``phases`` [rad] have shape
-    (n, K) (pad with zero amplitudes); ``offsets`` shape (n,).
+    (n, K) (pad with zero amplitudes); ``offsets`` shape (n,). They are kept in
+    ``sines`` (n, K) of :data:`SINE` (the three attributes are its fields).
     """
 
     amplitudes: np.ndarray
@@ -49,17 +88,22 @@ class SumOfSines:
         for name in ("amplitudes", "frequencies", "phases", "offsets"):
             if not np.all(np.isfinite(getattr(self, name))):
                 raise ValueError(f"trajectory {name} must be finite")
+        self.sines = np.zeros(shape, dtype=SINE)
+        for name, key in (("amplitudes", "amplitude"), ("frequencies", "frequency"),
+                          ("phases", "phase")):
+            self.sines[key] = getattr(self, name)
+            setattr(self, name, self.sines[key])
+        self.offsets = as_array(self.offsets)
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        A, w = self.amplitudes, self.frequencies
-        arg = w * t + self.phases
-        s, c = np.sin(arg), np.cos(arg)
-        Aw = A * w
-        # np.add.reduce is np.sum without its Python-level overhead.
-        q = self.offsets + np.add.reduce(A * s, axis=1)
-        dq = np.add.reduce(Aw * c, axis=1)
-        ddq = -np.add.reduce(Aw * w * s, axis=1)
+        q, dq, ddq = np.empty(self.n), np.empty(self.n), np.empty(self.n)
+        sum_of_sines(*self.kernel_data, float(t), q, dq, ddq)
         return q, dq, ddq
+
+    @property
+    def kernel_data(self) -> tuple:
+        """``(sines, offsets)``: the settings of :func:`sum_of_sines`."""
+        return (self.sines, self.offsets)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "sines"``)."""
@@ -73,7 +117,7 @@ class SumOfSines:
 
 
 def paper_trajectory() -> SumOfSines:
-    """The nominal motion of SPEC section 6, in the model's joint order.
+    """The nominal motion of docs/method.md §13, in the model's joint order.
 
     Paper order (rad, rad, m)::
 

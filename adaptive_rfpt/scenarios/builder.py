@@ -325,7 +325,7 @@ class BuiltScenario:
     q0: np.ndarray | None = None
     dq0: np.ndarray | None = None
 
-    def run(self, *, progress=None, fast: bool | None = None):
+    def run(self, *, progress=None):
         s_ = self.scenario
         extra: dict[str, Any] = {} if self.sensor is None else {"sensor": self.sensor}
         if self.events:
@@ -343,7 +343,6 @@ class BuiltScenario:
             theta_true=self.theta_true,
             metadata={"scenario": s_.to_dict(), "robot": self.robot.spec},
             progress=progress,
-            fast=fast,
             **extra,
         )
         safeguard = getattr(self.controller, "safeguard", None)

@@ -131,10 +131,9 @@ def get_scenario(name: str) -> Scenario:
             f"{', '.join(BUILTIN_SCENARIOS)}") from None
 
 
-def run_scenario(name: str, *, progress=None, fast: bool | None = None, **overrides: Any):
-    """Run a built-in scenario in one call (``fast``: see
-    :func:`~adaptive_rfpt.simulation.simulate`).
+def run_scenario(name: str, *, progress=None, **overrides: Any):
+    """Run a built-in scenario in one call.
 
     Example: ``run_scenario("paper-nominal-rfpt", duration=2.0)``.
     """
-    return get_scenario(name).run(progress=progress, fast=fast, **overrides)
+    return get_scenario(name).run(progress=progress, **overrides)

@@ -252,14 +252,13 @@ class Scenario:
 
         return build(self)
 
-    def run(self, *, progress=None, fast: bool | None = None, **overrides: Any):
+    def run(self, *, progress=None, **overrides: Any):
         """Build and simulate; ``overrides`` change ``duration``, ``dt``, ``log_every``, ...
-        (``fast``: see :func:`~adaptive_rfpt.simulation.simulate`).
 
         Raises the simulation's ``DivergenceError`` with the partial result.
         """
         scenario = self.replace(**overrides) if overrides else self
-        return scenario.build().run(progress=progress, fast=fast)
+        return scenario.build().run(progress=progress)
 
 
 #: The fields of a scenario, in file order.

@@ -1,0 +1,206 @@
+"""The raw regressor blocks of a parameter space and their column map (docs/method.md §3-4).
+
+A :class:`RegressorTerms` object is how every parameter space computes its
+regressors: a method fills its persistent raw blocks ``P, M, G`` (arrays it
+owns, valid until its next call), and the assembly laws of
+:mod:`.column_maps` turn them into ``Y`` or ``Z`` with the space's
+:class:`~.column_maps.ColumnMap`. The compiled control cycle calls the block
+methods between its kernels and assembles inside them; the spaces' own
+``*_into`` methods do the same in one call. Blocks are Fortran-ordered
+float64 arrays, so one compilation of the assembly serves every space.
+
+- :class:`PinocchioTerms`: the joint-torque regressor ``R`` of a Pinocchio
+  model (on the gravity-free copy ``R0`` for split-gravity maps). Each block
+  has its own ``pinocchio.Data``, so no other call overwrites it.
+- :class:`DirectTerms`: a space with a closed-form regressor; the R-block is
+  that regressor (``M`` the identity, the ``M`` block zero).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+
+import numpy as np
+import pinocchio as pin
+
+from .column_maps import ColumnMap
+
+
+class RegressorTerms:
+    """Raw blocks ``P`` (n, r_width), ``M`` (n, r_width), ``G`` (n, g_width) and work
+    arrays for one column map.
+
+    After :meth:`slotine_li_blocks` the Slotine-Li regressor's R-block is
+    ``P − M``; after :meth:`response_blocks` the regressor's R-block is ``P``;
+    ``G`` is the G-block of both (``PT, MT, GT``: the same buffers transposed).
+    ``extras`` is this object's copy of the map's X-block table (the assembly
+    writes its values); ``plus``/``minus`` hold polarization velocities for
+    the spaces' own ``slotine_li_regressor_into``.
+    """
+
+    column_map: ColumnMap
+    P: np.ndarray
+    M: np.ndarray
+    G: np.ndarray
+
+    def _allocate_work(self) -> None:
+        cmap = self.column_map
+        self.PT, self.MT, self.GT = self.P.T, self.M.T, self.G.T
+        self.extras = cmap.extras.copy()
+        self.GT_zero = np.zeros((cmap.g_width, cmap.n))
+        self.plus = np.zeros(cmap.n)
+        self.minus = np.zeros(cmap.n)
+        self.inertia_rawT = np.zeros((cmap.n, cmap.r_width, cmap.n))
+
+    @property
+    def arrays(self) -> tuple:
+        """``(nonzeros, extras, PT, MT, GT)``: what the assembly laws take."""
+        return (self.column_map.nonzeros, self.extras, self.PT, self.MT, self.GT)
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        """Fill the blocks of ``Y(q, dq, v, a)``; ``plus, minus`` must hold
+        :func:`~.column_maps.polarization_velocities` of ``dq, v``."""
+        raise NotImplementedError
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        """Fill the blocks of ``Z(q, dq, ddq)``; ``gravity=False`` keeps ``G`` from the
+        previous call (the caller guarantees it was at the same ``q``)."""
+        raise NotImplementedError
+
+    def inertia_blocks(self, q, rawT) -> None:
+        """``rawT[j]`` (r_width, n): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``,
+        transposed."""
+        raise NotImplementedError
+
+    # Bound forms for a loop that calls them every cycle with the same arrays.
+    def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
+        """:meth:`slotine_li_blocks` bound to these arrays (read at each call)."""
+        return partial(self.slotine_li_blocks, q, dq, v, a, plus, minus)
+
+    def response_call(self, q, dq, ddq, *, gravity: bool = True) -> Callable[[], None]:
+        """:meth:`response_blocks` bound to these arrays (read at each call)."""
+        return partial(self.response_blocks, q, dq, ddq, gravity=gravity)
+
+
+class PinocchioTerms(RegressorTerms):
+    """Blocks from ``pinocchio.computeJointTorqueRegressor`` (see the module docstring)."""
+
+    def __init__(self, model, column_map: ColumnMap):
+        n = model.nv
+        if column_map.n != n or column_map.r_width != 10 * (model.njoints - 1):
+            raise ValueError(f"{column_map} does not fit a model with {n} joints")
+        self.column_map = column_map
+        self.split = column_map.g_width > 0
+        self.model = model
+        self.model_no_gravity = model.copy()
+        self.model_no_gravity.gravity.linear = np.zeros(3)
+        p_model = self.model_no_gravity if self.split else model
+        self._p = (p_model, p_model.createData())
+        self._m = (self.model_no_gravity, self.model_no_gravity.createData())
+        self._g = (model, model.createData())
+        self._i = (self.model_no_gravity, self.model_no_gravity.createData())
+        self.P = _regressor_buffer(self._p[1], n)
+        self.M = _regressor_buffer(self._m[1], n)
+        self.G = _regressor_buffer(self._g[1], n) if self.split else np.zeros((n, 0), order="F")
+        self._inertia = _regressor_buffer(self._i[1], n)
+        self._zero = np.zeros(n)
+        self._unit = np.eye(n)
+        self._allocate_work()
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        regressor = pin.computeJointTorqueRegressor
+        regressor(*self._p, q, plus, a)
+        regressor(*self._m, q, minus, self._zero)
+        if self.split:
+            regressor(*self._g, q, self._zero, self._zero)
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        pin.computeJointTorqueRegressor(*self._p, q, dq, ddq)
+        if self.split and gravity:
+            pin.computeJointTorqueRegressor(*self._g, q, self._zero, self._zero)
+
+    def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
+        R = pin.computeJointTorqueRegressor
+        p = partial(R, *self._p, q, plus, a)
+        m = partial(R, *self._m, q, minus, self._zero)
+        if not self.split:
+            def call():
+                p()
+                m()
+            return call
+        g = partial(R, *self._g, q, self._zero, self._zero)
+
+        def call_split():
+            p()
+            m()
+            g()
+        return call_split
+
+    def response_call(self, q, dq, ddq, *, gravity: bool = True) -> Callable[[], None]:
+        R = pin.computeJointTorqueRegressor
+        p = partial(R, *self._p, q, dq, ddq)
+        if not (self.split and gravity):
+            return p
+        g = partial(R, *self._g, q, self._zero, self._zero)
+
+        def call():
+            p()
+            g()
+        return call
+
+    def inertia_blocks(self, q, rawT) -> None:
+        # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).
+        regressor = pin.computeJointTorqueRegressor
+        (model, data), zero, block = self._i, self._zero, self._inertia.T
+        for j, unit in enumerate(self._unit):
+            regressor(model, data, q, zero, unit)
+            rawT[j] = block
+
+
+def _regressor_buffer(data, n: int) -> np.ndarray:
+    """The persistent (n, 10 n) view of ``data.jointTorqueRegressor`` (Fortran order).
+
+    Pinocchio writes every regressor call into this buffer (and returns a copy);
+    for a one-joint model NumPy sees it as a vector, reshaped here to one row.
+    """
+    view = data.jointTorqueRegressor
+    return view.reshape(n, -1) if view.ndim == 1 else view
+
+
+class DirectTerms(RegressorTerms):
+    """Blocks of a space whose ``regressor`` and ``slotine_li_regressor`` are its own
+    (a closed form): the R-block is that regressor, the map the identity."""
+
+    def __init__(self, space):
+        from .parameter_spaces import ParameterSpace
+
+        if type(space).regressor is ParameterSpace.regressor or (
+            type(space).slotine_li_regressor is ParameterSpace.slotine_li_regressor
+        ):
+            raise TypeError(f"{type(space).__name__} has no column map, so it must implement "
+                            "regressor() and slotine_li_regressor() itself")
+        n, dim = space.dynamics.n, space.dim
+        self.space = space
+        self.column_map = ColumnMap(np.eye(dim), n=n, r_width=dim)
+        self.P = np.zeros((n, dim), order="F")
+        self.M = np.zeros((n, dim), order="F")  # stays zero: P − M == P
+        self.G = np.zeros((n, 0), order="F")
+        self._zero = np.zeros(n)
+        self._unit = np.eye(n)
+        self._allocate_work()
+
+    def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
+        self.P[:] = self.space.slotine_li_regressor(q, dq, v, a)
+
+    def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
+        self.P[:] = self.space.regressor(q, dq, ddq)
+
+    def inertia_blocks(self, q, rawT) -> None:
+        space, zero = self.space, self._zero
+        z0 = space.regressor(q, zero, zero)
+        for j in range(self.column_map.n):
+            rawT[j] = (space.regressor(q, zero, self._unit[j]) - z0).T
+
+
+__all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]
