@@ -46,7 +46,7 @@
     <limit lower="-3.14159265358979" upper="3.14159265358979" effort="1e6" velocity="100"/>
   </joint>
   <link name="beam_link">
-    <!-- massless beam (SPEC section 2) -->
+    <!-- massless beam (docs/method.md §2) -->
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0"/>

@@ -24,7 +24,7 @@ def cbh_dyn(cbh_robot):
 
 @pytest.fixture(scope="session")
 def cbh_closed_form():
-    """The closed-form paper model (SPEC section 2) with the true values."""
+    """The closed-form paper model (docs/method.md §2) with the true values."""
     return CartBeamHamperDynamics()
 
 

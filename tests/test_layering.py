@@ -1,4 +1,4 @@
-"""The layering of SPEC section 7, checked on the source's import statements."""
+"""The package's layering (README, "Python API"), checked on the source's import statements."""
 
 import ast
 from pathlib import Path

@@ -43,11 +43,13 @@ def test_packaging_metadata():
     assert project["license"] == "BSD-3-Clause"  # an SPDX expression
     assert not any(r.split(">")[0].strip() == "wheel" for r in data["build-system"]["requires"])
     assert project["urls"]
-    # the test extra is built from the others, so it never drifts from them
+    # the test extra is built from the others (but the empty compatibility alias
+    # "fast": numba is a core dependency), so it never drifts from them
     extras = project["optional-dependencies"]
+    assert extras["fast"] == [] and "numba>=0.60" in project["dependencies"]
     own = [r for r in extras["test"] if r.startswith("adaptive_rfpt[")]
     assert len(own) == 1 and set(own[0][len("adaptive_rfpt["):-1].split(",")) == \
-        set(extras) - {"test"}
+        {name for name, deps in extras.items() if deps} - {"test"}
     assert project["scripts"]["adaptive-rfpt"] == "adaptive_rfpt.cli.entry:main"
 
 

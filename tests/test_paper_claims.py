@@ -1,7 +1,7 @@
-"""The paper's claims (SPEC section 6) as quantitative tests on 20 s runs, and the
+"""The paper's claims (docs/method.md §13) as quantitative tests on 20 s runs, and the
 mis-learning of Fig. 4 on 60 s runs (marked ``slow``).
 
-Every paper run starts at rest (q = dq = ξ = 0, SPEC section 6). The runs go to
+Every paper run starts at rest (q = dq = ξ = 0, docs/method.md §13). The runs go to
 two worker processes (this is the slow part of the suite); the criteria are
 those of :mod:`adaptive_rfpt.paper_report`, which writes them into report.md.
 """

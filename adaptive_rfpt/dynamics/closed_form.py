@@ -2,7 +2,7 @@
 
 An independent reference for the URDF model: the same interface, in the
 model's joint order ``(cart, beam, hamper) = (q3, q1, q2)``; internally the
-paper's formulas are written in paper order (SPEC section 2).
+paper's formulas are written in paper order (docs/method.md §2).
 """
 
 from __future__ import annotations
@@ -31,7 +31,7 @@ def _to_model_matrix(paper_matrix: np.ndarray) -> np.ndarray:
 
 
 class CartBeamHamperDynamics(Dynamics):
-    """Paper eq. (10) with ``params`` (SPEC section 2 [fix]: ``H11 = m L² + θ``)."""
+    """Paper eq. (10) with ``params`` (docs/method.md §2 [fix]: ``H11 = m L² + θ``)."""
 
     def __init__(self, params: CartBeamHamperParameters = PAPER_TRUE):
         self.params = params
@@ -59,7 +59,7 @@ class CartBeamHamperDynamics(Dynamics):
         return _to_model(np.array([-self.theta[4] * np.sin(q1), 0.0, 0.0]))
 
     def paper_regressor(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
-        """The closed-form ``Z(q, dq, ddq)`` (SPEC section 2): rows in model order, (3, 5)."""
+        """The closed-form ``Z(q, dq, ddq)`` (docs/method.md §2): rows in model order, (3, 5)."""
         return self.paper_slotine_li_regressor(q, dq, dq, ddq)
 
     def paper_slotine_li_regressor(

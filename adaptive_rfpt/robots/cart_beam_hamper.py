@@ -1,4 +1,4 @@
-"""The paper's cart + beam + hamper plant (SPEC section 2) as a URDF.
+"""The paper's cart + beam + hamper plant (docs/method.md §2) as a URDF.
 
 Paper coordinates are ``(q1, q2, q3) = (beam angle, hamper angle relative to
 the beam, cart position)``. Pinocchio orders joints from the root, so the
@@ -51,7 +51,7 @@ class CartBeamHamperParameters:
                 )
 
     def paper_theta(self) -> np.ndarray:
-        """The paper's Θ = [m L, m L² + θ, θ, M + m, m g L] (SPEC section 2)."""
+        """The paper's Θ = [m L, m L² + θ, θ, M + m, m g L] (docs/method.md §2)."""
         M, m, th, L, g = self.M, self.m, self.theta, self.L, self.g
         return np.array([m * L, m * L**2 + th, th, M + m, m * g * L])
 
@@ -128,7 +128,7 @@ def cart_beam_hamper_urdf(params: CartBeamHamperParameters = PAPER_TRUE) -> str:
     <limit lower="-3.14159265358979" upper="3.14159265358979" effort="1e6" velocity="100"/>
   </joint>
   <link name="beam_link">
-    <!-- massless beam (SPEC section 2) -->
+    <!-- massless beam (docs/method.md §2) -->
     <inertial>
       <origin xyz="0 0 0" rpy="0 0 0"/>
       <mass value="0"/>

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from .. import __version__
+from ..budget import check_run_budget
 from ..kernels import NUMBA_ENABLED
 from .closed_loop import DIVERGENCE_BOUND, ClosedLoop, Diverged
 from .cycle_log import CycleLog
@@ -119,6 +120,8 @@ def simulate(
     n = plant.n
     if controller.n != n:
         raise ValueError(f"the controller has {controller.n} joints but the plant has {n}")
+    # What the run needs before anything is allocated (adaptive_rfpt.budget).
+    check_run_budget(duration, dt, log_every, n, controller.theta.size)
     cycles = int(round(duration / dt))
     for event in events:
         if event_cycle(event, dt) >= cycles:

@@ -102,17 +102,9 @@ def result_metrics(result, space, transient: float) -> dict[str, Any]:
 
 
 def model_inertia(space, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """The controller's model inertia ``H^(q)`` for the estimate ``theta``.
-
-    Column j is ``Z(q, 0, e_j) Θ^ − Z(q, 0, 0) Θ^`` (Z ddq = H ddq + C dq + g).
-    """
-    q = np.asarray(q, dtype=float)
-    theta = np.asarray(theta, dtype=float)
-    n = q.size
-    zero = np.zeros(n)
-    static = space.regressor(q, zero, zero) @ theta
-    columns = [space.regressor(q, zero, np.eye(n)[j]) @ theta - static for j in range(n)]
-    return np.column_stack(columns)
+    """The controller's model inertia ``H^(q)`` for the estimate ``theta``, (n, n):
+    the parameter space's inertia basis times Θ^ (docs/method.md §9)."""
+    return space.inertia_basis(np.asarray(q, dtype=float)) @ np.asarray(theta, dtype=float)
 
 
 def min_eig_model_inertia(space, q: np.ndarray, theta: np.ndarray) -> float:

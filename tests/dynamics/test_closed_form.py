@@ -1,4 +1,4 @@
-"""The closed-form paper model (paper eq. 10, SPEC section 2).
+"""The closed-form paper model (paper eq. 10, docs/method.md §2).
 
 Checked against the paper's H, C, g and Z typed again here in paper order, and
 against the URDF model (Pinocchio) at many random states.
@@ -47,7 +47,7 @@ def to_model_rows(Z_paper):
     return Z
 
 
-# -- SPEC section 2, typed in paper order ------------------------------------------------
+# -- docs/method.md §2, typed in paper order ------------------------------------------------
 def spec_H(q, p):
     c = np.cos(q[0])
     return np.array(

@@ -1,4 +1,4 @@
-"""Parameter spaces (SPEC section 3): full, split gravity, base, linear, paper."""
+"""Parameter spaces (docs/method.md §4): full, split gravity, base, linear, paper."""
 
 from __future__ import annotations
 
@@ -128,7 +128,7 @@ def test_split_gravity_fit_for_other_kinematics(cbh_dyn, cbh_approx_dyn):
     theta = split.parameters_of(cbh_approx_dyn)
     assert split.fit_residual(cbh_approx_dyn, theta) < 1e-12
     full = FullSpace(cbh_dyn)
-    # Gravity folded into the inertias cannot express g^ = 8 (SPEC section 2).
+    # Gravity folded into the inertias cannot express g^ = 8 (docs/method.md §2).
     assert full.fit_residual(cbh_approx_dyn, full.parameters_of(cbh_approx_dyn)) > 1e-3
 
 

@@ -1,4 +1,4 @@
-"""The cart-beam-hamper URDF against the paper's formulas (SPEC section 2).
+"""The cart-beam-hamper URDF against the paper's formulas (docs/method.md §2).
 
 The paper's H, C dq and g are typed here again, in paper order, and compared
 with the URDF model after a permutation the test derives from the joint names

@@ -102,7 +102,7 @@ def test_serial_sweep_equals_single_runs(small):
         assert row["diverged"] is False
         q, theta = single.q[-1], single.theta_hat[-1]
         assert row["min_eig_H_hat"] == min_eig_model_inertia(built.controller.space, q, theta)
-        # H^ of the paper space, in closed form (SPEC section 2), paper order q1 q2 q3
+        # H^ of the paper space, in closed form (docs/method.md §2), paper order q1 q2 q3
         t1, t2, t3, t4 = theta[:4]
         c = math.cos(q[single.joint("beam")])
         H = np.array([[t2, t3, t1 * c], [t3, t3, 0.0], [t1 * c, 0.0, t4]])
@@ -117,7 +117,7 @@ def test_serial_sweep_equals_single_runs(small):
     array = result.to_array()
     assert array.shape == (8,) and array["max_abs_error"].dtype == np.float64
     assert array["diverged"].dtype == bool and array["controller"].dtype.kind == "U"
-    # the RFPT tracks far more precisely (SPEC claim 1), also in a sweep
+    # the RFPT tracks far more precisely (claim 1, docs/method.md §13), also in a sweep
     by_controller = {c: [r["max_abs_error"] for r in result.rows if r["controller"] == c]
                      for c in ("modified-slotine-li", "modified-slotine-li-rfpt")}
     assert max(by_controller["modified-slotine-li-rfpt"]) < \
