@@ -8,10 +8,24 @@ arrays, one contiguous (rows, n) array per name of ``JOINT_ARRAYS``. The
 arrays are preallocated to exactly the rows asked for, zero-filled lazily by
 the operating system, so a field that stays zero (the friction of a plant
 without friction) costs no memory.
+
+A log larger than :data:`SPILL_BYTES` (a 600 s run logged every millisecond
+holds 200 MB) is written to temporary ``.npy`` files instead
+(:class:`SpillFiles`, in the folder ``tempfile`` chooses: ``TMPDIR``), chunk by
+chunk, so the run's memory does not grow with its length; the result's arrays
+are then read-only memory maps of those files, which
+:meth:`~.result.SimulationResult.save` copies into the ``.npz`` without
+reading them into memory. The files are removed when the result is garbage
+collected (or at exit).
 """
 
 from __future__ import annotations
 
+import shutil
+import struct
+import tempfile
+import weakref
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -21,6 +35,11 @@ from .result import JOINT_ARRAYS, SimulationResult
 
 #: Rows of the chunk the cycle writes into before a flush.
 CHUNK_ROWS = 1024
+#: A log of more bytes than this goes to temporary files (module docstring).
+SPILL_BYTES = 128 * 2**20
+#: Length of the ``.npy`` header of a spill file (format 1.0, padded): fixed, so
+#: the row count can be rewritten when a run stops early.
+NPY_HEADER_BYTES = 128
 #: One logged row of one joint: the fields of ``JOINT_ARRAYS``.
 JOINT_LOG = np.dtype([(name, np.float64) for name in JOINT_ARRAYS])
 #: Settings and state of the log: a row every ``every`` cycles, ``countdown``
@@ -67,16 +86,25 @@ def log_row(log, t, q, dq, ddq, qN, dqN, ddqN, S, tau, ddq_des, a, friction, the
 class CycleLog:
     """Preallocated log rows for ``cycles`` cycles, one every ``every`` cycles, of a
     robot with ``n`` joints and ``p`` parameters; ``zero_fields``: names of
-    ``JOINT_ARRAYS`` known to stay zero (not copied)."""
+    ``JOINT_ARRAYS`` known to stay zero (not copied); a log of more than
+    ``spill_bytes`` bytes (default :data:`SPILL_BYTES`) is kept in temporary files
+    (module docstring)."""
 
     def __init__(self, cycles: int, every: int, n: int, p: int, *, chunk: int = CHUNK_ROWS,
-                 zero_fields=()):
+                 zero_fields=(), spill_bytes: int | None = None):
         capacity = (cycles - 1) // every + 1 if cycles > 0 else 0
         self.every = every
         self.rows = 0
-        self.t = np.zeros(capacity)
-        self.joint = {name: np.zeros((capacity, n)) for name in JOINT_ARRAYS}
-        self.theta_hat = np.zeros((capacity, p))
+        self._capacity = capacity
+        self._widths = {"t": None, **dict.fromkeys(JOINT_ARRAYS, n), "theta_hat": p}
+        size_bytes = capacity * (1 + len(JOINT_ARRAYS) * n + p) * 8
+        limit = SPILL_BYTES if spill_bytes is None else spill_bytes
+        #: Where the rows go: temporary files for a large log, else arrays.
+        self.spill = SpillFiles(capacity, self._widths) if size_bytes > limit else None
+        if self.spill is None:
+            self.t = np.zeros(capacity)
+            self.joint = {name: np.zeros((capacity, n)) for name in JOINT_ARRAYS}
+            self.theta_hat = np.zeros((capacity, p))
         self._copied = [name for name in JOINT_ARRAYS if name not in set(zero_fields)]
         size = max(1, min(chunk, capacity))
         self.record = record(LOG)
@@ -88,7 +116,7 @@ class CycleLog:
     @property
     def capacity(self) -> int:
         """Rows preallocated."""
-        return self.t.size
+        return self._capacity
 
     @property
     def kernel_data(self) -> tuple:
@@ -96,7 +124,7 @@ class CycleLog:
         return (self.record, self.chunk, self.times, self.thetas)
 
     def flush(self) -> None:
-        """Move the chunk's rows into the arrays."""
+        """Move the chunk's rows into the arrays (or the files)."""
         s = self.record[0]
         count = int(s["row"])
         if count == 0:
@@ -105,18 +133,30 @@ class CycleLog:
         if r + count > self.capacity:
             raise RuntimeError(f"log full: {self.capacity} rows preallocated, "
                                f"{r + count} written")
-        self.t[r:r + count] = self.times[:count]
+        blocks = {"t": self.times[:count], "theta_hat": self.thetas[:count]}
         for name in self._copied:
-            self.joint[name][r:r + count] = self.chunk[name][:count]
-        self.theta_hat[r:r + count] = self.thetas[:count]
+            blocks[name] = self.chunk[name][:count]
+        if self.spill is not None:
+            for name, block in blocks.items():
+                self.spill.write(name, r, block)
+        else:
+            self.t[r:r + count] = blocks.pop("t")
+            self.theta_hat[r:r + count] = blocks.pop("theta_hat")
+            for name, block in blocks.items():
+                self.joint[name][r:r + count] = block
         self.rows = r + count
         s["row"] = 0
 
     def result(self, **kwargs: Any) -> SimulationResult:
         """The rows written so far (flushed); a full log hands over its arrays
-        without a copy."""
+        without a copy; a spilled log hands over memory maps of its files."""
         self.flush()
         r = self.rows
+        if self.spill is not None:
+            arrays = self.spill.arrays(r)
+            result = SimulationResult(**arrays, **kwargs)
+            self.spill.remove_with(result)
+            return result
 
         def rows(arr: np.ndarray) -> np.ndarray:
             return arr if r == len(arr) else arr[:r].copy()
@@ -125,4 +165,81 @@ class CycleLog:
         return SimulationResult(t=rows(self.t), theta_hat=rows(self.theta_hat), **arrays, **kwargs)
 
 
-__all__ = ["CHUNK_ROWS", "JOINT_LOG", "LOG", "CycleLog", "log_row"]
+def npy_header(shape: tuple[int, ...], dtype=np.float64, length: int = NPY_HEADER_BYTES) -> bytes:
+    """A ``.npy`` (format 1.0) header of exactly ``length`` bytes for a C-order array."""
+    text = (f"{{'descr': {np.lib.format.dtype_to_descr(np.dtype(dtype))!r}, "
+            f"'fortran_order': False, 'shape': {tuple(int(x) for x in shape)!r}, }}")
+    body = length - 10
+    if len(text) + 1 > body:
+        raise ValueError(f"a .npy header for shape {shape} needs more than {length} bytes")
+    return b"\x93NUMPY\x01\x00" + struct.pack("<H", body) + (
+        text + " " * (body - len(text) - 1) + "\n").encode("latin1")
+
+
+class SpillFiles:
+    """One ``.npy`` file per logged array in a temporary folder: ``capacity`` rows of
+    ``widths[name]`` columns (None: one value per row), written row block by row
+    block; files start sparse (zeros) at their full size."""
+
+    def __init__(self, capacity: int, widths: dict[str, int | None]):
+        self.folder = Path(tempfile.mkdtemp(prefix="adaptive_rfpt-log-"))
+        self.capacity = capacity
+        self.widths = dict(widths)
+        self._files = {}
+        try:
+            for name in self.widths:
+                handle = open(self.folder / f"{name}.npy", "w+b")  # noqa: SIM115 (kept open)
+                self._files[name] = handle
+                handle.write(npy_header(self._shape(name, capacity)))
+                handle.truncate(NPY_HEADER_BYTES + capacity * self._row_bytes(name))
+        except BaseException:
+            self.close()
+            shutil.rmtree(self.folder, ignore_errors=True)
+            raise
+
+    def _shape(self, name: str, rows: int) -> tuple[int, ...]:
+        width = self.widths[name]
+        return (rows,) if width is None else (rows, width)
+
+    def _row_bytes(self, name: str) -> int:
+        width = self.widths[name]
+        return 8 * (1 if width is None else width)
+
+    def write(self, name: str, row: int, block: np.ndarray) -> None:
+        """Rows ``row ...`` of ``name`` from ``block`` (float64)."""
+        handle = self._files[name]
+        handle.seek(NPY_HEADER_BYTES + row * self._row_bytes(name))
+        handle.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+
+    def arrays(self, rows: int) -> dict[str, np.ndarray]:
+        """Read-only memory maps of the first ``rows`` rows of every array (the files
+        are cut to them and closed)."""
+        out = {}
+        for name, handle in self._files.items():
+            shape = self._shape(name, rows)
+            handle.seek(0)
+            handle.write(npy_header(shape))
+            handle.truncate(NPY_HEADER_BYTES + rows * self._row_bytes(name))
+            handle.flush()
+        self.close()
+        for name in self.widths:
+            shape = self._shape(name, rows)
+            if rows == 0:
+                out[name] = np.zeros(shape)
+            else:
+                out[name] = np.memmap(self.folder / f"{name}.npy", dtype=np.float64, mode="r",
+                                      offset=NPY_HEADER_BYTES, shape=shape)
+        return out
+
+    def close(self) -> None:
+        for handle in self._files.values():
+            handle.close()
+        self._files = {}
+
+    def remove_with(self, owner) -> None:
+        """Remove the folder when ``owner`` is garbage collected (or at exit)."""
+        weakref.finalize(owner, shutil.rmtree, str(self.folder), ignore_errors=True)
+
+
+__all__ = ["CHUNK_ROWS", "JOINT_LOG", "LOG", "SPILL_BYTES", "CycleLog", "SpillFiles", "log_row",
+           "npy_header"]

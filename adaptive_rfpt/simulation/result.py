@@ -134,11 +134,11 @@ class SimulationResult:
             "message": self.message,
             "metadata": self.metadata,
         }
-        arrays = {name: np.asarray(getattr(self, name)) for name in ARRAYS}
+        arrays = {name: getattr(self, name) for name in ARRAYS}
         arrays["metadata"] = np.array(json.dumps(header, default=_json_default))
         with atomic_path(path) as tmp:
             with open(tmp, "wb") as handle:
-                np.savez(handle, **arrays)
+                _write_npz(handle, arrays)
         return path
 
     @classmethod
@@ -209,6 +209,41 @@ class SimulationResult:
             if key in self.metadata:
                 out[key] = self.metadata[key]
         return out
+
+
+def _write_npz(handle, arrays: dict[str, Any]) -> None:
+    """What ``np.savez`` writes (one stored ``NAME.npy`` member per array); an array
+    that is a memory map of a whole ``.npy`` file (a long run's log, see
+    :mod:`~.cycle_log`) is copied from its file, not read into memory."""
+    with zipfile.ZipFile(handle, "w", compression=zipfile.ZIP_STORED, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            source = mapped_npy_file(value)
+            if source is not None:
+                zf.write(source, arcname=f"{name}.npy")
+                continue
+            with zf.open(f"{name}.npy", "w", force_zip64=True) as member:
+                np.lib.format.write_array(member, np.asanyarray(value), allow_pickle=False)
+
+
+def mapped_npy_file(value) -> str | None:
+    """The ``.npy`` file that ``value`` (a read-only ``np.memmap``) maps in full,
+    header included, else None."""
+    if not isinstance(value, np.memmap) or not value.filename:
+        return None
+    try:
+        with open(value.filename, "rb") as f:
+            if np.lib.format.read_magic(f) != (1, 0):
+                return None
+            shape, fortran, dtype = np.lib.format.read_array_header_1_0(f)
+            offset = f.tell()
+            size = os.fstat(f.fileno()).st_size
+    except (OSError, ValueError):
+        return None
+    if (fortran or dtype != value.dtype or shape != value.shape
+            or offset != value.offset or size != offset + value.nbytes
+            or not value.flags.c_contiguous):
+        return None
+    return value.filename
 
 
 def _member_shape(path: Path, data, name: str) -> tuple[int, ...]:
