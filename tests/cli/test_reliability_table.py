@@ -51,6 +51,23 @@ READERS = {
     "show": ["scenarios", "--show", "{file}"],
 }
 
+def _inertial(mass="1", xyz="0 0 0.2"):
+    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
+            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>')
+
+
+def _two_links(axis="0 1 0", tool=None) -> str:
+    """A revolute and a prismatic joint; ``tool``: the last link's <inertial>."""
+    return f"""<robot name="two"><link name="base"/>
+  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/>
+    <axis xyz="{axis}"/><limit lower="-2" upper="2" effort="10" velocity="10"/></joint>
+  <link name="upper">{_inertial()}</link>
+  <joint name="slide" type="prismatic"><parent link="upper"/><child link="tool"/>
+    <origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
+    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/></joint>
+  <link name="tool">{_inertial("0.5") if tool is None else tool}</link></robot>"""
+
+
 CASES = {
     # -- sizes that broke the run instead of the check --
     "duration 1e308": (["run", "--duration", "1e308"], None,
@@ -133,6 +150,20 @@ CASES = {
                                      {"s.toml": '[robot]\nname = "ur5"\n[model.perturbation]\n'
                                                 "seed = 1.5\n"},
                                      "model.perturbation.seed: must be a whole number"),
+    # -- physically invalid URDFs: refused on load, naming the link (robots/validity.py) --
+    "urdf mass nan": (["run", "--robot", "{tmp}/bad.urdf"],
+                      {"bad.urdf": _two_links(tool=_inertial(mass="nan"))},
+                      "mass [nan] is not a float"),
+    "urdf leaf without inertial": (["run", "--robot", "{tmp}/bad.urdf"],
+                                   {"bad.urdf": _two_links(tool="")},
+                                   "joint 'slide' moves nothing: its link has no mass and no "
+                                   "inertia"),
+    "urdf zero axis": (["run", "--robot", "{tmp}/bad.urdf"],
+                       {"bad.urdf": _two_links(axis="0 0 0")},
+                       "joint 'shoulder' has the axis [0.0, 0.0, 0.0]"),
+    "urdf negative mass": (["run", "--robot", "{tmp}/bad.urdf"],
+                           {"bad.urdf": _two_links(tool=_inertial(mass="-1"))},
+                           "link 'tool'"),
     # -- a scenario's name is a folder name: no path outside runs/ --
     "name with ..": (["run", "{tmp}/s.toml"], {"s.toml": 'name = "../../etc/evil"\n'},
                      "s.toml: name: is '../../etc/evil': a name may hold letters, digits"),
@@ -547,3 +578,28 @@ def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path, child_pids):
     while time.monotonic() < deadline and any(_alive(pid) for pid in children):
         time.sleep(0.2)
     assert not [pid for pid in children if _alive(pid)], "orphan workers left running"
+
+
+# -- a one-joint robot is a robot (issue 17) -------------------------------------------
+
+ONE_JOINT = """<robot name="one"><link name="base"/>
+  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="10"/></joint>
+  <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link></robot>
+"""
+
+
+@pytest.mark.parametrize("space", ["base", "full"])
+def test_a_one_joint_robot_runs_from_the_command_line(space, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "one.urdf").write_text(ONE_JOINT)
+    (tmp_path / "locked.toml").write_text(
+        'duration = 0.05\nparameter_space = "base"\n[robot]\nname = "cart_beam_hamper"\n'
+        'lock_joints = ["beam", "hamper"]\n[trajectory]\ntype = "excitation"\n')
+    assert main(["run", "--robot", "one.urdf", "--space", space, "--duration", "0.05",
+                 "--out", "one", *QUICK]) == 0
+    assert main(["run", "locked.toml", "--space", space, "--out", "locked", *QUICK]) == 0
+    for folder in ("one", "locked"):
+        summary = json.loads((tmp_path / folder / "summary.json").read_text())
+        assert summary["status"] == "completed" and len(summary["joint_names"]) == 1
