@@ -4,12 +4,14 @@ The only layer that calls Pinocchio's dynamics algorithms.
 """
 
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
-from .column_maps import EXTRA_KINDS, ColumnMap
+from .column_maps import COULOMB_SCALE, EXTRA_KINDS, ColumnMap
 from .interface import Dynamics, ForwardDynamicsPlan, SingularInertiaError
+from .joint_columns import JOINT_COLUMN_KINDS, JointColumns, joint_column_name
 from .parameter_spaces import (
     BASE_SAMPLES,
     BASE_TOLERANCE,
     SPACE_NAMES,
+    AugmentedSpace,
     BaseSpace,
     ClosedFormPaperSpace,
     FullSpace,
@@ -19,6 +21,7 @@ from .parameter_spaces import (
     make_parameter_space,
     paper_space,
     random_states,
+    with_joint_columns,
 )
 from .regressor_terms import DirectTerms, PinocchioTerms, RegressorTerms
 from .rigid_body import INERTIAL_PARAMETER_NAMES, RigidBodyDynamics
@@ -26,10 +29,13 @@ from .rigid_body import INERTIAL_PARAMETER_NAMES, RigidBodyDynamics
 __all__ = [
     "BASE_SAMPLES",
     "BASE_TOLERANCE",
+    "COULOMB_SCALE",
     "EXTRA_KINDS",
     "INERTIAL_PARAMETER_NAMES",
+    "JOINT_COLUMN_KINDS",
     "PAPER_PARAMETER_NAMES",
     "SPACE_NAMES",
+    "AugmentedSpace",
     "BaseSpace",
     "CartBeamHamperDynamics",
     "ClosedFormPaperSpace",
@@ -38,6 +44,7 @@ __all__ = [
     "Dynamics",
     "ForwardDynamicsPlan",
     "FullSpace",
+    "JointColumns",
     "LinearSpace",
     "ParameterSpace",
     "PinocchioTerms",
@@ -45,7 +52,9 @@ __all__ = [
     "RigidBodyDynamics",
     "SingularInertiaError",
     "SplitGravitySpace",
+    "joint_column_name",
     "make_parameter_space",
     "paper_space",
     "random_states",
+    "with_joint_columns",
 ]

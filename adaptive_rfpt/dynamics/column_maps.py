@@ -99,6 +99,16 @@ class ColumnMap:
         return ColumnMap(self.matrix() @ np.asarray(T, dtype=float), n=self.n,
                          r_width=self.r_width, g_width=self.g_width, extras=self._extra_specs())
 
+    def augment(self, extras: Sequence) -> ColumnMap:
+        """This map with one column per extra ``(joint, kind[, scale])`` appended: each
+        new column is its own new X-block raw column (the map's identity there)."""
+        M, k = self.matrix(), len(extras)
+        out = np.zeros((M.shape[0] + k, self.dim + k))
+        out[:M.shape[0], :self.dim] = M
+        out[M.shape[0]:, self.dim:] = np.eye(k)
+        return ColumnMap(out, n=self.n, r_width=self.r_width, g_width=self.g_width,
+                         extras=[*self._extra_specs(), *extras])
+
     def __repr__(self) -> str:
         return (f"ColumnMap(n={self.n}, dim={self.dim}, R {self.r_width}, G {self.g_width}, "
                 f"X {self.x_width}, {len(self.nonzeros)} non-zeros)")

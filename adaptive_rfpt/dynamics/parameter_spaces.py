@@ -5,7 +5,9 @@ A space gives ``names``, ``dim``, the regressor ``Z(q, dq, ddq)`` with
 ``Y(q, dq, v, dv)`` with ``Y Θ = H dv + C(q, dq) v + g``, both (n, dim), the
 inertia basis ``B(q)`` (n, n, dim) with ``H(q) = B(q) @ Θ``, each also as a
 preallocating ``*_into`` method, and :meth:`ParameterSpace.parameters_of`,
-the Θ of a physical model.
+the Θ of a physical model. Any space can carry per-joint columns for rotor
+armature, viscous and Coulomb friction and a torque offset
+(:class:`AugmentedSpace`, :mod:`.joint_columns`, docs/method.md §15).
 
 The spaces over a Pinocchio model describe their columns by a
 :class:`~.column_maps.ColumnMap` (:meth:`ParameterSpace.column_map`) of raw
@@ -18,6 +20,7 @@ closed-form paper space) implements ``regressor`` and
 from __future__ import annotations
 
 from abc import ABC
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -25,6 +28,7 @@ from ..kernels import as_array
 from ..robots.cart_beam_hamper import JOINT_NAMES as CART_BEAM_HAMPER_JOINTS
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
 from .column_maps import (
+    COULOMB_SCALE,
     ColumnMap,
     assemble_inertia_basis,
     assemble_regressor,
@@ -32,6 +36,14 @@ from .column_maps import (
     polarization_velocities,
 )
 from .interface import Dynamics
+from .joint_columns import SUFFIXES as JOINT_SUFFIX_OF_KIND
+from .joint_columns import (
+    JointColumns,
+    JointColumnTerms,
+    check_joint_values,
+    joint_column_name,
+)
+from .joint_columns import joint_values as joint_values_of
 from .regressor_terms import DirectTerms, PinocchioTerms, RegressorTerms
 from .rigid_body import RigidBodyDynamics
 
@@ -41,6 +53,8 @@ BASE_SAMPLES = 300
 BASE_TOLERANCE = 1e-9
 #: Random states of the least-squares fit in :meth:`ParameterSpace.parameters_of`.
 FIT_SAMPLES = 60
+#: Name suffixes of the joint columns (``elbow_joint.I_a``).
+JOINT_SUFFIXES = frozenset(JOINT_SUFFIX_OF_KIND.values())
 
 
 def position_limits(dynamics: Dynamics) -> tuple[np.ndarray, np.ndarray]:
@@ -77,6 +91,9 @@ class ParameterSpace(ABC):
 
     names: list[str]
     dynamics: Dynamics
+    #: ``(joint index, kind, scale)`` of the joint columns (docs/method.md §15) whose
+    #: parameters are part of Θ or, in a base or linear space, of its parent.
+    joint_columns: tuple[tuple[int, str, float], ...] = ()
 
     @property
     def dim(self) -> int:
@@ -157,32 +174,53 @@ class ParameterSpace(ABC):
         """Θ of the space's own dynamics, shape (dim,)."""
         return self.parameters_of(self.dynamics)
 
-    def parameters_of(self, model: Dynamics) -> np.ndarray:
+    def exact_parameters(self, model: Dynamics) -> np.ndarray | None:
+        """Θ of ``model`` read off its inertias without a fit, or None where this
+        space cannot (the spaces of the rigid bodies themselves can)."""
+        return None
+
+    def parameters_of(self, model: Dynamics,
+                      joint_values: Mapping[str, float] | None = None) -> np.ndarray:
         """Θ of ``model`` in this space, shape (dim,).
 
         The least-squares fit of ``Z Θ`` to the model's inverse dynamics over
         :data:`FIT_SAMPLES` seeded random states (minimum-norm where Θ is not
-        identifiable); exact when the model fits the space.
+        identifiable); exact when the model fits the space. ``joint_values``:
+        the friction and offset parameters of the joint columns by name
+        (``cart.F_v``, ``cart.F_c``, ``elbow_joint.tau_0``; what no model
+        carries), added to the model's torque; names the space has no column
+        for are ignored. The armature is the model's own.
         """
         _check_same_joints(self.dynamics, model)
-        rows, rhs = [], []
-        for q, dq, ddq in random_states(self.dynamics, FIT_SAMPLES, seed=12345):
-            rows.append(self.regressor(q, dq, ddq))
-            rhs.append(model.inverse_dynamics(q, dq, ddq))
-        A, b = np.vstack(rows), np.concatenate(rhs)
+        states = random_states(self.dynamics, FIT_SAMPLES, seed=12345)
+        A = np.vstack([self.regressor(q, dq, ddq) for q, dq, ddq in states])
+        b = np.concatenate(self._model_torques(model, states, joint_values))
         scale = np.linalg.norm(A, axis=0)
         scale[scale == 0.0] = 1.0
         theta, *_ = np.linalg.lstsq(A / scale, b, rcond=None)
         return theta / scale
 
-    def fit_residual(self, model: Dynamics, theta: np.ndarray) -> float:
-        """Relative RMS residual of ``Z Θ`` against the model's torques on fresh states."""
-        err, ref = [], []
-        for q, dq, ddq in random_states(self.dynamics, FIT_SAMPLES, seed=54321):
-            tau = model.inverse_dynamics(q, dq, ddq)
-            err.append(self.regressor(q, dq, ddq) @ theta - tau)
-            ref.append(tau)
-        return float(np.linalg.norm(np.concatenate(err)) / np.linalg.norm(np.concatenate(ref)))
+    def fit_residual(self, model: Dynamics, theta: np.ndarray,
+                     joint_values: Mapping[str, float] | None = None) -> float:
+        """Relative RMS residual of ``Z Θ`` against the model's torques (plus the
+        friction of ``joint_values``, as in :meth:`parameters_of`) on fresh states."""
+        states = random_states(self.dynamics, FIT_SAMPLES, seed=54321)
+        ref = np.concatenate(self._model_torques(model, states, joint_values))
+        err = np.concatenate([self.regressor(q, dq, ddq) @ theta for q, dq, ddq in states]) - ref
+        return float(np.linalg.norm(err) / np.linalg.norm(ref))
+
+    def _model_torques(self, model: Dynamics, states, joint_values) -> list[np.ndarray]:
+        """The model's inverse dynamics at ``states`` plus the friction and offset
+        torques of ``joint_values`` at the space's non-armature joint columns."""
+        check_joint_values(joint_values)
+        columns = [c for c in self.joint_columns if c[1] != "armature"]
+        torques = [model.inverse_dynamics(q, dq, ddq) for q, dq, ddq in states]
+        if columns:
+            friction = JointColumnTerms(self.dynamics.n, columns)
+            values = joint_values_of(columns, self.dynamics, joint_values)
+            torques = [tau + friction.regressor(dq, ddq) @ values
+                       for tau, (_, dq, ddq) in zip(torques, states, strict=True)]
+        return torques
 
     def __repr__(self) -> str:
         return f"{type(self).__name__}(dim={self.dim})"
@@ -218,13 +256,19 @@ class FullSpace(ParameterSpace):
         p = len(self.names)
         return ColumnMap(np.eye(p), n=self.dynamics.n, r_width=p)
 
-    def parameters_of(self, model: Dynamics) -> np.ndarray:
-        """The model's own inertias when its kinematics and gravity match; otherwise the fit."""
+    def exact_parameters(self, model: Dynamics) -> np.ndarray | None:
+        """The model's own inertias when its kinematics and gravity match."""
         if _same_kinematics(self.dynamics, model) and np.allclose(
             model.gravity_vector, self.dynamics.gravity_vector, rtol=0, atol=1e-12
         ):
             return model.inertial_parameters()
-        return super().parameters_of(model)
+        return None
+
+    def parameters_of(self, model: Dynamics,
+                      joint_values: Mapping[str, float] | None = None) -> np.ndarray:
+        """The model's own inertias when its kinematics and gravity match; otherwise the fit."""
+        exact = self.exact_parameters(model)
+        return super().parameters_of(model, joint_values) if exact is None else exact
 
 
 class SplitGravitySpace(ParameterSpace):
@@ -245,7 +289,7 @@ class SplitGravitySpace(ParameterSpace):
         p = len(self.names) // 2
         return ColumnMap(np.eye(2 * p), n=self.dynamics.n, r_width=p, g_width=p)
 
-    def parameters_of(self, model: Dynamics) -> np.ndarray:
+    def exact_parameters(self, model: Dynamics) -> np.ndarray | None:
         """``[φ, (g_model / g) φ]`` when the kinematics match and gravity is parallel."""
         if _same_kinematics(self.dynamics, model):
             g_own, g_model = self.dynamics.gravity_vector, model.gravity_vector
@@ -253,7 +297,13 @@ class SplitGravitySpace(ParameterSpace):
             if np.allclose(g_model, ratio * g_own, rtol=0, atol=1e-12):
                 phi = model.inertial_parameters()
                 return np.concatenate([phi, ratio * phi])
-        return super().parameters_of(model)
+        return None
+
+    def parameters_of(self, model: Dynamics,
+                      joint_values: Mapping[str, float] | None = None) -> np.ndarray:
+        """:meth:`exact_parameters` where they exist; otherwise the fit."""
+        exact = self.exact_parameters(model)
+        return super().parameters_of(model, joint_values) if exact is None else exact
 
 
 class BaseSpace(ParameterSpace):
@@ -274,6 +324,7 @@ class BaseSpace(ParameterSpace):
     ):
         self.parent = parent
         self.dynamics = parent.dynamics
+        self.joint_columns = parent.joint_columns
         self.samples, self.tolerance, self.seed = samples, tolerance, seed
         W = np.vstack(
             [
@@ -290,7 +341,8 @@ class BaseSpace(ParameterSpace):
         K[np.arange(len(self.independent)), self.independent] = 1.0
         K[:, dependent] = beta
         self.K = K
-        self.names = [_combination_name(K[i], parent.names) for i in range(K.shape[0])]
+        self.names = [_combination_name(K[i], parent.names, int(self.independent[i]))
+                      for i in range(K.shape[0])]
 
     def column_map(self) -> ColumnMap | None:
         """The parent's map restricted to the independent columns."""
@@ -311,11 +363,25 @@ class BaseSpace(ParameterSpace):
         """``K Θ_parent``, shape (dim,)."""
         return self.K @ theta_parent
 
+    def parameters_of(self, model: Dynamics,
+                      joint_values: Mapping[str, float] | None = None) -> np.ndarray:
+        """``K Θ_parent`` of the parent's Θ of ``model`` (read off or fitted there;
+        exact when the model fits the parent)."""
+        return self.K @ self.parent.parameters_of(model, joint_values)
 
-def _combination_name(row: np.ndarray, names: list[str], most: int = 3) -> str:
-    terms = [(names[j], row[j]) for j in np.flatnonzero(row)]
-    text = " + ".join(name if c == 1.0 else f"{c:.4g}*{name}" for name, c in terms[:most])
-    return text + (" + ..." if len(terms) > most else "")
+
+def _combination_name(row: np.ndarray, names: list[str], lead: int, most: int = 3) -> str:
+    """``a + 0.5*b + ...``: the base parameter's own column ``lead`` first (so names
+    differ), the next terms up to ``most``, then every joint column's term (a
+    rotor armature merged into a link's inertia stays visible)."""
+    others = [j for j in np.flatnonzero(row) if j != lead]
+    terms = [(names[j], row[j]) for j in [lead, *others]]
+    joint = [t for t in terms[most:] if t[0].rsplit(".", 1)[-1] in JOINT_SUFFIXES]
+    shown = [name if f"{c:.4g}" == "1" else f"{c:.4g}*{name}" for name, c in terms[:most]]
+    if len(terms) > most + len(joint):
+        shown.append("...")
+    shown += [name if f"{c:.4g}" == "1" else f"{c:.4g}*{name}" for name, c in joint]
+    return " + ".join(shown)
 
 
 def pivoted_independent_columns(W: np.ndarray, tolerance: float) -> np.ndarray:
@@ -363,6 +429,7 @@ class LinearSpace(ParameterSpace):
             )
         self.parent, self.T, self.names = parent, T, list(names)
         self.dynamics = parent.dynamics
+        self.joint_columns = parent.joint_columns
 
     def column_map(self) -> ColumnMap | None:
         """The parent's map times ``T``."""
@@ -378,6 +445,68 @@ class LinearSpace(ParameterSpace):
         if self._has_column_map:
             return super().slotine_li_regressor(q, dq, v, dv)
         return self.parent.slotine_li_regressor(q, dq, v, dv) @ self.T
+
+
+class AugmentedSpace(ParameterSpace):
+    """A parent space plus per-joint columns (docs/method.md §15):
+    ``Θ = [Θ_parent, Θ_joint]``, ``Z = [Z_parent | Z_joint]``, ``Y = [Y_parent | Y_joint]``.
+
+    ``columns``: ``(joint index, kind, scale)`` with kind ``armature``
+    (``I_a``: ``a_j`` in ``Y``, ``ddq_j`` in ``Z``), ``viscous`` (``F_v``:
+    ``v_j`` in ``Y``, ``dq_j`` in ``Z``), ``coulomb`` (``F_c``:
+    ``tanh(dq_j / scale)`` in both) or ``offset`` (``tau_0``: 1), named
+    ``<joint>.<I_a | F_v | F_c | tau_0>`` (:mod:`.joint_columns` says why these
+    velocities). On a space with a column map they are its X-block.
+    """
+
+    def __init__(self, parent: ParameterSpace, columns: Sequence[tuple[int, str, float]]):
+        self.parent = parent
+        self.dynamics = parent.dynamics
+        self.own_columns = tuple((int(j), str(kind), float(scale))
+                                 for j, kind, scale in columns)
+        names = list(self.dynamics.joint_names)
+        self.names = [*parent.names,
+                      *(joint_column_name(names[j], kind) for j, kind, _ in self.own_columns)]
+        if len(set(self.names)) != len(self.names):
+            raise ValueError("a joint column is given twice (or has the name of a parameter "
+                             "of the parent space)")
+        self.joint_columns = (*parent.joint_columns, *self.own_columns)
+        self._joint_terms = JointColumnTerms(self.dynamics.n, self.own_columns)
+
+    def column_map(self) -> ColumnMap | None:
+        """The parent's map with the joint columns appended on its X-block."""
+        parent = self.parent.column_map()
+        return None if parent is None else parent.augment(self.own_columns)
+
+    def regressor(self, q, dq, ddq):
+        if self._has_column_map:
+            return super().regressor(q, dq, ddq)
+        return np.hstack([self.parent.regressor(q, dq, ddq),
+                          self._joint_terms.regressor(dq, ddq)])
+
+    def slotine_li_regressor(self, q, dq, v, dv):
+        if self._has_column_map:
+            return super().slotine_li_regressor(q, dq, v, dv)
+        return np.hstack([self.parent.slotine_li_regressor(q, dq, v, dv),
+                          self._joint_terms.slotine_li_regressor(dq, v, dv)])
+
+    def parameters_of(self, model: Dynamics,
+                      joint_values: Mapping[str, float] | None = None) -> np.ndarray:
+        """The parent's Θ read off the model (where it can be) and the joint
+        parameters: the model's armature, ``joint_values`` for friction and offsets
+        (0 where not given); otherwise the fit of the whole space
+        (:meth:`ParameterSpace.parameters_of`)."""
+        check_joint_values(joint_values)
+        rigid = self.parent.exact_parameters(model)
+        if rigid is None:
+            return super().parameters_of(model, joint_values)
+        return np.concatenate([rigid, joint_values_of(self.own_columns, model, joint_values)])
+
+
+def with_joint_columns(space: ParameterSpace,
+                       columns: Sequence[tuple[int, str, float]]) -> ParameterSpace:
+    """``space`` with the joint columns appended (itself when there are none)."""
+    return AugmentedSpace(space, columns) if len(columns) else space
 
 
 def paper_space(dynamics: RigidBodyDynamics) -> LinearSpace:
@@ -425,14 +554,46 @@ class ClosedFormPaperSpace(ParameterSpace):
 
 #: Names accepted by :func:`make_parameter_space`.
 SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper")
+#: Base spaces: the name of the space they reduce.
+BASE_OF = {"base": "full", "base-split-gravity": "split-gravity"}
 
 
-def make_parameter_space(name: str, dynamics: Dynamics) -> ParameterSpace:
-    """A parameter space by name (see :data:`SPACE_NAMES`) over ``dynamics``."""
+def make_parameter_space(
+    name: str,
+    dynamics: Dynamics,
+    *,
+    armature: str | Sequence = "auto",
+    viscous: str | Sequence = "none",
+    coulomb: str | Sequence = "none",
+    offset: str | Sequence = "none",
+    coulomb_scale: float = COULOMB_SCALE,
+) -> ParameterSpace:
+    """A parameter space by name (see :data:`SPACE_NAMES`) over ``dynamics``, with
+    per-joint columns (docs/method.md §15; :class:`~.joint_columns.JointColumns`).
+
+    ``armature``, ``viscous``, ``coulomb``, ``offset``: the joints that get that
+    column, ``"all"``, ``"none"`` or a list of joint names or model indices;
+    ``armature="auto"`` (default): the joints whose model has rotor armature.
+    ``coulomb_scale`` [rad/s or m/s]: the smooth sign ``tanh(dq / scale)``.
+    The columns come after the space's own parameters, kind by kind; a base
+    space reduces the augmented space (a joint column that coincides with a
+    link's inertia column merges into one combination).
+    """
+    choice = JointColumns(armature, viscous, coulomb, offset, coulomb_scale)
+    rigid = rigid_space(BASE_OF.get(name, name), dynamics)
+    space = with_joint_columns(rigid, choice.columns(dynamics))
+    return BaseSpace(space) if name in BASE_OF else space
+
+
+def rigid_space(name: str, dynamics: Dynamics) -> ParameterSpace:
+    """The space ``name`` of the rigid bodies alone (no joint columns, no base reduction)."""
     if name == "paper":
         if isinstance(dynamics, CartBeamHamperDynamics):
             return ClosedFormPaperSpace(dynamics)
         return paper_space(dynamics)
+    if name not in SPACE_NAMES:
+        raise ValueError(
+            f"unknown parameter space {name!r}: choose one of {', '.join(SPACE_NAMES)}")
     if not isinstance(dynamics, RigidBodyDynamics):
         raise ValueError(
             f"parameter space {name!r} needs a URDF model, not {type(dynamics).__name__}"
@@ -441,8 +602,4 @@ def make_parameter_space(name: str, dynamics: Dynamics) -> ParameterSpace:
         return FullSpace(dynamics)
     if name == "split-gravity":
         return SplitGravitySpace(dynamics)
-    if name == "base":
-        return BaseSpace(FullSpace(dynamics))
-    if name == "base-split-gravity":
-        return BaseSpace(SplitGravitySpace(dynamics))
-    raise ValueError(f"unknown parameter space {name!r}: choose one of {', '.join(SPACE_NAMES)}")
+    raise ValueError(f"{name!r} is a base space: make it with make_parameter_space")
