@@ -60,14 +60,6 @@ def test_panda_with_locked_fingers_runs_without_divergence():
     assert r.metadata["safeguard"]["failures"] == 0
 
 
-#: talos_arm: example-robot-data gives it rotor armature (0.1 kg m² on six
-#: joints) that Pinocchio's H includes but its joint-torque regressor does
-#: not, so the base-space fit of the model is not positive definite (λ_min <
-#: 0 at home) and the RFPT diverges on it; the full space takes the links'
-#: inertias as they are (H^ = 1.5 H_links, positive definite).
-SPACES = {"talos_arm": "full"}
-
-
 #: The arms of the every-controller test: the standard arms and one whose
 #: joints are continuous (loaded as revolute joints on their angle).
 EVERY_CONTROLLER_ARMS = (*STANDARD_ARMS, "double_pendulum_continuous")
@@ -78,7 +70,7 @@ def arm_build(request):
     return Scenario(
         name=request.param, robot={"name": request.param}, model={"mass_scale": 1.5},
         gains=dict(ARM_GAINS), trajectory={"type": "excitation"}, duration=0.05,
-        parameter_space=SPACES.get(request.param, "base"),
+        parameter_space="base",
     ).build()
 
 
@@ -98,6 +90,19 @@ def test_every_controller_runs_on_every_arm(arm_build, controller):
     assert r.status == "completed"
     assert np.all(np.isfinite(r.theta_hat))
     assert np.max(np.abs(r.e)) < 0.05
+
+
+def test_talos_arm_tracks_with_its_armature_columns():
+    """talos_arm's rotors (armature 0.1 kg m² on six joints) are in the default base
+    space: with a 1.5x model it tracks (before: 400 rad off, saturated)."""
+    built = Scenario(name="talos", robot={"name": "talos_arm"}, model={"mass_scale": 1.5},
+                     gains=dict(ARM_GAINS), trajectory={"type": "excitation"}, duration=1.0,
+                     log_every=10).build()
+    assert [kind for _, kind, _ in built.controller.space.joint_columns] == ["armature"] * 6
+    r = built.run()
+    assert r.status == "completed"
+    assert np.max(r.max_abs_error(0.1)) < 1e-3
+    assert not any(r.metadata["saturation"]["saturated_cycles"])
 
 
 def test_a_user_urdf_path_gets_the_base_space(tmp_path):

@@ -21,14 +21,16 @@ from .common import CLIError, robot_argument
 
 #: The scenario ``adaptive-rfpt run`` runs without an argument.
 DEFAULT_SCENARIO = "paper-nominal-rfpt"
-#: ``run`` options -> the scenario path each one sets (``--set`` sets any path).
+#: ``run`` options -> the scenario path (or paths) each one sets (``--set`` sets any path).
 SHORTHANDS = {
     "controller": "controller",
     "duration": "duration",
     "dt": "dt",
     "integrator": "integrator",
     "log_every": "log_every",
-    "space": "parameter_space",
+    "space": "parameter_space.kind",
+    "armature": "parameter_space.armature",
+    "friction_columns": ("parameter_space.viscous", "parameter_space.coulomb"),
     "model_error": "model",
     "saturation": "saturation",
     "friction": "disturbances",
@@ -104,6 +106,22 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
                     f"{key} = {value} in {text!r} must be finite and >= 0")
             spec[key] = number
     return [spec]
+
+
+def parse_joints(text: str) -> str | list[str | int]:
+    """A ``--armature`` / ``--friction-columns`` value: ``auto``, ``all``, ``none`` or
+    comma-separated joint names or model indices (checked when the scenario is built)."""
+    text = text.strip()
+    if text.lower() in ("auto", "all", "none"):
+        return text.lower()
+    joints: list[str | int] = []
+    for j in text.split(","):
+        j = j.strip()
+        if not j:
+            raise argparse.ArgumentTypeError(f"empty joint name in {text!r}: write "
+                                             "JOINT,JOINT,... (names or model indices)")
+        joints.append(int(j) if j.isdigit() else j)
+    return joints
 
 
 def parse_set(text: str) -> tuple[str, Any]:
@@ -215,7 +233,8 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
         elif option == "friction":
             value = [d for specs in value for d in specs]
         flag = "--" + option.replace("_", "-")
-        settings.append((path, value, flag))
+        for one in (path,) if isinstance(path, str) else path:
+            settings.append((one, value, flag))
     for path, value in getattr(args, "set", None) or []:
         settings.append((path, value, f"--set {path}"))
     return settings, notes

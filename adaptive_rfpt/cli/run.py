@@ -31,6 +31,7 @@ from .overrides import (
     DEFAULT_SCENARIO,
     apply_command_line,
     parse_friction,
+    parse_joints,
     parse_set,
     resolve_scenario,
     scenario_of_result,
@@ -95,6 +96,15 @@ def add_parser(subs) -> argparse.ArgumentParser:
     run.add_argument("--space", choices=[*SPACE_NAMES, "auto"],
                      help="parameter space (default: the scenario's; auto: paper for "
                           "cart_beam_hamper, base for other robots)")
+    run.add_argument("--armature", type=parse_joints, metavar="JOINTS",
+                     help="rotor-armature columns of the parameter space: auto (default: "
+                          "the joints whose URDF has armature), all, none, or comma-separated "
+                          "joint names or indices (= --set parameter_space.armature=...)")
+    run.add_argument("--friction-columns", type=parse_joints, metavar="JOINTS",
+                     help="viscous and Coulomb friction columns of the parameter space at "
+                          "these joints (all, none, or comma-separated names or indices); "
+                          "their estimates start at 0 (= --set parameter_space.viscous=... "
+                          "--set parameter_space.coulomb=...)")
     run.add_argument("--saturation", action=argparse.BooleanOptionalAction, default=None,
                      help="clip the torque to the URDF's effort limits (default: the "
                           "scenario's saturation, auto: on except for cart_beam_hamper)")
@@ -155,9 +165,20 @@ def command(args) -> int:
             built = scenario.build()
         print_warnings(caught)
         say(args, f"{scenario.name}: {scenario.controller} on {built.robot.name} "
-                  f"({built.robot.n} joints, {scenario.parameter_space} parameter space), "
-                  f"{scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")
+                  f"({built.robot.n} joints, {describe_space(built.controller.space, scenario)}"
+                  f"), {scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")
         return _simulate_and_write(args, scenario, built, folder)
+
+
+def describe_space(space, scenario) -> str:
+    """``base parameter space, 49 parameters (6 armature columns)``."""
+    kind = scenario.spec.parameter_space.kind
+    counts: dict[str, int] = {}
+    for _, column, _ in space.joint_columns:
+        counts[column] = counts.get(column, 0) + 1
+    extra = ", ".join(f"{k} {column}" for column, k in counts.items())
+    return (f"{kind} parameter space, {space.dim} parameters"
+            + (f" with joint columns: {extra}" if extra else ""))
 
 
 def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:

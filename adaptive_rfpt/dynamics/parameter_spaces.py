@@ -191,14 +191,28 @@ class ParameterSpace(ABC):
         carries), added to the model's torque; names the space has no column
         for are ignored. The armature is the model's own.
         """
+        return self._fit(model, joint_values)
+
+    def _fit(self, model: Dynamics, joint_values, fixed: Mapping[int, float] | None = None
+             ) -> np.ndarray:
+        """The fit of :meth:`parameters_of`; the parameters ``fixed`` (index -> value)
+        are not fitted but take their value."""
         _check_same_joints(self.dynamics, model)
+        fixed = dict(fixed or {})
+        free = [k for k in range(self.dim) if k not in fixed]
         states = random_states(self.dynamics, FIT_SAMPLES, seed=12345)
         A = np.vstack([self.regressor(q, dq, ddq) for q, dq, ddq in states])
         b = np.concatenate(self._model_torques(model, states, joint_values))
+        theta = np.zeros(self.dim)
+        if fixed:
+            theta[list(fixed)] = list(fixed.values())
+            b = b - A[:, list(fixed)] @ theta[list(fixed)]
+            A = A[:, free]
         scale = np.linalg.norm(A, axis=0)
         scale[scale == 0.0] = 1.0
-        theta, *_ = np.linalg.lstsq(A / scale, b, rcond=None)
-        return theta / scale
+        solution, *_ = np.linalg.lstsq(A / scale, b, rcond=None)
+        theta[free] = solution / scale
+        return theta
 
     def fit_residual(self, model: Dynamics, theta: np.ndarray,
                      joint_values: Mapping[str, float] | None = None) -> float:
@@ -492,15 +506,19 @@ class AugmentedSpace(ParameterSpace):
 
     def parameters_of(self, model: Dynamics,
                       joint_values: Mapping[str, float] | None = None) -> np.ndarray:
-        """The parent's Θ read off the model (where it can be) and the joint
-        parameters: the model's armature, ``joint_values`` for friction and offsets
-        (0 where not given); otherwise the fit of the whole space
-        (:meth:`ParameterSpace.parameters_of`)."""
+        """The joint parameters: the model's armature and ``joint_values`` for friction
+        and offsets (0 where not given), after the parent's Θ read off the model.
+        Where the parent cannot read it off, the parent's Θ and the armature are
+        fitted (:meth:`ParameterSpace.parameters_of`; friction and offsets keep
+        their given values)."""
         check_joint_values(joint_values)
+        joint = joint_values_of(self.own_columns, model, joint_values)
         rigid = self.parent.exact_parameters(model)
-        if rigid is None:
-            return super().parameters_of(model, joint_values)
-        return np.concatenate([rigid, joint_values_of(self.own_columns, model, joint_values)])
+        if rigid is not None:
+            return np.concatenate([rigid, joint])
+        fixed = {self.parent.dim + m: float(joint[m])
+                 for m, (_, kind, _) in enumerate(self.own_columns) if kind != "armature"}
+        return self._fit(model, joint_values, fixed)
 
 
 def with_joint_columns(space: ParameterSpace,

@@ -108,7 +108,8 @@ def perturbed(
     Applied in this order to every link that has a mass:
 
     - ``mass_scale`` f > 0: mass and rotational inertia scaled by f (centres
-      of mass unchanged): every parameter of the full space scales by f.
+      of mass unchanged): every parameter of the full space scales by f, and
+      so does each joint's rotor armature.
     - ``com_shift_fraction`` c > −1: the centre of mass moves to ``(1 + c)``
       times its position in the link's joint frame (links whose centre is
       on the joint origin keep it).
@@ -118,7 +119,8 @@ def perturbed(
       errors: the mass times ``1 + N(0, sigma)``, each principal second
       moment of the mass distribution (``Σ = ∫ r rᵀ dm``, the eigenvalues of
       ``½ tr(I) 1 − I``) times the same mass factor and its own
-      ``1 + N(0, sigma)`` (factors clipped below at :data:`RANDOM_FLOOR`),
+      ``1 + N(0, sigma)`` (factors clipped below at :data:`RANDOM_FLOOR`), the
+      joint's armature times the mass factor,
       the centre of mass shifted by ``N(0, com_sigma²)`` per axis. Working on
       ``Σ ⪰ 0`` keeps ``I = tr(Σ) 1 − Σ`` positive definite and within the
       triangle inequality.
@@ -141,12 +143,15 @@ def perturbed(
         com_shift, links, "com_shift"
     )
     rng = np.random.default_rng(seed)
+    armature = np.array(model.armature, dtype=float)
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
         # Draw for every link (massless ones too) so that a link's errors do
         # not depend on which other links have a mass.
         factors = np.maximum(1.0 + sigma * rng.standard_normal(4), RANDOM_FLOOR)
         offset = com_sigma * rng.standard_normal(3)
+        # The joint's rotor inertia is scaled like its link's mass.
+        armature[model.joints[i].idx_v] *= mass_scale * (factors[0] if sigma > 0.0 else 1.0)
         if inertia.mass == 0.0:
             continue
         mass = inertia.mass * mass_scale
@@ -158,6 +163,7 @@ def perturbed(
             rotational = _from_second_moments(s * factors[0] * factors[1:], axes)
         lever = lever + offset
         model.inertias[i] = pin.Inertia(mass, lever, rotational)
+    model.armature = armature
     spec = copy.deepcopy(robot.spec)
     spec["perturbation"] = perturbation_spec(
         mass_scale=mass_scale,

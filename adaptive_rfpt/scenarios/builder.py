@@ -21,7 +21,13 @@ from ..budget import RunBudgetError, check_run_budget
 from ..checks import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
 from ..controllers import CONTROLLERS, make_controller
 from ..controllers.safeguard import InertiaSafeguard
-from ..dynamics import CartBeamHamperDynamics, RigidBodyDynamics, make_parameter_space
+from ..disturbances import LuGreFriction
+from ..dynamics import (
+    CartBeamHamperDynamics,
+    RigidBodyDynamics,
+    joint_column_name,
+    make_parameter_space,
+)
 from ..errors import InputError
 from ..robots import CartBeamHamperParameters, load_robot
 from ..robots.perturbation import perturbed_from_spec
@@ -71,9 +77,18 @@ def build(scenario) -> BuiltScenario:
     if spec.plant_engine == "mujoco" and model_dynamics is plant_dynamics:
         model_dynamics = RigidBodyDynamics(robot)
     with reported_at(at("parameter_space")):
-        space = make_parameter_space(spec.parameter_space.kind, model_dynamics)
+        space = make_parameter_space(spec.parameter_space.kind, model_dynamics,
+                                     **spec.parameter_space.options())
     theta0 = _initial_estimate(spec, space)
-    theta_true = space.parameters_of(plant_dynamics)
+    names = list(plant_dynamics.joint_names)
+    friction = []
+    for i, d in enumerate(spec.disturbances):
+        here = at("disturbances").at(i)
+        joints = [_joint_index(j, names, here.at("joints")) for j in d.joints]
+        with reported_at(here):
+            friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
+    # The plant's Θ: its inertias and armature, and its friction's parameters (§15).
+    theta_true = space.parameters_of(plant_dynamics, friction_parameters(friction, names))
     with reported_at(at("log_every")):
         try:
             check_run_budget(spec.duration, spec.dt, spec.log_every, robot.n, space.dim)
@@ -83,16 +98,9 @@ def build(scenario) -> BuiltScenario:
     # With saturation on, the default excitation respects the effort limits (§13).
     trajectory = _trajectory(spec, robot, plant_dynamics.n,
                              None if torque_limit is None else plant_dynamics)
-    names = list(plant_dynamics.joint_names)
     q0, dq0 = resolve_initial_state(spec.initial_state, robot, at("initial_state"))
     # A relative K_D is taken at the trajectory's start (docs/method.md §13).
     controller = _controller(spec, space, theta0, np.asarray(trajectory(0.0)[0], dtype=float))
-    friction = []
-    for i, d in enumerate(spec.disturbances):
-        here = at("disturbances").at(i)
-        joints = [_joint_index(j, names, here.at("joints")) for j in d.joints]
-        with reported_at(here):
-            friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
     plant = Plant(plant_dynamics, friction=friction, torque_limit=torque_limit)
     sensor = _sensor(spec, names)
     events = []
@@ -104,6 +112,25 @@ def build(scenario) -> BuiltScenario:
     warn_trajectory_limits(trajectory, robot, spec.duration)
     return BuiltScenario(scenario, robot, plant, controller, trajectory, theta_true, sensor,
                          events, q0=q0, dq0=dq0)
+
+
+def friction_parameters(models, joint_names: list[str]) -> dict[str, float]:
+    """The friction parameters of the plant's friction models by joint column name
+    (docs/method.md §15): viscous-Coulomb ``F_v = b``, ``F_c = Fc`` exactly;
+    LuGre its steady-sliding equivalents ``F_v = σ2``, ``F_c = Fc`` (at constant
+    speed ``dz = 0``, so ``F = G(v) sign(v) + σ2 v``, which is
+    ``Fc sign(v) + σ2 v`` once ``|v| ≫ vs``). Models on one joint add up."""
+    values: dict[str, float] = {}
+    for model in models:
+        if isinstance(model, LuGreFriction):
+            viscous, coulomb = model.sigma2, model.Fc
+        else:
+            viscous, coulomb = model.viscous, model.coulomb
+        for j in model.joints:
+            for kind, value in (("viscous", viscous), ("coulomb", coulomb)):
+                name = joint_column_name(joint_names[j], kind)
+                values[name] = values.get(name, 0.0) + float(value)
+    return values
 
 
 def _plant_dynamics(spec, robot):

@@ -10,7 +10,9 @@ The controller's model takes one kind of model (``parameters``, ``urdf``,
 ``mass_scale``, ...): setting ``model.<kind>`` removes the other kinds, so a sweep
 over ``model.mass_scale`` works from a base scenario whose model is given by
 ``parameters``. Likewise ``initial_state.q`` turns an ``initial_state =
-"reference"`` into a table (whose ``dq`` is then 0).
+"reference"`` into a table (whose ``dq`` is then 0), and
+``parameter_space.armature`` a ``parameter_space = "base"`` into
+``{kind = "base", armature = ...}``.
 
 The same paths serve the axes of a sweep file and ``adaptive-rfpt run --set
 PATH=VALUE`` (:func:`parse_setting`: ``VALUE`` is a TOML value), so a wrong
@@ -83,6 +85,9 @@ def set_path(data: dict[str, Any], path: str, value: Any, *, cosmetic: bool = Fa
     if parts[0] == "initial_state" and len(parts) > 1 and not isinstance(
             data.get("initial_state"), dict):
         data["initial_state"] = {}  # from "reference" to a table of its own
+    if parts[0] == "parameter_space" and len(parts) > 1 and isinstance(
+            data.get("parameter_space"), str):
+        data["parameter_space"] = {"kind": data["parameter_space"]}  # a name to a table
     if parts[0] == "model" and len(parts) > 1 and parts[1] in MODEL_KINDS:
         model = data.get("model")
         if isinstance(model, dict):

@@ -168,10 +168,13 @@ class Scenario:
     model: one of ``parameters``, ``urdf``, ``mass_scale``, ``perturbation``,
     plus an optional ``theta``; ``{}``: the plant's own), ``controller`` and
     ``gains`` (``K_D`` may be ``{"relative": κ}``: ``κ [1/s] · H^_0``),
-    ``parameter_space`` (``auto``: ``paper`` for the cart-beam-hamper, ``base``
-    otherwise), ``trajectory``, ``disturbances``, ``integrator``, ``duration``
-    and ``dt`` [s], ``log_every``, ``plant_engine``, ``safeguard`` (settings or
-    ``False``; ``True``: :data:`DEFAULT_SAFEGUARD`), ``sensor`` (settings or
+    ``parameter_space`` (a name, ``auto``: ``paper`` for the cart-beam-hamper,
+    ``base`` otherwise; or a table ``{kind = NAME, armature = ..., viscous =
+    [...], coulomb = [...], offset = [...], coulomb_scale = ...}`` with per-joint
+    columns, see :class:`~.specs.ParameterSpaceSpec`), ``trajectory``,
+    ``disturbances``, ``integrator``, ``duration`` and ``dt`` [s], ``log_every``,
+    ``plant_engine``, ``safeguard`` (settings or ``False``; ``True``:
+    :data:`DEFAULT_SAFEGUARD`), ``sensor`` (settings or
     ``False``), ``saturation`` (``True``, ``False``, ``"auto"``), ``events``,
     ``rfpt_monitor`` (settings or ``False``) and ``initial_state``
     (``"reference"``: on the nominal motion, or ``{"q": ..., "dq": ...}``).
@@ -185,7 +188,7 @@ class Scenario:
     model: dict[str, Any] = field(default_factory=dict)
     controller: str = "modified-slotine-li-rfpt"
     gains: dict[str, Any] = field(default_factory=lambda: dict(PAPER_GAINS))
-    parameter_space: str = "auto"
+    parameter_space: str | dict[str, Any] = "auto"
     trajectory: dict[str, Any] = field(default_factory=lambda: {"type": "paper"})
     disturbances: list[dict[str, Any]] = field(default_factory=list)
     integrator: str = "euler"
@@ -268,10 +271,12 @@ FIELDS = tuple(f for f in Scenario.__dataclass_fields__ if f != "where")
 def _normalised(data: dict[str, Any]) -> dict[str, Any]:
     """Shorthands resolved: ``parameter_space = "auto"``, ``None``/``True`` switches."""
     data = copy.deepcopy(data)
-    if data["parameter_space"] == "auto":
+    space = data["parameter_space"]
+    if space == "auto" or (isinstance(space, dict) and space.get("kind") == "auto"):
         robot = data["robot"]
         name = str(robot.get("name", "")) if isinstance(robot, dict) else ""
-        data["parameter_space"] = AUTO_SPACE.get(name, AUTO_SPACE_DEFAULT)
+        kind = AUTO_SPACE.get(name, AUTO_SPACE_DEFAULT)
+        data["parameter_space"] = {**space, "kind": kind} if isinstance(space, dict) else kind
     defaults = {"safeguard": (False, dict(DEFAULT_SAFEGUARD)), "sensor": (False, {}),
                 "rfpt_monitor": ({}, {})}
     for key, (off, on) in defaults.items():

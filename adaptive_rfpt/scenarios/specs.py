@@ -10,6 +10,7 @@ when the scenario is built (:mod:`.builder`), with the same key paths.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import inspect
 import math
@@ -22,7 +23,7 @@ from ..controllers import CONTROLLERS
 from ..controllers.rfpt import FALLBACKS
 from ..controllers.safeguard import InertiaSafeguard
 from ..disturbances import LuGreFriction, ViscousCoulombFriction
-from ..dynamics import SPACE_NAMES
+from ..dynamics import JOINT_COLUMN_KINDS, SPACE_NAMES
 from ..robots import BUNDLED
 from ..robots.cart_beam_hamper import CartBeamHamperParameters
 from ..robots.perturbation import PERTURBATION_KEYS
@@ -314,21 +315,61 @@ class ControllerSpec:
 
 @dataclass(frozen=True)
 class ParameterSpaceSpec:
-    """The controller's parameter space, by name (:data:`PARAMETER_SPACES`).
-    A table ``{kind = NAME}`` is read too (the form richer spaces will take)."""
+    """The controller's parameter space: ``kind`` (:data:`PARAMETER_SPACES`) and its
+    per-joint columns (docs/method.md §15), written as a name or as a table::
+
+        parameter_space = "base"
+        parameter_space = { kind = "base", armature = "auto", viscous = ["cart"],
+                            coulomb = ["cart"], offset = "none", coulomb_scale = 1e-3 }
+
+    ``armature``, ``viscous``, ``coulomb``, ``offset``: ``"all"``, ``"none"`` or
+    an array of joint names (or model indices); ``armature = "auto"`` (the
+    default): the joints whose URDF has rotor armature. ``coulomb_scale``
+    [rad/s or m/s]: the Coulomb columns' smooth sign ``tanh(dq / scale)``.
+    Joint names are checked when the scenario is built.
+    """
 
     kind: str
+    columns: dict[str, Any] = field(default_factory=dict)
+
+    KEYS = ("kind", *JOINT_COLUMN_KINDS, "coulomb_scale")
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> ParameterSpaceSpec:
-        if isinstance(value, dict):
-            value = v.require(v.table(value, where, ("kind",)), "kind", where,
-                              f"one of {', '.join(PARAMETER_SPACES)}")
-            where = where.at("kind")
-        return cls(v.choice(value, where, PARAMETER_SPACES))
+        if not isinstance(value, dict):
+            return cls(v.choice(value, where, PARAMETER_SPACES))
+        data = v.table(value, where, cls.KEYS)
+        kind = v.choice(v.require(data, "kind", where, f"one of {', '.join(PARAMETER_SPACES)}"),
+                        where.at("kind"), PARAMETER_SPACES)
+        columns: dict[str, Any] = {}
+        for key in cls.KEYS[1:]:
+            if key not in data:
+                continue
+            here, item = where.at(key), data[key]
+            if key == "coulomb_scale":
+                v.number(item, here, positive=True, unit=" [rad/s or m/s]")
+            else:
+                cls._selection(item, here, key)
+            columns[key] = copy.deepcopy(item)
+        return cls(kind, columns)
 
-    def to_data(self) -> str:
-        return self.kind
+    @staticmethod
+    def _selection(value: Any, where: Where, kind: str) -> None:
+        words = ("auto", "all", "none") if kind == "armature" else ("all", "none")
+        if isinstance(value, str):
+            v.choice(value, where, words)
+        elif not isinstance(value, list):
+            raise where.error(f"must be {', '.join(repr(w) for w in words)} or an array of "
+                              f"joint names, got {v.describe_value(value)}")
+        elif value:
+            _joint_list(value, where)
+
+    def options(self) -> dict[str, Any]:
+        """Keyword arguments of :func:`~adaptive_rfpt.dynamics.make_parameter_space`."""
+        return copy.deepcopy(self.columns)
+
+    def to_data(self) -> str | dict[str, Any]:
+        return self.kind if not self.columns else {"kind": self.kind, **self.options()}
 
 
 @dataclass(frozen=True)

@@ -180,6 +180,25 @@ def test_run_robot_from_urdf_path_and_space(in_tmp):
     assert s["parameter_space"] == "full"
 
 
+def test_run_joint_column_options(in_tmp, capsys):
+    """--friction-columns and --armature are shorthands for parameter_space paths
+    (docs/method.md §15); --space then changes the kind and keeps them."""
+    assert main(["run", "paper-lugre", "--friction-columns", "cart", "--armature", "none",
+                 "--space", "paper", "--duration", "0.05", "--out", "o", "--no-figures",
+                 "--no-replay"]) == 0
+    assert "7 parameters with joint columns: 1 viscous, 1 coulomb" in capsys.readouterr().out
+    s = json.loads((in_tmp / "o" / "summary.json").read_text())["scenario"]
+    assert s["parameter_space"] == {"kind": "paper", "armature": "none", "viscous": ["cart"],
+                                    "coulomb": ["cart"]}
+    result = SimulationResult.load(in_tmp / "o" / "result.npz")
+    assert result.parameter_names[5:] == ["cart.F_v", "cart.F_c"]
+    np.testing.assert_allclose(result.theta_true[5:], [0.4, 10.0], rtol=1e-12)
+    np.testing.assert_array_equal(result.theta_hat[0, 5:], 0.0)
+    assert main(["run", "paper-lugre", "--friction-columns", "0,wheel", "--duration", "0.05",
+                 "--out", "o", "-q"]) == 2
+    assert "unknown joint 'wheel'" in capsys.readouterr().err
+
+
 def test_progress_bar_draws_one_line():
     stream = io.StringIO()
     bar = ProgressBar(stream, width=10)
