@@ -33,6 +33,7 @@ _EXPORTS = {
     "EXIT_OK": "common",
     "EXIT_FAILED": "common",
     "EXIT_USAGE": "common",
+    "EXIT_LOST_TRACKING": "common",
     "EXIT_INTERRUPTED": "common",
     "CLIError": "common",
 }

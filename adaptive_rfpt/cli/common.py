@@ -3,8 +3,10 @@
 Exit codes: 0 success; 1 a simulation diverged (its partial result is saved),
 a sweep point failed, or an internal error (a bug: one line, ``--debug``
 shows the traceback); 2 bad usage or input (:class:`~adaptive_rfpt.errors.InputError`
-and nothing else); 128 + N a signal N ended the run (130 Ctrl-C, 143
-SIGTERM, 129 SIGHUP; a run saves its partial result).
+and nothing else); 3 ``run``: the simulation completed but lost tracking (it
+ends farther from its nominal motion than the motion is large; the full set
+of outputs is written, docs/method.md §15); 128 + N a signal N ended the run
+(130 Ctrl-C, 143 SIGTERM, 129 SIGHUP; a run saves its partial result).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from ..errors import InputError
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
+EXIT_LOST_TRACKING = 3
 EXIT_INTERRUPTED = 128 + signal.SIGINT
 #: Signals that stop a command as Ctrl-C does (exit 128 + the signal).
 STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")

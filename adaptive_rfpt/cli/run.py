@@ -13,6 +13,7 @@ from pathlib import Path
 from ..atomic import write_atomic
 from .common import (
     EXIT_FAILED,
+    EXIT_LOST_TRACKING,
     EXIT_OK,
     EXIT_USAGE,
     CLIError,
@@ -75,7 +76,9 @@ def add_parser(subs) -> argparse.ArgumentParser:
         "writes into DIR: result.npz, summary.json, tracking_error.png, parameters.png,\n"
         "phase.png, tracking.png, acceleration.png, replay.html, as one set (a re-run\n"
         "replaces the earlier set). A diverging run saves DIR/result.partial.npz and\n"
-        "exits with 1; Ctrl-C (130), SIGTERM (143) and SIGHUP (129) save it too.")
+        "exits with 1; Ctrl-C (130), SIGTERM (143) and SIGHUP (129) save it too. A run\n"
+        "that completes but lost tracking (it ends farther from the nominal motion than\n"
+        "the motion is large) writes everything, with status lost-tracking, and exits 3.")
     run.add_argument("scenario", nargs="?", metavar="NAME | FILE.toml",
                      help=f"built-in scenario (adaptive-rfpt scenarios) or scenario file; "
                           f"default {DEFAULT_SCENARIO}")
@@ -182,7 +185,7 @@ def describe_space(space, scenario) -> str:
 
 
 def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
-    from ..simulation import DivergenceError, SimulationInterrupted
+    from ..simulation import LOST_TRACKING, DivergenceError, SimulationInterrupted
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
     try:
@@ -211,6 +214,8 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
         say(args, line)
     for line in warned:
         warn(line)
+    if result.status == LOST_TRACKING:
+        warn(f"{scenario.name} {result.message}")
     _report_replaced(folder)
     written = [name for name in folder.staged]
     say(args, f"wrote {folder.path}{os.sep}: " + ", ".join(written))
@@ -219,7 +224,7 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
                                                folder.missing.items())
               + f"; the result and summary are in {folder.path}")
         return EXIT_USAGE
-    return EXIT_OK
+    return EXIT_LOST_TRACKING if result.status == LOST_TRACKING else EXIT_OK
 
 
 def _transient(scenario) -> float:

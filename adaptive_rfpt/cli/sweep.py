@@ -46,11 +46,12 @@ a sweep file:
 
 writes into DIR: results.csv (one row per point: its values, max/RMS error per
 joint after the transient, final parameter error, min eigenvalue of the model
-inertia H^, diverged, wall time, status), sweep.json, summary.png, and with
+inertia H^, diverged, lost tracking, wall time, status), sweep.json, summary.png, and with
 --keep-results points/KEY.npz, with --parquet results.parquet. Re-running the
 same command resumes: finished points are not run again; a different sweep in
 the folder is refused unless --overwrite (its rows go to results.previous.csv).
-Exit codes: 0 every point done (diverged ones included), 1 some point failed,
+Exit codes: 0 every point done (diverged and lost-tracking ones included), 1 some point
+failed,
 2 bad sweep file or usage, 130 interrupted (143 SIGTERM)."""
 
 

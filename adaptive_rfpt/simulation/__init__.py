@@ -11,14 +11,17 @@ from .loop import (
     simulate,
 )
 from .plant import Plant
-from .result import ARRAYS, JOINT_ARRAYS, ResultFileError, SimulationResult
+from .result import ARRAYS, JOINT_ARRAYS, STATUSES, ResultFileError, SimulationResult
 from .sensors import SensorModel
+from .tracking import LOST_TRACKING, lost_tracking
 
 __all__ = [
     "ARRAYS",
     "DIVERGENCE_BOUND",
     "INTEGRATORS",
     "JOINT_ARRAYS",
+    "LOST_TRACKING",
+    "STATUSES",
     "ClosedLoop",
     "CycleLog",
     "CycleOutput",
@@ -33,6 +36,7 @@ __all__ = [
     "SimulationResult",
     "explicit_euler",
     "get_integrator",
+    "lost_tracking",
     "rk4",
     "semi_implicit_euler",
     "simulate",

@@ -19,6 +19,7 @@ from .cycle_log import CycleLog
 from .events import event_cycle
 from .integrators import get_integrator
 from .result import SimulationResult
+from .tracking import LOST_TRACKING, lost_tracking
 
 
 class SimulationError(RuntimeError):
@@ -98,7 +99,9 @@ def simulate(
     at the start of their cycle and recorded in ``metadata["events"]``; the
     plant's original dynamics are restored when the run ends. A controller
     with an RFPT reports its convergence monitor in ``metadata["rfpt_monitor"]``
-    and ``metadata["rfpt_warnings"]``. Raises :class:`DivergenceError` (non-finite state,
+    and ``metadata["rfpt_warnings"]``. A run that completes but ends farther from
+    the nominal motion than the motion is large has the status ``lost-tracking``
+    (:mod:`~.tracking`). Raises :class:`DivergenceError` (non-finite state,
     a singular plant, or a state beyond ``divergence_bound``) and
     :class:`SimulationInterrupted` (Ctrl-C), both carrying the partial result.
 
@@ -194,6 +197,10 @@ def simulate(
         status=status,
         message=message,
     )
+    if status == "completed":  # a run that tracked, or one that lost it (docs/method.md §15)
+        lost = lost_tracking(result.t, result.e, result.qN, names)
+        if lost is not None:
+            result.status, result.message = LOST_TRACKING, lost
     if progress is not None and status == "completed":
         progress(
             Progress(

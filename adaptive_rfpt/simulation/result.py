@@ -24,8 +24,9 @@ JOINT_ARRAYS = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des
 #: All arrays saved to ``.npz``.
 ARRAYS = ("t", *JOINT_ARRAYS, "theta_hat")
 
-#: How a run ended.
-STATUSES = ("completed", "diverged", "interrupted")
+#: How a run ended (``lost-tracking``: completed, but far off its motion at the end,
+#: see :mod:`~.tracking`).
+STATUSES = ("completed", "diverged", "interrupted", "lost-tracking")
 
 
 class ResultFileError(InputError):

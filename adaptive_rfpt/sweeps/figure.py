@@ -106,6 +106,10 @@ def _scatter(ax, rows, axis, objective, best) -> None:
     if positive.any() and positive.sum() == ok.sum():
         ax.set_yscale("log")
     top = blended_transform_factory(ax.transData, ax.transAxes)
+    lost = (status == "lost-tracking") & np.isfinite(y)
+    if lost.any():
+        ax.plot(x[lost], y[lost], "s", color="tab:orange", ms=5, alpha=0.8,
+                label="lost tracking")
     for mask, marker, color, name in ((status == "diverged", "x", "tab:red", "diverged"),
                                       (status == "failed", "v", "0.5", "failed")):
         if mask.any():
@@ -159,9 +163,10 @@ def _heat_map(ax, rows, grid, objective, best) -> None:
     image = ax.imshow(shown, origin="lower", aspect="auto", cmap="viridis")
     bar = ax.figure.colorbar(image, ax=ax)
     bar.set_label(("log10 " if use_log else "") + _label(objective))
+    symbols = {"diverged": ("×", "tab:red"), "lost-tracking": ("○", "tab:orange")}
     for i, j, status in marks:
-        ax.text(j, i, "×" if status == "diverged" else "?", ha="center", va="center",
-                color="tab:red" if status == "diverged" else "0.3", fontsize=16)
+        symbol, color = symbols.get(status, ("?", "0.3"))
+        ax.text(j, i, symbol, ha="center", va="center", color=color, fontsize=16)
     for i in range(cells.shape[0]):
         for j in range(cells.shape[1]):
             if finite[i, j]:
@@ -174,4 +179,4 @@ def _heat_map(ax, rows, grid, objective, best) -> None:
     ax.set_xticks(range(len(b_labels)), b_labels, rotation=20)
     ax.set_ylabel(a.path)
     ax.set_xlabel(b.path)
-    ax.set_title("× diverged, ? failed, ★ best", fontsize="small")
+    ax.set_title("× diverged, ○ lost tracking, ? failed, ★ best", fontsize="small")

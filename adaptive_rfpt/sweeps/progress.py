@@ -46,6 +46,7 @@ class SweepProgress:
         self.run = 0
         self.failed = 0
         self.diverged = resumed_diverged  # counted over all done points
+        self.lost = 0  # points that lost tracking (of this run)
         self.start = time.perf_counter()
         self._width = 0
         if self.live:
@@ -71,6 +72,8 @@ class SweepProgress:
             self.failed += 1
         elif status == "diverged":
             self.diverged += 1
+        elif status == "lost-tracking":
+            self.lost += 1
         if self.live:
             self._draw()
 
@@ -79,6 +82,8 @@ class SweepProgress:
         if self.resumed:
             parts.append(f"{self.resumed} resumed")
         parts.append(f"{self.diverged} diverged")
+        if self.lost:
+            parts.append(f"{self.lost} lost tracking")
         parts.append(f"{self.failed} failed")
         if self.run < self.to_run:
             parts.append(f"about {format_duration(self.eta())} left")
@@ -94,7 +99,9 @@ class SweepProgress:
     def close(self, note: str = "") -> None:
         """The final line (always written)."""
         summary = (f"{self.label}: {self.done}/{self.total} points done ({self.resumed} "
-                   f"resumed, {self.run} run), {self.diverged} diverged, {self.failed} failed "
+                   f"resumed, {self.run} run), {self.diverged} diverged, "
+                   + (f"{self.lost} lost tracking, " if self.lost else "")
+                   + f"{self.failed} failed "
                    f"in {format_duration(self.elapsed)}")
         if note:
             summary += f"; {note}"

@@ -7,7 +7,7 @@ A sweep file::
                                   # this file); or leave it out and give a [scenario] table
     name = "gains-vs-mass"        # default: the file's name without .toml
     metrics = ["max_abs_error", "rms_error", "parameter_error_final", "min_eig_H_hat",
-               "diverged", "simulated_time", "wall_time"]        # default: all of these
+               "diverged", "lost_tracking", "simulated_time", "wall_time"]  # default: all
     objective = "max_abs_error"   # minimised to pick the best point (default)
     transient = 2.0               # [s] errors are measured after it (default 2.0)
     seed = 1                      # of the random samples (default 0)

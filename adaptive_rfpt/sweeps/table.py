@@ -3,7 +3,7 @@
 Columns: ``point`` (index in the sweep), ``key`` (the point's hash), one column
 per axis (its dotted path), the metric columns (per-joint ones as
 ``max_abs_error[cart]``; ``max_abs_error`` alone is the worst joint), then
-``status`` (``completed``, ``diverged`` or ``failed``), ``message``,
+``status`` (``completed``, ``lost-tracking``, ``diverged`` or ``failed``), ``message``,
 ``finished_at`` (UTC, ISO 8601) and ``result_file`` (the point's ``.npz``,
 relative to the output folder, when kept).
 
@@ -34,7 +34,7 @@ from .worker import PER_JOINT_METRICS
 LEAD_COLUMNS = ("point", "key")
 TAIL_COLUMNS = ("status", "message", "finished_at", "result_file")
 #: Statuses of a finished point (a failed one is run again on resume).
-DONE_STATUSES = ("completed", "diverged")
+DONE_STATUSES = ("completed", "lost-tracking", "diverged")
 
 
 def metric_columns(metrics: Iterable[str], joint_names: list[str]) -> list[str]:
@@ -59,6 +59,8 @@ def outcome_values(outcome: dict[str, Any], metrics: list[str],
     for metric in metrics:
         if metric == "diverged":
             values[metric] = outcome["status"] == "diverged"
+        elif metric == "lost_tracking":
+            values[metric] = outcome["status"] == "lost-tracking"
         elif metric in PER_JOINT_METRICS:
             per_joint = [float(x) for x in outcome.get(metric) or []]
             values[metric] = max(per_joint) if per_joint and not any(
@@ -89,10 +91,11 @@ def format_cell(value: Any) -> str:
 
 
 def parse_metric(column: str, text: str) -> Any:
-    """A metric cell read back (``diverged`` as bool, the others as float)."""
-    if column == "diverged":
+    """A metric cell read back (``diverged``, ``lost_tracking`` as bool, the others as
+    float)."""
+    if column in ("diverged", "lost_tracking"):
         if text not in ("true", "false"):
-            raise ValueError(f"diverged is {text!r}")
+            raise ValueError(f"{column} is {text!r}")
         return text == "true"
     return float(text) if text else math.nan
 

@@ -25,14 +25,16 @@ from ..simulation import DivergenceError
 #: ``parameter_error_final`` is
 #: ``‖Θ^ − Θ‖ / ‖Θ‖`` at the end; ``min_eig_H_hat`` the smallest eigenvalue of
 #: the controller's model inertia ``H^(q)`` at the final logged state;
-#: ``diverged`` true for a diverged run; ``simulated_time`` how far the run got
-#: [s]; ``wall_time`` build + run + metrics [s].
+#: ``diverged`` true for a diverged run; ``lost_tracking`` true for a run that
+#: completed but lost tracking (status ``lost-tracking``, docs/method.md §15);
+#: ``simulated_time`` how far the run got [s]; ``wall_time`` build + run + metrics [s].
 METRICS = (
     "max_abs_error",
     "rms_error",
     "parameter_error_final",
     "min_eig_H_hat",
     "diverged",
+    "lost_tracking",
     "simulated_time",
     "wall_time",
 )
@@ -56,7 +58,8 @@ class PointTask:
 def run_point(task: PointTask) -> dict[str, Any]:
     """Run one point; returns its outcome (plain data, plus the result when kept).
 
-    Keys: ``status`` (``completed``, ``diverged``, ``failed``), ``message``,
+    Keys: ``status`` (``completed``, ``lost-tracking``, ``diverged``, ``failed``),
+    ``message``,
     ``joint_names``, ``max_abs_error`` and ``rms_error`` (per-joint lists),
     ``parameter_error_final``, ``min_eig_H_hat``, ``simulated_time``,
     ``wall_time`` and, when ``task.keep_result``, ``result``.

@@ -199,6 +199,22 @@ def test_run_joint_column_options(in_tmp, capsys):
     assert "unknown joint 'wheel'" in capsys.readouterr().err
 
 
+def test_a_run_that_loses_tracking_exits_3(in_tmp, capsys):
+    """It completes and writes everything, but its status and exit code say that it
+    ended farther from the motion than the motion is large (docs/method.md §15)."""
+    from adaptive_rfpt.cli import EXIT_LOST_TRACKING
+
+    assert main(["run", "paper-nominal", "--controller", "computed-torque", "--model-error",
+                 "0.05", "--duration", "2", "--log-every", "10", "--out", "o", "--no-figures",
+                 "--no-replay"]) == EXIT_LOST_TRACKING == 3
+    captured = capsys.readouterr()
+    assert "paper-nominal: lost-tracking" in captured.out
+    assert "warning: paper-nominal lost tracking: over the last 10% of the run" in captured.err
+    summary = json.loads((in_tmp / "o" / "summary.json").read_text())
+    assert summary["status"] == "lost-tracking" and "beam" in summary["message"]
+    assert SimulationResult.load(in_tmp / "o" / "result.npz").status == "lost-tracking"
+
+
 def test_progress_bar_draws_one_line():
     stream = io.StringIO()
     bar = ProgressBar(stream, width=10)
