@@ -43,6 +43,13 @@ LONG_DURATION = 60.0
 #: Claim 4: RMS(ddq − ddq_des) over all joints after the transient (LuGre), without /
 #: with RFPT, at least this ratio (tests/test_paper_claims.py uses the same criteria).
 CLAIM4_MIN_RATIO = 5.0
+#: Beyond the paper (docs/method.md §15): the LuGre RFPT run with friction columns in
+#: the parameter space, run as long as the long runs and compared with ...
+EXTENSION_SCENARIO = "paper-lugre-friction"
+#: ... the same run without them.
+EXTENSION_BASELINE = "paper-lugre-rfpt"
+#: Statuses of runs that ran to their end (a run that lost tracking is judged too).
+FINISHED = ("completed", "lost-tracking")
 
 
 @dataclass
@@ -106,7 +113,7 @@ def mislearning(long_results: Mapping[str, SimulationResult] | None) -> dict[str
     if not long_results or any(name not in long_results for name in LONG_SCENARIOS):
         return None
     runs = [long_results[name] for name in LONG_SCENARIOS]
-    if any(r.status != "completed" or r.theta_true is None or not len(r.t) for r in runs):
+    if any(r.status not in FINISHED or r.theta_true is None or not len(r.t) for r in runs):
         return None
     errors = [abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0]) for r in runs]
     out = dict(zip(("nominal_rfpt", "lugre", "lugre_rfpt"), map(float, errors), strict=True))
@@ -123,7 +130,7 @@ def evaluate_claims(results: Mapping[str, SimulationResult],
     if missing:
         raise KeyError(f"the claims need the results of {', '.join(missing)}")
     N, NR, L, LR = (results[name] for name in PAPER_SCENARIOS)
-    incomplete = [name for name in PAPER_SCENARIOS if results[name].status != "completed"]
+    incomplete = [name for name in PAPER_SCENARIOS if results[name].status not in FINISHED]
     T = _duration(N, NR, L, LR)
     tr = transient_time(T)
     window = f"[{tr:g}, {T:.3g}] s"
@@ -228,16 +235,99 @@ def evaluate_claims(results: Mapping[str, SimulationResult],
     return claims
 
 
+def friction_extension(long_results: Mapping[str, SimulationResult] | None
+                       ) -> dict[str, dict[str, float | list[float]]] | None:
+    """Beyond the paper (docs/method.md §15): the long runs of
+    :data:`EXTENSION_BASELINE` (no friction columns) and :data:`EXTENSION_SCENARIO`
+    (viscous and Coulomb columns at the cart) compared, per run: ``theta_error``
+    (the final relative error of Θ^1..Θ^5, each), ``theta_norm_error``
+    (``‖Θ^1..5 − Θ‖/‖Θ‖``), ``friction`` (the final friction estimates) and
+    ``friction_true`` (LuGre's steady-sliding equivalents ``σ2``, ``Fc``),
+    ``early`` and ``late`` (max |e| per joint in paper order over [transient, T/3]
+    and [T/2, T], the 20-s run's [2, 20] s and [30, 60] s at 60 s), ``windows``;
+    None without both runs."""
+    if not long_results or any(name not in long_results
+                               for name in (EXTENSION_BASELINE, EXTENSION_SCENARIO)):
+        return None
+    out: dict[str, dict[str, float | list[float]]] = {}
+    for name in (EXTENSION_BASELINE, EXTENSION_SCENARIO):
+        r = long_results[name]
+        if r.status not in FINISHED or r.theta_true is None or len(r.t) < 2:
+            return None
+        T = _duration(r)
+        early, late = (transient_time(T / 3), T / 3), (T / 2, T)
+        final, true = r.theta_hat[-1], r.theta_true
+        order = _paper_order(r)
+        out[name] = {
+            "theta_error": ((final[:5] - true[:5]) / true[:5]).tolist(),
+            "theta_norm_error": float(np.linalg.norm(final[:5] - true[:5])
+                                      / np.linalg.norm(true[:5])),
+            "friction": final[5:].tolist(), "friction_true": true[5:].tolist(),
+            "friction_names": list(r.parameter_names[5:]),
+            "early": r.max_abs_error(*early)[order].tolist(),
+            "late": r.max_abs_error(*late)[order].tolist(),
+            "windows": [*early, *late], "duration": T,
+        }
+    return out
+
+
+def extension_markdown(long_results: Mapping[str, SimulationResult] | None,
+                       figure: str | None = None) -> list[str]:
+    """The report's extension section (lines; none without the two long runs)."""
+    data = friction_extension(long_results)
+    if data is None:
+        return []
+    base, ext = data[EXTENSION_BASELINE], data[EXTENSION_SCENARIO]
+    a, b, c, d = base["windows"]
+    T = base["duration"]
+
+    def percents(values) -> str:
+        return ", ".join(f"{x:+.2%}" for x in values)
+
+    def errors(values) -> str:
+        return ", ".join(_g(x) for x in values)
+
+    friction = ", ".join(f"{name} = {x:.4g} (LuGre equivalent {t:g})" for name, x, t in zip(
+        ext["friction_names"], ext["friction"], ext["friction_true"], strict=True))
+    lines = [
+        "", "## Beyond the paper: friction in the parameter space", "",
+        f"`{EXTENSION_SCENARIO}` is `{EXTENSION_BASELINE}` whose parameter space also has a "
+        "viscous column `cart.F_v` (`dq` of the cart; `v` in the Slotine-Li torque) and a "
+        "Coulomb column `cart.F_c` (`tanh(dq / 1e-3)`) after Θ1..Θ5, both estimated from 0 "
+        "(docs/method.md §15). The plant's LuGre friction has no such parameters; its "
+        "steady-sliding equivalents are `F_c = Fc = 10 N` and `F_v = σ2 = 0.4 N s/m`. "
+        f"Both runs last {T:.3g} s (the long runs); errors in paper order q1, q2, q3.", "",
+        f"| | {EXTENSION_BASELINE} | {EXTENSION_SCENARIO} |", "|---|---|---|",
+        f"| final (Θ^i − Θi)/Θi, i = 1..5 | {percents(base['theta_error'])} | "
+        f"{percents(ext['theta_error'])} |",
+        f"| ‖Θ^1..5 − Θ‖/‖Θ‖ at the end | {base['theta_norm_error']:.3%} | "
+        f"{ext['theta_norm_error']:.3%} |",
+        f"| learned friction | - | {friction} |",
+        f"| max\\|e\\| over [{a:g}, {b:.3g}] s | {errors(base['early'])} | "
+        f"{errors(ext['early'])} |",
+        f"| max\\|e\\| over [{c:.3g}, {d:.3g}] s | {errors(base['late'])} | "
+        f"{errors(ext['late'])} |",
+    ]
+    if figure:
+        lines += ["", "**Figure E1**: Θ^i/Θi without (upper) and with (middle) the friction "
+                      "columns, and the friction estimates with their LuGre equivalents "
+                      "(dotted, lower)", "", f"![Figure E1]({figure})"]
+    return lines
+
+
 def paper_report_markdown(
     results: Mapping[str, SimulationResult],
     figures: Mapping[int, str] | None = None,
     *,
     wall_time: float | None = None,
     long_results: Mapping[str, SimulationResult] | None = None,
+    extension_figure: str | None = None,
 ) -> str:
     """The report of ``adaptive-rfpt paper``: the claims table, per-run numbers
     and the figures (``figures``: number -> file name relative to the report);
-    ``long_results``: see :func:`evaluate_claims`."""
+    ``long_results``: see :func:`evaluate_claims`; with the long run of
+    :data:`EXTENSION_SCENARIO` among them, an extension section
+    (:func:`extension_markdown`, its figure ``extension_figure``)."""
     claims = evaluate_claims(results, long_results)
     first = results[PAPER_SCENARIOS[0]]
     T = _duration(*(results[name] for name in PAPER_SCENARIOS))
@@ -287,11 +377,12 @@ def paper_report_markdown(
                 continue
             T_r = _duration(r)
             order = _paper_order(r)
-            theta = ", ".join(f"{x:.4g}" for x in r.theta_hat[-1])
+            theta = ", ".join(f"{x:.4g}" for x in r.theta_hat[-1][:5])
             off = (f"{abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0]):.2%}"
                    if r.theta_true is not None else "-")
             late = ", ".join(_g(x) for x in r.max_abs_error(T_r / 2)[order])
             lines.append(f"| {name} | {T_r:.3g} | {theta} | {off} | {late} |")
+    lines += extension_markdown(long_results, extension_figure)
     if wall_time is not None:
         lines += ["", f"Total wall time of the command: {wall_time:.1f} s."]
     if figures:

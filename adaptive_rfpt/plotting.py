@@ -58,6 +58,7 @@ __all__ = [
     "parameter_error_to_current_plant",
     "plot_acceleration",
     "plot_event_response",
+    "plot_friction_extension",
     "plot_pair",
     "plot_parameters",
     "plot_phase",
@@ -493,6 +494,52 @@ def paper_figure(number: int, results: Mapping[str, SimulationResult]) -> Figure
                                  else None, title="modified tuning with RFPT")
     return plot_pair(kind, results[upper], results[lower],
                      titles=("modified tuning without RFPT", "modified tuning with RFPT"))
+
+
+# -- beyond the paper ----------------------------------------------------------------
+
+
+def plot_friction_extension(without: SimulationResult, with_friction: SimulationResult, *,
+                            titles: Sequence[str] = ("without friction columns",
+                                                     "with friction columns")) -> Figure:
+    """Θ^ with and without friction columns (docs/method.md §15): the relative
+    estimates ``Θ^_i / Θ_i`` of the parameters the two runs share (upper:
+    ``without``, middle: ``with_friction``) and, lower, the friction estimates
+    of ``with_friction`` with their true (LuGre-equivalent) values dotted."""
+    for result in (without, with_friction):
+        _check(result)
+        if result.theta_true is None:
+            raise ValueError("the friction figure needs the true parameters of both runs")
+    shared = without.theta_hat.shape[1]
+    if with_friction.theta_hat.shape[1] <= shared:
+        raise ValueError("the second run has no parameters beyond the first run's")
+    fig = Figure(figsize=(COLUMN_WIDTH, 1.5 * PAIR_HEIGHT), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    axes = fig.subplots(3, 1, sharex=True)
+    for ax, result, title in zip(axes[:2], (without, with_friction), titles, strict=True):
+        ts, th = _decimate(result.t, result.theta_hat[:, :shared] / result.theta_true[:shared])
+        for j in range(shared):
+            ax.plot(ts[:, j], th[:, j], linestyle=PARAMETER_STYLES[j % len(PARAMETER_STYLES)],
+                    color=_COLORS[j % len(_COLORS)], linewidth=0.8,
+                    label=_parameter_label(result.parameter_names[j]))
+        ax.axhline(1.0, color="k", linestyle=":", linewidth=0.5)
+        ax.set_ylabel(r"$\hat\Theta_i / \Theta_i$")
+        _style(ax, title)
+        _legend(ax, ncol=5)
+    ax = axes[2]
+    names = with_friction.parameter_names[shared:]
+    ts, th = _decimate(with_friction.t, with_friction.theta_hat[:, shared:])
+    for k, name in enumerate(names):
+        color = _COLORS[(shared + k) % len(_COLORS)]
+        ax.plot(ts[:, k], th[:, k], color=color, linestyle=JOINT_STYLES[k % len(JOINT_STYLES)],
+                linewidth=0.8, label=name)
+        ax.axhline(with_friction.theta_true[shared + k], color=color, linestyle=":",
+                   linewidth=0.6)
+    ax.set_ylabel("friction estimate [SI]")
+    _time_axis(ax, with_friction)
+    _style(ax, "friction columns (dotted: LuGre equivalents)")
+    _legend(ax, ncol=2)
+    return fig
 
 
 # -- plant events ------------------------------------------------------------------

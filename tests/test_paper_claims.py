@@ -15,8 +15,10 @@ from adaptive_rfpt.paper_report import (
     CLAIM3_LEARNED,
     CLAIM3_MIN_RATIO,
     CLAIM3_MISLEARNED,
+    EXTENSION_SCENARIO,
     LONG_DURATION,
     LONG_SCENARIOS,
+    friction_extension,
 )
 from adaptive_rfpt.scenarios import get_scenario
 
@@ -100,20 +102,42 @@ def _long_run(name):
     return name, get_scenario(name).run(duration=LONG_DURATION, log_every=10)
 
 
+@pytest.fixture(scope="module")
+def long_runs():
+    """The 60 s runs of ``adaptive-rfpt paper``: Fig. 4's three, and beyond the paper."""
+    with ProcessPoolExecutor(max_workers=2) as pool:
+        return dict(pool.map(_long_run, (*LONG_SCENARIOS, EXTENSION_SCENARIO)))
+
+
+def _theta1_error(r):
+    assert r.status == "completed" and r.t[-1] >= LONG_DURATION - 1e-3
+    return abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0])
+
+
 @pytest.mark.slow
-def test_claim3_parameters_mislearned_under_friction():
+def test_claim3_parameters_mislearned_under_friction(long_runs):
     """Fig. 4 at 60 s: the LuGre runs' Θ^1 ends more than 10 % off Θ1 (with and without
     RFPT) while the undisturbed RFPT run learns it to within 1 %."""
-    with ProcessPoolExecutor(max_workers=2) as pool:
-        long = dict(pool.map(_long_run, LONG_SCENARIOS))
-
-    def theta1_error(r):
-        assert r.status == "completed" and r.t[-1] >= LONG_DURATION - 1e-3
-        return abs(r.theta_hat[-1][0] - r.theta_true[0]) / abs(r.theta_true[0])
-
-    assert theta1_error(long["paper-nominal-rfpt"]) < CLAIM3_LEARNED
+    assert _theta1_error(long_runs["paper-nominal-rfpt"]) < CLAIM3_LEARNED
     for key in ("paper-lugre", "paper-lugre-rfpt"):
-        assert theta1_error(long[key]) > CLAIM3_MISLEARNED, key
+        assert _theta1_error(long_runs[key]) > CLAIM3_MISLEARNED, key
+
+
+@pytest.mark.slow
+def test_friction_columns_cure_the_mislearning(long_runs):
+    """Beyond the paper (docs/method.md §15), at 60 s: with viscous and Coulomb columns at
+    the cart Θ^1..Θ^5 end within 1 % (measured 0.41 %, against 3.7 % and Θ^1 27 % off
+    without them), the Coulomb estimate near LuGre's Fc = 10 N, and the tracking is
+    better over [2, 20] s and [30, 60] s."""
+    data = friction_extension(long_runs)
+    base, ext = data["paper-lugre-rfpt"], data["paper-lugre-friction"]
+    assert _theta1_error(long_runs["paper-lugre-friction"]) < CLAIM3_LEARNED
+    assert ext["theta_norm_error"] < 0.01 < 0.03 < base["theta_norm_error"]
+    np.testing.assert_allclose(ext["friction_true"], [0.4, 10.0])
+    assert abs(ext["friction"][1] - 10.0) < 1.5  # F_c: the LuGre Coulomb level
+    assert ext["friction"][0] > 0.0  # F_v: positive damping (it also absorbs the bristles)
+    assert base["windows"] == [2.0, 20.0, 30.0, 60.0]
+    assert max(ext["early"]) < max(base["early"]) and max(ext["late"]) < max(base["late"])
 
 
 def _acceleration_gap(result, start=2.0):

@@ -1,4 +1,5 @@
-"""The built-in scenarios: the paper's four (docs/method.md §13) and three arm runs.
+"""The built-in scenarios: the paper's four (docs/method.md §13), its extension
+``paper-lugre-friction`` (§15) and three arm runs.
 
 The README ("Other robots") explains the arm gains and what they measure.
 """
@@ -11,14 +12,17 @@ from typing import Any
 from .scenario import DEFAULT_SAFEGUARD, PAPER_GAINS, Scenario
 from .values import ScenarioError
 
-__all__ = ["ARM_GAINS", "BUILTIN_SCENARIOS", "DEFAULT_SAFEGUARD", "PAPER_GAINS",
-           "PAPER_INITIAL_STATE", "PAPER_LUGRE", "PAPER_MODEL", "UR5_LUGRE", "get_scenario",
-           "run_scenario"]
+__all__ = ["ARM_GAINS", "BUILTIN_SCENARIOS", "DEFAULT_SAFEGUARD", "PAPER_FRICTION_SPACE",
+           "PAPER_GAINS", "PAPER_INITIAL_STATE", "PAPER_LUGRE", "PAPER_MODEL", "UR5_LUGRE",
+           "get_scenario", "run_scenario"]
 
 #: The paper's approximate model (docs/method.md §2).
 PAPER_MODEL = {"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0, "L": 2.5, "g": 8.0}}
 #: LuGre at the cart (model joint 0, paper axle 3) with the values of docs/method.md §10.
 PAPER_LUGRE = {"type": "lugre", "joints": ["cart"]}
+#: The paper space plus viscous and Coulomb friction columns at the cart, after
+#: Θ1..Θ5 (docs/method.md §15; their estimates start at zero).
+PAPER_FRICTION_SPACE = {"kind": "paper", "viscous": ["cart"], "coulomb": ["cart"]}
 #: The paper's initial state (docs/method.md §12): at rest at zero, ``ξ_0 = 0``.
 PAPER_INITIAL_STATE = {"q": [0.0, 0.0, 0.0], "dq": [0.0, 0.0, 0.0]}
 
@@ -60,14 +64,15 @@ UR5_LUGRE = {
 }
 
 
-def _paper(name: str, controller: str, description: str, lugre: bool) -> Scenario:
+def _paper(name: str, controller: str, description: str, lugre: bool,
+           parameter_space: str | dict = "paper") -> Scenario:
     # The paper as written: no safeguard, from rest (docs/method.md §13).
     return Scenario(
         name=name,
         description=description + "; starts at rest, q = dq = 0",
         model=copy.deepcopy(PAPER_MODEL),
         controller=controller,
-        parameter_space="paper",
+        parameter_space=copy.deepcopy(parameter_space),
         disturbances=[dict(PAPER_LUGRE)] if lugre else [],
         safeguard=False,
         initial_state=copy.deepcopy(PAPER_INITIAL_STATE),
@@ -103,6 +108,10 @@ BUILTIN_SCENARIOS: dict[str, Scenario] = {
         _paper("paper-lugre-rfpt", "modified-slotine-li-rfpt",
                "Paper Fig. 3-7 lower: modified Slotine-Li + RFPT, LuGre friction at the cart",
                True),
+        _paper("paper-lugre-friction", "modified-slotine-li-rfpt",
+               "Beyond the paper: paper-lugre-rfpt with viscous and Coulomb friction columns "
+               "at the cart in the parameter space (estimates from 0)", True,
+               PAPER_FRICTION_SPACE),
         _arm("ur5", "ur5", "UR5, modified Slotine-Li + RFPT, model with 1.5x masses and "
              "inertias, base parameters, default excitation"),
         _arm("ur5-lugre", "ur5", "UR5 as 'ur5' with LuGre friction at the elbow",

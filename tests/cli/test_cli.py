@@ -462,10 +462,13 @@ def test_replay_unreachable_server_exits_2(saved_result, monkeypatch, capsys):
 def test_paper_writes_seven_figures_and_the_claims_report(in_tmp, capsys):
     assert main(["paper", "--duration", "4", "--out", "paper", "--no-results"]) == 0
     out_dir = in_tmp / "paper"
-    figures = sorted(out_dir.glob("fig*.png"))
+    figures = sorted(out_dir.glob("fig[1-7]*.png"))
     assert [p.name[:4] for p in figures] == [f"fig{i}" for i in range(1, 8)]
     for path in figures:
         _png(path, PAIR_PX)
+    # beyond the paper: the long runs of paper-lugre-rfpt and paper-lugre-friction
+    extension = out_dir / "figE1_parameters_friction_columns.png"
+    _png(extension, (round(1.5 * PAIR_HEIGHT * DPI), PAIR_PX[1]))
     report = (out_dir / "report.md").read_text(encoding="utf-8")
     assert "| # | Claim | Measured | Criterion | Holds |" in report
     cells = [[c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
@@ -477,8 +480,12 @@ def test_paper_writes_seven_figures_and_the_claims_report(in_tmp, capsys):
     assert "RFPT makes tracking far more precise" in rows[0][1]
     # 4 s is enough for the tracking claims
     assert rows[0][4] == "yes" and rows[3][4] == "yes"
-    for path in figures:
+    for path in [*figures, extension]:
         assert f"]({path.name})" in report
+    section = report[report.index("## Beyond the paper: friction in the parameter space"):]
+    assert "| | paper-lugre-rfpt | paper-lugre-friction |" in section
+    assert "cart.F_c = " in section and "(LuGre equivalent 10)" in section
+    assert "max\\|e\\| over [2, 4] s" in section and "max\\|e\\| over [6, 12] s" in section
     out = capsys.readouterr().out
     assert "claim 1 holds: yes" in out and str(out_dir.relative_to(in_tmp) / "report.md") in out
     assert not (out_dir / "results").exists()

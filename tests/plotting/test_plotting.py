@@ -149,6 +149,24 @@ def test_paper_figures(paper_results, tmp_path):
         paper_figure(8, paper_results)
 
 
+def test_friction_extension_figure(paper_results, tmp_path):
+    """Θ^/Θ without and with friction columns, and the friction estimates (§15)."""
+    with_friction = get_scenario("paper-lugre-friction").run(duration=0.3)
+    fig = plotting.plot_friction_extension(paper_results["paper-lugre-rfpt"], with_friction)
+    upper, middle, lower = fig.axes
+    assert [line.get_label() for line in upper.get_lines()][:5] == [
+        rf"$\Theta_{{{i}}}$" for i in range(1, 6)]
+    np.testing.assert_allclose(upper.get_lines()[0].get_ydata()[0], 50.0 / 20.0)
+    assert [line.get_label() for line in lower.get_lines() if not line.get_label().startswith(
+        "_")] == ["cart.F_v", "cart.F_c"]
+    assert sorted(line.get_ydata()[0] for line in lower.get_lines()
+                  if line.get_label().startswith("_")) == [0.4, 10.0]  # LuGre equivalents
+    _check_png(save_figure(fig, tmp_path / "e.png"),
+               (round(1.5 * plotting.PAIR_HEIGHT * DPI), PAIR_PX[1]))
+    with pytest.raises(ValueError, match="no parameters beyond"):
+        plotting.plot_friction_extension(with_friction, paper_results["paper-lugre-rfpt"])
+
+
 def test_write_result_figures(rfpt, tmp_path):
     paths = write_result_figures(rfpt, tmp_path / "figs")
     assert [p.name for p in paths] == [f"{stem}.png" for stem in plotting.RESULT_FIGURES]
