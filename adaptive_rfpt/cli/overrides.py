@@ -175,13 +175,7 @@ def scenario_of_result(path_text: str):
 def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], list[str]]:
     """The settings ``--robot NAME`` makes, and a note about them."""
     from ..robots import load_robot
-    from ..scenarios import (
-        ARM_GAINS,
-        DEFAULT_SAFEGUARD,
-        REFERENCE_START,
-        get_scenario,
-        safe_name,
-    )
+    from ..scenarios import get_scenario, robot_settings, safe_name
 
     settings: list[tuple[str, Any]] = [("robot", {"name": name})]
     notes = []
@@ -190,12 +184,8 @@ def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], lis
         settings += [(key, base[key]) for key in ROBOT_FIELDS]
     else:
         robot = load_robot(name)  # fails early, with the loader's message
-        # The settings of the built-in arm scenarios (scenarios.ARM_GAINS).
-        settings += [("model", {}), ("parameter_space", "auto"), ("disturbances", []),
-                     ("plant_engine", "pinocchio"), ("trajectory", {"type": "excitation"}),
-                     ("gains", copy.deepcopy(ARM_GAINS)),
-                     ("safeguard", copy.deepcopy(DEFAULT_SAFEGUARD)),
-                     ("initial_state", REFERENCE_START)]
+        # The settings of the built-in arm scenarios (scenarios.robot_settings).
+        settings += list(robot_settings().items())
         reset = [text for option, text in (
             ("model_error", "the plant's own model"),
             ("space", "the base parameter space"),

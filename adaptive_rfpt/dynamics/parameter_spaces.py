@@ -51,6 +51,12 @@ from .rigid_body import RigidBodyDynamics
 #: (docs/method.md §4: cart-beam-hamper base dimension 7 / 11 with these values).
 BASE_SAMPLES = 300
 BASE_TOLERANCE = 1e-9
+#: Robots with more joints than this get about :data:`BASE_ROWS` stacked rows
+#: (``⌈BASE_ROWS / n⌉`` states, what 300 states give a 19-joint robot) and the
+#: pivoting on the triangular factor of ``W`` (:func:`base_samples`); robots
+#: up to this size keep 300 states and the pivoting on ``W`` itself.
+LARGE_ROBOT_JOINTS = 19
+BASE_ROWS = BASE_SAMPLES * LARGE_ROBOT_JOINTS
 #: Random states of the least-squares fit in :meth:`ParameterSpace.parameters_of`.
 FIT_SAMPLES = 60
 #: Name suffixes of the joint columns (``elbow_joint.I_a``).
@@ -332,13 +338,15 @@ class BaseSpace(ParameterSpace):
     def __init__(
         self,
         parent: ParameterSpace,
-        samples: int = BASE_SAMPLES,
+        samples: int | None = None,
         tolerance: float = BASE_TOLERANCE,
         seed: int = 0,
     ):
         self.parent = parent
         self.dynamics = parent.dynamics
         self.joint_columns = parent.joint_columns
+        n = self.dynamics.n
+        samples = base_samples(n) if samples is None else int(samples)
         self.samples, self.tolerance, self.seed = samples, tolerance, seed
         W = np.vstack(
             [
@@ -346,7 +354,8 @@ class BaseSpace(ParameterSpace):
                 for q, dq, ddq in random_states(self.dynamics, samples, seed)
             ]
         )
-        self.independent = pivoted_independent_columns(W, tolerance)
+        self.independent = pivoted_independent_columns(
+            W, tolerance, triangular_first=n > LARGE_ROBOT_JOINTS)
         dependent = np.setdiff1d(np.arange(parent.dim), self.independent)
         # Z_dep = Z_indep @ beta exactly (over every state), hence the map K.
         beta, *_ = np.linalg.lstsq(W[:, self.independent], W[:, dependent], rcond=None)
@@ -398,13 +407,27 @@ def _combination_name(row: np.ndarray, names: list[str], lead: int, most: int = 
     return " + ".join(shown)
 
 
-def pivoted_independent_columns(W: np.ndarray, tolerance: float) -> np.ndarray:
+def base_samples(n: int) -> int:
+    """Random states of the base space of an ``n``-joint robot: 300 up to
+    :data:`LARGE_ROBOT_JOINTS` joints, ``⌈BASE_ROWS / n⌉`` beyond (about 5700
+    rows: 57 states for 101 joints, still 5.7 rows per full-space column)."""
+    return BASE_SAMPLES if n <= LARGE_ROBOT_JOINTS else -(-BASE_ROWS // n)
+
+
+def pivoted_independent_columns(W: np.ndarray, tolerance: float, *,
+                                triangular_first: bool = False) -> np.ndarray:
     """Indices (sorted) of the columns QR with column pivoting keeps.
 
     Householder QR choosing, at each step, the remaining column of largest
     norm; it stops when that norm is below ``tolerance`` times the first pivot.
+    ``triangular_first``: pivot on the triangular factor ``R`` of an unpivoted
+    QR of ``W`` (LAPACK) instead of ``W``: the same Gram matrix ``WᵀW = RᵀR``,
+    so the same pivots up to rounding (near ties may resolve differently), on
+    (columns × columns) instead of (rows × columns).
     """
     A = np.array(W, dtype=float)
+    if triangular_first and A.shape[0] > A.shape[1]:
+        A = np.linalg.qr(A, mode="r")
     m, d = A.shape
     order = np.arange(d)
     norms = np.sum(A * A, axis=0)

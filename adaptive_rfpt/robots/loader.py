@@ -49,13 +49,25 @@ BUNDLED = {"cart_beam_hamper": ("cart_beam_hamper.urdf", 10.0)}
 #: Fixed-base example-robot-data arms, as named by ``example_robot_data``.
 STANDARD_ARMS = ("ur5", "panda", "double_pendulum", "talos_arm", "z1", "xarm7")
 
+#: The joints of TIAGo++'s mobile base: four caster swivels and wheels, the drive
+#: wheels and their suspension.
+TIAGO_DUAL_BASE = (
+    *(f"caster_{side}_{k}_joint" for side in ("back_left", "back_right", "front_left",
+                                             "front_right") for k in (1, 2)),
+    "suspension_left_joint", "wheel_left_joint", "suspension_right_joint", "wheel_right_joint",
+)
+
 #: example-robot-data robots whose loader needs joints locked to make a
 #: controllable fixed-base arm: name -> joints locked at the neutral position.
 #: bravo7_gripper's finger links have no <inertial>: their joints would move
-#: nothing (a singular H), so they are locked.
+#: nothing (a singular H), so they are locked. tiago_dual's mobile base is
+#: locked: with the base fixed, its two suspension joints carry the whole robot
+#: (a gravity load beyond their effort limits, so they sag and the run loses
+#: tracking), and its casters and wheels roll on no floor.
 DEFAULT_LOCKED_JOINTS = {
     "panda": ("panda_finger_joint1", "panda_finger_joint2"),
     "bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
+    "tiago_dual": TIAGO_DUAL_BASE,
 }
 
 

@@ -21,6 +21,8 @@ from .builtin import (
     UR5_LUGRE,
     UnknownScenarioError,
     get_scenario,
+    robot_scenario,
+    robot_settings,
     run_scenario,
 )
 from .scenario import (
@@ -88,6 +90,8 @@ __all__ = [
     "loads_scenario",
     "relative_gain",
     "resolve_initial_state",
+    "robot_scenario",
+    "robot_settings",
     "run_scenario",
     "safe_name",
     "save_scenario",

@@ -9,12 +9,13 @@ from __future__ import annotations
 import copy
 from typing import Any
 
-from .scenario import DEFAULT_SAFEGUARD, PAPER_GAINS, Scenario
+from .scenario import DEFAULT_SAFEGUARD, PAPER_GAINS, Scenario, safe_name
+from .specs import REFERENCE_START
 from .values import ScenarioError
 
 __all__ = ["ARM_GAINS", "BUILTIN_SCENARIOS", "DEFAULT_SAFEGUARD", "PAPER_FRICTION_SPACE",
            "PAPER_GAINS", "PAPER_INITIAL_STATE", "PAPER_LUGRE", "PAPER_MODEL", "UR5_LUGRE",
-           "get_scenario", "run_scenario"]
+           "get_scenario", "robot_scenario", "robot_settings", "run_scenario"]
 
 #: The paper's approximate model (docs/method.md §2).
 PAPER_MODEL = {"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0, "L": 2.5, "g": 8.0}}
@@ -120,6 +121,34 @@ BUILTIN_SCENARIOS: dict[str, Scenario] = {
              "1.5x masses and inertias, base parameters, default excitation"),
     )
 }
+
+
+def robot_settings() -> dict[str, Any]:
+    """The settings any fixed-base robot gets from ``adaptive-rfpt run --robot NAME``
+    (besides the robot): the plant's own model, the automatic space (base, with
+    armature columns where the URDF has armature), no disturbance, the arm gains,
+    the inertia safeguard and the default excitation, starting on it."""
+    return {"model": {}, "parameter_space": "auto", "disturbances": [],
+            "plant_engine": "pinocchio", "trajectory": {"type": "excitation"},
+            "gains": copy.deepcopy(ARM_GAINS), "safeguard": copy.deepcopy(DEFAULT_SAFEGUARD),
+            "initial_state": REFERENCE_START}
+
+
+def robot_scenario(robot: str, **changes: Any) -> Scenario:
+    """The scenario ``adaptive-rfpt run --robot ROBOT`` runs (the default scenario's
+    other settings: modified Slotine-Li + RFPT, 20 s, explicit Euler), with
+    ``changes`` (``duration``, ``log_every``, ...)."""
+    from ..robots import BUNDLED
+
+    if robot in BUNDLED:
+        raise ValueError(f"{robot!r} is the paper's plant: use its built-in scenarios")
+    base = BUILTIN_SCENARIOS["paper-nominal-rfpt"].to_dict()
+    stem = safe_name(robot.rsplit("/", 1)[-1].removesuffix(".urdf"), "robot")
+    data = {**base, **robot_settings(), "robot": {"name": robot},
+            "name": f"{stem}-{base['controller']}",
+            "description": f"paper-nominal-rfpt settings on {stem}"}
+    data.update(copy.deepcopy(changes))
+    return Scenario.from_dict(data)
 
 
 class UnknownScenarioError(ScenarioError):
