@@ -188,7 +188,8 @@ def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], lis
         settings += list(robot_settings().items())
         reset = [text for option, text in (
             ("model_error", "the plant's own model"),
-            ("space", "the base parameter space"),
+            ("space", "the base parameter space (with rotor-armature columns where the "
+                      "URDF has armature)"),
             ("friction", "no disturbance")) if getattr(args, option) is None]
         notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
                      + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "

@@ -6,7 +6,11 @@ A scenario file maps 1:1 onto the fields of :class:`Scenario`::
     description = "UR5 with a 50 % heavier model"
     controller = "modified-slotine-li-rfpt"
     parameter_space = "base"              # full, split-gravity, base, base-split-gravity,
-                                          # paper, auto (paper for cart_beam_hamper, else base)
+                                          # paper, auto (paper for cart_beam_hamper, else base);
+                                          # or a table with joint columns (docs/method.md §15):
+                                          # { kind = "base", armature = "auto", viscous =
+                                          # ["elbow_joint"], coulomb = "all", offset = "none",
+                                          # coulomb_scale = 1e-3 }
     integrator = "euler"                  # euler, semi-implicit-euler, rk4
     duration = 5.0                        # [s]
     dt = 1e-4                             # [s]
