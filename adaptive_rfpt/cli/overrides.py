@@ -21,14 +21,16 @@ from .common import CLIError, robot_argument
 
 #: The scenario ``adaptive-rfpt run`` runs without an argument.
 DEFAULT_SCENARIO = "paper-nominal-rfpt"
-#: ``run`` options -> the scenario path each one sets (``--set`` sets any path).
+#: ``run`` options -> the scenario path (or paths) each one sets (``--set`` sets any path).
 SHORTHANDS = {
     "controller": "controller",
     "duration": "duration",
     "dt": "dt",
     "integrator": "integrator",
     "log_every": "log_every",
-    "space": "parameter_space",
+    "space": "parameter_space.kind",
+    "armature": "parameter_space.armature",
+    "friction_columns": ("parameter_space.viscous", "parameter_space.coulomb"),
     "model_error": "model",
     "saturation": "saturation",
     "friction": "disturbances",
@@ -106,6 +108,22 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
     return [spec]
 
 
+def parse_joints(text: str) -> str | list[str | int]:
+    """A ``--armature`` / ``--friction-columns`` value: ``auto``, ``all``, ``none`` or
+    comma-separated joint names or model indices (checked when the scenario is built)."""
+    text = text.strip()
+    if text.lower() in ("auto", "all", "none"):
+        return text.lower()
+    joints: list[str | int] = []
+    for j in text.split(","):
+        j = j.strip()
+        if not j:
+            raise argparse.ArgumentTypeError(f"empty joint name in {text!r}: write "
+                                             "JOINT,JOINT,... (names or model indices)")
+        joints.append(int(j) if j.isdigit() else j)
+    return joints
+
+
 def parse_set(text: str) -> tuple[str, Any]:
     """A ``--set`` value: ``(path, value)``."""
     from ..scenarios.paths import PathError, parse_setting
@@ -157,13 +175,7 @@ def scenario_of_result(path_text: str):
 def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], list[str]]:
     """The settings ``--robot NAME`` makes, and a note about them."""
     from ..robots import load_robot
-    from ..scenarios import (
-        ARM_GAINS,
-        DEFAULT_SAFEGUARD,
-        REFERENCE_START,
-        get_scenario,
-        safe_name,
-    )
+    from ..scenarios import get_scenario, robot_settings, safe_name
 
     settings: list[tuple[str, Any]] = [("robot", {"name": name})]
     notes = []
@@ -172,15 +184,12 @@ def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], lis
         settings += [(key, base[key]) for key in ROBOT_FIELDS]
     else:
         robot = load_robot(name)  # fails early, with the loader's message
-        # The settings of the built-in arm scenarios (scenarios.ARM_GAINS).
-        settings += [("model", {}), ("parameter_space", "auto"), ("disturbances", []),
-                     ("plant_engine", "pinocchio"), ("trajectory", {"type": "excitation"}),
-                     ("gains", copy.deepcopy(ARM_GAINS)),
-                     ("safeguard", copy.deepcopy(DEFAULT_SAFEGUARD)),
-                     ("initial_state", REFERENCE_START)]
+        # The settings of the built-in arm scenarios (scenarios.robot_settings).
+        settings += list(robot_settings().items())
         reset = [text for option, text in (
             ("model_error", "the plant's own model"),
-            ("space", "the base parameter space"),
+            ("space", "the base parameter space (with rotor-armature columns where the "
+                      "URDF has armature)"),
             ("friction", "no disturbance")) if getattr(args, option) is None]
         notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
                      + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "
@@ -215,7 +224,8 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
         elif option == "friction":
             value = [d for specs in value for d in specs]
         flag = "--" + option.replace("_", "-")
-        settings.append((path, value, flag))
+        for one in (path,) if isinstance(path, str) else path:
+            settings.append((one, value, flag))
     for path, value in getattr(args, "set", None) or []:
         settings.append((path, value, f"--set {path}"))
     return settings, notes

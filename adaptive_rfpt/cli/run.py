@@ -13,6 +13,7 @@ from pathlib import Path
 from ..atomic import write_atomic
 from .common import (
     EXIT_FAILED,
+    EXIT_LOST_TRACKING,
     EXIT_OK,
     EXIT_USAGE,
     CLIError,
@@ -31,6 +32,7 @@ from .overrides import (
     DEFAULT_SCENARIO,
     apply_command_line,
     parse_friction,
+    parse_joints,
     parse_set,
     resolve_scenario,
     scenario_of_result,
@@ -74,7 +76,9 @@ def add_parser(subs) -> argparse.ArgumentParser:
         "writes into DIR: result.npz, summary.json, tracking_error.png, parameters.png,\n"
         "phase.png, tracking.png, acceleration.png, replay.html, as one set (a re-run\n"
         "replaces the earlier set). A diverging run saves DIR/result.partial.npz and\n"
-        "exits with 1; Ctrl-C (130), SIGTERM (143) and SIGHUP (129) save it too.")
+        "exits with 1; Ctrl-C (130), SIGTERM (143) and SIGHUP (129) save it too. A run\n"
+        "that completes but lost tracking (it ends farther from the nominal motion than\n"
+        "the motion is large) writes everything, with status lost-tracking, and exits 3.")
     run.add_argument("scenario", nargs="?", metavar="NAME | FILE.toml",
                      help=f"built-in scenario (adaptive-rfpt scenarios) or scenario file; "
                           f"default {DEFAULT_SCENARIO}")
@@ -95,6 +99,15 @@ def add_parser(subs) -> argparse.ArgumentParser:
     run.add_argument("--space", choices=[*SPACE_NAMES, "auto"],
                      help="parameter space (default: the scenario's; auto: paper for "
                           "cart_beam_hamper, base for other robots)")
+    run.add_argument("--armature", type=parse_joints, metavar="JOINTS",
+                     help="rotor-armature columns of the parameter space: auto (default: "
+                          "the joints whose URDF has armature), all, none, or comma-separated "
+                          "joint names or indices (= --set parameter_space.armature=...)")
+    run.add_argument("--friction-columns", type=parse_joints, metavar="JOINTS",
+                     help="viscous and Coulomb friction columns of the parameter space at "
+                          "these joints (all, none, or comma-separated names or indices); "
+                          "their estimates start at 0 (= --set parameter_space.viscous=... "
+                          "--set parameter_space.coulomb=...)")
     run.add_argument("--saturation", action=argparse.BooleanOptionalAction, default=None,
                      help="clip the torque to the URDF's effort limits (default: the "
                           "scenario's saturation, auto: on except for cart_beam_hamper)")
@@ -155,13 +168,24 @@ def command(args) -> int:
             built = scenario.build()
         print_warnings(caught)
         say(args, f"{scenario.name}: {scenario.controller} on {built.robot.name} "
-                  f"({built.robot.n} joints, {scenario.parameter_space} parameter space), "
-                  f"{scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")
+                  f"({built.robot.n} joints, {describe_space(built.controller.space, scenario)}"
+                  f"), {scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")
         return _simulate_and_write(args, scenario, built, folder)
 
 
+def describe_space(space, scenario) -> str:
+    """``base parameter space, 49 parameters (6 armature columns)``."""
+    kind = scenario.spec.parameter_space.kind
+    counts: dict[str, int] = {}
+    for _, column, _ in space.joint_columns:
+        counts[column] = counts.get(column, 0) + 1
+    extra = ", ".join(f"{k} {column}" for column, k in counts.items())
+    return (f"{kind} parameter space, {space.dim} parameters"
+            + (f" with joint columns: {extra}" if extra else ""))
+
+
 def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
-    from ..simulation import DivergenceError, SimulationInterrupted
+    from ..simulation import LOST_TRACKING, DivergenceError, SimulationInterrupted
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
     try:
@@ -190,6 +214,8 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
         say(args, line)
     for line in warned:
         warn(line)
+    if result.status == LOST_TRACKING:
+        warn(f"{scenario.name} {result.message}")
     _report_replaced(folder)
     written = [name for name in folder.staged]
     say(args, f"wrote {folder.path}{os.sep}: " + ", ".join(written))
@@ -198,7 +224,7 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
                                                folder.missing.items())
               + f"; the result and summary are in {folder.path}")
         return EXIT_USAGE
-    return EXIT_OK
+    return EXIT_LOST_TRACKING if result.status == LOST_TRACKING else EXIT_OK
 
 
 def _transient(scenario) -> float:

@@ -180,6 +180,41 @@ def test_run_robot_from_urdf_path_and_space(in_tmp):
     assert s["parameter_space"] == "full"
 
 
+def test_run_joint_column_options(in_tmp, capsys):
+    """--friction-columns and --armature are shorthands for parameter_space paths
+    (docs/method.md §15); --space then changes the kind and keeps them."""
+    assert main(["run", "paper-lugre", "--friction-columns", "cart", "--armature", "none",
+                 "--space", "paper", "--duration", "0.05", "--out", "o", "--no-figures",
+                 "--no-replay"]) == 0
+    assert "7 parameters with joint columns: 1 viscous, 1 coulomb" in capsys.readouterr().out
+    s = json.loads((in_tmp / "o" / "summary.json").read_text())["scenario"]
+    assert s["parameter_space"] == {"kind": "paper", "armature": "none", "viscous": ["cart"],
+                                    "coulomb": ["cart"]}
+    result = SimulationResult.load(in_tmp / "o" / "result.npz")
+    assert result.parameter_names[5:] == ["cart.F_v", "cart.F_c"]
+    np.testing.assert_allclose(result.theta_true[5:], [0.4, 10.0], rtol=1e-12)
+    np.testing.assert_array_equal(result.theta_hat[0, 5:], 0.0)
+    assert main(["run", "paper-lugre", "--friction-columns", "0,wheel", "--duration", "0.05",
+                 "--out", "o", "-q"]) == 2
+    assert "unknown joint 'wheel'" in capsys.readouterr().err
+
+
+def test_a_run_that_loses_tracking_exits_3(in_tmp, capsys):
+    """It completes and writes everything, but its status and exit code say that it
+    ended farther from the motion than the motion is large (docs/method.md §15)."""
+    from adaptive_rfpt.cli import EXIT_LOST_TRACKING
+
+    assert main(["run", "paper-nominal", "--controller", "computed-torque", "--model-error",
+                 "0.05", "--duration", "2", "--log-every", "10", "--out", "o", "--no-figures",
+                 "--no-replay"]) == EXIT_LOST_TRACKING == 3
+    captured = capsys.readouterr()
+    assert "paper-nominal: lost-tracking" in captured.out
+    assert "warning: paper-nominal lost tracking: over the last 10% of the run" in captured.err
+    summary = json.loads((in_tmp / "o" / "summary.json").read_text())
+    assert summary["status"] == "lost-tracking" and "beam" in summary["message"]
+    assert SimulationResult.load(in_tmp / "o" / "result.npz").status == "lost-tracking"
+
+
 def test_progress_bar_draws_one_line():
     stream = io.StringIO()
     bar = ProgressBar(stream, width=10)
@@ -427,10 +462,13 @@ def test_replay_unreachable_server_exits_2(saved_result, monkeypatch, capsys):
 def test_paper_writes_seven_figures_and_the_claims_report(in_tmp, capsys):
     assert main(["paper", "--duration", "4", "--out", "paper", "--no-results"]) == 0
     out_dir = in_tmp / "paper"
-    figures = sorted(out_dir.glob("fig*.png"))
+    figures = sorted(out_dir.glob("fig[1-7]*.png"))
     assert [p.name[:4] for p in figures] == [f"fig{i}" for i in range(1, 8)]
     for path in figures:
         _png(path, PAIR_PX)
+    # beyond the paper: the long runs of paper-lugre-rfpt and paper-lugre-friction
+    extension = out_dir / "figE1_parameters_friction_columns.png"
+    _png(extension, (round(1.5 * PAIR_HEIGHT * DPI), PAIR_PX[1]))
     report = (out_dir / "report.md").read_text(encoding="utf-8")
     assert "| # | Claim | Measured | Criterion | Holds |" in report
     cells = [[c.strip() for c in re.split(r"(?<!\\)\|", line)[1:-1]]
@@ -442,8 +480,12 @@ def test_paper_writes_seven_figures_and_the_claims_report(in_tmp, capsys):
     assert "RFPT makes tracking far more precise" in rows[0][1]
     # 4 s is enough for the tracking claims
     assert rows[0][4] == "yes" and rows[3][4] == "yes"
-    for path in figures:
+    for path in [*figures, extension]:
         assert f"]({path.name})" in report
+    section = report[report.index("## Beyond the paper: friction in the parameter space"):]
+    assert "| | paper-lugre-rfpt | paper-lugre-friction |" in section
+    assert "cart.F_c = " in section and "(LuGre equivalent 10)" in section
+    assert "max\\|e\\| over [2, 4] s" in section and "max\\|e\\| over [6, 12] s" in section
     out = capsys.readouterr().out
     assert "claim 1 holds: yes" in out and str(out_dir.relative_to(in_tmp) / "report.md") in out
     assert not (out_dir / "results").exists()
