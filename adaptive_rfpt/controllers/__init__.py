@@ -11,13 +11,16 @@ from .adaptive import (
     make_controller,
     modified_slotine_li,
     modified_slotine_li_rfpt,
+    natural_slotine_li,
+    natural_slotine_li_rfpt,
     slotine_li,
 )
 from .error_metric import ErrorMetric, ErrorSignals
 from .gains import GainError
 from .rfpt import RFPTDeformation, sigmoid
 from .safeguard import InertiaSafeguard
-from .tuning import GeometricTuning, LyapunovTuning, TuningLaw, gram_schmidt_step
+from .parametrization import Parametrization
+from .tuning import GeometricTuning, LyapunovTuning, NaturalTuning, TuningLaw, gram_schmidt_step
 
 __all__ = [
     "CONTROLLERS",
@@ -31,6 +34,8 @@ __all__ = [
     "GeometricTuning",
     "InertiaSafeguard",
     "LyapunovTuning",
+    "NaturalTuning",
+    "Parametrization",
     "RFPTDeformation",
     "RobotController",
     "TuningLaw",
@@ -40,6 +45,8 @@ __all__ = [
     "make_controller",
     "modified_slotine_li",
     "modified_slotine_li_rfpt",
+    "natural_slotine_li",
+    "natural_slotine_li_rfpt",
     "sigmoid",
     "slotine_li",
 ]

@@ -31,19 +31,32 @@ from ..dynamics.column_maps import (
 from ..kernels import as_array, kernel, record
 from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import diagonal_or_none, gain_matrix, positive_scalar
+from .parametrization import (
+    IDENTITY,
+    LOG_CHOLESKY,
+    NATURAL_STEP,
+    Parametrization,
+    parametrization_finish,
+    parametrized_regressor,
+    parametrized_step,
+)
 from .rfpt import RFPT, RFPTDeformation, rfpt_command, rfpt_observe
 from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
 from .torque import control_torque
 from .tuning import (
     GEOMETRIC,
     LYAPUNOV,
+    NATURAL,
     NO_TUNING,
     TUNING,
     GeometricTuning,
     LyapunovTuning,
+    NaturalTuning,
     TuningLaw,
     no_tuning,
+    tuning_law_rate,
     tuning_rate,
+    tuning_residual,
 )
 
 #: Torque structures: Slotine-Li ``Y(q, dq, v, a) Θ^ + K_D S`` or computed
@@ -105,7 +118,8 @@ class ControllerKernels:
     ``tune`` (:func:`controller_tune`), ``finish`` (:func:`controller_finish`);
     the parts' own: ``metric`` (ErrorMetric), ``rfpt`` (RFPTDeformation),
     ``tuning`` (TuningLaw), ``guard`` and ``guard_check`` (InertiaSafeguard),
-    ``terms`` (the space's raw regressor blocks and column map).
+    ``terms`` (the space's raw regressor blocks and column map), ``param``
+    (the :class:`~.parametrization.Parametrization` of the tuning's coordinates).
     """
 
     command: tuple
@@ -118,6 +132,7 @@ class ControllerKernels:
     guard: tuple
     guard_check: tuple
     finish: tuple
+    param: tuple
 
 
 # -- the phase laws -----------------------------------------------------------------------
@@ -185,16 +200,18 @@ def controller_torque(torque, terms):
 
 
 @kernel
-def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
+def controller_tune(tune, terms, tuning, guard, param, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
     law (docs/method.md §8) into ``theta_next``; counts the safeguard's cycles.
 
     ``tune = (record, joints, parameters, R)`` with ``R`` the tuning's
     regressor, ``tuning = (parameters, joints, Gamma_inv)`` of the law,
-    ``guard = (q_next,)``; ``acceleration`` the plant's response ``ddq_n`` (or
-    its estimate), ``tau_used`` the torque the plant received. Returns
-    :data:`CHECK_DUE` when the safeguard checks this step (``q_next`` of
-    ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED` without a step.
+    ``guard = (q_next,)``, ``param`` the parametrization's kernel data (the
+    law's coordinates, docs/method.md §16); ``acceleration`` the plant's
+    response ``ddq_n`` (or its estimate), ``tau_used`` the torque the plant
+    received. Returns :data:`CHECK_DUE` when the safeguard checks this step
+    (``q_next`` of ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED`
+    without a step.
     """
     rec, joints, parameters, R = tune
     s = rec[0]
@@ -210,11 +227,16 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
     elif mode == TUNE_SLOTINE_LI:
         assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], joints["dv"], R)
     theta, theta_next = parameters["theta"], parameters["theta_next"]
-    tuning_rate(rec["tuning"], tuning, R, joints["S"], tau_used, theta)
-    rate = tuning[0]["rate"]
+    settings = rec["tuning"]
+    if param[0][0]["kind"] == LOG_CHOLESKY:
+        # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
+        tuning_residual(settings, tuning, R, tau_used, theta)
+        parametrized_regressor(param, R, theta)
+        tuning_law_rate(settings, tuning, param[6], joints["S"])
+    else:
+        tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
     dt = s["dt"]
-    for k in range(theta.shape[0]):
-        theta_next[k] = theta[k] + dt * rate[k]
+    parametrized_step(param, tuning[0]["rate"], dt, theta, theta_next)
     if s["has_safeguard"]:
         q_next = guard[0]
         g = rec["safeguard"][0]
@@ -227,9 +249,10 @@ def controller_tune(tune, terms, tuning, guard, acceleration, tau_used):
 
 
 @kernel
-def controller_finish(tune, finish, acceleration):
-    """Phase 4: ``Θ^ ← Θ^_{n+1}``, the RFPT's memory ``f_n``, ``ξ += δt e``; the step is
-    done. ``tune`` as for :func:`controller_tune`, ``finish = (xi, rfpt_vectors)``."""
+def controller_finish(tune, finish, param, acceleration):
+    """Phase 4: ``Θ^ ← Θ^_{n+1}`` (and the parametrization's coordinates), the RFPT's
+    memory ``f_n``, ``ξ += δt e``; the step is done. ``tune`` as for
+    :func:`controller_tune`, ``finish = (xi, rfpt_vectors)``."""
     rec, joints, parameters, R = tune
     xi, r_vectors = finish
     s = rec[0]
@@ -237,6 +260,7 @@ def controller_finish(tune, finish, acceleration):
         theta, theta_next = parameters["theta"], parameters["theta_next"]
         for k in range(theta.shape[0]):
             theta[k] = theta_next[k]
+        parametrization_finish(param)
     if s["has_rfpt"]:
         rfpt_observe(rec["rfpt"], acceleration, r_vectors["realized"])
     integrate_error(xi, joints["e"], s["dt"])
@@ -304,6 +328,8 @@ class RobotController:
         self.theta_next = self.parameters["theta_next"]
         self.Y = np.zeros((n, space.dim))
         self.R_tuning = np.zeros((n, space.dim))
+        # The coordinates the tuning law moves (docs/method.md §16), set by reset().
+        self.parametrization = Parametrization()
         self.kernels: ControllerKernels | None = None
         self._torque_blocks: Callable[[], None] | None = None
         self._tuning_blocks: Callable[[], None] | None = None
@@ -346,13 +372,18 @@ class RobotController:
                 raise TypeError(f"rfpt must be an RFPTDeformation, got {type(rfpt).__name__}")
             rfpt.reset(n)
         if tuning is not None:
-            if not (isinstance(tuning, TuningLaw) and tuning.kind in (GEOMETRIC, LYAPUNOV)
+            if not (isinstance(tuning, TuningLaw) and tuning.kind in (GEOMETRIC, LYAPUNOV,
+                                                                      NATURAL)
                     and type(tuning).step is TuningLaw.step):
                 raise TypeError(
-                    f"tuning must be a GeometricTuning or a LyapunovTuning (the cycle runs "
-                    f"their compiled laws), got {type(tuning).__name__}"
+                    f"tuning must be a GeometricTuning, a LyapunovTuning or a NaturalTuning "
+                    f"(the cycle runs their compiled laws), got {type(tuning).__name__}"
                 )
-            tuning.reset(self.theta0, n)
+        start, coordinates = self._reset_parametrization(n, tuning, safeguard)
+        self.parameters["theta"] = start
+        self.parameters["theta_next"] = start
+        if tuning is not None:
+            tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
         if safeguard is not None:
             safeguard.reset(self.space, self.theta0)
@@ -397,6 +428,7 @@ class RobotController:
             guard=guard_part.kernel_data,
             guard_check=guard_part.kernel_data_check,
             finish=(self.metric.xi, r_data[0]),
+            param=self.parametrization.kernel_data,
         )
         terms = self.terms
         if self.structure == "slotine-li":
@@ -405,6 +437,37 @@ class RobotController:
         else:
             self._torque_blocks = terms.response_call(self.q, self.dq, self.a)
         self._tuning_blocks = self.tuning_blocks(self.acceleration)
+
+    def _reset_parametrization(self, n: int, tuning, safeguard) -> tuple[np.ndarray, np.ndarray]:
+        """The tuning's coordinates (docs/method.md §16): log-Cholesky in a space with
+        physical blocks, the natural step for the natural law, else Θ itself.
+        Returns the start Θ^_0 (moved inside the cone where a link is on its
+        boundary) and the law's start coordinates."""
+        blocks_of = getattr(self.space, "physical_blocks", None)
+        if isinstance(tuning, NaturalTuning):
+            if blocks_of is None:
+                raise ValueError(natural_space_message(self.space))
+            kind = NATURAL_STEP
+        elif tuning is not None and blocks_of is not None:
+            kind = LOG_CHOLESKY
+        else:
+            kind = IDENTITY
+        if kind != IDENTITY and safeguard is not None:
+            raise ValueError(
+                f"controller {self.name!r}: no inertia safeguard in the {self.space_kind()} "
+                "coordinates: every estimate is a physical body, so H^(q) stays positive "
+                "definite by itself (docs/method.md §16); remove the safeguard")
+        blocks = blocks_of() if kind != IDENTITY else None
+        gains = {}
+        if kind == NATURAL_STEP:
+            gains = {"link_gain": tuning.link_gains(blocks.links),
+                     "free_gain": tuning.free_gains(blocks.free_columns.size)}
+        return self.parametrization.reset(kind, n, self.theta0, blocks, **gains)
+
+    def space_kind(self) -> str:
+        """The kind of the tuning's coordinates (``identity``, ``log-cholesky``,
+        ``natural``) of the last :meth:`reset`."""
+        return self.parametrization.kind
 
     def _adopt(self, part, attribute: str, field: str) -> None:
         """Move a part's record into the field ``field`` of the controller's record; the
@@ -475,18 +538,27 @@ class RobotController:
         k = self.kernels
         if self._tuning_blocks is not None:
             self._tuning_blocks()
-        code = controller_tune(k.tune, k.terms, k.tuning, k.guard, self.acceleration,
+        code = controller_tune(k.tune, k.terms, k.tuning, k.guard, k.param, self.acceleration,
                                self.tau_used)
         if code == CHECK_DUE:
             guard = self.safeguard
             self.space.inertia_basis_into(guard.q_next, guard.basis)
             safeguard_limit(guard.record, k.guard_check, self.theta_next)
-        controller_finish(k.tune, k.finish, self.acceleration)
+        controller_finish(k.tune, k.finish, k.param, self.acceleration)
+
+
+def natural_space_message(space) -> str:
+    """Why the natural law cannot run in ``space``, and the fix."""
+    return (f"the natural adaptation law moves each link's pseudo-inertia, so it needs a "
+            f"parameter space of per-link inertial parameters: use parameter_space = "
+            f"'log-cholesky' (CLI --space log-cholesky), not {type(space).__name__}")
 
 
 def _default_name(structure, rfpt, tuning) -> str:
     if structure == "computed-torque":
         return "rfpt" if rfpt is not None else "computed-torque"
+    if isinstance(tuning, NaturalTuning):
+        return "natural-slotine-li-rfpt" if rfpt is not None else "natural-slotine-li"
     if isinstance(tuning, LyapunovTuning):
         return "slotine-li"
     if isinstance(tuning, GeometricTuning):
@@ -555,6 +627,40 @@ def modified_slotine_li_rfpt(
     )
 
 
+def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0) -> RobotController:
+    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the natural adaptation law (docs/method.md
+    §16): ``dĴ_i/dt = (1/γ_i) Ĵ_i W_i Ĵ_i``, ``W_i`` the adjoint of link i's part
+    of ``Yᵀ(q, dq, v, dv) S``. Its Lyapunov function (Lee, Kwon, Park 2018)
+
+        V = ½ Sᵀ H S + Σ_i γ_i D(J_i ‖ Ĵ_i),
+        D(J ‖ Ĵ) = log det Ĵ − log det J + tr(Ĵ⁻¹ J) − 4,
+
+    with ``S = v − dq`` and ``H dS = −Y (Θ^ − Θ) − C S − K_D S`` gives
+    ``d/dt ½ SᵀHS = −Sᵀ Y (Θ^ − Θ) − Sᵀ K_D S`` (``Ḣ − 2C`` skew) and
+    ``γ_i dD/dt = tr(Ĵ_i⁻¹ dĴ_i Ĵ_i⁻¹ (Ĵ_i − J_i)) γ_i = tr(W_i (Ĵ_i − J_i))``, which is
+    link i's part of ``(Yᵀ S)ᵀ (Θ^ − Θ)``: so ``V̇ = −Sᵀ K_D S ≤ 0``. ``gamma``
+    [kg² s per unit of ``Yᵀ S``]: a positive scalar or one per link with a mass.
+    Needs the ``log-cholesky`` space (its link blocks)."""
+    _require_link_blocks(space)
+    return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
+                           tuning=NaturalTuning(gamma=gamma))
+
+
+def natural_slotine_li_rfpt(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0, K_c=-1e7,
+                            B_c=1.0, A_c=1e-8) -> RobotController:
+    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the natural law (:func:`natural_slotine_li`, its
+    gradient from ``Y(q, dq, v, dv)``) and the RFPT command ``r``."""
+    _require_link_blocks(space)
+    return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
+                           rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
+                           tuning=NaturalTuning(gamma=gamma))
+
+
+def _require_link_blocks(space) -> None:
+    if getattr(space, "physical_blocks", None) is None:
+        raise ValueError(natural_space_message(space))
+
+
 #: Controller names (CLI and scenario files) -> factory.
 CONTROLLERS = {
     "computed-torque": computed_torque,
@@ -562,6 +668,8 @@ CONTROLLERS = {
     "slotine-li": slotine_li,
     "modified-slotine-li": modified_slotine_li,
     "modified-slotine-li-rfpt": modified_slotine_li_rfpt,
+    "natural-slotine-li": natural_slotine_li,
+    "natural-slotine-li-rfpt": natural_slotine_li_rfpt,
 }
 
 

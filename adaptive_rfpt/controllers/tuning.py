@@ -1,9 +1,12 @@
-"""Parameter tuning laws of the adaptive controllers (docs/method.md §8).
+"""Parameter tuning laws of the adaptive controllers (docs/method.md §8, §16).
 
-The laws are :func:`gram_schmidt_projection` (with :func:`geometric_rate`)
-and :func:`lyapunov_rate`; :func:`tuning_rate` applies the one a tuning
-record names. :class:`GeometricTuning` and :class:`LyapunovTuning` own the
-settings and the work arrays.
+The laws are :func:`gram_schmidt_projection` (with :func:`geometric_rate`),
+:func:`lyapunov_rate` and the natural law's gradient ``Yᵀ S`` (its step is in
+:mod:`.parametrization`); :func:`tuning_rate` applies the one a tuning
+record names, in two phases (:func:`tuning_residual` in the estimate's own
+coordinates, :func:`tuning_law_rate` in the law's, which differ in the
+log-Cholesky space). :class:`GeometricTuning`, :class:`LyapunovTuning` and
+:class:`NaturalTuning` own the settings and the work arrays.
 """
 
 from __future__ import annotations
@@ -15,8 +18,8 @@ from .gains import gain_matrix, positive_scalar
 
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = 1e-6
-#: Tuning kinds of the :data:`TUNING` record.
-NO_TUNING, GEOMETRIC, LYAPUNOV = range(3)
+#: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16).
+NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL = range(4)
 
 #: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
 #: :data:`LYAPUNOV`), the geometric law's rate ``alpha`` [1/s], ``epsilon`` and
@@ -72,21 +75,27 @@ def gram_schmidt_projection(Z, b, epsilon, norms2, out):
 
 
 @kernel
-def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
-    """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (dim,).
-
-    ``b = Q − Z(q, dq, ddq_n) Θ^_n`` projected by :func:`gram_schmidt_projection`
-    with rate ``alpha``; with ``scaled``, in coordinates ``Θ = diag(s) p``:
-    ``Z diag(s)`` in the Gram-Schmidt and the step times ``α s``. ``Z`` is
-    overwritten.
-    """
-    s = settings[0]
+def response_residual(Z, tau, theta, b):
+    """``b = Q − Z(q, dq, ddq_n) Θ^_n`` (n,): what the geometric law projects
+    (docs/method.md §8); ``Z`` (n, p) in the coordinates of ``theta``."""
     n, p = Z.shape
     for i in range(n):
         acc = 0.0
         for k in range(p):
             acc += Z[i, k] * theta[k]
         b[i] = tau[i] - acc
+
+
+@kernel
+def geometric_rate_of_residual(settings, scale, Z, b, norms2, rate):
+    """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (p,) for a residual
+    ``b`` (:func:`response_residual`): :func:`gram_schmidt_projection` with rate
+    ``alpha``; with ``scaled``, in coordinates ``Θ = diag(s) p``: ``Z diag(s)``
+    in the Gram-Schmidt and the step times ``α s``. ``Z`` (n, p) and ``b`` are
+    overwritten. ``Z`` may be the regressor in other coordinates than the
+    residual's (docs/method.md §16: ``Z ∂π/∂η``)."""
+    s = settings[0]
+    n, p = Z.shape
     alpha = s["alpha"]
     if s["scaled"]:
         for i in range(n):
@@ -103,6 +112,14 @@ def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
 
 
 @kernel
+def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
+    """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (dim,):
+    :func:`response_residual` then :func:`geometric_rate_of_residual`."""
+    response_residual(Z, tau, theta, b)
+    geometric_rate_of_residual(settings, scale, Z, b, norms2, rate)
+
+
+@kernel
 def lyapunov_rate(Gamma_inv, Y, S, work, rate):
     """``dΘ^/dt = Γ⁻¹ Yᵀ(q, dq, v, dv) S`` (classic ASLRC, paper 2.1) into ``rate``;
     ``work`` (dim,)."""
@@ -116,18 +133,38 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 
 @kernel
+def tuning_residual(settings, tuning, R, tau, theta):
+    """The geometric law's residual ``b = Q − Z Θ^`` into the law's ``joints['b']``
+    (nothing for the other laws); ``R`` the regressor in the coordinates of ``theta``."""
+    if settings[0]["kind"] == GEOMETRIC:
+        response_residual(R, tau, theta, tuning[1]["b"])
+
+
+@kernel
+def tuning_law_rate(settings, tuning, R, S):
+    """The law's rate into ``parameters['rate']`` of ``tuning`` from its regressor ``R``
+    (n, p) in the law's coordinates (after :func:`tuning_residual`): geometric
+    (``R = Z``, overwritten), Lyapunov ``Γ⁻¹ Rᵀ S``, natural ``Rᵀ S`` (the gradient
+    that the natural step preconditions, docs/method.md §16)."""
+    parameters, joints, Gamma_inv = tuning
+    kind = settings[0]["kind"]
+    if kind == GEOMETRIC:
+        geometric_rate_of_residual(settings, parameters["scale"], R, joints["b"],
+                                   joints["norms2"], parameters["rate"])
+    elif kind == LYAPUNOV:
+        lyapunov_rate(Gamma_inv, R, S, parameters["work"], parameters["rate"])
+    elif kind == NATURAL:
+        transposed_times(R, S, parameters["rate"])
+
+
+@kernel
 def tuning_rate(settings, tuning, R, S, tau, theta):
     """``dΘ^/dt`` of the law of ``settings`` (:data:`TUNING`) into ``parameters['rate']``
     of ``tuning = (parameters, joints, Gamma_inv)`` (:attr:`TuningLaw.kernel_data`);
     ``R`` the law's regressor (Z for the geometric law, which overwrites it; Y
-    for Lyapunov)."""
-    parameters, joints, Gamma_inv = tuning
-    kind = settings[0]["kind"]
-    if kind == GEOMETRIC:
-        geometric_rate(settings, parameters["scale"], R, tau, theta, joints["b"],
-                       joints["norms2"], parameters["rate"])
-    elif kind == LYAPUNOV:
-        lyapunov_rate(Gamma_inv, R, S, parameters["work"], parameters["rate"])
+    for Lyapunov and the natural law's gradient ``Yᵀ S``)."""
+    tuning_residual(settings, tuning, R, tau, theta)
+    tuning_law_rate(settings, tuning, R, S)
 
 
 class TuningLaw:
@@ -264,3 +301,47 @@ class GeometricTuning(TuningLaw):
         super()._allocate(n, dim)
         if self.scale is not None and self.scale.size == dim:
             self.parameters["scale"] = self.scale
+
+
+class NaturalTuning(TuningLaw):
+    """The natural adaptation law (Lee, Kwon, Park, IROS 2018; docs/method.md §16):
+    the Slotine-Li gradient ``g = Yᵀ(q, dq, v, dv) S`` preconditioned per link by
+    the inverse Hessian of the log-det divergence of its pseudo-inertia,
+    ``dĴ_i/dt = (1/γ_i) Ĵ_i W_i(g) Ĵ_i``, stepped by
+    :func:`~.parametrization.natural_step`.
+
+    ``gamma`` [kg² per unit of ``g``·s, see §16]: a positive scalar or one per link
+    with a mass; ``Gamma``: the ordinary Lyapunov gain of the columns outside
+    every link (none in the log-cholesky space today).
+    """
+
+    kind = NATURAL
+
+    def __init__(self, gamma=1.0, Gamma=1.0):
+        gamma_array = np.asarray(gamma, dtype=float)
+        if gamma_array.ndim > 1 or not np.all(np.isfinite(gamma_array)) or \
+                not np.all(gamma_array > 0.0):
+            raise ValueError(f"gamma must be a positive number or one positive number per "
+                             f"link, got {gamma!r}")
+        if np.ndim(Gamma) == 0:
+            positive_scalar(Gamma, "Gamma")
+        self.gamma = gamma_array
+        self.Gamma = Gamma
+        super().__init__()
+
+    def link_gains(self, links: int) -> np.ndarray:
+        """``1/γ_i`` for ``links`` links, shape (links,)."""
+        gamma = self.gamma
+        if gamma.ndim == 1 and gamma.size != links:
+            raise ValueError(f"gamma has {gamma.size} values, the space has {links} links "
+                             "with a mass: give one per link or a scalar")
+        return 1.0 / np.broadcast_to(gamma, (links,)).astype(float)
+
+    def free_gains(self, free: int) -> np.ndarray:
+        """``1/Γ_k`` of the ``free`` columns outside every link (a diagonal ``Gamma``)."""
+        Gamma = np.asarray(self.Gamma, dtype=float)
+        if Gamma.ndim == 2:
+            Gamma = np.diag(Gamma)
+        if Gamma.ndim == 1 and Gamma.size != free:
+            raise ValueError(f"Gamma has {Gamma.size} values for {free} free columns")
+        return 1.0 / np.broadcast_to(Gamma, (free,)).astype(float)

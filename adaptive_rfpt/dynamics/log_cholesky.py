@@ -111,6 +111,33 @@ def log_cholesky_jacobian(eta, jacobian):
 
 
 @kernel
+def log_cholesky_factor(eta, U):
+    """``U(η)`` of one link: ``eta`` (10,), ``U`` (4, 4) upper triangular."""
+    _upper_factor(eta, U)
+
+
+@kernel
+def log_cholesky_pullback(U, W, g_phi, out):
+    """``out = (∂π/∂η)ᵀ g`` (10,) of one link: a gradient ``g`` over ``φ`` pulled
+    back to ``η``, without the Jacobian.
+
+    ``U = U(η)`` (:func:`log_cholesky_factor`), ``W`` (4, 4) the adjoint of ``g``
+    (:func:`~.pseudo_inertia.pseudo_inertia_adjoint`), ``g_phi = g · φ`` at
+    ``φ = π(η)``. With ``∂J/∂α = 2J`` and ``∂J/∂η_j = v (e_r U_cᵀ + U_c e_rᵀ)``
+    (:func:`log_cholesky_jacobian`): ``out_0 = 2 g·φ``, ``out_j = 2 v (W U)_rc``.
+    """
+    out[0] = 2.0 * g_phi
+    for j in range(1, 10):
+        r = _ENTRY_ROWS[j - 1]
+        c = _ENTRY_COLS[j - 1]
+        v = U[r, c] if j <= 3 else U[3, 3]
+        total = 0.0
+        for k in range(c + 1):  # U is upper triangular: U[k, c] = 0 for k > c
+            total += W[r, k] * U[k, c]
+        out[j] = 2.0 * v * total
+
+
+@kernel
 def log_cholesky_coordinates(phi, eta):
     """``η[k] = π⁻¹(φ[k])`` for every link: ``phi``, ``eta`` (L, 10).
 
@@ -159,4 +186,10 @@ def log_cholesky_coordinates(phi, eta):
     return failed
 
 
-__all__ = ["log_cholesky_coordinates", "log_cholesky_jacobian", "log_cholesky_parameters"]
+__all__ = [
+    "log_cholesky_coordinates",
+    "log_cholesky_factor",
+    "log_cholesky_jacobian",
+    "log_cholesky_parameters",
+    "log_cholesky_pullback",
+]

@@ -424,7 +424,7 @@ class ClosedFormPaperSpace(ParameterSpace):
 
 
 #: Names accepted by :func:`make_parameter_space`.
-SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper")
+SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper", "log-cholesky")
 
 
 def make_parameter_space(name: str, dynamics: Dynamics) -> ParameterSpace:
@@ -445,4 +445,8 @@ def make_parameter_space(name: str, dynamics: Dynamics) -> ParameterSpace:
         return BaseSpace(FullSpace(dynamics))
     if name == "base-split-gravity":
         return BaseSpace(SplitGravitySpace(dynamics))
+    if name == "log-cholesky":  # docs/method.md §16
+        from .physical_space import LogCholeskySpace
+
+        return LogCholeskySpace(dynamics)
     raise ValueError(f"unknown parameter space {name!r}: choose one of {', '.join(SPACE_NAMES)}")

@@ -60,6 +60,30 @@ def parameters_of_pseudo_inertia_of_link(J, phi):
 
 
 @kernel
+def pseudo_inertia_adjoint(g, W):
+    """The symmetric ``W`` (4, 4) with ``tr(W J(φ)) = g · φ`` for every ``φ``: the
+    adjoint of the linear map ``φ ↦ J(φ)`` applied to a gradient ``g`` (10,)
+    over one link's parameters (units: ``g`` per unit of ``φ``)."""
+    W[3, 3] = g[0]
+    W[0, 3] = 0.5 * g[1]
+    W[3, 0] = 0.5 * g[1]
+    W[1, 3] = 0.5 * g[2]
+    W[3, 1] = 0.5 * g[2]
+    W[2, 3] = 0.5 * g[3]
+    W[3, 2] = 0.5 * g[3]
+    # Ī = tr(Σ) 1 − Σ: Ixx multiplies Σyy + Σzz, Iyy Σxx + Σzz, Izz Σxx + Σyy.
+    W[0, 0] = g[6] + g[9]
+    W[1, 1] = g[4] + g[9]
+    W[2, 2] = g[4] + g[6]
+    W[0, 1] = -0.5 * g[5]
+    W[1, 0] = -0.5 * g[5]
+    W[0, 2] = -0.5 * g[7]
+    W[2, 0] = -0.5 * g[7]
+    W[1, 2] = -0.5 * g[8]
+    W[2, 1] = -0.5 * g[8]
+
+
+@kernel
 def pseudo_inertias(phi, J):
     """``J[k] = J(φ[k])`` for every link: ``phi`` (L, 10), ``J`` (L, 4, 4)."""
     for k in range(phi.shape[0]):
@@ -75,6 +99,7 @@ def parameters_of_pseudo_inertias(J, phi):
 
 __all__ = [
     "parameters_of_pseudo_inertia_of_link",
+    "pseudo_inertia_adjoint",
     "parameters_of_pseudo_inertias",
     "pseudo_inertia_of_link",
     "pseudo_inertias",

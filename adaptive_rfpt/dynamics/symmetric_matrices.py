@@ -150,7 +150,8 @@ def symmetric_sqrt(A, out):
 
 
 @kernel
-def _product(A, B, out):
+def matrix_product(A, B, out):
+    """``out = A B`` of square ``A, B`` (n × n), each entry summed over ``k`` in order."""
     n = A.shape[0]
     for i in range(n):
         for j in range(n):
@@ -165,8 +166,8 @@ def _sandwich(S, M, out):
     """``out = S M S`` for symmetric ``S`` and ``M``, symmetrised."""
     n = S.shape[0]
     SM = np.empty((n, n))
-    _product(S, M, SM)
-    _product(SM, S, out)
+    matrix_product(S, M, SM)
+    matrix_product(SM, S, out)
     for i in range(n):
         for j in range(i + 1, n):
             mean = 0.5 * (out[i, j] + out[j, i])
@@ -261,6 +262,7 @@ __all__ = [
     "JACOBI_MAX_SWEEPS",
     "cholesky",
     "exponential_map_step",
+    "matrix_product",
     "smallest_eigenvalue",
     "smallest_eigenvalues",
     "spd_inverse",

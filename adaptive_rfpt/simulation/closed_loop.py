@@ -189,11 +189,18 @@ def cycle_torque(b):
 
 
 @kernel
+def _param(b):
+    """The controller's parametrization arrays (its ``kernel_data``) of ``b``."""
+    return (b.param_record, b.link_columns, b.free_columns, b.eta, b.eta_next, b.phi_next,
+            b.Rc, b.link_gain, b.free_gain, b.param_work)
+
+
+@kernel
 def _cycle_tail(b):
     """Steps 7 (end) and 8: the controller's finish, integration, divergence test;
     the next cycle's number."""
     tune = (b.controller_record, b.controller_joints, b.parameters, b.R)
-    controller_finish(tune, (b.xi, b.rfpt_vectors), b.acceleration)
+    controller_finish(tune, (b.xi, b.rfpt_vectors), _param(b), b.acceleration)
     s = b.loop_record[0]
     s["cycle"] += 1
     q, dq, ddq, z, dz = b.q, b.dq, b.ddq, b.friction["z"], b.friction["dz"]
@@ -226,7 +233,8 @@ def cycle_finish(b):
     tune = (b.controller_record, c, b.parameters, b.R)
     terms = (b.nonzeros, b.extras, b.PT, b.MT, b.GT)
     tuning = (b.tuning_parameters, b.tuning_joints, b.Gamma_inv)
-    if controller_tune(tune, terms, tuning, (b.q_next,), b.acceleration, j["tau"]) == CHECK_DUE:
+    if controller_tune(tune, terms, tuning, (b.q_next,), _param(b), b.acceleration,
+                       j["tau"]) == CHECK_DUE:
         return status | CHECK
     return status | _cycle_tail(b)
 
@@ -364,6 +372,8 @@ class ClosedLoop:
         tuning_parameters, tuning_joints, Gamma_inv = k.tuning
         q_next, guard_parameters, basis, guard_matrices = k.guard_check
         nonzeros, extras, PT, MT, GT = k.terms
+        (param_record, link_columns, free_columns, eta, eta_next, phi_next, Rc, link_gain,
+         free_gain, param_work) = k.param
         (sensor_record, delayed, noise, schedule, fault_joints,
          sensor_joints) = sensor.kernel_data
         estimator_record, estimator_joints, estimate = sensor.estimator.kernel_data
@@ -378,6 +388,9 @@ class ClosedLoop:
             rfpt_vectors=rfpt_vectors, tuning_parameters=tuning_parameters,
             tuning_joints=tuning_joints, Gamma_inv=Gamma_inv, q_next=q_next,
             guard_parameters=guard_parameters, basis=basis, guard_matrices=guard_matrices,
+            param_record=param_record, link_columns=link_columns, free_columns=free_columns,
+            eta=eta, eta_next=eta_next, phi_next=phi_next, Rc=Rc, link_gain=link_gain,
+            free_gain=free_gain, param_work=param_work,
             nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
             sensor_record=sensor_record, delayed=delayed, noise=noise, schedule=schedule,
             fault_joints=fault_joints, sensor_joints=sensor_joints,

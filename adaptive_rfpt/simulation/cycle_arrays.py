@@ -26,6 +26,9 @@ FIELDS = (
     "controller_record", "controller_joints", "parameters", "Y", "R", "K_D", "gains", "xi",
     "rfpt_vectors", "tuning_parameters", "tuning_joints", "Gamma_inv", "q_next",
     "guard_parameters", "basis", "guard_matrices",
+    # the controller's parametrization (the tuning's coordinates, docs/method.md §16)
+    "param_record", "link_columns", "free_columns", "eta", "eta_next", "phi_next", "Rc",
+    "link_gain", "free_gain", "param_work",
     # the raw regressor blocks and column map (RegressorTerms of the controller)
     "nonzeros", "extras", "PT", "MT", "GT",
     # the sensor (SensorModel and its AccelerationEstimator)

@@ -13,7 +13,7 @@ from adaptive_rfpt.controllers import (
     modified_slotine_li_rfpt,
     slotine_li,
 )
-from adaptive_rfpt.dynamics import BaseSpace, FullSpace, paper_space
+from adaptive_rfpt.dynamics import BaseSpace, FullSpace, make_parameter_space, paper_space
 
 
 @pytest.fixture
@@ -106,14 +106,18 @@ def test_only_compiled_tuning_laws(cbh_dyn):
 
     space = paper_space(cbh_dyn)
     ctrl = RobotController(space, space.true_parameters(), tuning=MyLaw())
-    with pytest.raises(TypeError, match="GeometricTuning or a LyapunovTuning"):
+    with pytest.raises(TypeError, match="GeometricTuning, a LyapunovTuning or a NaturalTuning"):
         ctrl.reset(1e-3)
 
 
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_every_controller_on_any_space_and_robot(name, ur5_dyn, rng):
-    """Each controller gives a finite torque on ur5 with the base space."""
-    space = BaseSpace(FullSpace(ur5_dyn), samples=60)
+    """Each controller gives a finite torque on ur5 with the base space (the natural
+    law: the log-cholesky space, the only one it runs in)."""
+    if name.startswith("natural"):
+        space = make_parameter_space("log-cholesky", ur5_dyn)
+    else:
+        space = BaseSpace(FullSpace(ur5_dyn), samples=60)
     ctrl = make_controller(name, space, space.true_parameters())
     ctrl.reset(1e-3)
     out = ctrl.step(*[rng.standard_normal(6) for _ in range(5)])

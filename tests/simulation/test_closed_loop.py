@@ -98,10 +98,11 @@ def test_misuse_gets_a_clear_error(paper):
         ClosedLoop(paper.plant, c, paper.trajectory, dt=DT, integrator="leapfrog")
 
 
-def _arm(dyn, name, *, safeguard=False, **options):
-    space = make_parameter_space("base", dyn)
+def _arm(dyn, name, *, safeguard=False, space_name="base", **options):
+    physical = name.startswith("natural") or space_name == "log-cholesky"
+    space = make_parameter_space("log-cholesky" if physical else space_name, dyn)
     controller = make_controller(name, space, space.true_parameters() * 1.1, **_gains(name))
-    if safeguard and controller.tuning is not None:
+    if safeguard and controller.tuning is not None and not physical:
         controller.safeguard = InertiaSafeguard(relative=0.1, every=3)
     friction = (ViscousCoulombFriction([1], viscous=2.0, coulomb=1.0),
                 LuGreFriction([2], sigma0=1e3, sigma1=30.0, Fc=1.0, Fs=1.5, vs=0.1))
@@ -120,6 +121,19 @@ def test_simulate_equals_the_controllers_own_per_cycle_api(name, ur5_dyn, user_l
     np.testing.assert_array_equal(thetas, result.theta_hat)
     if controller.safeguard is not None:
         assert controller.safeguard.checks == 33
+
+
+@pytest.mark.parametrize("name", ["modified-slotine-li-rfpt", "slotine-li",
+                                  "natural-slotine-li-rfpt"])
+def test_physical_coordinates_equal_the_per_cycle_api(name, ur5_dyn, user_loop):
+    """The log-Cholesky coordinates (Gram-Schmidt, Lyapunov) and the natural step in the
+    compiled cycle: simulate == a user's loop around step/update."""
+    plant, controller, traj = _arm(ur5_dyn, name, space_name="log-cholesky")
+    result = simulate(plant, controller, traj, duration=0.01)
+    thetas, taus = user_loop(plant, controller, traj, cycles=100, dt=DT)
+    np.testing.assert_array_equal(taus, result.tau)
+    np.testing.assert_array_equal(thetas, result.theta_hat)
+    assert np.ptp(result.theta_hat, axis=0).max() > 0.0  # the estimate moved
 
 
 def test_other_settings_equal_the_per_cycle_api(cbh_dyn, user_loop):
@@ -174,13 +188,17 @@ def _one_joint_robots():
     return {"cart": cart, "pendulum": load_robot(urdf)}
 
 
-@pytest.mark.parametrize("space_name", ["full", "base"])
+@pytest.mark.parametrize("space_name", ["full", "base", "log-cholesky"])
 @pytest.mark.parametrize("name", list(CONTROLLERS))
 def test_every_controller_runs_a_one_joint_robot(name, space_name):
     for key, robot in _one_joint_robots().items():
         dyn = RigidBodyDynamics(robot)
         space = make_parameter_space(space_name, dyn)
         theta = space.true_parameters()
+        if name.startswith("natural") and space_name != "log-cholesky":
+            with pytest.raises(ValueError, match="log-cholesky"):
+                make_controller(name, space, theta, **_gains(name))
+            continue
         controller = make_controller(name, space, theta * 1.2, **_gains(name))
         traj = SumOfSines([[0.2, 0.05]], [[1.0, 3.0]])
         result = simulate(Plant(dyn), controller, traj, duration=0.5, log_every=10)

@@ -1,0 +1,175 @@
+"""The physically consistent parameter space ``log-cholesky`` (docs/method.md §16).
+
+Its parameters are the full space's (:class:`~.parameter_spaces.FullSpace`):
+Pinocchio's 10 inertial parameters ``φ`` per link, the regressors, the true
+and the logged values are the same. What it adds is how a controller moves
+the estimate: each link with a mass is written as ``φ = π(η)``
+(:mod:`.log_cholesky`), so every value of the controller's coordinates ``η``
+is a physical rigid body (its pseudo-inertia ``J ≻ 0``, :mod:`.pseudo_inertia`).
+:meth:`LogCholeskySpace.physical_blocks` tells a controller which columns
+form which link:
+
+- links with a mass in the space's model: one block of 10 columns each, in
+  ``η`` coordinates (or stepped as ``J`` by the natural law);
+- links without mass in the URDF (the cart-beam-hamper's beam): their
+  parameters stay fixed at the start value (a massless link has the
+  singular ``J = 0``, outside the open cone that ``η`` covers);
+- columns outside every link (armature, friction: none in this space today)
+  would be "free": the tuning law's own step, no parametrization.
+
+Functions for the diagnostics: :func:`link_blocks_of` (the link blocks of any
+space whose parameters are per-link inertial parameters, or None) and
+:func:`link_min_eigenvalues` (``λ_min(J(φ_link))`` per link).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .parameter_spaces import FullSpace, ParameterSpace, SplitGravitySpace
+from .pseudo_inertia import pseudo_inertias
+from .rigid_body import RigidBodyDynamics
+from .symmetric_matrices import smallest_eigenvalues
+
+#: Parameters per link (Pinocchio's dynamic parameters).
+LINK_PARAMETERS = 10
+#: A link whose true ``J`` has ``λ_min ≤ SINGULAR_TOLERANCE · λ_max`` is on the
+#: cone's boundary: its true value is reachable by ``η`` only in the limit.
+SINGULAR_TOLERANCE = 1e-12
+
+
+@dataclass(frozen=True)
+class PhysicalBlocks:
+    """Which columns of a space form which link.
+
+    ``link_columns`` (L,) int64: the first of the 10 columns of each link with a
+    mass (``link_names`` its joint); ``fixed_links``: the joints of links without
+    mass, whose 10 columns stay fixed; ``free_columns`` (F,) int64: columns
+    outside every link; ``dim``: the space's dimension.
+    """
+
+    link_columns: np.ndarray
+    link_names: tuple[str, ...]
+    fixed_links: tuple[str, ...]
+    fixed_columns: np.ndarray
+    free_columns: np.ndarray
+    dim: int
+
+    @property
+    def links(self) -> int:
+        """Number of links with a mass (L)."""
+        return len(self.link_names)
+
+    def describe(self) -> dict:
+        """JSON-able description (result metadata)."""
+        return {
+            "links": list(self.link_names),
+            "fixed_links": list(self.fixed_links),
+            "fixed_reason": "no mass in the URDF: J = 0 is singular, outside the cone of "
+                            "physical bodies that the coordinates cover; kept at the start value",
+            "free_columns": [int(c) for c in self.free_columns],
+        }
+
+
+def _blocks(dynamics: RigidBodyDynamics, dim: int, offset: int = 0) -> PhysicalBlocks:
+    """The blocks of the full parameters of ``dynamics`` starting at column ``offset``."""
+    names = list(dynamics.joint_names)
+    model = dynamics.model
+    massive, fixed, fixed_columns = [], [], []
+    for i, name in enumerate(names):
+        column = offset + LINK_PARAMETERS * i
+        if model.inertias[i + 1].mass > 0.0:
+            massive.append((column, name))
+        else:
+            fixed.append(name)
+            fixed_columns.extend(range(column, column + LINK_PARAMETERS))
+    covered = set(fixed_columns) | {c + k for c, _ in massive for k in range(LINK_PARAMETERS)}
+    free = [c for c in range(dim) if c not in covered]
+    return PhysicalBlocks(
+        link_columns=np.array([c for c, _ in massive], dtype=np.int64),
+        link_names=tuple(name for _, name in massive),
+        fixed_links=tuple(fixed),
+        fixed_columns=np.array(fixed_columns, dtype=np.int64),
+        free_columns=np.array(free, dtype=np.int64),
+        dim=dim,
+    )
+
+
+class LogCholeskySpace(FullSpace):
+    """The full space whose links a controller moves in log-Cholesky coordinates.
+
+    Same ``names``, regressors and :meth:`parameters_of` as ``full``;
+    :meth:`physical_blocks` for the controller. ``H^(q) = Σ_i J_iᵀ M_i(η^) J_i``
+    with every ``M_i ≻ 0`` of a link with mass, so ``H^(q) ≻ 0`` wherever the
+    URDF's own ``H(q)`` is (the massless links are the same, zero, in both):
+    no inertia safeguard is needed.
+    """
+
+    def __init__(self, dynamics: RigidBodyDynamics):
+        super().__init__(dynamics)
+        self._blocks = _blocks(dynamics, len(self.names))
+
+    def physical_blocks(self) -> PhysicalBlocks:
+        """The link blocks the controller's coordinates cover (see :class:`PhysicalBlocks`)."""
+        return self._blocks
+
+    def __repr__(self) -> str:
+        return (f"LogCholeskySpace(dim={self.dim}, links={self._blocks.links}, "
+                f"fixed={list(self._blocks.fixed_links)})")
+
+
+def link_blocks_of(space: ParameterSpace) -> PhysicalBlocks | None:
+    """The link blocks of a space whose parameters include per-link inertial
+    parameters (log-cholesky, full; split-gravity: its inertial copy), else None
+    (base, linear and paper spaces: their parameters are not per link)."""
+    if isinstance(space, LogCholeskySpace):
+        return space.physical_blocks()
+    if isinstance(space, (FullSpace, SplitGravitySpace)) and isinstance(
+            space.dynamics, RigidBodyDynamics):
+        return _blocks(space.dynamics, space.dim)
+    return None
+
+
+def link_min_eigenvalues(theta: np.ndarray, link_columns: np.ndarray) -> np.ndarray:
+    """``λ_min(J(φ_l))`` of each link for estimates ``theta`` (rows, dim) or (dim,):
+    shape (rows, L) or (L,) [kg, kg m²: the entries of J]."""
+    theta = np.asarray(theta, dtype=float)
+    rows = np.atleast_2d(theta)
+    index = np.asarray(link_columns, dtype=np.int64)[:, None] + np.arange(LINK_PARAMETERS)
+    phi = np.ascontiguousarray(rows[:, index].reshape(-1, LINK_PARAMETERS))
+    J = np.empty((phi.shape[0], 4, 4))
+    pseudo_inertias(phi, J)
+    out = np.empty(phi.shape[0])
+    if phi.shape[0]:
+        smallest_eigenvalues(J, out)
+    out = out.reshape(rows.shape[0], len(index))
+    return out if theta.ndim == 2 else out[0]
+
+
+def singular_links(theta: np.ndarray, blocks: PhysicalBlocks,
+                   tolerance: float = SINGULAR_TOLERANCE) -> list[str]:
+    """The links of ``theta`` (dim,) whose ``J`` is singular (``λ_min ≤ tolerance
+    λ_max``): on the boundary of the physical cone, reachable by ``η`` only in
+    the limit (the cart-beam-hamper's hamper, a flat disc)."""
+    theta = np.asarray(theta, dtype=float)
+    out = []
+    for column, name in zip(blocks.link_columns, blocks.link_names, strict=True):
+        J = np.empty((1, 4, 4))
+        pseudo_inertias(np.ascontiguousarray(theta[None, column:column + LINK_PARAMETERS]), J)
+        eig = np.linalg.eigvalsh(J[0])
+        if eig[0] <= tolerance * max(abs(eig[-1]), np.finfo(float).tiny):
+            out.append(name)
+    return out
+
+
+__all__ = [
+    "LINK_PARAMETERS",
+    "SINGULAR_TOLERANCE",
+    "LogCholeskySpace",
+    "PhysicalBlocks",
+    "link_blocks_of",
+    "link_min_eigenvalues",
+    "singular_links",
+]
