@@ -102,6 +102,7 @@ def perturbed(
     sigma: float = 0.0,
     com_sigma: float = 0.0,
     seed: int | None = None,
+    mass_range=None,
 ) -> Robot:
     """A copy of ``robot`` with wrong inertias (the kinematics unchanged).
 
@@ -122,6 +123,12 @@ def perturbed(
       the centre of mass shifted by ``N(0, com_sigma²)`` per axis. Working on
       ``Σ ⪰ 0`` keeps ``I = tr(Σ) 1 − Σ`` positive definite and within the
       triangle inequality.
+    - ``mass_range = (low, high)``, ``seed``: each link's mass factor drawn
+      log-uniform in ``[low, high]`` instead of ``1 + N(0, sigma)`` (its
+      second moments scale with it, each also times its own ``1 + N(0,
+      sigma)``): the seeded model errors of the physical-consistency sweep
+      (docs/method.md §16). Drawn after the other per-link draws, so the
+      other options give the same models with or without it.
 
     The rotational inertia is kept about the (moved) centre of mass, so the
     result is physically valid whenever the input is.
@@ -133,8 +140,14 @@ def perturbed(
     for name, value in (("sigma", sigma), ("com_sigma", com_sigma)):
         if not np.isfinite(value) or value < 0.0:
             raise ValueError(f"{name} must be finite and >= 0, got {value!r}")
-    if (sigma > 0.0 or com_sigma > 0.0) and seed is None:
-        raise ValueError("random perturbations (sigma, com_sigma) need a seed")
+    if mass_range is not None:
+        low, high = (float(x) for x in mass_range)
+        if not (np.isfinite(low) and np.isfinite(high) and 0.0 < low <= high):
+            raise ValueError(f"mass_range must be [low, high] with 0 < low <= high, got "
+                             f"{mass_range!r}")
+        log_range = (np.log(low), np.log(high))
+    if (sigma > 0.0 or com_sigma > 0.0 or mass_range is not None) and seed is None:
+        raise ValueError("random perturbations (sigma, com_sigma, mass_range) need a seed")
     model = robot.model.copy()
     links = robot.joint_names
     shifts = np.zeros((len(links), 3)) if com_shift is None else _per_link(
@@ -147,12 +160,14 @@ def perturbed(
         # not depend on which other links have a mass.
         factors = np.maximum(1.0 + sigma * rng.standard_normal(4), RANDOM_FLOOR)
         offset = com_sigma * rng.standard_normal(3)
+        if mass_range is not None:
+            factors[0] = np.exp(rng.uniform(*log_range))
         if inertia.mass == 0.0:
             continue
         mass = inertia.mass * mass_scale
         rotational = inertia.inertia * mass_scale
         lever = inertia.lever.copy() * (1.0 + com_shift_fraction) + shifts[i - 1]
-        if sigma > 0.0:
+        if sigma > 0.0 or mass_range is not None:
             mass *= factors[0]
             s, axes = _second_moments(rotational)
             rotational = _from_second_moments(s * factors[0] * factors[1:], axes)
@@ -166,6 +181,7 @@ def perturbed(
         sigma=sigma,
         com_sigma=com_sigma,
         seed=seed,
+        mass_range=mass_range,
     )
     return Robot(name=robot.name, model=model, visual_model=robot.visual_model, spec=spec,
                  mesh_dirs=list(robot.mesh_dirs),
@@ -173,7 +189,8 @@ def perturbed(
 
 
 #: Keys of a perturbation description (the keyword arguments of :func:`perturbed`).
-PERTURBATION_KEYS = ("mass_scale", "com_shift", "com_shift_fraction", "sigma", "com_sigma", "seed")
+PERTURBATION_KEYS = ("mass_scale", "com_shift", "com_shift_fraction", "sigma", "com_sigma", "seed",
+                     "mass_range")
 
 
 def perturbation_spec(**options: Any) -> dict[str, Any]:
@@ -191,6 +208,8 @@ def perturbation_spec(**options: Any) -> dict[str, Any]:
             out[key] = float(options[key])
     if options.get("seed") is not None:
         out["seed"] = int(options["seed"])
+    if options.get("mass_range") is not None:
+        out["mass_range"] = [float(x) for x in options["mass_range"]]
     return out
 
 

@@ -21,11 +21,13 @@ from ..budget import RunBudgetError, check_run_budget
 from ..checks import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
 from ..controllers import CONTROLLERS, make_controller
 from ..controllers.safeguard import InertiaSafeguard
+from ..controllers.tuning import NaturalTuning
 from ..dynamics import CartBeamHamperDynamics, RigidBodyDynamics, make_parameter_space
 from ..errors import InputError
 from ..robots import CartBeamHamperParameters, load_robot
 from ..robots.perturbation import perturbed_from_spec
 from ..simulation import Plant, simulate
+from ..simulation.diagnostics import physical_consistency
 from ..simulation.events import event_from_dict
 from ..simulation.plant import effort_limits
 from ..simulation.sensors import SensorModel
@@ -166,7 +168,10 @@ def _controller(spec, space, theta0, q_start):
         gains["K_D"] = relative_gain(gains["K_D"]["relative"], space, theta0, q_start)
     with reported_at(where):
         controller = make_controller(spec.controller.name, space, theta0, **gains)
-    if spec.safeguard.settings is not None and getattr(controller, "tuning", None) is not None:
+    # The log-cholesky space and the natural law keep every link physical, so H^ ≻ 0
+    # by itself: no safeguard for them (docs/method.md §16).
+    if spec.safeguard.settings is not None and getattr(controller, "tuning", None) is not None \
+            and not physical_adaptation(space, controller):
         with reported_at(spec.where.at("safeguard")):
             controller.safeguard = InertiaSafeguard(**spec.safeguard.settings)
     if getattr(controller, "rfpt", None) is not None:
@@ -176,6 +181,13 @@ def _controller(spec, space, theta0, q_start):
             else:
                 controller.rfpt.monitor(**spec.rfpt_monitor.settings)
     return controller
+
+
+def physical_adaptation(space, controller) -> bool:
+    """Whether the controller's tuning keeps every link physical (the log-cholesky
+    space, or the natural law): the inertia safeguard is not added for it."""
+    return hasattr(space, "physical_blocks") or isinstance(
+        getattr(controller, "tuning", None), NaturalTuning)
 
 
 def _torque_limit(spec, robot):
@@ -348,4 +360,7 @@ class BuiltScenario:
         safeguard = getattr(self.controller, "safeguard", None)
         if safeguard is not None:
             result.metadata["safeguard"] = safeguard.diagnostics()
+        # λ_min of H^ and of each link's J^ at up to 200 logged rows (docs/method.md §16).
+        result.metadata["physical_consistency"] = physical_consistency(
+            result, self.controller.space, self.controller)
         return result

@@ -169,7 +169,7 @@ class Scenario:
     plus an optional ``theta``; ``{}``: the plant's own), ``controller`` and
     ``gains`` (``K_D`` may be ``{"relative": κ}``: ``κ [1/s] · H^_0``),
     ``parameter_space`` (``auto``: ``paper`` for the cart-beam-hamper, ``base``
-    otherwise), ``trajectory``, ``disturbances``, ``integrator``, ``duration``
+    otherwise, ``log-cholesky`` for the natural controllers), ``trajectory``, ``disturbances``, ``integrator``, ``duration``
     and ``dt`` [s], ``log_every``, ``plant_engine``, ``safeguard`` (settings or
     ``False``; ``True``: :data:`DEFAULT_SAFEGUARD`), ``sensor`` (settings or
     ``False``), ``saturation`` (``True``, ``False``, ``"auto"``), ``events``,
@@ -272,6 +272,8 @@ def _normalised(data: dict[str, Any]) -> dict[str, Any]:
         robot = data["robot"]
         name = str(robot.get("name", "")) if isinstance(robot, dict) else ""
         data["parameter_space"] = AUTO_SPACE.get(name, AUTO_SPACE_DEFAULT)
+        if str(data["controller"]).startswith("natural"):  # its only space (method.md §16)
+            data["parameter_space"] = "log-cholesky"
     defaults = {"safeguard": (False, dict(DEFAULT_SAFEGUARD)), "sensor": (False, {}),
                 "rfpt_monitor": ({}, {})}
     for key, (off, on) in defaults.items():

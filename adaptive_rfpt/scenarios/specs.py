@@ -52,7 +52,7 @@ GAIN_NAMES = tuple(sorted(
     - {"space", "theta", "theta0"}
 ))
 #: Gains that must be positive as scalars, and gains that are switches.
-POSITIVE_GAINS = ("Lambda", "K_D", "alpha", "Gamma", "epsilon")
+POSITIVE_GAINS = ("Lambda", "K_D", "alpha", "Gamma", "epsilon", "gamma")
 BOOLEAN_GAINS = ("scaling",)
 #: Settings of the inertia safeguard (``safeguard``).
 SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
@@ -254,6 +254,10 @@ def perturbation(value: Any, where: Where) -> dict[str, Any]:
                 v.vector(shift, here.at(link), length=3)
         elif key == "com_shift":
             v.vector(item, here, length=3)
+        elif key == "mass_range":
+            low, high = v.vector(item, here, length=2, positive=True)
+            if low > high:
+                raise here.error(f"must be [low, high] with low <= high, got {item}")
         else:
             v.number(item, here, positive=key == "mass_scale", nonnegative=True)
     return data
