@@ -127,8 +127,8 @@ def perturbed(
       log-uniform in ``[low, high]`` instead of ``1 + N(0, sigma)`` (its
       second moments scale with it, each also times its own ``1 + N(0,
       sigma)``): the seeded model errors of the physical-consistency sweep
-      (docs/method.md §16). Drawn after the other per-link draws, so the
-      other options give the same models with or without it.
+      (docs/method.md §16). Drawn from its own seeded stream, so the other
+      options give the same draws with or without it.
 
     The rotational inertia is kept about the (moved) centre of mass, so the
     result is physically valid whenever the input is.
@@ -154,6 +154,8 @@ def perturbed(
         com_shift, links, "com_shift"
     )
     rng = np.random.default_rng(seed)
+    # Its own stream, so that the other draws are the same with or without it.
+    mass_rng = np.random.default_rng((seed, 1)) if mass_range is not None else None
     for i in range(1, model.njoints):
         inertia = model.inertias[i]
         # Draw for every link (massless ones too) so that a link's errors do
@@ -161,7 +163,7 @@ def perturbed(
         factors = np.maximum(1.0 + sigma * rng.standard_normal(4), RANDOM_FLOOR)
         offset = com_sigma * rng.standard_normal(3)
         if mass_range is not None:
-            factors[0] = np.exp(rng.uniform(*log_range))
+            factors[0] = np.exp(mass_rng.uniform(*log_range))
         if inertia.mass == 0.0:
             continue
         mass = inertia.mass * mass_scale

@@ -111,3 +111,24 @@ def test_scenario_second_urdf_model_gives_its_inertias(tmp_path):
     expected = CartBeamHamperParameters(M=45.0, m=12.0, theta=25.0, L=2.0, g=10.0).paper_theta()
     np.testing.assert_allclose(built.controller.theta0, expected, rtol=1e-10)
     np.testing.assert_allclose(built.theta_true, [20, 60, 20, 40, 200], rtol=1e-10)
+
+
+def test_mass_range_draws_log_uniform_mass_factors_and_keeps_the_other_draws(ur5_robot):
+    """Each link's mass factor in [low, high] (second moments along), the centres of
+    mass as without it (drawn first), physical, seeded."""
+    a = perturbed(ur5_robot, mass_range=(0.3, 3.0), com_sigma=0.02, seed=7)
+    b = perturbed(ur5_robot, com_sigma=0.02, seed=7)
+    assert physically_consistent(a)
+    factors = []
+    for i in range(1, ur5_robot.model.njoints):
+        true, moved = ur5_robot.model.inertias[i], a.model.inertias[i]
+        factors.append(moved.mass / true.mass)
+        np.testing.assert_allclose(moved.lever, b.model.inertias[i].lever, rtol=0, atol=1e-15)
+    assert 0.3 <= min(factors) and max(factors) <= 3.0 and np.ptp(factors) > 0.3
+    assert a.spec["perturbation"]["mass_range"] == [0.3, 3.0]
+    again = perturbed_from_spec(ur5_robot, a.spec["perturbation"])
+    assert [x.mass for x in again.model.inertias] == [x.mass for x in a.model.inertias]
+    with pytest.raises(ValueError, match="mass_range"):
+        perturbed(ur5_robot, mass_range=(2.0, 1.0), seed=1)
+    with pytest.raises(ValueError, match="need a seed"):
+        perturbed(ur5_robot, mass_range=(0.5, 2.0))

@@ -117,3 +117,23 @@ def test_setting_a_model_kind_replaces_the_others():
     assert data["model"] == {"mass_scale": 1.2}
     set_path(data, "initial_state.q", [0.0, 0.1, 0.0])
     assert Scenario.from_dict(data).initial_state["q"] == [0.0, 0.1, 0.0]
+
+
+def test_physical_adaptation_in_scenarios():
+    """The natural controllers choose the log-cholesky space for ``auto``; the
+    log-cholesky space takes no safeguard; a mass_range perturbation is checked."""
+    natural = Scenario(name="x", robot={"name": "ur5"}, controller="natural-slotine-li",
+                       gains={"gamma": 2.0}, trajectory={"type": "excitation"})
+    assert natural.parameter_space == "log-cholesky"
+    built = natural.build()
+    assert built.controller.safeguard is None and natural.safeguard  # on, but not added
+    assert built.controller.tuning.gamma == 2.0
+    lc = get_scenario("ur5").replace(parameter_space="log-cholesky").build()
+    assert lc.controller.safeguard is None
+    assert get_scenario("ur5").build().controller.safeguard is not None
+    with pytest.raises(ScenarioError, match=r"gains\.gamma: must be > 0"):
+        Scenario(name="x", controller="natural-slotine-li", gains={"gamma": 0.0})
+    with pytest.raises(ScenarioError, match="mass_range: must be 2 numbers"):
+        Scenario(name="x", model={"perturbation": {"mass_range": [1.0], "seed": 1}})
+    with pytest.raises(ScenarioError, match="low <= high"):
+        Scenario(name="x", model={"perturbation": {"mass_range": [2.0, 1.0], "seed": 1}})

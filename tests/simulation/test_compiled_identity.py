@@ -3,8 +3,11 @@
 Two fresh processes run the same short runs, one with numba and one with
 ``ADAPTIVE_RFPT_NO_NUMBA=1`` (numba not imported, every law plain Python):
 0.5 s of each paper scenario, 0.1 s of the ``ur5`` built-in (inertia
-safeguard, effort limits, a full K_D matrix) and 0.1 s of a run with the
-sensor model (quantisation, noise, delay and one fault of each type).
+safeguard, effort limits, a full K_D matrix), 0.1 s of a run with the
+sensor model (quantisation, noise, delay and one fault of each type), and
+the physically consistent adaptation (docs/method.md §16): the ur5 in
+log-Cholesky coordinates and with the natural law, the paper plant in the
+log-cholesky space (a fixed link, a start moved inside the cone).
 Every logged array must be equal, and so must the reports in the metadata.
 """
 
@@ -38,8 +41,18 @@ RUNS = {name: get_scenario(name).replace(duration=0.5)
         for name in ("paper-nominal", "paper-nominal-rfpt", "paper-lugre", "paper-lugre-rfpt")}
 RUNS["ur5"] = get_scenario("ur5").replace(duration=0.1)
 RUNS["sensor"] = get_scenario("paper-lugre-rfpt").replace(duration=0.1, sensor=SENSOR)
+# docs/method.md §16: the log-Cholesky coordinates and the natural law.
+BAD = {"perturbation": {"mass_range": [0.3, 3.0], "sigma": 0.3, "com_sigma": 0.03, "seed": 2}}
+RUNS["ur5-log-cholesky"] = get_scenario("ur5").replace(
+    duration=0.1, parameter_space="log-cholesky", model=BAD)
+RUNS["ur5-natural"] = get_scenario("ur5").replace(
+    duration=0.1, controller="natural-slotine-li-rfpt", parameter_space="log-cholesky",
+    model=BAD)
+RUNS["paper-log-cholesky"] = get_scenario("paper-nominal").replace(
+    duration=0.2, parameter_space="log-cholesky",
+    model={"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0}})
 REPORTS = ("rfpt_monitor", "rfpt_warnings", "saturation", "sensor_faults", "safeguard",
-           "compiled")
+           "physical_consistency", "compiled")
 arrays, reports = {}, {}
 for name, scenario in RUNS.items():
     result = scenario.run()
@@ -74,7 +87,7 @@ def test_compiled_and_plain_python_runs_are_identical(tmp_path):
     assert compiled["ur5"]["safeguard"]["checks"] > 0
     assert sum(compiled["sensor"]["sensor_faults"]["injected"].values()) > 0
     with np.load(tmp_path / "compiled.npz") as a, np.load(tmp_path / "plain.npz") as b:
-        assert sorted(a.files) == sorted(b.files) and len(a.files) == 6 * len(ARRAYS)
+        assert sorted(a.files) == sorted(b.files) and len(a.files) == 9 * len(ARRAYS)
         for key in a.files:
             assert a[key].size > 0, key
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
