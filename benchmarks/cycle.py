@@ -1,7 +1,8 @@
 """Cost of one control cycle next to the Pinocchio calls it cannot avoid.
 
 Run:  python benchmarks/cycle.py [--repeats 7] [--cycles 3000] [--long]
-      [--skip-features] [--skip-cli] [--skip-memory] [--skip-scaling] [--skip-compile]
+      [--skip-features] [--skip-physical] [--skip-cli] [--skip-memory] [--skip-scaling]
+      [--skip-compile]
 
 Prints, as Markdown tables:
 
@@ -23,6 +24,10 @@ Prints, as Markdown tables:
 5. DoF scaling: modified Slotine-Li + RFPT in the base space, 2 to 19 joints.
 6. Compilation: a fresh process with an empty numba cache, then with the
    filled one.
+7. (docs/method.md §16) ur5 and panda: each law in the log-cholesky space (the
+   modified Slotine-Li with and without RFPT, the natural law with and without)
+   next to the same law unguarded in the base space (for the natural law: the
+   Lyapunov law it preconditions), alternating in the same repeats.
 
 Times are medians over ``--repeats`` repeats of ``--cycles`` cycles (each
 repeat a fresh start), best repeat in brackets; each repeat times the loop
@@ -48,7 +53,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
-from adaptive_rfpt.controllers import CONTROLLERS, InertiaSafeguard, make_controller
+from adaptive_rfpt.controllers import (
+    CONTROLLERS,
+    InertiaSafeguard,
+    RFPTDeformation,
+    make_controller,
+)
 from adaptive_rfpt.controllers.adaptive import TUNE_RESPONSE, TUNE_SLOTINE_LI
 from adaptive_rfpt.disturbances import LuGreFriction
 from adaptive_rfpt.dynamics import RigidBodyDynamics, make_parameter_space
@@ -297,6 +307,53 @@ def safeguard_overhead(repeats, cycles, robots) -> list[dict]:
     return rows
 
 
+#: docs/method.md §16: each physically consistent law next to the same law unguarded in
+#: the base space ("slotine-li + rfpt": the Lyapunov law with the RFPT command).
+PHYSICAL_PAIRS = (
+    ("modified-slotine-li", "modified-slotine-li"),
+    ("modified-slotine-li-rfpt", "modified-slotine-li-rfpt"),
+    ("slotine-li", "natural-slotine-li"),
+    ("slotine-li + rfpt", "natural-slotine-li-rfpt"),
+)
+
+
+def _physical_setup(robot: str, controller: str, space_name: str):
+    if controller == "slotine-li + rfpt":
+        setup = arm_setup(robot, "slotine-li", space_name=space_name)
+        setup[1].rfpt = RFPTDeformation()
+        setup[1].name = controller
+        return setup
+    return arm_setup(robot, controller, space_name=space_name)
+
+
+def physical_table(repeats, cycles, robots) -> list[dict]:
+    """Each law of :data:`PHYSICAL_PAIRS` in the log-cholesky space and its base-space
+    counterpart (unguarded), alternating in the same repeats: the median of the
+    paired ratios."""
+    rows = []
+    for robot in robots:
+        for base_name, physical_name in PHYSICAL_PAIRS:
+            base = _physical_setup(robot, base_name, "base")
+            physical = _physical_setup(robot, physical_name, "log-cholesky")
+            loop_per_cycle(base, 20)
+            loop_per_cycle(physical, 20)
+            ratios, a_times, b_times = [], [], []
+            for _ in range(repeats):
+                a, b = loop_per_cycle(physical, cycles), loop_per_cycle(base, cycles)
+                a_times.append(a)
+                b_times.append(b)
+                ratios.append(a / b)
+            rows.append({"robot": robot, "base": base_name, "physical": physical_name,
+                         "base_us": statistics.median(b_times),
+                         "physical_us": statistics.median(a_times),
+                         "ratio": statistics.median(ratios), "ratio_worst": max(ratios),
+                         "base_dim": base[1].space.dim, "dim": physical[1].space.dim})
+            r = rows[-1]
+            print(f"  {robot:6s} {physical_name:25s} {r['physical_us']:6.1f} µs vs "
+                  f"{base_name} {r['base_us']:6.1f} µs: {r['ratio']:.2f}×", file=sys.stderr)
+    return rows
+
+
 def scaling_table(robots, repeats: int, cycles: int) -> list[dict]:
     rows = []
     for robot in robots:
@@ -448,7 +505,7 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--cycles", type=int, default=3000)
     parser.add_argument("--long", action="store_true", help="also the 600 s memory run")
-    for part in ("controllers", "features", "cli", "memory", "scaling", "compile"):
+    for part in ("controllers", "features", "physical", "cli", "memory", "scaling", "compile"):
         parser.add_argument(f"--skip-{part}", action="store_true")
     parser.add_argument("--robots", default=",".join(SCALING_ROBOTS))
     parser.add_argument("--table-robots", default="cart_beam_hamper,ur5,panda")
@@ -471,6 +528,16 @@ def main(argv=None) -> None:
         for r in rows:
             print(f"| {r['robot']} | {r['without']:.1f} | {r['with']:.1f} "
                   f"| {100 * r['added']:+.0f} % |")
+        print()
+    if not args.skip_physical:
+        arms = [r for r in table_robots if r != "cart_beam_hamper"]
+        report["physical"] = rows = physical_table(args.repeats, args.cycles, arms)
+        print("| robot | law | base space µs (dim) | log-cholesky µs (dim) | ratio (paired "
+              "median) | worst repeat |\n|---|---|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['robot']} | {r['physical']} vs {r['base']} | {r['base_us']:.1f} "
+                  f"({r['base_dim']}) | {r['physical_us']:.1f} ({r['dim']}) | {r['ratio']:.2f} "
+                  f"| {r['ratio_worst']:.2f} |")
         print()
     if not args.skip_cli:
         report["cli"] = rows = cli_runs(max(1, args.repeats // 3))

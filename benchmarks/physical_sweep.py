@@ -75,7 +75,6 @@ def base_space(robot: str):
     if robot not in _cache:
         from adaptive_rfpt.dynamics import BaseSpace, FullSpace, RigidBodyDynamics
         from adaptive_rfpt.robots import load_robot
-
         from adaptive_rfpt.scenarios import get_scenario
 
         spec = get_scenario(robot).spec.robot

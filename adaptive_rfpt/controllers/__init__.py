@@ -17,9 +17,9 @@ from .adaptive import (
 )
 from .error_metric import ErrorMetric, ErrorSignals
 from .gains import GainError
+from .parametrization import Parametrization
 from .rfpt import RFPTDeformation, sigmoid
 from .safeguard import InertiaSafeguard
-from .parametrization import Parametrization
 from .tuning import GeometricTuning, LyapunovTuning, NaturalTuning, TuningLaw, gram_schmidt_step
 
 __all__ = [

@@ -639,7 +639,8 @@ def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0) -> R
     ``d/dt ½ SᵀHS = −Sᵀ Y (Θ^ − Θ) − Sᵀ K_D S`` (``Ḣ − 2C`` skew) and
     ``γ_i dD/dt = tr(Ĵ_i⁻¹ dĴ_i Ĵ_i⁻¹ (Ĵ_i − J_i)) γ_i = tr(W_i (Ĵ_i − J_i))``, which is
     link i's part of ``(Yᵀ S)ᵀ (Θ^ − Θ)``: so ``V̇ = −Sᵀ K_D S ≤ 0``. ``gamma``
-    [kg² s per unit of ``Yᵀ S``]: a positive scalar or one per link with a mass.
+    [J = N m: ``γ D`` is an energy, ``D`` is dimensionless]: a positive scalar or one
+    per link with a mass.
     Needs the ``log-cholesky`` space (its link blocks)."""
     _require_link_blocks(space)
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,

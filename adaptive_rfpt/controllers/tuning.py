@@ -310,7 +310,8 @@ class NaturalTuning(TuningLaw):
     ``dĴ_i/dt = (1/γ_i) Ĵ_i W_i(g) Ĵ_i``, stepped by
     :func:`~.parametrization.natural_step`.
 
-    ``gamma`` [kg² per unit of ``g``·s, see §16]: a positive scalar or one per link
+    ``gamma`` [J: ``γ D`` is an energy, the log-det divergence ``D`` is
+    dimensionless]: a positive scalar or one per link
     with a mass; ``Gamma``: the ordinary Lyapunov gain of the columns outside
     every link (none in the log-cholesky space today).
     """

@@ -169,7 +169,8 @@ class Scenario:
     plus an optional ``theta``; ``{}``: the plant's own), ``controller`` and
     ``gains`` (``K_D`` may be ``{"relative": κ}``: ``κ [1/s] · H^_0``),
     ``parameter_space`` (``auto``: ``paper`` for the cart-beam-hamper, ``base``
-    otherwise, ``log-cholesky`` for the natural controllers), ``trajectory``, ``disturbances``, ``integrator``, ``duration``
+    otherwise, ``log-cholesky`` for the natural controllers), ``trajectory``,
+    ``disturbances``, ``integrator``, ``duration``
     and ``dt`` [s], ``log_every``, ``plant_engine``, ``safeguard`` (settings or
     ``False``; ``True``: :data:`DEFAULT_SAFEGUARD`), ``sensor`` (settings or
     ``False``), ``saturation`` (``True``, ``False``, ``"auto"``), ``events``,
