@@ -285,6 +285,22 @@ def feature_table(repeats, cycles, robots) -> list[dict]:
     return rows
 
 
+def paired_times(first, second, repeats: int, cycles: int) -> tuple[float, float, float,
+                                                                      float]:
+    """Two setups timed alternately in the same repeats: the medians of their µs per
+    cycle, the median and the largest of the paired ratios first / second."""
+    loop_per_cycle(first, 20)
+    loop_per_cycle(second, 20)
+    ratios, a_times, b_times = [], [], []
+    for _ in range(repeats):
+        a, b = loop_per_cycle(first, cycles), loop_per_cycle(second, cycles)
+        a_times.append(a)
+        b_times.append(b)
+        ratios.append(a / b)
+    return (statistics.median(a_times), statistics.median(b_times), statistics.median(ratios),
+            max(ratios))
+
+
 def safeguard_overhead(repeats, cycles, robots) -> list[dict]:
     """The modified Slotine-Li + RFPT with and without the safeguard, alternating in the
     same repeats: the median of the paired ratios."""
@@ -293,16 +309,8 @@ def safeguard_overhead(repeats, cycles, robots) -> list[dict]:
         make = CASES[robot][1]
         with_guard, without = make(PAPER_CONTROLLER, "safeguard")(), make(PAPER_CONTROLLER,
                                                                           "none")()
-        loop_per_cycle(with_guard, 20)
-        loop_per_cycle(without, 20)
-        ratios, guarded, plain = [], [], []
-        for _ in range(repeats):
-            a, b = loop_per_cycle(with_guard, cycles), loop_per_cycle(without, cycles)
-            guarded.append(a)
-            plain.append(b)
-            ratios.append(a / b)
-        rows.append({"robot": robot, "with": statistics.median(guarded),
-                     "without": statistics.median(plain), "added": statistics.median(ratios) - 1,
+        guarded, plain, ratio, _ = paired_times(with_guard, without, repeats, cycles)
+        rows.append({"robot": robot, "with": guarded, "without": plain, "added": ratio - 1,
                      "checks_per_cycle": 1.0 / with_guard[1].safeguard.every})
     return rows
 
@@ -335,18 +343,9 @@ def physical_table(repeats, cycles, robots) -> list[dict]:
         for base_name, physical_name in PHYSICAL_PAIRS:
             base = _physical_setup(robot, base_name, "base")
             physical = _physical_setup(robot, physical_name, "log-cholesky")
-            loop_per_cycle(base, 20)
-            loop_per_cycle(physical, 20)
-            ratios, a_times, b_times = [], [], []
-            for _ in range(repeats):
-                a, b = loop_per_cycle(physical, cycles), loop_per_cycle(base, cycles)
-                a_times.append(a)
-                b_times.append(b)
-                ratios.append(a / b)
+            a, b, ratio, worst = paired_times(physical, base, repeats, cycles)
             rows.append({"robot": robot, "base": base_name, "physical": physical_name,
-                         "base_us": statistics.median(b_times),
-                         "physical_us": statistics.median(a_times),
-                         "ratio": statistics.median(ratios), "ratio_worst": max(ratios),
+                         "base_us": b, "physical_us": a, "ratio": ratio, "ratio_worst": worst,
                          "base_dim": base[1].space.dim, "dim": physical[1].space.dim})
             r = rows[-1]
             print(f"  {robot:6s} {physical_name:25s} {r['physical_us']:6.1f} µs vs "

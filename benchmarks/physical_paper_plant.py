@@ -54,9 +54,9 @@ def main(argv=None) -> int:
         for label, scenario in runs.items():
             built = scenario.build()
             result = built.run()
-            dyn = built.controller.space.dynamics
+            dyn = built.controller.space.dynamics  # the controller's model: the same kinematics
             paper = make_parameter_space("paper", dyn)
-            truth = paper.true_parameters()
+            truth = paper.parameters_of(built.plant.dynamics)
             thetas = result.theta_hat
             if label == "log-cholesky":
                 thetas = paper_coordinates(built.controller.space, paper, thetas)
@@ -65,8 +65,8 @@ def main(argv=None) -> int:
             print(f"| {name} | {label} | {np.max(result.max_abs_error(2.0)):.3g} | "
                   f"{np.max(np.abs(result.e[-1])):.3g} | {100 * error:.3g} % | "
                   f"{report['min_eig_H_hat']:.4g} | {report['links_consistent']} |")
-            rows = [int(np.searchsorted(result.t, t - 1e-9)) for t in TIMES
-                    if t <= result.t[-1] + 1e-9]
+            rows = [min(int(np.searchsorted(result.t, t - 1e-9)), len(result.t) - 1)
+                    for t in TIMES]
             moves.append((name, label, [(float(result.t[k]), thetas[k]) for k in rows]))
             if label == "log-cholesky":
                 p = report["parametrization"]
@@ -75,6 +75,7 @@ def main(argv=None) -> int:
         print()
     print(f"log-cholesky runs: {extra}\n")
     print("| scenario | space | " + " | ".join(f"Θ^ at {t:g} s" for t in TIMES) + " |")
+    # (the last logged row is at duration − δt)
     print("|---|---|" + "---|" * len(TIMES))
     for name, label, rows in moves:
         cells = ["[" + ", ".join(f"{x:.1f}" for x in theta) + "]" for _, theta in rows]

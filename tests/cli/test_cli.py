@@ -180,6 +180,20 @@ def test_run_robot_from_urdf_path_and_space(in_tmp):
     assert s["parameter_space"] == "full"
 
 
+def test_run_in_the_log_cholesky_space_with_the_natural_law(in_tmp, capsys):
+    """docs/method.md §16 from the command line; the natural law in a space without
+    links is a bad input (exit 2) that names the space to use."""
+    assert main(["run", "ur5", "--space", "log-cholesky", "--controller", "natural-slotine-li",
+                 "--duration", "0.05", "--out", "o", "--no-figures", "--no-replay", "-q"]) == 0
+    s = json.loads((in_tmp / "o" / "summary.json").read_text())["scenario"]
+    assert s["parameter_space"] == "log-cholesky" and s["controller"] == "natural-slotine-li"
+    result = SimulationResult.load(in_tmp / "o" / "result.npz")
+    assert result.metadata["physical_consistency"]["links_consistent"] is True
+    assert main(["run", "ur5", "--controller", "natural-slotine-li", "--duration", "0.05",
+                 "--out", "p", "--no-figures", "--no-replay", "-q"]) == 2
+    assert "parameter_space = 'log-cholesky'" in capsys.readouterr().err
+
+
 def test_progress_bar_draws_one_line():
     stream = io.StringIO()
     bar = ProgressBar(stream, width=10)

@@ -324,13 +324,17 @@ def test_parameters_of_a_model_with_other_joints(cbh_dyn, ur5_dyn):
 
 # -- make_parameter_space ----------------------------------------------------------------
 def test_make_parameter_space_by_name(cbh_dyn, cbh_closed_form):
-    assert SPACE_NAMES == ("full", "split-gravity", "base", "base-split-gravity", "paper")
+    from adaptive_rfpt.dynamics.physical_space import LogCholeskySpace
+
+    assert SPACE_NAMES == ("full", "split-gravity", "base", "base-split-gravity", "paper",
+                           "log-cholesky")
     expected = {
         "full": (FullSpace, 30),
         "split-gravity": (SplitGravitySpace, 60),
         "base": (BaseSpace, 7),
         "base-split-gravity": (BaseSpace, 11),
         "paper": (LinearSpace, 5),
+        "log-cholesky": (LogCholeskySpace, 30),
     }
     for name in SPACE_NAMES:
         space = make_parameter_space(name, cbh_dyn)
