@@ -10,6 +10,7 @@ import pytest
 
 from adaptive_rfpt.controllers import CONTROLLERS, make_controller
 from adaptive_rfpt.controllers.safeguard import InertiaSafeguard
+from adaptive_rfpt.dynamics import make_parameter_space
 from adaptive_rfpt.robots import STANDARD_ARMS
 from adaptive_rfpt.scenarios import ARM_GAINS, DEFAULT_SAFEGUARD, Scenario, get_scenario
 from adaptive_rfpt.simulation import simulate
@@ -87,11 +88,13 @@ def test_every_controller_runs_on_every_arm(arm_build, controller):
     from adaptive_rfpt.scenarios import _controller_gains
 
     gains = {**ARM_GAINS, "K_D": arm_build.controller.K_D}
-    c = make_controller(
-        controller, arm_build.controller.space, arm_build.controller.theta0,
-        **_controller_gains(controller, gains),
-    )
-    if c.tuning is not None:
+    space, theta0 = arm_build.controller.space, arm_build.controller.theta0
+    physical = controller.startswith("natural")  # its space, no safeguard (method.md §16)
+    if physical:
+        space = make_parameter_space("log-cholesky", space.dynamics)
+        theta0 = space.true_parameters()
+    c = make_controller(controller, space, theta0, **_controller_gains(controller, gains))
+    if c.tuning is not None and not physical:
         c.safeguard = InertiaSafeguard(**DEFAULT_SAFEGUARD)
     r = simulate(arm_build.plant, c, arm_build.trajectory, duration=0.05, log_every=10,
                  theta_true=arm_build.theta_true)
