@@ -546,8 +546,17 @@ class AugmentedSpace(ParameterSpace):
 
 def with_joint_columns(space: ParameterSpace,
                        columns: Sequence[tuple[int, str, float]]) -> ParameterSpace:
-    """``space`` with the joint columns appended (itself when there are none)."""
-    return AugmentedSpace(space, columns) if len(columns) else space
+    """``space`` with the joint columns appended (itself when there are none).
+
+    On a physical space (``log-cholesky``) the joint columns are its free
+    columns (docs/method.md §16)."""
+    if not len(columns):
+        return space
+    if hasattr(space, "physical_blocks"):
+        from .physical_space import AugmentedPhysicalSpace
+
+        return AugmentedPhysicalSpace(space, columns)
+    return AugmentedSpace(space, columns)
 
 
 def paper_space(dynamics: RigidBodyDynamics) -> LinearSpace:
@@ -594,7 +603,7 @@ class ClosedFormPaperSpace(ParameterSpace):
 
 
 #: Names accepted by :func:`make_parameter_space`.
-SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper")
+SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper", "log-cholesky")
 #: Base spaces: the name of the space they reduce.
 BASE_OF = {"base": "full", "base-split-gravity": "split-gravity"}
 
@@ -643,4 +652,8 @@ def rigid_space(name: str, dynamics: Dynamics) -> ParameterSpace:
         return FullSpace(dynamics)
     if name == "split-gravity":
         return SplitGravitySpace(dynamics)
+    if name == "log-cholesky":  # docs/method.md §16
+        from .physical_space import LogCholeskySpace
+
+        return LogCholeskySpace(dynamics)
     raise ValueError(f"{name!r} is a base space: make it with make_parameter_space")

@@ -169,9 +169,10 @@ class Scenario:
     plus an optional ``theta``; ``{}``: the plant's own), ``controller`` and
     ``gains`` (``K_D`` may be ``{"relative": κ}``: ``κ [1/s] · H^_0``),
     ``parameter_space`` (a name, ``auto``: ``paper`` for the cart-beam-hamper,
-    ``base`` otherwise; or a table ``{kind = NAME, armature = ..., viscous =
-    [...], coulomb = [...], offset = [...], coulomb_scale = ...}`` with per-joint
-    columns, see :class:`~.specs.ParameterSpaceSpec`), ``trajectory``,
+    ``base`` otherwise, ``log-cholesky`` for the natural controllers; or a table
+    ``{kind = NAME, armature = ..., viscous = [...], coulomb = [...], offset =
+    [...], coulomb_scale = ...}`` with per-joint columns, see
+    :class:`~.specs.ParameterSpaceSpec`), ``trajectory``,
     ``disturbances``, ``integrator``, ``duration`` and ``dt`` [s], ``log_every``,
     ``plant_engine``, ``safeguard`` (settings or ``False``; ``True``:
     :data:`DEFAULT_SAFEGUARD`), ``sensor`` (settings or
@@ -276,6 +277,8 @@ def _normalised(data: dict[str, Any]) -> dict[str, Any]:
         robot = data["robot"]
         name = str(robot.get("name", "")) if isinstance(robot, dict) else ""
         kind = AUTO_SPACE.get(name, AUTO_SPACE_DEFAULT)
+        if str(data["controller"]).startswith("natural"):  # its only space (method.md §16)
+            kind = "log-cholesky"
         data["parameter_space"] = {**space, "kind": kind} if isinstance(space, dict) else kind
     defaults = {"safeguard": (False, dict(DEFAULT_SAFEGUARD)), "sensor": (False, {}),
                 "rfpt_monitor": ({}, {})}
