@@ -106,3 +106,19 @@ def test_link_min_eigenvalues_are_numpys(ur5_dyn, rng):
         for i, c in enumerate(columns):
             pseudo_inertia_of_link(theta[row, c:c + 10], J)
             assert eig[row, i] == pytest.approx(np.linalg.eigvalsh(J)[0], rel=1e-9, abs=1e-12)
+
+
+def test_joint_columns_on_the_log_cholesky_space_are_free(ur5_dyn):
+    """docs/method.md §15/§16: the joint columns come after the links' 60 and are the
+    free columns of the blocks; the links' blocks are the parent's."""
+    space = make_parameter_space("log-cholesky", ur5_dyn, armature="all",
+                                 viscous=["elbow_joint"])
+    blocks = space.physical_blocks()
+    assert space.dim == 60 + 6 + 1 and blocks.dim == space.dim
+    np.testing.assert_array_equal(blocks.free_columns, np.arange(60, 67))
+    np.testing.assert_array_equal(blocks.link_columns,
+                                  make_parameter_space("log-cholesky", ur5_dyn)
+                                  .physical_blocks().link_columns)
+    np.testing.assert_array_equal(link_blocks_of(space).free_columns, blocks.free_columns)
+    assert space.names[60:62] == ["shoulder_pan_joint.I_a", "shoulder_lift_joint.I_a"]
+    assert space.names[-1] == "elbow_joint.F_v"

@@ -97,3 +97,20 @@ def test_the_metadata_reports_consistency_and_the_fixed_links():
     assert "safeguard" not in result.metadata  # not added for physical adaptation
     base = get_scenario("ur5").replace(duration=0.05).run().metadata["physical_consistency"]
     assert base["links_consistent"] is None and base["min_eig_H_hat"] > 0
+
+
+def test_the_natural_law_learns_rotor_armature_as_free_columns():
+    """talos_arm's default space carries its rotors (docs/method.md §15); in the
+    log-cholesky space they are free columns of the natural law (§16): the run
+    tracks and every link stays physical."""
+    from adaptive_rfpt.scenarios import robot_scenario
+
+    scenario = robot_scenario("talos_arm").replace(
+        controller="natural-slotine-li-rfpt", parameter_space="log-cholesky",
+        model={"mass_scale": 1.5}, duration=1.0, log_every=10)
+    result = scenario.run()
+    assert result.status == "completed"
+    assert sum(name.endswith(".I_a") for name in result.parameter_names) == 6
+    report = result.metadata["physical_consistency"]
+    assert report["links_consistent"] and report["H_hat_definite"]
+    assert np.max(result.max_abs_error(0.3)) < 1e-2
