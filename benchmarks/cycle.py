@@ -69,7 +69,9 @@ from adaptive_rfpt.scenarios import PAPER_GAINS, get_scenario
 from adaptive_rfpt.simulation import ClosedLoop, CycleLog, Plant, SensorModel
 from adaptive_rfpt.trajectories import SumOfSines
 
-CONTROLLER_NAMES = tuple(CONTROLLERS)
+#: Controllers of the first table; the natural laws run only in the log-cholesky
+#: space and have their own table (PHYSICAL_PAIRS).
+CONTROLLER_NAMES = tuple(name for name in CONTROLLERS if not name.startswith("natural"))
 #: Robots of the DoF-scaling table. Not xarm7: with the paper gains its
 #: modified Slotine-Li + RFPT run diverges within 11 ms (its last link has
 #: H_77 = 1.4e-4 kg m²), so there is no cycle to time.

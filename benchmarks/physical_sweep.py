@@ -30,7 +30,10 @@ Per run (one CSV row, appended as runs finish; a second call resumes):
 - ``max_abs_error`` [rad] after the 2 s transient (worst joint);
 - ``base_error_final``: ``‖K φ^ − K φ‖ / ‖K φ‖`` at the end (base runs: their
   own ``Θ^``), the identifiable part of the error, comparable across spaces;
-- ``us_per_cycle``: the simulation's wall time per cycle (both workers busy).
+- ``us_per_cycle``: the simulation's wall time per cycle (both workers busy);
+- ``sdp_rows``: base runs: the number of rows checked when all were
+  consistent, else the index of the first row that no physical body explains;
+  0 for the other runs.
 
 Needs ``pip install cvxpy`` (the base-space consistency check only).
 """
