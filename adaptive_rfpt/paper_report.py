@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .dynamics import COULOMB_SCALE
 from .plotting import PAPER_FIGURES, transient_time
 from .robots.cart_beam_hamper import PAPER_FROM_MODEL
 from .simulation.result import SimulationResult
@@ -267,8 +268,16 @@ def friction_extension(long_results: Mapping[str, SimulationResult] | None
             "early": r.max_abs_error(*early)[order].tolist(),
             "late": r.max_abs_error(*late)[order].tolist(),
             "windows": [*early, *late], "duration": T,
+            "coulomb_scale": _coulomb_scale(r),
         }
     return out
+
+
+def _coulomb_scale(result: SimulationResult) -> float:
+    """The smooth sign's velocity scale of the run's Coulomb columns (docs/method.md §15)."""
+    space = (result.metadata.get("scenario") or {}).get("parameter_space")
+    scale = space.get("coulomb_scale") if isinstance(space, dict) else None
+    return float(COULOMB_SCALE if scale is None else scale)
 
 
 def extension_markdown(long_results: Mapping[str, SimulationResult] | None,
@@ -289,13 +298,16 @@ def extension_markdown(long_results: Mapping[str, SimulationResult] | None,
 
     friction = ", ".join(f"{name} = {x:.4g} (LuGre equivalent {t:g})" for name, x, t in zip(
         ext["friction_names"], ext["friction"], ext["friction_true"], strict=True))
+    equivalents = " and ".join(f"`{name} = {t:g}`" for name, t in zip(
+        ext["friction_names"], ext["friction_true"], strict=True))
     lines = [
         "", "## Beyond the paper: friction in the parameter space", "",
         f"`{EXTENSION_SCENARIO}` is `{EXTENSION_BASELINE}` whose parameter space also has a "
         "viscous column `cart.F_v` (`dq` of the cart; `v` in the Slotine-Li torque) and a "
-        "Coulomb column `cart.F_c` (`tanh(dq / 1e-3)`) after Θ1..Θ5, both estimated from 0 "
-        "(docs/method.md §15). The plant's LuGre friction has no such parameters; its "
-        "steady-sliding equivalents are `F_c = Fc = 10 N` and `F_v = σ2 = 0.4 N s/m`. "
+        f"Coulomb column `cart.F_c` (`tanh(dq / {ext['coulomb_scale']:g})`) after Θ1..Θ5, "
+        "both estimated from 0 (docs/method.md §15). The plant's LuGre friction has no "
+        "such parameters; its steady-sliding equivalents (`F_v = σ2`, `F_c = Fc`) are "
+        f"{equivalents}. "
         f"Both runs last {T:.3g} s (the long runs); errors in paper order q1, q2, q3.", "",
         f"| | {EXTENSION_BASELINE} | {EXTENSION_SCENARIO} |", "|---|---|---|",
         f"| final (Θ^i − Θi)/Θi, i = 1..5 | {percents(base['theta_error'])} | "

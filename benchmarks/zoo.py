@@ -32,6 +32,7 @@ import numpy as np
 
 def measure(name: str, duration: float) -> dict:
     """One robot: its table row (plain data)."""
+    from adaptive_rfpt.dynamics.joint_columns import joint_column_counts
     from adaptive_rfpt.plotting import transient_time
     from adaptive_rfpt.robots import load_robot
     from adaptive_rfpt.scenarios import robot_scenario
@@ -47,10 +48,7 @@ def measure(name: str, duration: float) -> dict:
         row["build_s"] = time.perf_counter() - t0
         space = built.controller.space
         row["n"], row["dim"] = built.robot.n, space.dim
-        columns: dict[str, int] = {}
-        for _, kind, _ in space.joint_columns:
-            columns[kind] = columns.get(kind, 0) + 1
-        row["joint_columns"] = columns
+        row["joint_columns"] = joint_column_counts(space.joint_columns)
         row["locked"] = list(built.robot.spec.get("lock_joints", []))
         try:
             result = built.run()

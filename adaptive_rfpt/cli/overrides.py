@@ -108,12 +108,17 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
     return [spec]
 
 
-def parse_joints(text: str) -> str | list[str | int]:
-    """A ``--armature`` / ``--friction-columns`` value: ``auto``, ``all``, ``none`` or
-    comma-separated joint names or model indices (checked when the scenario is built)."""
+def parse_joints(text: str,
+                 words: tuple[str, ...] = ("all", "none")) -> str | list[str | int]:
+    """A ``--friction-columns`` value (``--armature``: :func:`parse_armature_joints`):
+    one of ``words`` or comma-separated joint names or model indices (checked when
+    the scenario is built)."""
     text = text.strip()
-    if text.lower() in ("auto", "all", "none"):
+    if text.lower() in words:
         return text.lower()
+    if text.lower() == "auto":
+        raise argparse.ArgumentTypeError(
+            f"'auto' is for --armature only: give {', '.join(words)} or JOINT,JOINT,...")
     joints: list[str | int] = []
     for j in text.split(","):
         j = j.strip()
@@ -122,6 +127,11 @@ def parse_joints(text: str) -> str | list[str | int]:
                                              "JOINT,JOINT,... (names or model indices)")
         joints.append(int(j) if j.isdigit() else j)
     return joints
+
+
+def parse_armature_joints(text: str) -> str | list[str | int]:
+    """A ``--armature`` value: ``auto``, ``all``, ``none`` or joints (:func:`parse_joints`)."""
+    return parse_joints(text, ("auto", "all", "none"))
 
 
 def parse_set(text: str) -> tuple[str, Any]:
@@ -188,8 +198,9 @@ def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], lis
         settings += list(robot_settings().items())
         reset = [text for option, text in (
             ("model_error", "the plant's own model"),
-            ("space", "the base parameter space (with rotor-armature columns where the "
-                      "URDF has armature)"),
+            ("space", "the base parameter space" + (
+                "" if getattr(args, "armature", None) is not None else
+                " (with rotor-armature columns where the URDF has armature)")),
             ("friction", "no disturbance")) if getattr(args, option) is None]
         notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
                      + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "

@@ -15,7 +15,6 @@ from .common import (
     EXIT_FAILED,
     EXIT_LOST_TRACKING,
     EXIT_OK,
-    EXIT_USAGE,
     CLIError,
     error,
     interrupted_code,
@@ -31,6 +30,7 @@ from .outputs import PARTIAL, REPLAY, RESULT, SUMMARY, RunFolder
 from .overrides import (
     DEFAULT_SCENARIO,
     apply_command_line,
+    parse_armature_joints,
     parse_friction,
     parse_joints,
     parse_set,
@@ -99,7 +99,7 @@ def add_parser(subs) -> argparse.ArgumentParser:
     run.add_argument("--space", choices=[*SPACE_NAMES, "auto"],
                      help="parameter space (default: the scenario's; auto: paper for "
                           "cart_beam_hamper, base for other robots)")
-    run.add_argument("--armature", type=parse_joints, metavar="JOINTS",
+    run.add_argument("--armature", type=parse_armature_joints, metavar="JOINTS",
                      help="rotor-armature columns of the parameter space: auto (default: "
                           "the joints whose URDF has armature), all, none, or comma-separated "
                           "joint names or indices (= --set parameter_space.armature=...)")
@@ -174,11 +174,11 @@ def command(args) -> int:
 
 
 def describe_space(space, scenario) -> str:
-    """``base parameter space, 49 parameters (6 armature columns)``."""
+    """``base parameter space, 49 parameters with joint columns: 6 armature``."""
+    from ..dynamics.joint_columns import joint_column_counts
+
     kind = scenario.spec.parameter_space.kind
-    counts: dict[str, int] = {}
-    for _, column, _ in space.joint_columns:
-        counts[column] = counts.get(column, 0) + 1
+    counts = joint_column_counts(space.joint_columns)
     extra = ", ".join(f"{k} {column}" for column, k in counts.items())
     return (f"{kind} parameter space, {space.dim} parameters"
             + (f" with joint columns: {extra}" if extra else ""))
@@ -223,7 +223,7 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
         error("could not write " + "; ".join(f"{name} ({reason})" for name, reason in
                                                folder.missing.items())
               + f"; the result and summary are in {folder.path}")
-        return EXIT_USAGE
+        return EXIT_FAILED  # before lost tracking: the set is incomplete (summary.json has both)
     return EXIT_LOST_TRACKING if result.status == LOST_TRACKING else EXIT_OK
 
 

@@ -42,6 +42,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..robots.joint_index import joint_index
 from .column_maps import (
     COULOMB_SCALE,
     EXTRA_KINDS,
@@ -127,16 +128,10 @@ class JointColumns:
 
 
 def _joint_index(joint: str | int, names: list[str], kind: str) -> int:
-    if isinstance(joint, str):
-        if joint not in names:
-            raise ValueError(f"{kind} columns: unknown joint {joint!r}; the joints are "
-                             f"{', '.join(names)}")
-        return names.index(joint)
-    if isinstance(joint, bool) or not isinstance(joint, (int, np.integer)) or not (
-            0 <= joint < len(names)):
-        raise ValueError(f"{kind} columns: joint {joint!r} is not a joint name or a model "
-                         f"index in 0..{len(names) - 1}")
-    return int(joint)
+    try:
+        return joint_index(joint, names)
+    except ValueError as exc:
+        raise ValueError(f"{kind} columns: {exc}") from None
 
 
 class JointColumnTerms:
@@ -188,13 +183,27 @@ def joint_values(columns: Sequence[tuple[int, str, float]], dynamics,
     return out
 
 
-def check_joint_values(values: Mapping[str, float] | None) -> None:
-    """``values`` name friction and offset columns only (armature is the model's own)."""
+def joint_column_counts(columns: Sequence[tuple[int, str, float]]) -> dict[str, int]:
+    """How many columns of each kind ``columns`` has (a space's ``joint_columns``),
+    in the order the kinds first appear, e.g. ``{"armature": 6}``."""
+    counts: dict[str, int] = {}
+    for _, kind, _ in columns:
+        counts[kind] = counts.get(kind, 0) + 1
+    return counts
+
+
+def check_joint_values(values: Mapping[str, float] | None, joint_names: Sequence[str]) -> None:
+    """``values`` name friction and offset columns of the joints ``joint_names`` only
+    (armature is the model's own). A joint without such a column is ignored by the
+    callers; a name that is no joint is an error (a typo would be silent)."""
     for name, value in (values or {}).items():
-        suffix = name.rsplit(".", 1)[-1]
+        joint, _, suffix = name.rpartition(".")
         if suffix not in SUFFIXES.values() or suffix == SUFFIXES["armature"]:
             raise ValueError(f"joint value {name!r}: give <joint>.F_v, <joint>.F_c or "
                              "<joint>.tau_0 (the armature is read from the model)")
+        if joint not in joint_names:
+            raise ValueError(f"joint value {name!r}: unknown joint {joint!r}; the joints are "
+                             f"{', '.join(joint_names)}")
         if not math.isfinite(float(value)):
             raise ValueError(f"joint value {name!r} must be finite, got {value!r}")
 
@@ -208,6 +217,7 @@ __all__ = [
     "JointColumnTerms",
     "JointColumns",
     "check_joint_values",
+    "joint_column_counts",
     "joint_column_name",
     "joint_values",
     "model_armature",

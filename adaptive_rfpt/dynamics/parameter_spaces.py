@@ -232,7 +232,7 @@ class ParameterSpace(ABC):
     def _model_torques(self, model: Dynamics, states, joint_values) -> list[np.ndarray]:
         """The model's inverse dynamics at ``states`` plus the friction and offset
         torques of ``joint_values`` at the space's non-armature joint columns."""
-        check_joint_values(joint_values)
+        check_joint_values(joint_values, self.dynamics.joint_names)
         columns = [c for c in self.joint_columns if c[1] != "armature"]
         torques = [model.inverse_dynamics(q, dq, ddq) for q, dq, ddq in states]
         if columns:
@@ -410,7 +410,7 @@ def _combination_name(row: np.ndarray, names: list[str], lead: int, most: int = 
 def base_samples(n: int) -> int:
     """Random states of the base space of an ``n``-joint robot: 300 up to
     :data:`LARGE_ROBOT_JOINTS` joints, ``⌈BASE_ROWS / n⌉`` beyond (about 5700
-    rows: 57 states for 101 joints, still 5.7 rows per full-space column)."""
+    rows: 65 states for tiago_dual's 89 joints, 6.5 rows per full-space column)."""
     return BASE_SAMPLES if n <= LARGE_ROBOT_JOINTS else -(-BASE_ROWS // n)
 
 
@@ -534,7 +534,7 @@ class AugmentedSpace(ParameterSpace):
         Where the parent cannot read it off, the parent's Θ and the armature are
         fitted (:meth:`ParameterSpace.parameters_of`; friction and offsets keep
         their given values)."""
-        check_joint_values(joint_values)
+        check_joint_values(joint_values, self.dynamics.joint_names)
         joint = joint_values_of(self.own_columns, model, joint_values)
         rigid = self.parent.exact_parameters(model)
         if rigid is not None:

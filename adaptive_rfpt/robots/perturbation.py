@@ -106,7 +106,8 @@ def perturbed(
 ) -> Robot:
     """A copy of ``robot`` with wrong inertias (the kinematics unchanged).
 
-    Applied in this order to every link that has a mass:
+    Applied in this order to every link that has a mass (and to the rotor
+    armature of every joint, whether its link has a mass or not):
 
     - ``mass_scale`` f > 0: mass and rotational inertia scaled by f (centres
       of mass unchanged): every parameter of the full space scales by f, and

@@ -31,6 +31,7 @@ from ..dynamics import (
 )
 from ..errors import InputError
 from ..robots import CartBeamHamperParameters, load_robot
+from ..robots.joint_index import joint_index
 from ..robots.perturbation import perturbed_from_spec
 from ..simulation import Plant, simulate
 from ..simulation.diagnostics import physical_consistency
@@ -241,15 +242,8 @@ def _sensor(spec, names: list[str]):
 
 
 def _joint_index(joint, names: list[str], where: Where) -> int:
-    if isinstance(joint, str):
-        if joint not in names:
-            raise where.error(f"unknown joint {joint!r}: the robot's joints are "
-                              f"{', '.join(names)}")
-        return names.index(joint)
-    if not 0 <= int(joint) < len(names):
-        raise where.error(f"joint index {joint} is out of range: the robot has {len(names)} "
-                          f"joints (0..{len(names) - 1}: {', '.join(names)})")
-    return int(joint)
+    with reported_at(where):
+        return joint_index(joint, names)
 
 
 def _trajectory(spec, robot, n: int, dynamics=None):

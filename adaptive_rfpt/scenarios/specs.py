@@ -361,7 +361,10 @@ class ParameterSpaceSpec:
     def _selection(value: Any, where: Where, kind: str) -> None:
         words = ("auto", "all", "none") if kind == "armature" else ("all", "none")
         if isinstance(value, str):
-            v.choice(value, where, words)
+            if value not in words:  # most likely one joint's name without the brackets
+                raise where.error(
+                    f"is {value!r}: give {', '.join(repr(w) for w in words)} or an array of "
+                    f"joint names or model indices, e.g. {kind} = [{value!r}]")
         elif not isinstance(value, list):
             raise where.error(f"must be {', '.join(repr(w) for w in words)} or an array of "
                               f"joint names, got {v.describe_value(value)}")

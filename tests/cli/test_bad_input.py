@@ -73,7 +73,13 @@ CASES = {
     "paper jobs zero": (["paper", "--jobs", "0"], None, "--jobs: must be >= 1"),
     "scenario file not utf-8": (["run", "{tmp}/bad-utf8.toml"], None,
                                 "cannot read scenario file"),
+    "friction columns auto": (["run", "--friction-columns", "auto"], None,
+                              "'auto' is for --armature only"),
     # -- scenario keys (s.toml) --
+    "joint columns without brackets": (
+        ["run", "{tmp}/s.toml"], 'parameter_space = { kind = "paper", viscous = "cart" }\n',
+        "parameter_space.viscous: is 'cart': give 'all', 'none' or an array of joint names "
+        "or model indices, e.g. viscous = ['cart']"),
     "toml syntax": (["run", "{tmp}/s.toml"], "duration = \n", "invalid TOML"),
     "toml unknown key": (["run", "{tmp}/s.toml"], "durtion = 1.0\n",
                          "durtion: unknown key (did you mean 'duration'?)"),

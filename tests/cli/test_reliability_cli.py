@@ -171,7 +171,7 @@ def test_a_full_disk_keeps_the_result_and_names_what_is_missing(in_tmp, monkeypa
         raise OSError(28, "No space left on device")
 
     monkeypatch.setattr(Figure, "savefig", broken)
-    assert main(["run", "--duration", "0.02", "--no-replay", "--out", "o", "-q"]) == 2
+    assert main(["run", "--duration", "0.02", "--no-replay", "--out", "o", "-q"]) == 1
     err = capsys.readouterr().err
     assert "could not write tracking_error.png" in err and "No space left on device" in err
     assert "the result and summary are in o" in err

@@ -122,6 +122,8 @@ def test_joint_values_name_friction_and_offsets_only(ur5_dyn):
         space.parameters_of(ur5_dyn, {"elbow_joint.I_a": 1.0})
     with pytest.raises(ValueError, match="must be finite"):
         space.parameters_of(ur5_dyn, {"elbow_joint.F_v": np.nan})
+    with pytest.raises(ValueError, match="unknown joint 'elbow'; the joints are shoulder_pan"):
+        space.parameters_of(ur5_dyn, {"elbow.F_v": 0.4})  # a typo is not silently 0
 
 
 def test_base_reduction_merges_an_armature_with_a_link_inertia(ur5_dyn, draw_state):

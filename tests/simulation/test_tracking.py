@@ -8,7 +8,7 @@ import pytest
 
 from adaptive_rfpt.scenarios import get_scenario
 from adaptive_rfpt.simulation import LOST_TRACKING, STATUSES, SimulationResult, lost_tracking
-from adaptive_rfpt.simulation.tracking import FINAL_WINDOW
+from adaptive_rfpt.simulation.tracking import FINAL_WINDOW, SIZE_FLOOR
 
 T = np.linspace(0.0, 1.0, 101)
 #: Joint a moves over [−1, 1] (size 2), joint b over [0, 0.5] (size 0.5).
@@ -36,12 +36,26 @@ def test_an_error_beyond_the_motion_at_the_end_is_lost_tracking():
     assert "b nan" in lost_tracking(T, _error(0.0, np.nan), QN, ["a", "b"])
 
 
-def test_the_initial_error_counts_as_motion_and_still_joints_are_not_judged():
+def test_the_initial_error_counts_as_motion():
     e = _error(2.9)
     e[0, 0] = 1.0  # started 1 off: size 2 + 1
     assert lost_tracking(T, e, QN, ["a", "b"]) is None
+
+
+def test_a_still_joint_is_judged_against_the_floor():
+    """A joint that should not move: a tracking error of a few µrad (or one that
+    started a nanometre off) is not lost; an error beyond SIZE_FLOOR is; NaN is."""
     still = np.column_stack([QN[:, 0], np.zeros_like(T)])
-    assert lost_tracking(T, _error(0.0, 5.0), still, ["a", "b"]) is None
+    e = _error(0.0, 5.6e-5)
+    e[0, 1] = 1e-9
+    assert lost_tracking(T, e, still, ["a", "b"]) is None
+    assert "b 0.5 (its motion spans 0.001)" in lost_tracking(T, _error(0.0, 0.5), still,
+                                                              ["a", "b"])
+    assert "b nan" in lost_tracking(T, _error(0.0, np.nan), still, ["a", "b"])
+    assert SIZE_FLOOR == 1e-3
+    nominal = still.copy()
+    nominal[-1, 1] = np.nan  # a non-finite nominal motion cannot be tracked either
+    assert lost_tracking(T, _error(0.0, 0.0), nominal, ["a", "b"]) is not None
 
 
 @pytest.fixture(scope="module")
