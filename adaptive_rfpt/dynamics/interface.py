@@ -57,6 +57,12 @@ class Dynamics(ABC):
         """Number of joints."""
         return len(self.joint_names)
 
+    @property
+    def rotor_armature(self) -> np.ndarray:
+        """Reflected rotor inertia per joint [kg m² or kg], shape (n,), part of
+        ``inertia(q)``'s diagonal (docs/method.md §15); zero unless the model has it."""
+        return np.zeros(self.n)
+
     @abstractmethod
     def inertia(self, q: np.ndarray) -> np.ndarray:
         """Inertia matrix ``H(q)``, shape (n, n), symmetric."""

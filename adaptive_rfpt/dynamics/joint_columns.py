@@ -69,13 +69,9 @@ def joint_column_name(joint: str, kind: str) -> str:
 
 
 def model_armature(dynamics) -> np.ndarray:
-    """The rotor armature per joint of ``dynamics`` [kg m² or kg], shape (n,): a
-    Pinocchio model's ``armature``, zero for models without one."""
-    model = getattr(dynamics, "model", None)
-    armature = getattr(model, "armature", None)
-    if armature is None:
-        return np.zeros(dynamics.n)
-    return np.array(armature, dtype=float).reshape(dynamics.n)
+    """The rotor armature per joint of ``dynamics`` [kg m² or kg], shape (n,)
+    (:attr:`~.interface.Dynamics.rotor_armature`; zero for models without one)."""
+    return np.asarray(dynamics.rotor_armature, dtype=float).reshape(dynamics.n)
 
 
 @dataclass(frozen=True)

@@ -220,9 +220,15 @@ class MuJoCoDynamics(Dynamics):
         arm = np.asarray(robot.model.armature if armature is None else armature, dtype=float)
         m.dof_armature[:] = 0.0
         m.dof_armature[self._index] = np.broadcast_to(arm, (self.n,))
+        self._armature = np.array(np.broadcast_to(arm, (self.n,)), dtype=float)
         self.data = mj.MjData(m)
         self._M = np.zeros((m.nv, m.nv))
         self._mj = mj
+
+    @property
+    def rotor_armature(self) -> np.ndarray:
+        """The armature MuJoCo adds to the joints' inertia [kg m² or kg], shape (n,)."""
+        return self._armature.copy()
 
     @property
     def gravity_vector(self) -> np.ndarray:

@@ -49,6 +49,11 @@ class RigidBodyDynamics(Dynamics):
         """The model's gravity [m/s^2], shape (3,)."""
         return np.array(self.model.gravity.linear)
 
+    @property
+    def rotor_armature(self) -> np.ndarray:
+        """The model's ``armature`` [kg m² or kg], shape (n,) (``crba`` adds it to H)."""
+        return np.array(self.model.armature, dtype=float).reshape(self.n)
+
     # -- the interface ---------------------------------------------------------
     def inertia(self, q: np.ndarray) -> np.ndarray:
         return pin.crba(self.model, self.data, q).copy()

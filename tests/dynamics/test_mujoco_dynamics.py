@@ -108,3 +108,20 @@ def test_paper_scenario_on_mujoco_matches_pinocchio():
     # 2 s that stays below the resolution of q (measured: 0 at 2 s).
     assert diff < 1e-6 * scale + 1e-12, (diff, scale)
     np.testing.assert_allclose(mj.theta_hat, ref.theta_hat, rtol=1e-8, atol=1e-8)
+
+
+def test_rotor_armature_is_the_models_on_both_engines(engines):
+    """talos_arm's rotors (docs/method.md §15): both engines report the armature they
+    add to H, so joint columns with armature="auto" are the same over either."""
+    from adaptive_rfpt.dynamics import make_parameter_space
+
+    robot, pin_dyn, mj_dyn = engines("talos_arm")
+    np.testing.assert_array_equal(pin_dyn.rotor_armature, np.asarray(robot.model.armature))
+    np.testing.assert_array_equal(mj_dyn.rotor_armature, pin_dyn.rotor_armature)
+    assert np.count_nonzero(mj_dyn.rotor_armature) == 6
+    q = np.zeros(robot.n)
+    no_rotors = RigidBodyDynamics(robot).inertia(q) - np.diag(pin_dyn.rotor_armature)
+    np.testing.assert_allclose(mj_dyn.inertia(q) - no_rotors, np.diag(mj_dyn.rotor_armature),
+                               atol=TOL)
+    names = make_parameter_space("full", pin_dyn).names
+    assert sum(name.endswith(".I_a") for name in names) == 6
