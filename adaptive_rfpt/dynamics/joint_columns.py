@@ -50,6 +50,7 @@ from .column_maps import (
     assemble_regressor,
     assemble_slotine_li,
 )
+from .interface import Dynamics
 
 #: Kinds of joint columns, in the order a space appends them.
 JOINT_COLUMN_KINDS = EXTRA_KINDS
@@ -68,7 +69,7 @@ def joint_column_name(joint: str, kind: str) -> str:
     return f"{joint}.{SUFFIXES[kind]}"
 
 
-def model_armature(dynamics) -> np.ndarray:
+def model_armature(dynamics: Dynamics) -> np.ndarray:
     """The rotor armature per joint of ``dynamics`` [kg m² or kg], shape (n,)
     (:attr:`~.interface.Dynamics.rotor_armature`; zero for models without one)."""
     return np.asarray(dynamics.rotor_armature, dtype=float).reshape(dynamics.n)
@@ -102,7 +103,7 @@ class JointColumns:
             else:
                 object.__setattr__(self, kind, tuple(selection))
 
-    def columns(self, dynamics) -> list[tuple[int, str, float]]:
+    def columns(self, dynamics: Dynamics) -> list[tuple[int, str, float]]:
         """``(joint index, kind, scale)`` of every column, kind by kind
         (:data:`JOINT_COLUMN_KINDS`), joints in model order."""
         names = list(dynamics.joint_names)
@@ -141,7 +142,7 @@ class JointColumnTerms:
         self._extras = self.map.extras.copy()
         self._empty = np.zeros((n, 0), order="F").T
 
-    def regressor(self, dq, ddq) -> np.ndarray:
+    def regressor(self, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
         """The columns of ``Z(q, dq, ddq)``, shape (n, len(columns))."""
         out = np.empty((self.map.n, self.map.dim))
         e = self._empty
@@ -149,7 +150,7 @@ class JointColumnTerms:
                            out)
         return out
 
-    def slotine_li_regressor(self, dq, v, a) -> np.ndarray:
+    def slotine_li_regressor(self, dq: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
         """The columns of ``Y(q, dq, v, a)``, shape (n, len(columns))."""
         out = np.empty((self.map.n, self.map.dim))
         e = self._empty
@@ -162,7 +163,7 @@ def _vector(x) -> np.ndarray:
     return np.ascontiguousarray(x, dtype=float)
 
 
-def joint_values(columns: Sequence[tuple[int, str, float]], dynamics,
+def joint_values(columns: Sequence[tuple[int, str, float]], dynamics: Dynamics,
                  values: Mapping[str, float] | None) -> np.ndarray:
     """The parameters of ``columns`` of the model ``dynamics``: its armature for
     armature columns, ``values[name]`` (0 where absent) for the others (friction

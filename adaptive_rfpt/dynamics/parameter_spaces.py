@@ -515,13 +515,16 @@ class AugmentedSpace(ParameterSpace):
         parent = self.parent.column_map()
         return None if parent is None else parent.augment(self.own_columns)
 
-    def regressor(self, q, dq, ddq):
+    def regressor(self, q: np.ndarray, dq: np.ndarray, ddq: np.ndarray) -> np.ndarray:
+        """``[Z_parent | Z_joint]``, shape (n, dim)."""
         if self._has_column_map:
             return super().regressor(q, dq, ddq)
         return np.hstack([self.parent.regressor(q, dq, ddq),
                           self._joint_terms.regressor(dq, ddq)])
 
-    def slotine_li_regressor(self, q, dq, v, dv):
+    def slotine_li_regressor(self, q: np.ndarray, dq: np.ndarray, v: np.ndarray,
+                             dv: np.ndarray) -> np.ndarray:
+        """``[Y_parent | Y_joint]``, shape (n, dim)."""
         if self._has_column_map:
             return super().slotine_li_regressor(q, dq, v, dv)
         return np.hstack([self.parent.slotine_li_regressor(q, dq, v, dv),
