@@ -28,11 +28,13 @@ from ..dynamics.column_maps import (
     assemble_slotine_li,
     polarization_velocities,
 )
+from ..dynamics.parameter_spaces import has_physical_blocks
 from ..kernels import as_array, kernel, record
 from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
-from .gains import diagonal_or_none, gain_matrix, positive_scalar
+from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
 from .parametrization import (
     IDENTITY,
+    KINDS,
     LOG_CHOLESKY,
     NATURAL_STEP,
     Parametrization,
@@ -443,21 +445,29 @@ class RobotController:
         physical blocks, the natural step for the natural law, else Θ itself.
         Returns the start Θ^_0 (moved inside the cone where a link is on its
         boundary) and the law's start coordinates."""
-        blocks_of = getattr(self.space, "physical_blocks", None)
+        physical = has_physical_blocks(self.space)
         if isinstance(tuning, NaturalTuning):
-            if blocks_of is None:
+            if not physical:
                 raise ValueError(natural_space_message(self.space))
             kind = NATURAL_STEP
-        elif tuning is not None and blocks_of is not None:
+        elif tuning is not None and physical:
             kind = LOG_CHOLESKY
         else:
             kind = IDENTITY
         if kind != IDENTITY and safeguard is not None:
             raise ValueError(
-                f"controller {self.name!r}: no inertia safeguard in the {self.space_kind()} "
-                "coordinates: every estimate is a physical body, so H^(q) stays positive "
-                "definite by itself (docs/method.md §16); remove the safeguard")
-        blocks = blocks_of() if kind != IDENTITY else None
+                f"controller {self.name!r}: no inertia safeguard in the {KINDS[kind]} "
+                "coordinates: every link's estimate is a physical body by construction and "
+                "the safeguard's backtracking would move Θ^ off them (free joint columns are "
+                "not kept physical; the H^ diagnostic reports them, docs/method.md §16); "
+                "remove the safeguard")
+        if kind == LOG_CHOLESKY and isinstance(tuning, GeometricTuning) and tuning.scaling:
+            raise GainError(
+                f"controller {self.name!r}: scaling (s = |Θ^_0|) has no meaning in the "
+                "log-cholesky coordinates η (log-scale and shear entries, some of them ~0, "
+                "in units that depend on the mass unit): set gains.scaling = false, or use "
+                "the full parameter space for a scaled Gram-Schmidt law (docs/method.md §16)")
+        blocks = self.space.physical_blocks() if kind != IDENTITY else None
         gains = {}
         if kind == NATURAL_STEP:
             gains = {"link_gain": tuning.link_gains(blocks.links),
@@ -627,7 +637,8 @@ def modified_slotine_li_rfpt(
     )
 
 
-def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0) -> RobotController:
+def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0,
+                       Gamma=1.0) -> RobotController:
     """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the natural adaptation law (docs/method.md
     §16): ``dĴ_i/dt = (1/γ_i) Ĵ_i W_i Ĵ_i``, ``W_i`` the adjoint of link i's part
     of ``Yᵀ(q, dq, v, dv) S``. Its Lyapunov function (Lee, Kwon, Park 2018)
@@ -640,25 +651,29 @@ def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0) -> R
     ``γ_i dD/dt = tr(Ĵ_i⁻¹ dĴ_i Ĵ_i⁻¹ (Ĵ_i − J_i)) γ_i = tr(W_i (Ĵ_i − J_i))``, which is
     link i's part of ``(Yᵀ S)ᵀ (Θ^ − Θ)``: so ``V̇ = −Sᵀ K_D S ≤ 0``. ``gamma``
     [J = N m: ``γ D`` is an energy, ``D`` is dimensionless]: a positive scalar or one
-    per link with a mass.
+    per link with a mass. ``Gamma``: the Lyapunov gain of the free columns (the
+    space's joint columns: ``Θ_k += δt (Yᵀ S)_k / Γ_k``; they add
+    ``½ Σ_k Γ_k Θ~_k²`` to ``V``): a positive scalar, one positive value per free
+    column or a diagonal matrix.
     Needs the ``log-cholesky`` space (its link blocks)."""
     _require_link_blocks(space)
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
-                           tuning=NaturalTuning(gamma=gamma))
+                           tuning=NaturalTuning(gamma=gamma, Gamma=Gamma))
 
 
-def natural_slotine_li_rfpt(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0, K_c=-1e7,
-                            B_c=1.0, A_c=1e-8) -> RobotController:
+def natural_slotine_li_rfpt(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0, Gamma=1.0,
+                            K_c=-1e7, B_c=1.0, A_c=1e-8) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the natural law (:func:`natural_slotine_li`, its
-    gradient from ``Y(q, dq, v, dv)``) and the RFPT command ``r``."""
+    gradient from ``Y(q, dq, v, dv)``, ``gamma`` and ``Gamma`` as there) and the RFPT
+    command ``r``."""
     _require_link_blocks(space)
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
                            rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
-                           tuning=NaturalTuning(gamma=gamma))
+                           tuning=NaturalTuning(gamma=gamma, Gamma=Gamma))
 
 
 def _require_link_blocks(space) -> None:
-    if getattr(space, "physical_blocks", None) is None:
+    if not has_physical_blocks(space):
         raise ValueError(natural_space_message(space))
 
 

@@ -11,9 +11,11 @@ class GainError(InputError):
     """A gain has the wrong shape or value; the message names the gain."""
 
 
-def gain_matrix(value, n: int, name: str, *, positive_definite: bool = True) -> np.ndarray:
+def gain_matrix(value, n: int, name: str, *, positive_definite: bool = True,
+                entries: str = "one per joint") -> np.ndarray:
     """An (n, n) gain from a scalar (``value * I``), a vector (diagonal) or a matrix.
 
+    ``entries`` says what the ``n`` entries of a vector are (the error messages).
     With ``positive_definite`` the matrix must be symmetric positive definite
     (its symmetric part for non-symmetric matrices).
     """
@@ -25,7 +27,7 @@ def gain_matrix(value, n: int, name: str, *, positive_definite: bool = True) -> 
     elif arr.ndim == 1:
         if arr.shape != (n,):
             raise GainError(
-                f"gain {name} as a vector needs {n} entries (one per joint), got {arr.size}"
+                f"gain {name} as a vector needs {n} entries ({entries}), got {arr.size}"
             )
         M = np.diag(arr)
     elif arr.shape == (n, n):
@@ -34,7 +36,7 @@ def gain_matrix(value, n: int, name: str, *, positive_definite: bool = True) -> 
         raise GainError(
             f"gain {name} must be a scalar, a {n}-vector or a {n}x{n} matrix, got {arr.shape}"
         )
-    if positive_definite:
+    if positive_definite and n:
         eig = np.linalg.eigvalsh(0.5 * (M + M.T))
         if eig.min() <= 0.0:
             raise GainError(

@@ -31,9 +31,12 @@ from ..dynamics.log_cholesky import (
     log_cholesky_coordinates,
     log_cholesky_factor,
     log_cholesky_parameters,
+    log_cholesky_parameters_into,
     log_cholesky_pullback,
 )
+from ..dynamics.physical_space import PhysicalBlocks
 from ..dynamics.pseudo_inertia import (
+    is_singular,
     parameters_of_pseudo_inertia_of_link,
     pseudo_inertia_adjoint,
     pseudo_inertia_of_link,
@@ -121,7 +124,7 @@ def natural_step(param, g, dt, theta, theta_next):
 @kernel
 def parametrized_step(param, rate, dt, theta, theta_next):
     """``Θ^_{n+1}`` into ``theta_next`` from the law's ``rate`` (its coordinates)."""
-    rec, link_columns, free_columns, eta, eta_next, phi_next, _, _, _, _ = param
+    rec, link_columns, free_columns, eta, eta_next, phi_next, _, _, _, work = param
     kind = rec[0]["kind"]
     if kind == IDENTITY:
         for k in range(theta.shape[0]):
@@ -131,7 +134,7 @@ def parametrized_step(param, rate, dt, theta, theta_next):
         for m in range(links):
             for k in range(LINK):
                 eta_next[m, k] = eta[m, k] + dt * rate[LINK * m + k]
-        log_cholesky_parameters(eta_next, phi_next)
+        log_cholesky_parameters_into(eta_next, phi_next, work[0], work[1])
         for m in range(links):
             c = link_columns[m]
             for k in range(LINK):
@@ -184,13 +187,17 @@ class Parametrization:
         self.free_gain = np.zeros(free)
         self.work = np.zeros((6, 4, 4))
 
-    def reset(self, kind: int, n: int, theta0: np.ndarray, blocks=None, link_gain=None,
-              free_gain=None) -> tuple[np.ndarray, np.ndarray]:
+    def reset(self, kind: int, n: int, theta0: np.ndarray, blocks: PhysicalBlocks | None = None,
+              link_gain: np.ndarray | None = None,
+              free_gain: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
         """Start a run of ``kind`` for ``n`` joints from ``theta0`` (dim,); ``blocks``:
         the space's :class:`~adaptive_rfpt.dynamics.physical_space.PhysicalBlocks`
         (physical kinds). Returns ``(theta0, coordinates0)``: the start (moved
         inside the cone where a link is on its boundary) and the law's start
-        coordinates (``η`` then the free columns; ``Θ`` for the other kinds)."""
+        coordinates (``η`` then the free columns; ``Θ`` for the other kinds).
+        ``link_gain`` (L,), ``free_gain`` (F,): the natural kind's ``1/γ_i``, ``1/Γ_k``.
+        A link whose start has no log-Cholesky coordinates raises
+        :class:`~adaptive_rfpt.errors.InputError` naming it."""
         theta0 = np.array(theta0, dtype=float)
         s = self.record[0]
         s["kind"] = kind
@@ -212,7 +219,13 @@ class Parametrization:
             self.free_gain[:] = free_gain
             return theta0, theta0
         phi = np.ascontiguousarray(theta0[self._link_index()])
-        log_cholesky_coordinates(phi, self.eta)
+        failed = log_cholesky_coordinates(phi, self.eta)
+        if failed >= 0:
+            raise InputError(
+                f"the start of link {blocks.link_names[failed]!r} has no log-Cholesky "
+                f"coordinates (its pseudo-inertia J is not numerically positive definite: "
+                f"{theta0[self._link_index()[failed]].tolist()}): give model.theta from a "
+                "physical model (e.g. a perturbed URDF) or use another parameter space")
         self.eta_next[:] = self.eta
         log_cholesky_parameters(self.eta, self.phi_next)  # θ_0 = π(η_0) to rounding
         theta0[self._link_index()] = self.phi_next
@@ -237,11 +250,14 @@ class Parametrization:
         return out
 
 
-def interior_start(theta0: np.ndarray, blocks) -> tuple[np.ndarray, list[str]]:
+def interior_start(theta0: np.ndarray, blocks: PhysicalBlocks) -> tuple[np.ndarray, list[str]]:
     """``theta0`` with every link of ``blocks`` strictly physical (``J ≻ 0``).
 
     A link whose ``J`` is positive semi-definite but singular (a flat disc, a
-    point mass, a rod) gets ``Σ += BOUNDARY_MARGIN · tr(Σ)/3 · 1`` (a point mass:
+    point mass, a rod: ``λ_min ≤ SINGULAR_TOLERANCE · λ_max``,
+    :func:`~adaptive_rfpt.dynamics.pseudo_inertia.is_singular`, rounding may
+    leave ``λ_min`` a tiny positive number) gets
+    ``Σ += BOUNDARY_MARGIN · tr(Σ)/3 · 1`` (a point mass:
     ``BOUNDARY_MARGIN · m · 1 m²``; its
     rotational inertia about the joint frame grows by ``2 · BOUNDARY_MARGIN ·
     tr(Σ)/3`` on the diagonal; mass and first moment unchanged). Returns the
@@ -253,16 +269,17 @@ def interior_start(theta0: np.ndarray, blocks) -> tuple[np.ndarray, list[str]]:
     for column, name in zip(blocks.link_columns, blocks.link_names, strict=True):
         block = theta0[column:column + LINK]
         pseudo_inertia_of_link(block, J)
-        eig = np.linalg.eigvalsh(J)
-        if eig[0] > 0.0 and np.all(np.isfinite(block)):
+        finite = bool(np.all(np.isfinite(block)))
+        eig = np.linalg.eigvalsh(J) if finite else np.full(4, np.nan)
+        if finite and not is_singular(eig):
             continue
         # tr(Σ) = 0 (a point mass): a margin of BOUNDARY_MARGIN · m · 1 m².
         spread = np.trace(J[:3, :3]) / 3.0
         margin = BOUNDARY_MARGIN * (spread if spread > 0.0 else J[3, 3])
         tolerance = 1e-9 * max(abs(eig[-1]), np.finfo(float).tiny)
-        if eig[0] >= -tolerance and margin > 0.0:
+        if finite and eig[0] >= -tolerance and margin > 0.0:
             J[:3, :3] += margin * np.eye(3)
-            if np.linalg.eigvalsh(J)[0] > 0.0:
+            if not is_singular(np.linalg.eigvalsh(J)):
                 parameters_of_pseudo_inertia_of_link(J, block)
                 moved.append(name)
                 continue

@@ -1,8 +1,9 @@
 """Parameter tuning laws of the adaptive controllers (docs/method.md §8, §16).
 
-The laws are :func:`gram_schmidt_projection` (with :func:`geometric_rate`),
-:func:`lyapunov_rate` and the natural law's gradient ``Yᵀ S`` (its step is in
-:mod:`.parametrization`); :func:`tuning_rate` applies the one a tuning
+The laws are :func:`gram_schmidt_projection` (with
+:func:`geometric_rate_of_residual`), :func:`lyapunov_rate` and the natural
+law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`);
+:func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
 log-Cholesky space). :class:`GeometricTuning`, :class:`LyapunovTuning` and
@@ -14,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..kernels import as_array, kernel, record
-from .gains import gain_matrix, positive_scalar
+from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
 
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = 1e-6
@@ -112,14 +113,6 @@ def geometric_rate_of_residual(settings, scale, Z, b, norms2, rate):
 
 
 @kernel
-def geometric_rate(settings, scale, Z, tau, theta, b, norms2, rate):
-    """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (dim,):
-    :func:`response_residual` then :func:`geometric_rate_of_residual`."""
-    response_residual(Z, tau, theta, b)
-    geometric_rate_of_residual(settings, scale, Z, b, norms2, rate)
-
-
-@kernel
 def lyapunov_rate(Gamma_inv, Y, S, work, rate):
     """``dΘ^/dt = Γ⁻¹ Yᵀ(q, dq, v, dv) S`` (classic ASLRC, paper 2.1) into ``rate``;
     ``work`` (dim,)."""
@@ -210,8 +203,10 @@ class TuningLaw:
         return (self.parameters, self.joints, self.Gamma_inv)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
-        """``dΘ^/dt`` for this cycle, shape (dim,) (``Z`` and ``tau`` for the geometric
-        law, ``Y`` and ``S`` for Lyapunov; ``tau`` the torque the plant received)."""
+        """The law's rate for this cycle, shape (dim,): ``dΘ^/dt`` of the geometric
+        (``Z`` and ``tau``, the torque the plant received) and the Lyapunov law
+        (``Y`` and ``S``); for the natural law the gradient ``Yᵀ S``, not a rate
+        (its step is :func:`~.parametrization.natural_step`)."""
         theta = as_array(theta)
         R = np.array(Z if self.needs_response_regressor else Y, dtype=float)  # overwritten
         n = R.shape[0]
@@ -256,7 +251,8 @@ class LyapunovTuning(TuningLaw):
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
         if dim:
-            self.Gamma_inv = np.linalg.inv(gain_matrix(self.Gamma, dim, "Gamma"))
+            self.Gamma_inv = np.linalg.inv(gain_matrix(
+                self.Gamma, dim, "Gamma", entries="one per parameter of the space"))
 
 
 class GeometricTuning(TuningLaw):
@@ -266,7 +262,8 @@ class GeometricTuning(TuningLaw):
     With ``scaling`` (docs/method.md §8 [choice]) the rule runs in coordinates
     ``Θ = diag(s) p``: ``Z diag(s)`` in the Gram-Schmidt and the step times
     ``diag(s)``; ``s = |Θ^_0|`` (entries that are zero count as 1) unless
-    ``scale`` gives ``s``.
+    ``scale`` gives ``s``. A controller in the log-cholesky coordinates refuses
+    ``scaling`` (``|η^_0|`` is no scale of them, docs/method.md §16).
     """
 
     needs_response_regressor = True
@@ -313,7 +310,11 @@ class NaturalTuning(TuningLaw):
     ``gamma`` [J: ``γ D`` is an energy, the log-det divergence ``D`` is
     dimensionless]: a positive scalar or one per link
     with a mass; ``Gamma``: the ordinary Lyapunov gain of the columns outside
-    every link (none in the log-cholesky space today).
+    every link (the joint columns of docs/method.md §15 on the log-cholesky
+    space: armature, friction, offsets), ``Θ_k += δt g_k / Γ_k``: a positive
+    scalar, one positive value per free column, or a diagonal positive-definite
+    matrix (the free columns step one by one: a matrix with off-diagonal
+    entries is refused).
     """
 
     kind = NATURAL
@@ -324,8 +325,13 @@ class NaturalTuning(TuningLaw):
                 not np.all(gamma_array > 0.0):
             raise ValueError(f"gamma must be a positive number or one positive number per "
                              f"link, got {gamma!r}")
-        if np.ndim(Gamma) == 0:
+        Gamma_array = np.asarray(Gamma, dtype=float)
+        if Gamma_array.ndim == 0:
             positive_scalar(Gamma, "Gamma")
+        elif Gamma_array.ndim == 1 and not (np.all(np.isfinite(Gamma_array))
+                                            and np.all(Gamma_array > 0.0)):
+            raise GainError(f"Gamma of the natural law's free columns must be positive "
+                            f"(one positive value per free column), got {Gamma!r}")
         self.gamma = gamma_array
         self.Gamma = Gamma
         super().__init__()
@@ -339,10 +345,15 @@ class NaturalTuning(TuningLaw):
         return 1.0 / np.broadcast_to(gamma, (links,)).astype(float)
 
     def free_gains(self, free: int) -> np.ndarray:
-        """``1/Γ_k`` of the ``free`` columns outside every link (a diagonal ``Gamma``)."""
-        Gamma = np.asarray(self.Gamma, dtype=float)
-        if Gamma.ndim == 2:
-            Gamma = np.diag(Gamma)
-        if Gamma.ndim == 1 and Gamma.size != free:
-            raise ValueError(f"Gamma has {Gamma.size} values for {free} free columns")
-        return 1.0 / np.broadcast_to(Gamma, (free,)).astype(float)
+        """``1/Γ_k`` of the ``free`` columns outside every link, shape (free,)."""
+        if free == 0 and np.ndim(self.Gamma) == 0:
+            return np.zeros(0)
+        M = gain_matrix(self.Gamma, free, "Gamma",
+                        entries="one per free column of the space: its joint columns")
+        d = diagonal_or_none(M)
+        if d is None:
+            raise GainError(
+                "Gamma of the natural law must be a scalar, one value per free column or a "
+                "diagonal matrix: its free columns (armature, friction) step one by one, "
+                "Θ_k += δt g_k / Γ_k; give the diagonal")
+        return 1.0 / d

@@ -66,14 +66,19 @@ def _gram(U, J):
 
 
 @kernel
-def log_cholesky_parameters(eta, phi):
-    """``φ[k] = π(η[k])`` for every link: ``eta``, ``phi`` (L, 10)."""
-    U = np.empty((4, 4))
-    J = np.empty((4, 4))
+def log_cholesky_parameters_into(eta, phi, U, J):
+    """``φ[k] = π(η[k])`` for every link: ``eta``, ``phi`` (L, 10); ``U``, ``J``
+    (4, 4) work (the per-cycle form: no allocation)."""
     for k in range(eta.shape[0]):
         _upper_factor(eta[k], U)
         _gram(U, J)
         parameters_of_pseudo_inertia_of_link(J, phi[k])
+
+
+@kernel
+def log_cholesky_parameters(eta, phi):
+    """``φ[k] = π(η[k])`` for every link: ``eta``, ``phi`` (L, 10)."""
+    log_cholesky_parameters_into(eta, phi, np.empty((4, 4)), np.empty((4, 4)))
 
 
 @kernel
@@ -191,5 +196,6 @@ __all__ = [
     "log_cholesky_factor",
     "log_cholesky_jacobian",
     "log_cholesky_parameters",
+    "log_cholesky_parameters_into",
     "log_cholesky_pullback",
 ]

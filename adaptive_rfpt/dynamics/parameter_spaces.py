@@ -544,6 +544,14 @@ class AugmentedSpace(ParameterSpace):
         return self._fit(model, joint_values, fixed)
 
 
+def has_physical_blocks(space: object) -> bool:
+    """Whether ``space`` is a physically consistent space (``log-cholesky``, with or
+    without joint columns): it has ``physical_blocks()``, the link blocks a
+    controller moves in physical coordinates (docs/method.md §16). The one test
+    the package dispatches on."""
+    return callable(getattr(space, "physical_blocks", None))
+
+
 def with_joint_columns(space: ParameterSpace,
                        columns: Sequence[tuple[int, str, float]]) -> ParameterSpace:
     """``space`` with the joint columns appended (itself when there are none).
@@ -552,7 +560,7 @@ def with_joint_columns(space: ParameterSpace,
     columns (docs/method.md §16)."""
     if not len(columns):
         return space
-    if hasattr(space, "physical_blocks"):
+    if has_physical_blocks(space):
         from .physical_space import AugmentedPhysicalSpace
 
         return AugmentedPhysicalSpace(space, columns)

@@ -31,16 +31,19 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from .parameter_spaces import AugmentedSpace, FullSpace, ParameterSpace, SplitGravitySpace
-from .pseudo_inertia import pseudo_inertias
+from .parameter_spaces import (
+    AugmentedSpace,
+    FullSpace,
+    ParameterSpace,
+    SplitGravitySpace,
+    has_physical_blocks,
+)
+from .pseudo_inertia import SINGULAR_TOLERANCE, is_singular, pseudo_inertias
 from .rigid_body import RigidBodyDynamics
 from .symmetric_matrices import smallest_eigenvalues
 
 #: Parameters per link (Pinocchio's dynamic parameters).
 LINK_PARAMETERS = 10
-#: A link whose true ``J`` has ``λ_min ≤ SINGULAR_TOLERANCE · λ_max`` is on the
-#: cone's boundary: its true value is reachable by ``η`` only in the limit.
-SINGULAR_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
@@ -67,13 +70,24 @@ class PhysicalBlocks:
 
     def describe(self) -> dict:
         """JSON-able description (result metadata)."""
-        return {
-            "links": list(self.link_names),
-            "fixed_links": list(self.fixed_links),
-            "fixed_reason": "no mass in the URDF: J = 0 is singular, outside the cone of "
-                            "physical bodies that the coordinates cover; kept at the start value",
-            "free_columns": [int(c) for c in self.free_columns],
-        }
+        out: dict = {"links": list(self.link_names), "fixed_links": list(self.fixed_links)}
+        if self.fixed_links:
+            out["fixed_reason"] = ("no mass in the URDF: J = 0 is singular, outside the cone "
+                                   "of physical bodies that the coordinates cover; kept at the "
+                                   "start value")
+        out["free_columns"] = [int(c) for c in self.free_columns]
+        return out
+
+    def every_link(self) -> PhysicalBlocks:
+        """These blocks with the fixed (massless) links counted as links too, in
+        column order: what the diagnostics check in a space whose tuning moves
+        them (full, split-gravity)."""
+        pairs = sorted([*zip(self.link_columns.tolist(), self.link_names, strict=True),
+                        *zip(self.fixed_columns[::LINK_PARAMETERS].tolist(), self.fixed_links,
+                             strict=True)])
+        return replace(self, link_columns=np.array([c for c, _ in pairs], dtype=np.int64),
+                       link_names=tuple(name for _, name in pairs), fixed_links=(),
+                       fixed_columns=np.zeros(0, dtype=np.int64))
 
 
 def _blocks(dynamics: RigidBodyDynamics, dim: int, offset: int = 0) -> PhysicalBlocks:
@@ -100,6 +114,14 @@ def _blocks(dynamics: RigidBodyDynamics, dim: int, offset: int = 0) -> PhysicalB
     )
 
 
+def _with_joint_columns(blocks: PhysicalBlocks, space: AugmentedSpace) -> PhysicalBlocks:
+    """The parent's ``blocks`` with the joint columns of ``space`` appended to the free
+    columns."""
+    joint = np.arange(space.parent.dim, space.dim, dtype=np.int64)
+    return replace(blocks, free_columns=np.concatenate([blocks.free_columns, joint]),
+                   dim=space.dim)
+
+
 class LogCholeskySpace(FullSpace):
     """The full space whose links a controller moves in log-Cholesky coordinates.
 
@@ -107,7 +129,9 @@ class LogCholeskySpace(FullSpace):
     :meth:`physical_blocks` for the controller. ``H^(q) = Σ_i J_iᵀ M_i(η^) J_i``
     with every ``M_i ≻ 0`` of a link with mass, so ``H^(q) ≻ 0`` wherever the
     URDF's own ``H(q)`` is (the massless links are the same, zero, in both):
-    no inertia safeguard is needed.
+    no inertia safeguard is needed. With joint columns
+    (:class:`AugmentedPhysicalSpace`) the guarantee covers the link parts
+    only: the free armature and friction estimates are not kept physical.
     """
 
     def __init__(self, dynamics: RigidBodyDynamics):
@@ -129,38 +153,54 @@ class AugmentedPhysicalSpace(AugmentedSpace):
 
     def physical_blocks(self) -> PhysicalBlocks:
         """The parent's blocks with the joint columns appended to the free columns."""
-        blocks = self.parent.physical_blocks()
-        joint = np.arange(self.parent.dim, self.dim, dtype=np.int64)
-        return replace(blocks, free_columns=np.concatenate([blocks.free_columns, joint]),
-                       dim=self.dim)
+        return _with_joint_columns(self.parent.physical_blocks(), self)
 
 
 def link_blocks_of(space: ParameterSpace) -> PhysicalBlocks | None:
     """The link blocks of a space whose parameters include per-link inertial
-    parameters (log-cholesky, full; split-gravity: its inertial copy), else None
-    (base, linear and paper spaces: their parameters are not per link)."""
-    if hasattr(space, "physical_blocks"):
+    parameters (log-cholesky, full; split-gravity: its inertial copy; any of
+    them with joint columns, whose columns are free), else None (base, linear
+    and paper spaces: their parameters are not per link)."""
+    if has_physical_blocks(space):
         return space.physical_blocks()
+    if isinstance(space, AugmentedSpace):
+        parent = link_blocks_of(space.parent)
+        return None if parent is None else _with_joint_columns(parent, space)
     if isinstance(space, (FullSpace, SplitGravitySpace)) and isinstance(
             space.dynamics, RigidBodyDynamics):
         return _blocks(space.dynamics, space.dim)
     return None
 
 
-def link_min_eigenvalues(theta: np.ndarray, link_columns: np.ndarray) -> np.ndarray:
-    """``λ_min(J(φ_l))`` of each link for estimates ``theta`` (rows, dim) or (dim,):
-    shape (rows, L) or (L,) [kg, kg m²: the entries of J]."""
+def _link_pseudo_inertias(theta: np.ndarray, link_columns: np.ndarray):
+    """``J`` (rows · L, 4, 4) of every link at every row of ``theta`` (rows, dim) or
+    (dim,), and the output shape ((rows, L) or (L,))."""
     theta = np.asarray(theta, dtype=float)
     rows = np.atleast_2d(theta)
     index = np.asarray(link_columns, dtype=np.int64)[:, None] + np.arange(LINK_PARAMETERS)
     phi = np.ascontiguousarray(rows[:, index].reshape(-1, LINK_PARAMETERS))
     J = np.empty((phi.shape[0], 4, 4))
     pseudo_inertias(phi, J)
-    out = np.empty(phi.shape[0])
-    if phi.shape[0]:
+    shape = (rows.shape[0], len(index)) if theta.ndim == 2 else (len(index),)
+    return J, shape
+
+
+def link_min_eigenvalues(theta: np.ndarray, link_columns: np.ndarray) -> np.ndarray:
+    """``λ_min(J(φ_l))`` of each link for estimates ``theta`` (rows, dim) or (dim,):
+    shape (rows, L) or (L,) [kg, kg m²: the entries of J]."""
+    J, shape = _link_pseudo_inertias(theta, link_columns)
+    out = np.empty(J.shape[0])
+    if J.shape[0]:
         smallest_eigenvalues(J, out)
-    out = out.reshape(rows.shape[0], len(index))
-    return out if theta.ndim == 2 else out[0]
+    return out.reshape(shape)
+
+
+def link_largest_eigenvalues(theta: np.ndarray, link_columns: np.ndarray) -> np.ndarray:
+    """``λ_max(J(φ_l))`` of each link, shapes as :func:`link_min_eigenvalues` (the
+    scale of a link's ``J``: the diagnostics' tolerance is relative to it)."""
+    J, shape = _link_pseudo_inertias(theta, link_columns)
+    out = np.linalg.eigvalsh(J)[:, -1] if J.shape[0] else np.empty(0)
+    return out.reshape(shape)
 
 
 def singular_links(theta: np.ndarray, blocks: PhysicalBlocks,
@@ -173,8 +213,7 @@ def singular_links(theta: np.ndarray, blocks: PhysicalBlocks,
     for column, name in zip(blocks.link_columns, blocks.link_names, strict=True):
         J = np.empty((1, 4, 4))
         pseudo_inertias(np.ascontiguousarray(theta[None, column:column + LINK_PARAMETERS]), J)
-        eig = np.linalg.eigvalsh(J[0])
-        if eig[0] <= tolerance * max(abs(eig[-1]), np.finfo(float).tiny):
+        if is_singular(np.linalg.eigvalsh(J[0]), tolerance):
             out.append(name)
     return out
 
@@ -184,7 +223,9 @@ __all__ = [
     "SINGULAR_TOLERANCE",
     "LogCholeskySpace",
     "PhysicalBlocks",
+    "has_physical_blocks",
     "link_blocks_of",
+    "link_largest_eigenvalues",
     "link_min_eigenvalues",
     "singular_links",
 ]

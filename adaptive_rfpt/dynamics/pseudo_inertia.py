@@ -15,7 +15,14 @@ Kernels (:func:`~adaptive_rfpt.kernels.kernel`), batched over links: ``phi``
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..kernels import kernel
+
+#: A link whose ``J`` has ``λ_min ≤ SINGULAR_TOLERANCE · λ_max`` is singular: on
+#: the boundary of the cone of physical bodies (a flat disc, a rod, a point mass;
+#: rounding may leave its ``λ_min`` a tiny positive or negative number).
+SINGULAR_TOLERANCE = 1e-12
 
 
 @kernel
@@ -97,7 +104,15 @@ def parameters_of_pseudo_inertias(J, phi):
         parameters_of_pseudo_inertia_of_link(J[k], phi[k])
 
 
+def is_singular(eigenvalues: np.ndarray, tolerance: float = SINGULAR_TOLERANCE) -> bool:
+    """Whether a pseudo-inertia with ascending ``eigenvalues`` (4,) is singular (or
+    indefinite): ``λ_min ≤ tolerance · max(|λ_max|, tiny)``."""
+    return bool(eigenvalues[0] <= tolerance * max(abs(eigenvalues[-1]), np.finfo(float).tiny))
+
+
 __all__ = [
+    "SINGULAR_TOLERANCE",
+    "is_singular",
     "parameters_of_pseudo_inertia_of_link",
     "pseudo_inertia_adjoint",
     "parameters_of_pseudo_inertias",

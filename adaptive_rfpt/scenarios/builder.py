@@ -25,7 +25,9 @@ from ..controllers.tuning import NaturalTuning
 from ..disturbances import LuGreFriction
 from ..dynamics import (
     CartBeamHamperDynamics,
+    ParameterSpace,
     RigidBodyDynamics,
+    has_physical_blocks,
     joint_column_name,
     make_parameter_space,
 )
@@ -40,6 +42,12 @@ from ..simulation.sensors import SensorModel
 from ..trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 from . import specs as s
 from .values import ScenarioError, Where
+
+
+class FreeArmatureWarning(UserWarning):
+    """A physically consistent space has free armature columns: the links stay
+    physical, the armature estimates are not kept non-negative (docs/method.md §16)."""
+
 
 #: Eigenvalues of H^_0 below this fraction of the largest are "not positive" for a
 #: relative gain (they are floored, see :func:`relative_gain`).
@@ -103,6 +111,7 @@ def build(scenario) -> BuiltScenario:
     q0, dq0 = resolve_initial_state(spec.initial_state, robot, at("initial_state"))
     # A relative K_D is taken at the trajectory's start (docs/method.md §13).
     controller = _controller(spec, space, theta0, np.asarray(trajectory(0.0)[0], dtype=float))
+    warn_free_armature(space, controller)
     plant = Plant(plant_dynamics, friction=friction, torque_limit=torque_limit)
     sensor = _sensor(spec, names)
     events = []
@@ -210,11 +219,32 @@ def _controller(spec, space, theta0, q_start):
     return controller
 
 
-def physical_adaptation(space, controller) -> bool:
+def physical_adaptation(space: ParameterSpace, controller: object) -> bool:
     """Whether the controller's tuning keeps every link physical (the log-cholesky
     space, or the natural law): the inertia safeguard is not added for it."""
-    return hasattr(space, "physical_blocks") or isinstance(
+    return has_physical_blocks(space) or isinstance(
         getattr(controller, "tuning", None), NaturalTuning)
+
+
+def warn_free_armature(space: ParameterSpace, controller: object) -> list[str]:
+    """Warn (:class:`FreeArmatureWarning`, once) when a tuned controller runs in a
+    physically consistent space with armature columns: they are free columns, so
+    an armature estimate may go negative and ``H^(q)`` lose definiteness although
+    every link stays physical. Returns the armature columns' names."""
+    if not has_physical_blocks(space) or getattr(controller, "tuning", None) is None:
+        return []
+    names = list(space.dynamics.joint_names)
+    armature = [joint_column_name(names[j], kind) for j, kind, _ in space.joint_columns
+                if kind == "armature"]
+    if armature:
+        warnings.warn(
+            f"the {len(armature)} armature columns ({', '.join(armature[:3])}"
+            f"{', ...' if len(armature) > 3 else ''}) of the physically consistent space are "
+            "free columns: every link's estimate stays a physical body, but an armature "
+            "estimate may go negative (see metadata['physical_consistency']['min_eig_H_hat']); "
+            "leave armature out of parameter_space (armature = 'none') to keep H^ > 0 by "
+            "construction", FreeArmatureWarning, stacklevel=3)
+    return armature
 
 
 def _torque_limit(spec, robot):

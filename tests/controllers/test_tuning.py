@@ -77,3 +77,21 @@ def test_invalid_gamma():
     law = LyapunovTuning(Gamma=np.array([1.0, -1.0, 1.0]))
     with pytest.raises(GainError, match="Gamma"):
         law.reset(np.zeros(3))
+
+
+def test_a_gain_vector_of_the_wrong_size_names_its_dimension():
+    """Γ of the Lyapunov law has one entry per parameter (10 L + F), not per joint."""
+    law = LyapunovTuning(Gamma=np.ones(3))
+    with pytest.raises(GainError, match=r"needs 5 entries \(one per parameter of the space\)"):
+        law.reset(np.zeros(5), 2)
+
+
+def test_the_natural_law_refuses_a_non_positive_gamma_vector():
+    from adaptive_rfpt.controllers.tuning import NaturalTuning
+
+    with pytest.raises(GainError, match="Gamma.*positive"):
+        NaturalTuning(Gamma=[1.0, 0.0])
+    law = NaturalTuning(Gamma=[1.0, 2.0])
+    np.testing.assert_array_equal(law.free_gains(2), [1.0, 0.5])
+    with pytest.raises(GainError, match="one per free column"):
+        law.free_gains(3)

@@ -6,7 +6,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from adaptive_rfpt.dynamics import SPACE_NAMES, FullSpace, make_parameter_space
+from adaptive_rfpt.dynamics import (
+    SPACE_NAMES,
+    FullSpace,
+    has_physical_blocks,
+    make_parameter_space,
+)
 from adaptive_rfpt.dynamics.log_cholesky import (
     log_cholesky_factor,
     log_cholesky_jacobian,
@@ -85,7 +90,15 @@ def test_massless_links_are_fixed_and_the_flat_disc_is_singular(cbh_dyn):
     assert singular_links(theta, blocks) == ["hamper"]
     eig = link_min_eigenvalues(theta, blocks.link_columns)
     assert eig[0] > 0 and abs(eig[1]) < 1e-12
-    assert "fixed_links" in blocks.describe()
+    assert "fixed_links" in blocks.describe() and "fixed_reason" in blocks.describe()
+    every = blocks.every_link()
+    assert every.link_names == ("cart", "beam", "hamper") and every.fixed_links == ()
+    np.testing.assert_array_equal(every.link_columns, [0, 10, 20])
+
+
+def test_the_description_gives_a_reason_only_for_fixed_links(ur5_dyn):
+    described = make_parameter_space("log-cholesky", ur5_dyn).physical_blocks().describe()
+    assert described["fixed_links"] == [] and "fixed_reason" not in described
 
 
 def test_link_blocks_of_other_spaces(ur5_dyn):
@@ -94,6 +107,25 @@ def test_link_blocks_of_other_spaces(ur5_dyn):
     assert split.links == 6 and split.free_columns.size == 60  # the gravity copy
     full = link_blocks_of(FullSpace(ur5_dyn))
     assert full.links == 6 and full.free_columns.size == 0
+    # a space with joint columns: its parent's links, the joint columns free
+    for kind in ("full", "split-gravity"):
+        augmented = make_parameter_space(kind, ur5_dyn, armature="all")
+        blocks = link_blocks_of(augmented)
+        parent = link_blocks_of(make_parameter_space(kind, ur5_dyn))
+        assert blocks is not None and blocks.dim == augmented.dim
+        np.testing.assert_array_equal(blocks.link_columns, parent.link_columns)
+        np.testing.assert_array_equal(blocks.free_columns[-6:], np.arange(augmented.dim - 6,
+                                                                          augmented.dim))
+    assert link_blocks_of(make_parameter_space("base", ur5_dyn, armature="all")) is None
+
+
+def test_one_predicate_for_the_physical_spaces(ur5_dyn):
+    """has_physical_blocks: log-cholesky with or without joint columns, nothing else."""
+    assert has_physical_blocks(make_parameter_space("log-cholesky", ur5_dyn))
+    assert has_physical_blocks(make_parameter_space("log-cholesky", ur5_dyn, armature="all"))
+    for kind in ("full", "split-gravity", "base"):
+        assert not has_physical_blocks(make_parameter_space(kind, ur5_dyn))
+        assert not has_physical_blocks(make_parameter_space(kind, ur5_dyn, armature="all"))
 
 
 def test_link_min_eigenvalues_are_numpys(ur5_dyn, rng):

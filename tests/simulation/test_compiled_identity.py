@@ -7,7 +7,8 @@ safeguard, effort limits, a full K_D matrix), 0.1 s of a run with the
 sensor model (quantisation, noise, delay and one fault of each type), and
 the physically consistent adaptation (docs/method.md §16): the ur5 in
 log-Cholesky coordinates and with the natural law, the paper plant in the
-log-cholesky space (a fixed link, a start moved inside the cone).
+log-cholesky space (a fixed link, a start moved inside the cone), and the
+ur5 with free joint columns (armature, viscous) under both laws.
 Every logged array must be equal, and so must the reports in the metadata.
 """
 
@@ -48,6 +49,11 @@ RUNS["ur5-log-cholesky"] = get_scenario("ur5").replace(
 RUNS["ur5-natural"] = get_scenario("ur5").replace(
     duration=0.1, controller="natural-slotine-li-rfpt", parameter_space="log-cholesky",
     model=BAD)
+# Free columns (armature, viscous friction) beside the link blocks, in both kinds.
+FREE = {"kind": "log-cholesky", "armature": "all", "viscous": "all"}
+for controller in ("natural-slotine-li", "modified-slotine-li"):
+    RUNS[f"ur5-free-{controller}"] = get_scenario("ur5").replace(
+        duration=0.03, controller=controller, parameter_space=FREE, model=BAD)
 RUNS["paper-log-cholesky"] = get_scenario("paper-nominal").replace(
     duration=0.2, parameter_space="log-cholesky",
     model={"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0}})
@@ -86,8 +92,12 @@ def test_compiled_and_plain_python_runs_are_identical(tmp_path):
     assert compiled == plain
     assert compiled["ur5"]["safeguard"]["checks"] > 0
     assert sum(compiled["sensor"]["sensor_faults"]["injected"].values()) > 0
+    with np.load(tmp_path / "compiled.npz") as a:
+        for controller in ("natural-slotine-li", "modified-slotine-li"):
+            theta = a[f"ur5-free-{controller}/theta_hat"]
+            assert np.ptp(theta[:, 60:], axis=0).max() > 0.0, controller  # free columns moved
     with np.load(tmp_path / "compiled.npz") as a, np.load(tmp_path / "plain.npz") as b:
-        assert sorted(a.files) == sorted(b.files) and len(a.files) == 9 * len(ARRAYS)
+        assert sorted(a.files) == sorted(b.files) and len(a.files) == 11 * len(ARRAYS)
         for key in a.files:
             assert a[key].size > 0, key
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)

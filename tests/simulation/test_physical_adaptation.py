@@ -102,15 +102,50 @@ def test_the_metadata_reports_consistency_and_the_fixed_links():
 def test_the_natural_law_learns_rotor_armature_as_free_columns():
     """talos_arm's default space carries its rotors (docs/method.md §15); in the
     log-cholesky space they are free columns of the natural law (§16): the run
-    tracks and every link stays physical."""
+    tracks, every link stays physical, the armature estimates move, and at the rate
+    1/Γ: Γ = 0.01 moves them about 100 times as far as Γ = 1 in the same second
+    (measured: 93-177 times); the builder warns that they are not kept physical."""
     from adaptive_rfpt.scenarios import robot_scenario
+    from adaptive_rfpt.scenarios.builder import FreeArmatureWarning
 
     scenario = robot_scenario("talos_arm").replace(
         controller="natural-slotine-li-rfpt", parameter_space="log-cholesky",
         model={"mass_scale": 1.5}, duration=1.0, log_every=10)
-    result = scenario.run()
+    with pytest.warns(FreeArmatureWarning, match="6 armature columns"):
+        result = scenario.run()
     assert result.status == "completed"
-    assert sum(name.endswith(".I_a") for name in result.parameter_names) == 6
+    armature = [i for i, name in enumerate(result.parameter_names) if name.endswith(".I_a")]
+    assert len(armature) == 6
     report = result.metadata["physical_consistency"]
     assert report["links_consistent"] and report["H_hat_definite"]
     assert np.max(result.max_abs_error(0.3)) < 1e-2
+    moved = np.ptp(result.theta_hat[:, armature], axis=0)
+    assert np.all(moved > 1e-6) and moved.max() > 1e-4, moved
+    with pytest.warns(FreeArmatureWarning):
+        fast = scenario.replace(gains=dict(scenario.gains, Gamma=0.01)).run()
+    ratio = np.ptp(fast.theta_hat[:, armature], axis=0) / moved
+    assert np.all((ratio > 30.0) & (ratio < 300.0)), ratio
+
+
+def test_the_full_space_checks_every_link_and_allows_singular_ones():
+    """Outside the log-cholesky space the massless beam's estimate moves too: the
+    paper plant in the full space reports it (its mass goes negative within 0.2 s),
+    and a fixed model whose beam and hamper are singular (J = 0, a flat disc) is
+    consistent, those links reported as singular starts."""
+    tuned = get_scenario("paper-nominal").replace(parameter_space="full", duration=0.2).run()
+    report = tuned.metadata["physical_consistency"]
+    assert set(report["min_eig_J_hat"]) == {"cart", "beam", "hamper"}
+    assert report["min_eig_J_hat"]["beam"] < -0.5 and report["links_consistent"] is False
+    fixed = get_scenario("paper-nominal").replace(
+        parameter_space="full", controller="computed-torque", duration=0.05).run()
+    report = fixed.metadata["physical_consistency"]
+    assert report["links_consistent"] is True
+    assert report["min_eig_J_hat"]["beam"] == 0.0 and report["min_eig_J_hat"]["hamper"] == 0.0
+    assert report["singular_start_links"] == ["beam", "hamper"]
+
+
+def test_a_full_space_with_armature_gets_a_link_report():
+    result = get_scenario("ur5").replace(
+        duration=0.02, parameter_space={"kind": "full", "armature": "all"}).run()
+    report = result.metadata["physical_consistency"]
+    assert len(report["min_eig_J_hat"]) == 6 and report["links_consistent"] is True
