@@ -77,7 +77,7 @@ def arm_build(request):
 
 @pytest.mark.parametrize("controller", list(CONTROLLERS))
 def test_every_controller_runs_on_every_arm(arm_build, controller):
-    from adaptive_rfpt.scenarios import _controller_gains
+    from adaptive_rfpt.scenarios import controller_gains
 
     gains = {**ARM_GAINS, "K_D": arm_build.controller.K_D}
     space, theta0 = arm_build.controller.space, arm_build.controller.theta0
@@ -85,7 +85,7 @@ def test_every_controller_runs_on_every_arm(arm_build, controller):
     if physical:
         space = make_parameter_space("log-cholesky", space.dynamics)
         theta0 = space.true_parameters()
-    c = make_controller(controller, space, theta0, **_controller_gains(controller, gains))
+    c = make_controller(controller, space, theta0, **controller_gains(controller, gains))
     if c.tuning is not None and not physical:
         c.safeguard = InertiaSafeguard(**DEFAULT_SAFEGUARD)
     r = simulate(arm_build.plant, c, arm_build.trajectory, duration=0.05, log_every=10,

@@ -54,9 +54,6 @@ from .toml_io import (
 )
 from .values import ScenarioError, ScenarioFileError, Where
 
-#: The former private name (tests of other layers use it).
-_controller_gains = controller_gains
-
 __all__ = [
     "ARM_GAINS",
     "AUTO_SPACE",
