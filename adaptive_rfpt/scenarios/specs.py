@@ -343,8 +343,7 @@ class ParameterSpaceSpec:
         if not isinstance(value, dict):
             return cls(v.choice(value, where, PARAMETER_SPACES))
         data = v.table(value, where, cls.KEYS)
-        kind = v.choice(v.require(data, "kind", where, f"one of {', '.join(PARAMETER_SPACES)}"),
-                        where.at("kind"), PARAMETER_SPACES)
+        kind = v.required_choice(data, "kind", where, PARAMETER_SPACES)
         columns: dict[str, Any] = {}
         for key in cls.KEYS[1:]:
             if key not in data:
@@ -440,9 +439,7 @@ class TrajectorySpec:
     @classmethod
     def parse(cls, value: Any, where: Where) -> TrajectorySpec:
         data = v.table(value, where)
-        kind = v.choice(v.require(data, "type", where, f"choose one of "
-                                  f"{', '.join(TRAJECTORY_TYPES)}"), where.at("type"),
-                        TRAJECTORY_TYPES)
+        kind = v.required_choice(data, "type", where, TRAJECTORY_TYPES)
         options = {k: x for k, x in data.items() if k != "type"}
         if kind == "paper":
             v.table(data, where, ("type",))
@@ -547,9 +544,7 @@ class DisturbanceSpec:
     @classmethod
     def parse(cls, value: Any, where: Where) -> DisturbanceSpec:
         data = v.table(value, where)
-        kind = v.choice(v.require(data, "type", where, f"choose one of "
-                                  f"{', '.join(DISTURBANCE_TYPES)}"), where.at("type"),
-                        DISTURBANCE_TYPES)
+        kind = v.required_choice(data, "type", where, DISTURBANCE_TYPES)
         names = [f.name for f in dataclasses.fields(DISTURBANCE_TYPES[kind]) if f.name != "joints"]
         v.table(data, where, ("type", "joints", *names))
         joints = _joint_list(v.require(data, "joints", where, "the joints it acts at (names or "
@@ -575,8 +570,7 @@ class FaultSpec:
     @classmethod
     def parse(cls, value: Any, where: Where) -> FaultSpec:
         data = v.table(value, where, FAULT_KEYS)
-        kind = v.choice(v.require(data, "type", where, f"choose one of {', '.join(FAULT_TYPES)}"),
-                        where.at("type"), FAULT_TYPES)
+        kind = v.required_choice(data, "type", where, FAULT_TYPES)
         start = v.number(v.require(data, "start", where, "the time the fault begins [s]"),
                          where.at("start"), nonnegative=True, unit=" [s]")
         cycles = v.integer(data.get("cycles", 1), where.at("cycles"), 1)
@@ -651,8 +645,7 @@ class EventSpec:
     @classmethod
     def parse(cls, value: Any, where: Where) -> EventSpec:
         data = v.table(value, where)
-        v.choice(v.require(data, "type", where, f"choose one of {', '.join(EVENT_TYPES)}"),
-                 where.at("type"), EVENT_TYPES)
+        v.required_choice(data, "type", where, EVENT_TYPES)
         v.table(data, where, PAYLOAD_KEYS)
         for key in ("time", "mass"):
             v.require(data, key, where, "a payload event needs time [s] and mass [kg]")

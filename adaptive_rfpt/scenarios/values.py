@@ -145,6 +145,14 @@ def choice(value: Any, where: Where, choices: Iterable[str]) -> str:
     return value
 
 
+def required_choice(data: Mapping[str, Any], key: str, where: Where,
+                    choices: Iterable[str]) -> str:
+    """``data[key]``, which must be present and one of ``choices`` (a table's kind)."""
+    choices = list(choices)
+    return choice(require(data, key, where, f"one of {', '.join(choices)}"), where.at(key),
+                  choices)
+
+
 def number(value: Any, where: Where, *, positive: bool = False, nonnegative: bool = False,
            nonzero: bool = False, unit: str = "", limit: float = MAX_MAGNITUDE) -> int | float:
     """A finite number (as given) of magnitude at most ``limit``; ``unit``
