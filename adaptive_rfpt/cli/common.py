@@ -107,8 +107,9 @@ def note(message: str) -> None:
 
 
 def print_warnings(caught) -> None:
-    for w in caught:
-        warn(str(w.message))
+    """Print each caught warning once (a robot loaded twice warns twice)."""
+    for message in dict.fromkeys(str(w.message) for w in caught):
+        warn(message)
 
 
 def oserror_text(exc: OSError) -> str:
@@ -169,7 +170,7 @@ def robot_argument(text: str) -> str:
     if text in BUNDLED or text.lstrip().startswith("<"):
         return text
     path = Path(text).expanduser()
-    if text.lower().endswith(".urdf") or os.sep in text or "/" in text or path.exists():
+    if text.lower().endswith((".urdf", ".xacro")) or os.sep in text or "/" in text or path.exists():
         return str(path.resolve())
     return text
 

@@ -34,7 +34,11 @@ SHORTHANDS = {
     "model_error": "model",
     "saturation": "saturation",
     "friction": "disturbances",
+    "package_path": "robot.package_path",
+    "fix_base": "robot.fix_base",
 }
+#: Stands for the note of ``--robot``, made once the scenario is complete.
+ROBOT_NOTE = "the note of --robot"
 #: Scenario fields that belong to a robot (reset when ``--robot`` changes it).
 ROBOT_FIELDS = ("model", "trajectory", "parameter_space", "disturbances", "plant_engine",
                 "gains", "safeguard", "initial_state")
@@ -182,37 +186,44 @@ def scenario_of_result(path_text: str):
     return scenario_from_dict(data, source=where), where, notes
 
 
-def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], list[str]]:
-    """The settings ``--robot NAME`` makes, and a note about them."""
-    from ..robots import load_robot
+def _robot_preset(scenario, name: str, args) -> list[tuple[str, Any]]:
+    """The settings ``--robot NAME`` makes."""
     from ..scenarios import get_scenario, robot_settings, safe_name
 
     settings: list[tuple[str, Any]] = [("robot", {"name": name})]
-    notes = []
     if name == "cart_beam_hamper":
         base = get_scenario(DEFAULT_SCENARIO).to_dict()
         settings += [(key, base[key]) for key in ROBOT_FIELDS]
     else:
-        robot = load_robot(name)  # fails early, with the loader's message
         # The settings of the built-in arm scenarios (scenarios.robot_settings).
         settings += list(robot_settings().items())
-        reset = [text for option, text in (
-            ("model_error", "the plant's own model"),
-            ("space", "the base parameter space" + (
-                "" if getattr(args, "armature", None) is not None else
-                " (with rotor-armature columns where the URDF has armature)")),
-            ("friction", "no disturbance")) if getattr(args, option) is None]
-        notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
-                     + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "
-                                  "inertia safeguard and the default excitation trajectory, "
-                                  "starting on it"])
-                     + f" (the settings of {scenario.name!r} are for "
-                       f"{scenario.robot.get('name')})")
-    stem = safe_name(Path(name).stem, "robot")
+    stem = safe_name(Path(name).name.removesuffix(".xacro").removesuffix(".urdf"), "robot")
     controller = args.controller or scenario.controller
     settings += [("name", f"{stem}-{controller}"),
                  ("description", f"{scenario.name} settings on {stem}")]
-    return settings, notes
+    return settings
+
+
+def _robot_note(before, scenario, args) -> str:
+    """The note of ``--robot``: what the preset chose, for the robot as the run loads
+    it (its locked joints, fixed base, ... applied: a load error shows here, early)."""
+    from ..robots import load_robot
+
+    spec = scenario.spec.robot
+    robot = load_robot(spec.name, **spec.load_options())
+    reset = [text for option, text in (
+        ("model_error", "the plant's own model"),
+        ("space", "the base parameter space" + (
+            "" if getattr(args, "armature", None) is not None else
+            " (with rotor-armature columns where the URDF has armature)")),
+        ("friction", "no disturbance")) if getattr(args, option, None) is None]
+    named = getattr(args, "scenario", None) is not None or getattr(args, "from_result", None)
+    return (f"note: robot {robot.name} ({robot.n} joints): using "
+            + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "
+                         "inertia safeguard and the default excitation trajectory, "
+                         "starting on it"])
+            + (f" (the settings of {before.name!r} are for {before.robot.get('name')})"
+               if named else ""))
 
 
 def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], list[str]]:
@@ -224,8 +235,10 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
     if robot is not None:
         name = robot_argument(robot)
         if name != scenario.robot.get("name"):
-            preset, notes = _robot_preset(scenario, name, args)
+            preset = _robot_preset(scenario, name, args)
             settings += [(path, value, f"--robot {robot}") for path, value in preset]
+            if name != "cart_beam_hamper":
+                notes.append(ROBOT_NOTE)
     for option, path in SHORTHANDS.items():
         value = getattr(args, option, None)
         if value is None:
@@ -234,6 +247,8 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
             value = {"mass_scale": value}
         elif option == "friction":
             value = [d for specs in value for d in specs]
+        elif option == "package_path":
+            value = [str(Path(p).expanduser().resolve()) for p in value]
         flag = "--" + option.replace("_", "-")
         for one in (path,) if isinstance(path, str) else path:
             settings.append((one, value, flag))
@@ -257,4 +272,7 @@ def apply_command_line(scenario, where: str, args):
         except PathError as exc:
             raise CLIError(f"{option}: {exc}") from None
     source = f"{where} with the command-line options"
-    return scenario_from_dict(data, source=source), source, notes
+    changed = scenario_from_dict(data, source=source)
+    notes = [_robot_note(scenario, changed, args) if line is ROBOT_NOTE else line
+             for line in notes]
+    return changed, source, notes

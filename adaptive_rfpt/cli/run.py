@@ -71,6 +71,8 @@ def add_parser(subs) -> argparse.ArgumentParser:
         "  adaptive-rfpt run my.toml --no-replay\n"
         "  adaptive-rfpt run --robot ur5 --model-error 1.2 --friction viscous:0:2 "
         "--duration 2\n"
+        "  adaptive-rfpt run --robot my_arm.urdf.xacro --package-path ~/ws/src\n"
+        "  adaptive-rfpt run --robot so101 --fix-base --set 'robot.lock_joints=[\"gripper\"]'\n"
         "  adaptive-rfpt run --set gains.Lambda=5 --set 'initial_state.q=[0, 0.1, 0]'\n\n"
         "  adaptive-rfpt run --from-result runs/ur5/result.npz --duration 1\n\n"
         "writes into DIR: result.npz, summary.json, tracking_error.png, parameters.png,\n"
@@ -86,6 +88,13 @@ def add_parser(subs) -> argparse.ArgumentParser:
                                      "path; another robot than the scenario's gets the plant's "
                                      "own model (see --model-error), the base space, the arm "
                                      "gains and the default excitation trajectory")
+    run.add_argument("--package-path", action="append", metavar="DIR",
+                     help="folder that package:// mesh URIs and xacro's $(find PKG) are "
+                          "searched in: DIR/PKG or DIR named PKG (repeatable; = --set "
+                          "robot.package_path=[...])")
+    run.add_argument("--fix-base", action="store_const", const=True, default=None,
+                     help="weld a floating-base robot's root to the world at the origin "
+                          "(= --set robot.fix_base=true; robot.root_pose sets the pose)")
     run.add_argument("--controller", choices=list(CONTROLLERS))
     run.add_argument("--duration", type=positive_float, metavar="S", help="simulated time [s]")
     run.add_argument("--dt", type=positive_float, metavar="S",

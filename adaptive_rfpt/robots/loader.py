@@ -22,6 +22,7 @@ URDF parser errors are reported in one line.
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import io
 import os
 import sys
@@ -38,6 +39,13 @@ import pinocchio as pin
 from ..errors import InputError
 from .cart_beam_hamper import CartBeamHamperParameters, cart_beam_hamper_urdf
 from .continuous_joints import ONE_COORDINATE, UNBOUNDED_REVOLUTE, with_revolute_joints
+from .meshes import (
+    MissingMesh,
+    MissingMeshWarning,
+    missing_mesh_message,
+    search_folders,
+    with_resolved_meshes,
+)
 from .validity import PhysicallyDubiousWarning, model_problems
 
 #: Gravity of robots other than the paper plant [m/s^2].
@@ -92,6 +100,8 @@ class Robot:
     #: Joints that the URDF declares continuous, loaded as revolute joints
     #: without position limits (:mod:`~adaptive_rfpt.robots.continuous_joints`).
     continuous_joints: list[str] = field(default_factory=list)
+    #: Visual meshes that were not found (a stand-in shape shows each one).
+    missing_meshes: list[MissingMesh] = field(default_factory=list)
 
     @property
     def n(self) -> int:
@@ -168,17 +178,26 @@ def load_robot(
     *,
     gravity: float | None = None,
     lock_joints: list[str] | tuple[str, ...] | None = None,
+    package_path: list[str] | tuple[str, ...] | None = None,
+    fix_base: bool = False,
+    root_pose: list[float] | tuple[float, ...] | None = None,
     **plant_parameters: float,
 ) -> Robot:
     """Load a fixed-base robot.
 
-    ``source`` is a bundled name (``"cart_beam_hamper"``), a URDF file path, a
-    URDF string (starting with ``<``), an example-robot-data name (``"ur5"``,
-    ``"panda"``, ...) or a :attr:`Robot.spec` dictionary. ``gravity`` is the
-    magnitude [m/s^2] along -z (10 for the paper plant, 9.81 otherwise by
-    default). ``lock_joints`` names joints fixed at the neutral position
-    (default for ``panda``: its fingers). Keyword ``plant_parameters``
-    (``M, m, theta, L, g``) build the cart-beam-hamper with other values.
+    ``source`` is a bundled name (``"cart_beam_hamper"``), a URDF or xacro file
+    path (``.xacro``: expanded with the ``xacro`` package, the ``[xacro]``
+    extra), a URDF string (starting with ``<``), an example-robot-data name
+    (``"ur5"``, ``"panda"``, ...) or a :attr:`Robot.spec` dictionary.
+    ``gravity`` is the magnitude [m/s^2] along -z (10 for the paper plant, 9.81
+    otherwise by default). ``lock_joints`` names joints fixed at the neutral
+    position (default for ``panda``: its fingers); they are locked before the
+    model is checked. ``package_path``: folders that ``package://`` mesh URIs
+    and xacro's ``$(find PKG)`` are searched in (:mod:`.meshes`). ``fix_base``
+    welds a floating base to the world at ``root_pose`` (``[x, y, z]`` [m] or
+    ``[x, y, z, roll, pitch, yaw]`` [m, rad]; default the origin). Keyword
+    ``plant_parameters`` (``M, m, theta, L, g``) build the cart-beam-hamper
+    with other values.
     """
     if isinstance(source, dict):
         spec = dict(source)
@@ -188,12 +207,17 @@ def load_robot(
             raise RobotLoadError(f"robot spec {source!r} needs the keys 'kind' and 'source'")
         gravity = spec.pop("gravity", gravity)
         lock_joints = spec.pop("lock_joints", lock_joints)
+        package_path = spec.pop("package_path", package_path)
+        fix_base = bool(spec.pop("fix_base", fix_base))
+        root_pose = spec.pop("root_pose", root_pose)
         plant_parameters = {**spec.pop("parameters", {}), **plant_parameters}
         if spec:
             raise RobotLoadError(f"robot spec has unknown keys {sorted(spec)}")
         if kind == "urdf_string":
-            return _from_urdf_string(value, "<string>", gravity, lock_joints)
+            options = LoadOptions(gravity, lock_joints, package_path, fix_base, root_pose)
+            return _recorded(_from_urdf_string(value, "<string>", options), options)
         source = value
+    options = LoadOptions(gravity, lock_joints, package_path, fix_base, root_pose)
     if not isinstance(source, (str, os.PathLike)):
         raise RobotLoadError(
             f"a robot is a name, a URDF path or a URDF string, not {type(source).__name__}"
@@ -209,19 +233,46 @@ def load_robot(
             f"plant parameters {sorted(plant_parameters)} apply only to 'cart_beam_hamper'"
         )
     if text in BUNDLED:
-        return _bundled(text, gravity, lock_joints, plant_parameters)
+        return _recorded(_bundled(text, options, plant_parameters), options)
     if text.lstrip().startswith("<"):
-        return _from_urdf_string(text, "<string>", gravity, lock_joints)
+        return _recorded(_from_urdf_string(text, "<string>", options), options)
     path = Path(text).expanduser()
-    if path.suffix.lower() == ".urdf" or os.sep in text or path.exists():
-        return _from_urdf_file(path, gravity, lock_joints)
+    if path.suffix.lower() in (".urdf", ".xacro") or os.sep in text or path.exists():
+        return _recorded(_from_urdf_file(path, options), options)
     names = example_robot_data_names()
     if text in names:
-        return _from_example_robot_data(text, gravity, lock_joints)
+        return _recorded(_from_example_robot_data(text, options), options)
     raise RobotLoadError(
         f"unknown robot {text!r}: give a URDF path or one of the names "
         f"{', '.join(available_robots())}"
     )
+
+
+@dataclass(frozen=True)
+class LoadOptions:
+    """What :func:`load_robot` does to the robot besides reading it (see there)."""
+
+    gravity: float | None = None
+    lock_joints: list[str] | tuple[str, ...] | None = None
+    package_path: list[str] | tuple[str, ...] | None = None
+    fix_base: bool = False
+    root_pose: list[float] | tuple[float, ...] | None = None
+
+
+def _recorded(robot: Robot, options: LoadOptions) -> Robot:
+    """``robot`` with the options that rebuild it in its spec."""
+    if options.gravity is not None and "gravity" not in robot.spec:
+        robot.spec["gravity"] = float(options.gravity)
+    if options.lock_joints:
+        robot.spec["lock_joints"] = list(options.lock_joints)
+    if options.package_path:
+        robot.spec["package_path"] = [str(Path(p).expanduser().resolve())
+                                      for p in options.package_path]
+    if options.fix_base:
+        robot.spec["fix_base"] = True
+        if options.root_pose is not None:
+            robot.spec["root_pose"] = [float(x) for x in options.root_pose]
+    return robot
 
 
 def _gravity_vector(gravity: float | None, default: float) -> np.ndarray:
@@ -231,7 +282,7 @@ def _gravity_vector(gravity: float | None, default: float) -> np.ndarray:
     return np.array([0.0, 0.0, -value])
 
 
-def _bundled(name, gravity, lock_joints, plant_parameters) -> Robot:
+def _bundled(name, options: LoadOptions, plant_parameters) -> Robot:
     _, default_gravity = BUNDLED[name]
     if plant_parameters:
         try:
@@ -242,8 +293,9 @@ def _bundled(name, gravity, lock_joints, plant_parameters) -> Robot:
             ) from None
         except ValueError as exc:
             raise RobotLoadError(str(exc)) from None
-        g = params.g if gravity is None else gravity
-        robot = _from_urdf_string(cart_beam_hamper_urdf(params), name, g, lock_joints)
+        g = params.g if options.gravity is None else options.gravity
+        robot = _from_urdf_string(cart_beam_hamper_urdf(params), name,
+                                  dataclasses.replace(options, gravity=g))
         robot.spec = {
             "kind": "bundled",
             "source": name,
@@ -252,36 +304,33 @@ def _bundled(name, gravity, lock_joints, plant_parameters) -> Robot:
         }
     else:
         path = bundled_urdf_path(name)
-        g = default_gravity if gravity is None else gravity
-        robot = _from_urdf_file(path, g, lock_joints)
+        g = default_gravity if options.gravity is None else options.gravity
+        robot = _from_urdf_file(path, dataclasses.replace(options, gravity=g))
         robot.spec = {"kind": "bundled", "source": name, "gravity": float(g)}
     robot.name = name
-    if lock_joints:
-        robot.spec["lock_joints"] = list(lock_joints)
     return robot
 
 
-def _from_urdf_file(path: Path, gravity, lock_joints) -> Robot:
+def _from_urdf_file(path: Path, options: LoadOptions) -> Robot:
     if not path.is_file():
         raise RobotLoadError(f"URDF file not found: {path}")
-    try:
-        text = path.read_text()
-    except (OSError, UnicodeDecodeError) as exc:
-        raise RobotLoadError(f"cannot read URDF file {path}: {exc}") from None
-    robot = _from_urdf_string(text, str(path), gravity, lock_joints, mesh_dirs=[str(path.parent)])
-    robot.name = path.stem
+    if path.suffix.lower() == ".xacro":
+        text = expand_xacro(path, options.package_path or ())
+    else:
+        try:
+            text = path.read_text()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise RobotLoadError(f"cannot read URDF file {path}: {exc}") from None
+    robot = _from_urdf_string(text, str(path), options, urdf_dir=path.parent)
+    robot.name = path.name.removesuffix(".xacro").removesuffix(".urdf").removesuffix(".URDF")
     robot.spec = {"kind": "urdf_file", "source": str(path.resolve())}
-    if gravity is not None:
-        robot.spec["gravity"] = float(gravity)
-    if lock_joints:
-        robot.spec["lock_joints"] = list(lock_joints)
     return robot
 
 
-def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robot:
+def _from_urdf_string(text, where, options: LoadOptions, urdf_dir: Path | None = None) -> Robot:
     if not text.strip():
         raise RobotLoadError(f"URDF {where} is empty")
-    mesh_dirs = list(mesh_dirs or [])
+    mesh_dirs = [str(urdf_dir)] if urdf_dir is not None else []
     parser_output: list[str] = []
     try:
         with _native_stderr_captured(parser_output):
@@ -289,33 +338,77 @@ def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robo
     except Exception as exc:  # Pinocchio raises ValueError/RuntimeError from C++
         errors = _parser_errors(parser_output)
         details = f"{'; '.join(errors)} " if errors else ""
+        hint = (" (a xacro file? give it the name FILE.urdf.xacro)"
+                if "xacro" in text[:2000] else "")
         raise RobotLoadError(
-            f"malformed URDF {where}: {details}({str(exc).strip()}); fix the URDF"
+            f"malformed URDF {where}: {details}({str(exc).strip()}); fix the URDF{hint}"
         ) from None
     # urdfdom reports some errors (e.g. a mass "nan") and goes on without the
     # element: the model would silently lack it.
     errors = _parser_errors(parser_output)
     if errors:
         raise RobotLoadError(f"malformed URDF {where}: {'; '.join(errors)}; fix the URDF")
+    visual_text, missing = with_resolved_meshes(text, urdf_dir, options.package_path or ())
     try:
         with _native_stderr_captured([]):  # the same parser messages again
             visual = pin.buildGeomFromUrdfString(
-                model, text, pin.GeometryType.VISUAL, None, mesh_dirs
+                model, visual_text, pin.GeometryType.VISUAL, None, mesh_dirs
             )
-    except Exception:
-        # Meshes that cannot be found make the visual model empty, not the
-        # dynamics unusable.
+    except Exception as exc:  # noqa: BLE001 - e.g. a mesh file that cannot be read
+        # The dynamics stay usable; the replay shows no robot, and says why.
+        warnings.warn(f"{where}: no visual model ({str(exc).strip()}): the replay shows no "
+                      "robot; check the URDF's <visual> elements", MissingMeshWarning,
+                      stacklevel=4)
         visual = pin.GeometryModel()
+    if missing:
+        warnings.warn(missing_mesh_message(where, missing), MissingMeshWarning, stacklevel=4)
     name = str(model.name) or "robot"
-    robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs)
-    robot = _finish(robot, where, gravity, lock_joints)
+    robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs,
+                  missing_meshes=list(missing))
+    robot = _finish(robot, where, options)
     # Callers loading from a name or a file replace this spec with their own.
     robot.spec = {"kind": "urdf_string", "source": text}
-    if gravity is not None:
-        robot.spec["gravity"] = float(gravity)
-    if lock_joints:
-        robot.spec["lock_joints"] = list(lock_joints)
     return robot
+
+
+def expand_xacro(path: Path, package_path: list[str] | tuple[str, ...] = ()) -> str:
+    """The URDF text of the xacro file ``path``, expanded by the ``xacro`` package;
+    ``$(find PKG)`` is looked up in ``package_path`` (``DIR/PKG``, or ``DIR``
+    itself when named ``PKG``), then ``ROS_PACKAGE_PATH``, then the file's
+    folder and its parents."""
+    try:
+        import xacro
+        import xacro.substitution_args as substitution
+    except ImportError:
+        raise RobotLoadError(
+            f"{path} is a xacro file: expanding it needs the xacro package "
+            "(pip install 'adaptive-rfpt[xacro]', or pip install xacro), or expand it "
+            "yourself (xacro FILE > robot.urdf)") from None
+    folders = [*search_folders(package_path), path.parent.resolve(), *path.parent.resolve().parents]
+
+    def find(package: str) -> str:
+        for folder in folders:
+            for candidate in (folder / package, folder):
+                if candidate.name == package and candidate.is_dir():
+                    return str(candidate)
+        raise RobotLoadError(
+            f"{path}: $(find {package}) found no folder {package!r}: give the folder that "
+            "holds it with --package-path DIR (robot.package_path in a scenario file)")
+
+    saved = substitution._eval_find
+    substitution._eval_find = find  # xacro's own lookup needs a ROS installation
+    output: list[str] = []
+    try:
+        with _native_stderr_captured(output), contextlib.redirect_stderr(io.StringIO()):
+            document = xacro.process_file(str(path))
+            return document.toprettyxml(indent="  ")
+    except RobotLoadError:
+        raise
+    except Exception as exc:  # noqa: BLE001 - xacro raises its own and XML errors
+        raise RobotLoadError(f"xacro could not expand {path}: {str(exc).strip() or exc!r}; "
+                             "fix the xacro file") from None
+    finally:
+        substitution._eval_find = saved
 
 
 def _parser_errors(output: list[str]) -> list[str]:
@@ -351,7 +444,7 @@ def _native_stderr_captured(sink: list[str]):
             sink.append(tmp.read().decode("utf-8", errors="replace"))
 
 
-def _from_example_robot_data(name, gravity, lock_joints) -> Robot:
+def _from_example_robot_data(name, options: LoadOptions) -> Robot:
     import example_robot_data
 
     try:
@@ -359,29 +452,32 @@ def _from_example_robot_data(name, gravity, lock_joints) -> Robot:
             wrapper = example_robot_data.load(name)
     except Exception as exc:
         raise RobotLoadError(f"example-robot-data could not load {name!r}: {exc}") from None
-    if lock_joints is None:
-        lock_joints = DEFAULT_LOCKED_JOINTS.get(name)
+    if options.lock_joints is None:
+        options = dataclasses.replace(options, lock_joints=DEFAULT_LOCKED_JOINTS.get(name))
     mesh_dirs = []
     with contextlib.suppress(Exception):
         mesh_dirs = [str(Path(example_robot_data.getModelPath(name)).parent)]
     robot = Robot(name=name, model=wrapper.model, visual_model=wrapper.visual_model,
                   mesh_dirs=mesh_dirs)
-    robot = _finish(robot, f"example-robot-data {name!r}", gravity, lock_joints)
+    robot = _finish(robot, f"example-robot-data {name!r}", options)
     robot.spec = {"kind": "example_robot_data", "source": name, "gravity": -robot.gravity[2]}
-    if lock_joints:
-        robot.spec["lock_joints"] = list(lock_joints)
+    if options.lock_joints:
+        robot.spec["lock_joints"] = list(options.lock_joints)
     return robot
 
 
-def _finish(robot: Robot, where: str, gravity, lock_joints) -> Robot:
+def _finish(robot: Robot, where: str, options: LoadOptions) -> Robot:
     model = robot.model
-    if model.njoints > 1 and "FreeFlyer" in model.joints[1].shortname():
+    floating = model.njoints > 1 and "FreeFlyer" in model.joints[1].shortname()
+    if floating and not options.fix_base:
         raise RobotLoadError(
-            f"{where} has a floating base; adaptive_rfpt supports only fixed-base robots "
-            "(fix the base in the URDF, or choose an arm such as ur5 or panda)"
+            f"{where} has a floating base; adaptive_rfpt supports only fixed-base robots: "
+            "weld its root to the world with --fix-base (robot.fix_base = true), or choose an arm "
+            "such as ur5 or panda"
         )
-    if lock_joints:
-        robot = _lock(robot, where, lock_joints)
+    if floating or options.lock_joints:
+        robot = _lock(robot, where, list(options.lock_joints or ()), floating,
+                      options.root_pose)
         model = robot.model
     odd = [
         f"{model.names[i]}: {_joint_kind(model.joints[i].shortname())}"
@@ -404,7 +500,7 @@ def _finish(robot: Robot, where: str, gravity, lock_joints) -> Robot:
         raise RobotLoadError(f"{where} is not a physical robot: {'; '.join(invalid)}")
     for message in dubious:
         warnings.warn(f"{where}: {message}", PhysicallyDubiousWarning, stacklevel=4)
-    model.gravity.linear = _gravity_vector(gravity, DEFAULT_GRAVITY)
+    model.gravity.linear = _gravity_vector(options.gravity, DEFAULT_GRAVITY)
     return robot
 
 
@@ -422,9 +518,12 @@ def _joint_kind(shortname: str) -> str:
     return _JOINT_KINDS.get(shortname, shortname.removeprefix("JointModel"))
 
 
-def _lock(robot: Robot, where: str, lock_joints) -> Robot:
+def _lock(robot: Robot, where: str, lock_joints: list[str], floating: bool = False,
+          root_pose=None) -> Robot:
+    """``robot`` with ``lock_joints`` fixed at the neutral position and, if
+    ``floating``, its free-flyer root welded at ``root_pose``."""
     model = robot.model
-    ids = []
+    ids = [1] if floating else []
     for joint in lock_joints:
         if not model.existJointName(joint):
             raise RobotLoadError(
@@ -433,6 +532,45 @@ def _lock(robot: Robot, where: str, lock_joints) -> Robot:
             )
         ids.append(model.getJointId(joint))
     q0 = pin.neutral(model)
-    reduced, visual = pin.buildReducedModel(model, robot.visual_model, ids, q0)
+    if floating:
+        q0[:7] = _root_configuration(root_pose)
+    reduced = pin.buildReducedModel(model, sorted(set(ids)), q0)
+    visual = reduced_geometry(model, reduced, robot.visual_model)
     return Robot(name=robot.name, model=reduced, visual_model=visual, spec=robot.spec,
-                 mesh_dirs=robot.mesh_dirs)
+                 mesh_dirs=robot.mesh_dirs, missing_meshes=robot.missing_meshes)
+
+
+def _root_configuration(root_pose) -> np.ndarray:
+    """The free-flyer configuration ``[x, y, z, qx, qy, qz, qw]`` of a root pose
+    ``[x, y, z]`` or ``[x, y, z, roll, pitch, yaw]`` (None: the origin)."""
+    pose = np.zeros(6) if root_pose is None else np.asarray(root_pose, dtype=float).ravel()
+    if pose.shape not in ((3,), (6,)) or not np.all(np.isfinite(pose)):
+        raise RobotLoadError(f"root_pose must be [x, y, z] or [x, y, z, roll, pitch, yaw] "
+                             f"(finite numbers, m and rad), got {root_pose!r}")
+    rpy = pose[3:] if pose.size == 6 else np.zeros(3)
+    quaternion = pin.Quaternion(pin.rpy.rpyToMatrix(*rpy)).coeffs()  # (x, y, z, w)
+    return np.concatenate([pose[:3], quaternion])
+
+
+def reduced_geometry(model, reduced, geometry):
+    """``geometry`` (of ``model``) attached to the frames of ``reduced``, a model
+    that :func:`pinocchio.buildReducedModel` made from ``model`` at its neutral
+    configuration. Frames are matched by name *and* type, so a joint and a link
+    that share a name (a URDF may have both) are told apart, which Pinocchio's own
+    geometry reduction does not do."""
+    by_key = {(str(f.name), f.type): k for k, f in enumerate(reduced.frames)}
+    out = pin.GeometryModel()
+    for obj in geometry.geometryObjects:
+        old = model.frames[int(obj.parentFrame)]
+        k = by_key.get((str(old.name), old.type))
+        if k is None:
+            continue  # a frame the reduction dropped (none for a URDF's links)
+        new = reduced.frames[k]
+        copy = obj.copy()
+        # Pose in the old joint's frame -> pose relative to the frame -> pose in the
+        # new joint's frame (the locked joints sit at the neutral configuration).
+        copy.placement = new.placement * old.placement.inverse() * obj.placement
+        copy.parentFrame = k
+        copy.parentJoint = int(new.parentJoint)
+        out.addGeometryObject(copy)
+    return out

@@ -68,6 +68,7 @@ def model_problems(model) -> tuple[list[str], list[str]]:
     invalid: list[str] = []
     dubious: list[str] = []
     links = link_names(model)
+    covered: set[int] = set()
     for i in range(1, model.njoints):
         joint_name = str(model.names[i])
         where = f"link {links[i]!r} (moved by joint {joint_name!r})"
@@ -87,11 +88,11 @@ def model_problems(model) -> tuple[list[str], list[str]]:
             invalid.append(f"joint {joint_name!r} has the axis {axis.tolist()}: give its <axis "
                            "xyz> a non-zero direction")
             continue
-        moving = _moves_something(model, i, axis)
+        moving = None if i in covered else _moves_something(model, i, axis)
         if moving is not None:
-            invalid.append(f"joint {joint_name!r} moves nothing: {moving}, so the inertia "
-                           f"matrix H is singular: give link {links[i]!r} an <inertial> with a "
-                           "positive mass (and inertia), or make the joint fixed")
+            invalid.append(_moves_nothing_message(model, i, links, moving))
+            if moving == NO_INERTIA:  # one message for the whole massless subtree
+                covered.update(int(k) for k in model.subtrees[i])
         dubious.extend(_inertia_doubts(where, mass, rotational))
         k = model.joints[i].idx_q
         lower, upper = float(model.lowerPositionLimit[k]), float(model.upperPositionLimit[k])
@@ -101,14 +102,39 @@ def model_problems(model) -> tuple[list[str], list[str]]:
     return invalid, dubious
 
 
+#: The reason of :func:`_moves_something` for a subtree without mass and inertia.
+NO_INERTIA = "no mass and no inertia (a missing or zero <inertial>)"
+
+
+def _moves_nothing_message(model, i: int, links: list[str], reason: str) -> str:
+    """The message for joint ``i`` that moves nothing; a massless subtree of several
+    joints is one message that counts them."""
+    joint = str(model.names[i])
+    subtree = [int(k) for k in model.subtrees[i]]
+    if reason != NO_INERTIA:
+        return (f"joint {joint!r} moves nothing: {reason}, so the inertia matrix H is "
+                f"singular: give link {links[i]!r} an <inertial> with a positive mass (and "
+                f"inertia), or make the joint fixed, or lock it (lock_joints = [{joint!r}])")
+    if len(subtree) == 1:
+        return (f"joint {joint!r} moves nothing: its link has {reason}, so the inertia "
+                f"matrix H is singular: give link {links[i]!r} an <inertial> with a positive "
+                f"mass (and inertia), or make the joint fixed, or lock it "
+                f"(lock_joints = [{joint!r}])")
+    names = [str(model.names[k]) for k in subtree]
+    shown = ", ".join(names[:6]) + (", ..." if len(names) > 6 else "")
+    return (f"joint {joint!r} moves nothing: its link and every link after it have {reason}; "
+            f"{len(names)} joints move nothing ({shown}), so the inertia matrix H is singular: "
+            "give these links an <inertial> with a positive mass (and inertia), or lock the "
+            "joints (lock_joints)")
+
+
 def _moves_something(model, i: int, axis) -> str | None:
     """Why joint ``i`` moves nothing (None if it moves some inertia)."""
     subtree = list(model.subtrees[i])
     inertias = [model.inertias[k] for k in subtree]
     total_mass = sum(float(x.mass) for x in inertias)
     if total_mass <= 0.0 and not any(np.any(np.array(x.inertia)) for x in inertias):
-        after = " and every link after it have" if len(subtree) > 1 else " has"
-        return f"its link{after} no mass and no inertia (a missing or zero <inertial>)"
+        return NO_INERTIA
     kind = model.joints[i].shortname()
     if kind in _PRISMATIC and total_mass <= 0.0:
         return "it slides links without mass"

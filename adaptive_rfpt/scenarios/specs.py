@@ -105,7 +105,7 @@ def _urdf_path(value: str, where: Where) -> str:
 
 
 def _looks_like_path(name: str, where: Where) -> bool:
-    return (name.lower().endswith(".urdf") or "/" in name or os.sep in name
+    return (name.lower().endswith((".urdf", ".xacro")) or "/" in name or os.sep in name
             or name.startswith("~") or (where.folder() / name).is_file())
 
 
@@ -123,16 +123,23 @@ def _example_robot_data_names() -> list[str] | None:
 
 @dataclass(frozen=True)
 class RobotSpec:
-    """The plant's robot: ``name`` (bundled or example-robot-data name, URDF path
-    or URDF string), optional ``parameters`` (cart_beam_hamper ``M, m, theta, L, g``),
-    ``gravity`` [m/s^2] and ``lock_joints``."""
+    """The plant's robot: ``name`` (bundled or example-robot-data name, URDF or
+    xacro path, or URDF string), optional ``parameters`` (cart_beam_hamper
+    ``M, m, theta, L, g``), ``gravity`` [m/s^2], ``lock_joints``,
+    ``package_path`` (mesh and ``$(find PKG)`` search folders, relative to the
+    scenario file), ``fix_base`` (weld a floating base) and ``root_pose``
+    (``[x, y, z]`` or ``[x, y, z, roll, pitch, yaw]`` of the welded root)."""
 
     name: str
     parameters: dict[str, Any] = field(default_factory=dict)
     gravity: float | None = None
     lock_joints: list[str] | None = None
+    package_path: list[str] | None = None
+    fix_base: bool = False
+    root_pose: list[float] | None = None
 
-    KEYS = ("name", "parameters", "gravity", "lock_joints")
+    KEYS = ("name", "parameters", "gravity", "lock_joints", "package_path", "fix_base",
+            "root_pose")
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> RobotSpec:
@@ -151,12 +158,29 @@ class RobotSpec:
             gravity = v.number(data["gravity"], where.at("gravity"), unit=" [m/s^2]")
         lock = None
         if "lock_joints" in data:
-            lock = data["lock_joints"]
-            if not isinstance(lock, list) or not all(isinstance(j, str) for j in lock):
-                raise where.at("lock_joints").error(
-                    f"must be an array of joint names, got {v.describe_value(lock)}")
-            lock = list(lock)
-        return cls(name, parameters, gravity, lock)
+            lock = _strings(data["lock_joints"], where.at("lock_joints"), "joint names")
+        folders = None
+        if "package_path" in data:
+            folders = _folders(data["package_path"], where.at("package_path"))
+        fix_base = False
+        if "fix_base" in data:
+            fix_base = data["fix_base"]
+            if not isinstance(fix_base, bool):
+                raise where.at("fix_base").error(
+                    f"must be true or false, got {v.describe_value(fix_base)}")
+        pose = None
+        if "root_pose" in data:
+            pose = data["root_pose"]
+            if not fix_base:
+                raise where.at("root_pose").error("applies only with fix_base = true")
+            if (not isinstance(pose, list) or len(pose) not in (3, 6) or not all(
+                    isinstance(x, (int, float)) and not isinstance(x, bool)
+                    and math.isfinite(x) for x in pose)):
+                raise where.at("root_pose").error(
+                    "must be [x, y, z] or [x, y, z, roll, pitch, yaw] (finite numbers, m and "
+                    f"rad), got {v.describe_value(pose)}")
+            pose = [float(x) for x in pose]
+        return cls(name, parameters, gravity, lock, folders, fix_base, pose)
 
     @staticmethod
     def parse_name(value: Any, where: Where) -> str:
@@ -180,6 +204,12 @@ class RobotSpec:
             options["gravity"] = self.gravity
         if self.lock_joints is not None:
             options["lock_joints"] = list(self.lock_joints)
+        if self.package_path is not None:
+            options["package_path"] = list(self.package_path)
+        if self.fix_base:
+            options["fix_base"] = True
+        if self.root_pose is not None:
+            options["root_pose"] = list(self.root_pose)
         if with_parameters:
             options.update(self.parameters)
         return options
@@ -192,7 +222,35 @@ class RobotSpec:
             data["gravity"] = self.gravity
         if self.lock_joints is not None:
             data["lock_joints"] = list(self.lock_joints)
+        if self.package_path is not None:
+            data["package_path"] = list(self.package_path)
+        if self.fix_base:
+            data["fix_base"] = True
+        if self.root_pose is not None:
+            data["root_pose"] = list(self.root_pose)
         return data
+
+
+def _strings(value: Any, where: Where, what: str) -> list[str]:
+    if not isinstance(value, list) or not all(isinstance(j, str) for j in value):
+        raise where.error(f"must be an array of {what}, got {v.describe_value(value)}")
+    return list(value)
+
+
+def _folders(value: Any, where: Where) -> list[str]:
+    """Existing folders (absolute; a relative one is relative to the scenario file)."""
+    if isinstance(value, str):
+        value = [value]
+    folders = []
+    for k, text in enumerate(_strings(value, where, "folder paths")):
+        path = Path(text).expanduser()
+        if not path.is_absolute():
+            path = where.folder() / path
+        if not path.is_dir():
+            raise where.at(k).error(f"names the folder {text!r}, which was not found (looked "
+                                    f"for {path})")
+        folders.append(str(path.resolve()))
+    return folders
 
 
 def plant_parameters(value: Any, where: Where) -> dict[str, Any]:
