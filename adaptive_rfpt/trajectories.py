@@ -320,6 +320,47 @@ def low_gravity_home(home, lower, upper, effort, gravity, *, margin: float = EXC
     return home
 
 
+#: The default excitation keeps every joint's peak speed below this fraction of its
+#: URDF velocity limit (and its peak acceleration below the same fraction of an
+#: acceleration limit, where the robot gives one).
+VELOCITY_LOAD = 0.8
+
+
+def peak_velocity(trajectory: SumOfSines) -> np.ndarray:
+    """An upper bound of ``|dqN_i(t)|`` over all ``t``: ``Σ_k |A_ik| ω_ik``, shape (n,)."""
+    return np.sum(np.abs(trajectory.amplitudes) * np.abs(trajectory.frequencies), axis=1)
+
+
+def peak_acceleration(trajectory: SumOfSines) -> np.ndarray:
+    """An upper bound of ``|ddqN_i(t)|`` over all ``t``: ``Σ_k |A_ik| ω_ik²``, shape (n,)."""
+    return np.sum(np.abs(trajectory.amplitudes) * trajectory.frequencies ** 2, axis=1)
+
+
+def within_rate_limits(trajectory: SumOfSines, velocity_limits=None,
+                       acceleration_limits=None, load: float = VELOCITY_LOAD) -> SumOfSines:
+    """``trajectory`` with each joint's amplitudes scaled down (frequencies and
+    offsets kept) until its peak speed is at most ``load`` times its velocity
+    limit and its peak acceleration at most ``load`` times its acceleration
+    limit; joints whose limit is unset (zero, not finite) are left alone, and
+    so is a trajectory already inside the limits."""
+    scale = np.ones(trajectory.n)
+    for limits, peak in ((velocity_limits, peak_velocity(trajectory)),
+                         (acceleration_limits, peak_acceleration(trajectory))):
+        if limits is None:
+            continue
+        limits = np.asarray(limits, dtype=float).reshape(-1)
+        if limits.shape != (trajectory.n,):
+            continue
+        limited = np.isfinite(limits) & (limits > 0.0) & (peak > 0.0)
+        ratio = np.where(limited, load * np.where(limited, limits, 1.0)
+                         / np.where(peak > 0.0, peak, 1.0), 1.0)
+        scale = np.minimum(scale, np.minimum(ratio, 1.0))
+    if np.all(scale == 1.0):
+        return trajectory
+    return SumOfSines(trajectory.amplitudes * scale[:, None], trajectory.frequencies,
+                      trajectory.phases, trajectory.offsets)
+
+
 def robot_excitation_trajectory(robot, dynamics=None, **options) -> SumOfSines:
     """:func:`excitation_trajectory` from a robot's limits and neutral
     configuration (any object with ``lower_limits``, ``upper_limits`` and
@@ -332,18 +373,28 @@ def robot_excitation_trajectory(robot, dynamics=None, **options) -> SumOfSines:
     :func:`low_gravity_home` (unless ``home`` is given); if the inverse-dynamics
     torque along the motion exceeds :data:`MOTION_LOAD`, the amplitude shrinks.
     Robots whose default motion loads them less (ur5, panda) are unchanged.
+    Each joint's amplitudes also shrink so that its peak speed stays inside
+    :data:`VELOCITY_LOAD` of its velocity limit (``robot.velocity_limits``,
+    :func:`within_rate_limits`; no default arm is that slow).
     """
     lower, upper, neutral = robot.lower_limits, robot.upper_limits, robot.neutral()
     effort = np.asarray(getattr(robot, "effort_limits", np.full(len(neutral), np.inf)),
                         dtype=float)
-    traj = excitation_trajectory(lower, upper, neutral, **options)
+    velocity = getattr(robot, "velocity_limits", None)
+    acceleration = getattr(robot, "acceleration_limits", None)
+
+    def build(**settings) -> SumOfSines:
+        motion = excitation_trajectory(lower, upper, neutral, **settings)
+        return within_rate_limits(motion, velocity, acceleration)
+
+    traj = build(**options)
     if dynamics is None or not (np.isfinite(effort) & (effort > 0.0)).any():
         return traj
     if "home" not in options and effort_load(dynamics.gravity(traj.offsets), effort) > HOME_LOAD:
         home = low_gravity_home(traj.offsets, lower, upper, effort, dynamics.gravity,
                                 margin=options.get("margin", EXCITATION_MARGIN))
         options = dict(options, home=home)
-        traj = excitation_trajectory(lower, upper, neutral, **options)
+        traj = build(**options)
     amplitude = float(options.get("amplitude", EXCITATION_AMPLITUDE))
     times = np.arange(0.0, LOAD_CHECK_SPAN, LOAD_CHECK_STEP)
     for _ in range(SHRINK_STEPS):
@@ -352,5 +403,5 @@ def robot_excitation_trajectory(robot, dynamics=None, **options) -> SumOfSines:
         if peak <= MOTION_LOAD:
             break
         amplitude *= AMPLITUDE_SHRINK
-        traj = excitation_trajectory(lower, upper, neutral, **dict(options, amplitude=amplitude))
+        traj = build(**dict(options, amplitude=amplitude))
     return traj

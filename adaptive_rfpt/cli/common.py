@@ -106,10 +106,14 @@ def note(message: str) -> None:
     print(f"adaptive-rfpt: {message}", file=sys.stderr, flush=True)
 
 
-def print_warnings(caught) -> None:
-    """Print each caught warning once (a robot loaded twice warns twice)."""
+def print_warnings(caught, seen: set[str] | None = None) -> None:
+    """Print each caught warning once (a robot loaded twice warns twice); ``seen``:
+    messages already printed, updated."""
+    seen = set() if seen is None else seen
     for message in dict.fromkeys(str(w.message) for w in caught):
-        warn(message)
+        if message not in seen:
+            seen.add(message)
+            warn(message)
 
 
 def oserror_text(exc: OSError) -> str:

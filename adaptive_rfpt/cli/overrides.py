@@ -36,6 +36,7 @@ SHORTHANDS = {
     "friction": "disturbances",
     "package_path": "robot.package_path",
     "fix_base": "robot.fix_base",
+    "urdf_friction": "robot.urdf_friction",
 }
 #: Stands for the note of ``--robot``, made once the scenario is complete.
 ROBOT_NOTE = "the note of --robot"

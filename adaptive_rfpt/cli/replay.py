@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import warnings
 from pathlib import Path
 
 from .common import (
@@ -11,6 +12,7 @@ from .common import (
     oserror_text,
     port,
     positive_float,
+    print_warnings,
     robot_argument,
     say,
     subparser,
@@ -42,6 +44,9 @@ def add_parser(subs):
     replay.add_argument("--robot", help="show the motion on this robot (name or URDF path) "
                                         "instead of the one in the result's metadata; its "
                                         "joints must be the result's")
+    replay.add_argument("--package-path", action="append", metavar="DIR",
+                        help="folder that the robot's package:// meshes are searched in "
+                             "(repeatable; adds to the folders the result's run used)")
     replay.add_argument("--quiet", "-q", action="store_true")
     replay.set_defaults(func=command)
     return replay
@@ -51,6 +56,33 @@ def default_html_path(result_path: Path) -> Path:
     stem = result_path.name.removesuffix(".npz")
     name = "replay.html" if stem == "result" else f"{stem}.replay.html"
     return result_path.with_name(name)
+
+
+def _robot(args, result, visualization):
+    """The robot to show: ``--robot``'s, or the result's own (with ``--package-path``)."""
+    from ..robots import load_robot
+
+    folders = [str(Path(p).expanduser().resolve()) for p in args.package_path or ()]
+    if getattr(args, "robot", None) is not None:
+        robot = load_robot(robot_argument(args.robot),  # RobotLoadError -> exit 2
+                           package_path=folders or None)
+    else:
+        spec = result.metadata.get("robot")
+        if not isinstance(spec, dict):
+            return _no_spec() if folders else None  # the replay says what is missing
+        if folders:
+            spec = dict(spec, package_path=[*folders, *(spec.get("package_path") or [])])
+        robot = load_robot(spec)  # here, so that its warnings are printed
+    try:
+        visualization.robot_for_result(result, robot)
+    except ValueError as exc:  # the joints do not match
+        raise CLIError(str(exc)) from None
+    return robot
+
+
+def _no_spec():
+    raise CLIError("--package-path: the result does not say which robot it logged; give "
+                   "--robot NAME too")
 
 
 def command(args) -> int:
@@ -65,15 +97,10 @@ def command(args) -> int:
         from .. import visualization
     except ImportError as exc:
         raise CLIError(f"replays need the visualization package (Meshcat): {exc}") from None
-    robot = None
-    if getattr(args, "robot", None) is not None:
-        from ..robots import load_robot
-
-        robot = load_robot(robot_argument(args.robot))  # RobotLoadError -> exit 2
-        try:
-            visualization.robot_for_result(result, robot)
-        except ValueError as exc:  # the joints do not match
-            raise CLIError(str(exc)) from None
+    with warnings.catch_warnings(record=True) as caught:  # meshes not found, ...
+        warnings.simplefilter("always")
+        robot = _robot(args, result, visualization)
+    print_warnings(caught)
     if args.fps is not None:
         visualization.check_frames(result.t, args.fps)  # too many frames -> exit 2
     if args.html is not None or not live:

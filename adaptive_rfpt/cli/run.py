@@ -95,6 +95,9 @@ def add_parser(subs) -> argparse.ArgumentParser:
     run.add_argument("--fix-base", action="store_const", const=True, default=None,
                      help="weld a floating-base robot's root to the world at the origin "
                           "(= --set robot.fix_base=true; robot.root_pose sets the pose)")
+    run.add_argument("--urdf-friction", action="store_const", const=True, default=None,
+                     help="the plant applies the URDF's joint <dynamics damping friction> as "
+                          "viscous and Coulomb friction (= --set robot.urdf_friction=true)")
     run.add_argument("--controller", choices=list(CONTROLLERS))
     run.add_argument("--duration", type=positive_float, metavar="S", help="simulated time [s]")
     run.add_argument("--dt", type=positive_float, metavar="S",
@@ -166,7 +169,8 @@ def command(args) -> int:
     with warnings.catch_warnings(record=True) as caught:  # e.g. a dubious --robot URDF
         warnings.simplefilter("always")
         scenario, source, notes = apply_command_line(scenario, where, args)
-    print_warnings(caught)
+    printed: set[str] = set()
+    print_warnings(caught, printed)
     for line in notes:
         say(args, line)
     out = output_folder(scenario, args, rerun)
@@ -175,7 +179,7 @@ def command(args) -> int:
         with warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             built = scenario.build()
-        print_warnings(caught)
+        print_warnings(caught, printed)
         say(args, f"{scenario.name}: {scenario.controller} on {built.robot.name} "
                   f"({built.robot.n} joints, {describe_space(built.controller.space, scenario)}"
                   f"), {scenario.duration:g} s at dt = {scenario.dt:g} s ({scenario.integrator})")

@@ -46,6 +46,7 @@ from .meshes import (
     search_folders,
     with_resolved_meshes,
 )
+from .urdf_limits import JointLimitWarning, zero_limit_message, zero_limits
 from .validity import PhysicallyDubiousWarning, model_problems
 
 #: Gravity of robots other than the paper plant [m/s^2].
@@ -132,6 +133,21 @@ class Robot:
     def effort_limits(self) -> np.ndarray:
         """Effort limits [N or N m], shape (n,)."""
         return np.array(self.model.effortLimit)
+
+    @property
+    def velocity_limits(self) -> np.ndarray:
+        """Velocity limits [rad/s or m/s], shape (n,) (0: none given)."""
+        return np.array(self.model.velocityLimit)
+
+    @property
+    def joint_damping(self) -> np.ndarray:
+        """The URDF's ``<dynamics damping>`` [N m s/rad or N s/m], shape (n,)."""
+        return np.array(self.model.damping)
+
+    @property
+    def joint_friction(self) -> np.ndarray:
+        """The URDF's ``<dynamics friction>`` (Coulomb level) [N m or N], shape (n,)."""
+        return np.array(self.model.friction)
 
     def neutral(self) -> np.ndarray:
         """Neutral configuration, shape (n,)."""
@@ -366,6 +382,9 @@ def _from_urdf_string(text, where, options: LoadOptions, urdf_dir: Path | None =
     robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs,
                   missing_meshes=list(missing))
     robot = _finish(robot, where, options)
+    zero = zero_limit_message(where, zero_limits(text, robot.joint_names))
+    if zero:
+        warnings.warn(zero, JointLimitWarning, stacklevel=4)
     # Callers loading from a name or a file replace this spec with their own.
     robot.spec = {"kind": "urdf_string", "source": text}
     return robot
@@ -386,14 +405,15 @@ def expand_xacro(path: Path, package_path: list[str] | tuple[str, ...] = ()) -> 
             "yourself (xacro FILE > robot.urdf)") from None
     folders = [*search_folders(package_path), path.parent.resolve(), *path.parent.resolve().parents]
 
+    unfound: list[str] = []
+
     def find(package: str) -> str:
         for folder in folders:
             for candidate in (folder / package, folder):
                 if candidate.name == package and candidate.is_dir():
                     return str(candidate)
-        raise RobotLoadError(
-            f"{path}: $(find {package}) found no folder {package!r}: give the folder that "
-            "holds it with --package-path DIR (robot.package_path in a scenario file)")
+        unfound.append(package)
+        raise LookupError(package)
 
     saved = substitution._eval_find
     substitution._eval_find = find  # xacro's own lookup needs a ROS installation
@@ -402,9 +422,12 @@ def expand_xacro(path: Path, package_path: list[str] | tuple[str, ...] = ()) -> 
         with _native_stderr_captured(output), contextlib.redirect_stderr(io.StringIO()):
             document = xacro.process_file(str(path))
             return document.toprettyxml(indent="  ")
-    except RobotLoadError:
-        raise
     except Exception as exc:  # noqa: BLE001 - xacro raises its own and XML errors
+        if unfound:
+            raise RobotLoadError(
+                f"{path}: $(find {unfound[0]}) found no folder {unfound[0]!r}: give the "
+                "folder that holds it with --package-path DIR (robot.package_path in a "
+                "scenario file)") from None
         raise RobotLoadError(f"xacro could not expand {path}: {str(exc).strip() or exc!r}; "
                              "fix the xacro file") from None
     finally:

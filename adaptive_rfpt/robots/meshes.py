@@ -118,11 +118,13 @@ def missing_mesh_message(where: str, missing: Sequence[MissingMesh]) -> str:
     links = sorted({m.link for m in missing})
     shown = ", ".join(files[:4]) + (f", ... ({len(files)} files)" if len(files) > 4 else "")
     named = ", ".join(links[:6]) + (f", ... ({len(links)} links)" if len(links) > 6 else "")
+    plural = "s" if len(links) != 1 else ""
     return (f"{where}: {len(files)} mesh file{'s' if len(files) != 1 else ''} not found "
-            f"({shown}); the replay draws a stand-in shape for the link"
-            f"{'s' if len(links) != 1 else ''} {named} and every other mesh as it is: give "
-            "the folder that holds the packages with --package-path DIR (robot.package_path "
-            "in a scenario file)")
+            f"({shown}); the replay draws the link{plural} {named} as "
+            f"{'stand-in shapes' if plural else 'a stand-in shape'} (the box of the link's "
+            "inertia) and the other meshes as they are: give the folder "
+            "that holds the packages with --package-path DIR (robot.package_path in a "
+            "scenario file)")
 
 
 def _stand_in(visual: ET.Element, link: ET.Element) -> None:

@@ -40,6 +40,7 @@ from ..simulation.diagnostics import physical_consistency
 from ..simulation.events import event_from_dict
 from ..simulation.plant import effort_limits
 from ..simulation.sensors import SensorModel
+from ..simulation.urdf_friction import urdf_joint_friction
 from ..trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 from . import specs as s
 from .values import ScenarioError, Where
@@ -98,6 +99,13 @@ def build(scenario) -> BuiltScenario:
         joints = [_joint_index(j, names, here.at("joints")) for j in d.joints]
         with reported_at(here):
             friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
+    # The URDF's joint damping and friction, in the plant if asked for (§10).
+    if spec.plant_engine != "closed-form":
+        if spec.robot.urdf_friction:
+            with reported_at(at("robot")):
+                friction += urdf_joint_friction(robot, spec.dt)
+        else:
+            warn_urdf_friction_ignored(robot)
     # The plant's Θ: its inertias and armature, and its friction's parameters (§15).
     theta_true = space.parameters_of(plant_dynamics, friction_parameters(friction, names))
     with reported_at(at("log_every")):
@@ -124,6 +132,24 @@ def build(scenario) -> BuiltScenario:
     warn_trajectory_limits(trajectory, robot, spec.duration)
     return BuiltScenario(scenario, robot, plant, controller, trajectory, theta_true, sensor,
                          events, q0=q0, dq0=dq0)
+
+
+class JointFrictionWarning(UserWarning):
+    """The robot's URDF gives joint damping or friction that the plant leaves out."""
+
+
+def warn_urdf_friction_ignored(robot) -> None:
+    """Say that the URDF's joint damping and friction are not applied (if it has any)."""
+    given = (np.asarray(robot.joint_damping) > 0.0) | (np.asarray(robot.joint_friction) > 0.0)
+    names = [robot.joint_names[j] for j in np.flatnonzero(given)]
+    if not names:
+        return
+    shown = ", ".join(names[:4]) + (", ..." if len(names) > 4 else "")
+    warnings.warn(
+        f"{robot.name}'s URDF gives joint damping or friction at {len(names)} joints "
+        f"({shown}); the plant leaves them out: set robot.urdf_friction = true (--set "
+        "robot.urdf_friction=true) to apply them as viscous and Coulomb friction",
+        JointFrictionWarning, stacklevel=3)
 
 
 def friction_parameters(models, joint_names: list[str]) -> dict[str, float]:

@@ -127,8 +127,10 @@ class RobotSpec:
     xacro path, or URDF string), optional ``parameters`` (cart_beam_hamper
     ``M, m, theta, L, g``), ``gravity`` [m/s^2], ``lock_joints``,
     ``package_path`` (mesh and ``$(find PKG)`` search folders, relative to the
-    scenario file), ``fix_base`` (weld a floating base) and ``root_pose``
-    (``[x, y, z]`` or ``[x, y, z, roll, pitch, yaw]`` of the welded root)."""
+    scenario file), ``fix_base`` (weld a floating base), ``root_pose``
+    (``[x, y, z]`` or ``[x, y, z, roll, pitch, yaw]`` of the welded root) and
+    ``urdf_friction`` (the plant applies the URDF's joint damping and friction;
+    default false)."""
 
     name: str
     parameters: dict[str, Any] = field(default_factory=dict)
@@ -137,9 +139,10 @@ class RobotSpec:
     package_path: list[str] | None = None
     fix_base: bool = False
     root_pose: list[float] | None = None
+    urdf_friction: bool = False
 
     KEYS = ("name", "parameters", "gravity", "lock_joints", "package_path", "fix_base",
-            "root_pose")
+            "root_pose", "urdf_friction")
 
     @classmethod
     def parse(cls, value: Any, where: Where) -> RobotSpec:
@@ -162,12 +165,8 @@ class RobotSpec:
         folders = None
         if "package_path" in data:
             folders = _folders(data["package_path"], where.at("package_path"))
-        fix_base = False
-        if "fix_base" in data:
-            fix_base = data["fix_base"]
-            if not isinstance(fix_base, bool):
-                raise where.at("fix_base").error(
-                    f"must be true or false, got {v.describe_value(fix_base)}")
+        fix_base = _flag(data, "fix_base", where)
+        urdf_friction = _flag(data, "urdf_friction", where)
         pose = None
         if "root_pose" in data:
             pose = data["root_pose"]
@@ -180,7 +179,7 @@ class RobotSpec:
                     "must be [x, y, z] or [x, y, z, roll, pitch, yaw] (finite numbers, m and "
                     f"rad), got {v.describe_value(pose)}")
             pose = [float(x) for x in pose]
-        return cls(name, parameters, gravity, lock, folders, fix_base, pose)
+        return cls(name, parameters, gravity, lock, folders, fix_base, pose, urdf_friction)
 
     @staticmethod
     def parse_name(value: Any, where: Where) -> str:
@@ -228,7 +227,16 @@ class RobotSpec:
             data["fix_base"] = True
         if self.root_pose is not None:
             data["root_pose"] = list(self.root_pose)
+        if self.urdf_friction:
+            data["urdf_friction"] = True
         return data
+
+
+def _flag(data: dict[str, Any], key: str, where: Where) -> bool:
+    value = data.get(key, False)
+    if not isinstance(value, bool):
+        raise where.at(key).error(f"must be true or false, got {v.describe_value(value)}")
+    return value
 
 
 def _strings(value: Any, where: Where, what: str) -> list[str]:

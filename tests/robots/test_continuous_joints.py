@@ -201,7 +201,7 @@ def test_spherical_joint_is_refused_naming_it(monkeypatch):
     model.appendBodyToJoint(joint, pin.Inertia.Random(), pin.SE3.Identity())
     robot = loader.Robot(name="ball", model=model, visual_model=pin.GeometryModel())
     with pytest.raises(RobotLoadError, match=r"neither revolute.*\(shoulder: spherical\)"):
-        loader._finish(robot, "ball robot", None, None)
+        loader._finish(robot, "ball robot", loader.LoadOptions())
 
 
 def test_floating_base_keeps_its_message():
