@@ -137,3 +137,95 @@ def _user_loop(plant, controller, trajectory, *, cycles, dt, q0=None, dq0=None,
 def user_loop():
     """``user_loop(plant, controller, trajectory, cycles=, dt=, ...)``: see ``_user_loop``."""
     return _user_loop
+
+
+# -- robots users bring: small outside-style robot descriptions ---------------------------
+def _inertial(mass: float, x: float, ixx: float, iyy: float, izz: float) -> str:
+    return (f'<inertial><origin xyz="{x} 0 0"/><mass value="{mass}"/><inertia ixx="{ixx}" '
+            f'ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>')
+
+
+def _revolute(name: str, parent: str, child: str, axis: str = "0 0 1", x: float = 0.0,
+              limit: str = 'effort="20" velocity="2"', extra: str = "") -> str:
+    return (f'<joint name="{name}" type="revolute"><parent link="{parent}"/>'
+            f'<child link="{child}"/><origin xyz="{x} 0 0"/><axis xyz="{axis}"/>'
+            f'<limit lower="-3" upper="3" {limit}/>{extra}</joint>')
+
+
+#: A two-link arm in the style of outside robot descriptions: joint damping and friction
+#: on the shoulder, a last link "J5" without <inertial> that shares its joint's name,
+#: limits written as zero on that joint, meshes named by package:// URIs (upper.stl
+#: ships with the package, fore.obj does not) and a box on the base.
+OUTSIDE_ARM = (
+    '<?xml version="1.0"?>\n<robot name="outside_arm">'
+    '<link name="base"><visual><geometry><box size="0.1 0.1 0.05"/></geometry></visual></link>'
+    + _revolute("J1", "base", "upper", extra='<dynamics damping="0.5" friction="0.2"/>')
+    + '<link name="upper">' + _inertial(2.0, 0.2, 0.002, 0.03, 0.03)
+    + '<visual><geometry><mesh filename="package://outside_arm/meshes/upper.stl"/></geometry>'
+      '</visual></link>'
+    + _revolute("J2", "upper", "fore", axis="0 1 0", x=0.4, limit='effort="10" velocity="0.3"')
+    + '<link name="fore">' + _inertial(1.0, 0.15, 0.001, 0.01, 0.01)
+    + '<visual><geometry><mesh filename="package://outside_arm/meshes/fore.obj"/></geometry>'
+      '</visual></link>'
+    + _revolute("J5", "fore", "J5", axis="1 0 0", x=0.3, limit='effort="0" velocity="0"')
+    + '<link name="J5"><visual><geometry><sphere radius="0.02"/></geometry></visual></link>'
+    + '</robot>\n'
+)
+
+#: An ASCII STL of one triangle [m].
+TRIANGLE_STL = """solid triangle
+facet normal 0 0 1
+outer loop
+vertex 0 0 0
+vertex 0.3 0 0
+vertex 0 0.05 0
+endloop
+endfacet
+endsolid triangle
+"""
+
+
+class OutsideRobots:
+    """Paths of the outside-style robots written into one folder ``root``:
+    ``workspace/outside_arm/{urdf/outside_arm.urdf, meshes/upper.stl}`` (a package
+    laid out as ROS does), ``elsewhere.urdf`` (the same URDF outside its package)
+    and ``workspace/outside_arm/urdf/arm.urdf.xacro`` (a xacro file that includes a
+    macro file through ``$(find outside_arm)``)."""
+
+    def __init__(self, root):
+        from pathlib import Path
+
+        self.root = Path(root)
+        self.workspace = self.root / "workspace"
+        package = self.workspace / "outside_arm"
+        (package / "urdf").mkdir(parents=True)
+        (package / "meshes").mkdir()
+        (package / "meshes" / "upper.stl").write_text(TRIANGLE_STL)
+        self.urdf = package / "urdf" / "outside_arm.urdf"
+        self.urdf.write_text(OUTSIDE_ARM)
+        self.elsewhere = self.root / "elsewhere.urdf"
+        self.elsewhere.write_text(OUTSIDE_ARM)
+        (package / "urdf" / "parts.xacro").write_text(
+            '<?xml version="1.0"?>\n<robot xmlns:xacro="http://www.ros.org/wiki/xacro">'
+            '<xacro:macro name="rod" params="name mass length">'
+            '<link name="${name}"><inertial><origin xyz="${length/2} 0 0"/>'
+            '<mass value="${mass}"/><inertia ixx="${mass*1e-3}" ixy="0" ixz="0" '
+            'iyy="${mass*length**2/12}" iyz="0" izz="${mass*length**2/12}"/></inertial>'
+            '</link></xacro:macro></robot>\n')
+        self.xacro = package / "urdf" / "arm.urdf.xacro"
+        self.xacro.write_text(
+            '<?xml version="1.0"?>\n<robot name="xacro_arm" '
+            'xmlns:xacro="http://www.ros.org/wiki/xacro">'
+            '<xacro:include filename="$(find outside_arm)/urdf/parts.xacro"/>'
+            '<xacro:property name="L" value="0.4"/><link name="base"/>'
+            '<xacro:rod name="upper" mass="2" length="${L}"/>'
+            '<xacro:rod name="fore" mass="1" length="${L/2}"/>'
+            + _revolute("shoulder", "base", "upper")
+            + _revolute("elbow", "upper", "fore", axis="0 1 0", x="${L}")
+            + '</robot>\n')
+
+
+@pytest.fixture
+def outside_robots(tmp_path):
+    """:class:`OutsideRobots` written into a fresh folder."""
+    return OutsideRobots(tmp_path)

@@ -376,12 +376,12 @@ def _from_urdf_string(text, where, options: LoadOptions, urdf_dir: Path | None =
                       "robot; check the URDF's <visual> elements", MissingMeshWarning,
                       stacklevel=4)
         visual = pin.GeometryModel()
-    if missing:
-        warnings.warn(missing_mesh_message(where, missing), MissingMeshWarning, stacklevel=4)
     name = str(model.name) or "robot"
     robot = Robot(name=name, model=model, visual_model=visual, mesh_dirs=mesh_dirs,
                   missing_meshes=list(missing))
     robot = _finish(robot, where, options)
+    if missing:  # (a refused robot says only why it is refused)
+        warnings.warn(missing_mesh_message(where, missing), MissingMeshWarning, stacklevel=4)
     zero = zero_limit_message(where, zero_limits(text, robot.joint_names))
     if zero:
         warnings.warn(zero, JointLimitWarning, stacklevel=4)
