@@ -141,3 +141,30 @@ def test_live_viewer_shows_the_robot_in_the_browser(viz_cbh, make_result, tmp_pa
         image = finish_screenshot(browser[0], png)
     assert hamper_red(image).sum() > 500, "no hamper red in the live viewer"
     assert cart_blue(image).sum() > 200, "no cart blue in the live viewer"
+
+
+def stand_in_orange(image: np.ndarray) -> np.ndarray:
+    """Pixels of the stand-in shapes' orange (1, 0.55, 0.1, translucent): a red share
+    above 0.5 and a blue share below 0.2, which Meshcat's blue background never has."""
+    c = chromaticity(image)
+    return (c[..., 0] > 0.5) & (c[..., 2] < 0.2) & (image[..., 0] > 0.3) & scene_mask()
+
+
+def test_links_whose_meshes_are_missing_show_as_stand_in_shapes(outside_robots, make_result,
+                                                                tmp_path):
+    """The arm's URDF outside its package: no mesh resolves, yet the page shows its links."""
+    import warnings
+
+    from adaptive_rfpt.robots import load_robot
+    from adaptive_rfpt.visualization import write_replay_html
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = load_robot(outside_robots.elsewhere, lock_joints=["J5"])
+    assert {m.link for m in robot.missing_meshes} == {"upper", "fore"}
+    page = write_replay_html(make_result(robot, duration=1.0), tmp_path / "replay.html",
+                             robot=robot, ghost=False)
+    [image] = screenshots(page, (0.5,), tmp_path)
+    # ~18000 such pixels with the stand-ins; ~500 (the axes' red line) with no geometry,
+    # which is what the page showed before missing meshes got stand-ins.
+    assert stand_in_orange(image).sum() > 5000, "no stand-in shape in the screenshot"
