@@ -23,9 +23,43 @@ def _robot_row(name: str) -> tuple[str, str, str]:
         robot = load_robot(name)
     except RobotLoadError as exc:
         reason = str(exc).split("\n")[0]
+        if "floating base" in reason:
+            return _fixed_base_row(name)
         return "-", "no", reason
     joints = ", ".join(robot.joint_names)
     return str(robot.n), "yes", joints if len(joints) <= 60 else joints[:57] + "..."
+
+
+def _fixed_base_row(name: str) -> tuple[str, str, str]:
+    """A floating-base robot's row: its DoF with ``--fix-base`` and what gravity does
+    to its effort limits at the neutral pose."""
+    from ..robots import RobotLoadError, load_robot
+
+    try:
+        robot = load_robot(name, fix_base=True)
+    except RobotLoadError as exc:
+        return "-", "no", f"with --fix-base: {str(exc).splitlines()[0]}"
+    return str(robot.n), "--fix-base", gravity_load_text(robot)
+
+
+def gravity_load_text(robot) -> str:
+    """``gravity at neutral: <= 35 % of the effort limits`` or the joints whose
+    gravity torque exceeds their limit (to lock)."""
+    import numpy as np
+
+    from ..dynamics import RigidBodyDynamics
+
+    torque = np.abs(RigidBodyDynamics(robot).gravity(robot.neutral()))
+    effort = np.asarray(robot.effort_limits, dtype=float)
+    limited = np.isfinite(effort) & (effort > 0.0)
+    if not limited.any():
+        return "no effort limits"
+    load = np.where(limited, torque / np.where(limited, effort, 1.0), 0.0)
+    over = [robot.joint_names[j] for j in np.flatnonzero(load > 1.0)]
+    if not over:
+        return f"gravity at neutral: <= {100 * load.max():.0f} % of the effort limits"
+    shown = ", ".join(over[:3]) + (f", ... ({len(over)} joints)" if len(over) > 3 else "")
+    return f"gravity beyond the effort limit of {shown} (lock them)"
 
 
 def command(args) -> int:
@@ -42,7 +76,7 @@ def command(args) -> int:
         checked += [n for n in others if n not in checked]
     rows = [(name, *_robot_row(name)) for name in checked]
     width = max(len(r[0]) for r in rows)
-    print(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason")
+    print(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason / load")
     for name, dof, usable, detail in rows:
         where = " (bundled)" if name in BUNDLED else ""
         print(f"{name:<{width}}  {dof:>3}  {usable:<17}  {detail}{where}")

@@ -557,7 +557,7 @@ def _lock(robot: Robot, where: str, lock_joints: list[str], floating: bool = Fal
     q0 = pin.neutral(model)
     if floating:
         q0[:7] = _root_configuration(root_pose)
-    reduced = pin.buildReducedModel(model, sorted(set(ids)), q0)
+    reduced = _reduced_model(model, sorted(set(ids)), q0)
     visual = reduced_geometry(model, reduced, robot.visual_model)
     return Robot(name=robot.name, model=reduced, visual_model=visual, spec=robot.spec,
                  mesh_dirs=robot.mesh_dirs, missing_meshes=robot.missing_meshes)
@@ -573,6 +573,36 @@ def _root_configuration(root_pose) -> np.ndarray:
     rpy = pose[3:] if pose.size == 6 else np.zeros(3)
     quaternion = pin.Quaternion(pin.rpy.rpyToMatrix(*rpy)).coeffs()  # (x, y, z, w)
     return np.concatenate([pose[:3], quaternion])
+
+
+#: Appended to a frame's name while Pinocchio reduces the model (see _reduced_model).
+_CLASH_MARK = "\x00adaptive_rfpt:"
+
+
+def _reduced_model(model, ids: list[int], q0: np.ndarray):
+    """``pin.buildReducedModel(model, ids, q0)`` for a model in which frames of
+    different types share a name (a fixed joint and a link "gripperStator" in
+    b1_z1): Pinocchio's reduction looks some frames up by name alone and fails
+    there, so such frames (other than joints' own) are renamed for the reduction
+    and get their names back after it."""
+    counts: dict[str, int] = {}
+    for frame in model.frames:
+        counts[str(frame.name)] = counts.get(str(frame.name), 0) + 1
+    clashes = {name for name, k in counts.items() if k > 1}
+    if not clashes:
+        return pin.buildReducedModel(model, ids, q0)
+    marked = pin.Model(model)
+    for k, frame in enumerate(marked.frames):
+        # A joint's own frame keeps its name: the reduction finds a locked joint by it.
+        if str(frame.name) in clashes and frame.type != pin.FrameType.JOINT:
+            frame.name = f"{frame.name}{_CLASH_MARK}{int(frame.type)}:{k}"
+            marked.frames[k] = frame
+    reduced = pin.buildReducedModel(marked, ids, q0)
+    for k, frame in enumerate(reduced.frames):
+        if _CLASH_MARK in str(frame.name):
+            frame.name = str(frame.name).split(_CLASH_MARK)[0]
+            reduced.frames[k] = frame
+    return reduced
 
 
 def reduced_geometry(model, reduced, geometry):

@@ -207,3 +207,16 @@ def test_a_root_pose_is_three_or_six_numbers():
         _root_configuration([0.0, 1.0])
     q = _root_configuration([1.0, 2.0, 3.0, 0.0, 0.0, np.pi / 2])
     np.testing.assert_allclose(q, [1, 2, 3, 0, 0, np.sqrt(0.5), np.sqrt(0.5)], atol=1e-12)
+
+
+def test_a_fixed_joint_and_a_link_sharing_a_name_survive_a_lock(outside_robots):
+    """Pinocchio's own reduction fails on such a model ("Several frames match")."""
+    text = outside_robots.urdf.read_text().replace(
+        "</robot>", '<joint name="flange" type="fixed"><parent link="fore"/>'
+        '<child link="flange"/><origin xyz="0.3 0 0"/></joint><link name="flange">'
+        '<visual><geometry><sphere radius="0.01"/></geometry></visual></link></robot>')
+    robot, _ = load_quietly(text, lock_joints=["J5"])
+    frames = [(str(f.name), f.type) for f in robot.model.frames]
+    assert ("flange", pin.FrameType.FIXED_JOINT) in frames
+    assert ("flange", pin.FrameType.BODY) in frames
+    assert "flange_0" in geometry_kinds(robot)
