@@ -212,11 +212,20 @@ def test_a_root_pose_is_three_or_six_numbers():
 def test_a_fixed_joint_and_a_link_sharing_a_name_survive_a_lock(outside_robots):
     """Pinocchio's own reduction fails on such a model ("Several frames match")."""
     text = outside_robots.urdf.read_text().replace(
-        "</robot>", '<joint name="flange" type="fixed"><parent link="fore"/>'
-        '<child link="flange"/><origin xyz="0.3 0 0"/></joint><link name="flange">'
-        '<visual><geometry><sphere radius="0.01"/></geometry></visual></link></robot>')
+        "</robot>", '<joint name="flange" type="fixed"><parent link="J5"/>'
+        '<child link="flange"/><origin xyz="0.1 0 0"/></joint><link name="flange">'
+        '<visual><geometry><sphere radius="0.01"/></geometry></visual></link>'
+        '<joint name="tip" type="fixed"><parent link="flange"/><child link="tip"/></joint>'
+        '<link name="tip"/></robot>')
+    with pytest.raises(ValueError, match="Several frames match"):
+        model = pin.buildModelFromXML(text)
+        pin.buildReducedModel(model, [model.getJointId("J5")], pin.neutral(model))
     robot, _ = load_quietly(text, lock_joints=["J5"])
     frames = [(str(f.name), f.type) for f in robot.model.frames]
     assert ("flange", pin.FrameType.FIXED_JOINT) in frames
     assert ("flange", pin.FrameType.BODY) in frames
     assert "flange_0" in geometry_kinds(robot)
+    data, gdata = robot.model.createData(), pin.GeometryData(robot.visual_model)
+    pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata, np.zeros(2))
+    k = robot.visual_model.getGeometryId("flange_0")
+    np.testing.assert_allclose(gdata.oMg[k].translation, [0.8, 0.0, 0.0], atol=1e-12)
