@@ -196,6 +196,13 @@ def _robot_preset(scenario, name: str, args) -> list[tuple[str, Any]]:
         base = get_scenario(DEFAULT_SCENARIO).to_dict()
         settings += [(key, base[key]) for key in ROBOT_FIELDS]
     else:
+        from ..robots import load_robot
+        from ..robots.loader import example_robot_data_names
+
+        known = (name.lstrip().startswith("<") or Path(name).is_file()
+                 or (not Path(name).is_absolute() and name in example_robot_data_names()))
+        if not known:
+            load_robot(name)  # the loader's message: an unknown name, a missing file
         # The settings of the built-in arm scenarios (scenarios.robot_settings).
         settings += list(robot_settings().items())
     stem = safe_name(Path(name).name.removesuffix(".xacro").removesuffix(".urdf"), "robot")
