@@ -19,6 +19,7 @@ from .cycle_log import CycleLog
 from .events import event_cycle
 from .integrators import get_integrator
 from .result import SimulationResult
+from .stiffness import lugre_stiffness_hint
 from .tracking import LOST_TRACKING, lost_tracking
 
 
@@ -188,6 +189,9 @@ def simulate(
     rfpt_first = _reliability_metadata(meta, loop, controller, sensor, dt)
     if status == "diverged" and rfpt_first is not None:
         message += f" (the RFPT left its convergence region first at t = {rfpt_first:.6g} s)"
+    if status == "diverged":
+        hint = lugre_stiffness_hint(plant, np.asarray(meta["initial_state"]["q"]), dt)
+        message += f"; {hint}" if hint else ""
     meta["wall_time"] = wall
     meta["real_time_factor"] = simulated / wall if wall > 0 else math.inf
     result = log.result(
