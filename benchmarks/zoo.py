@@ -1,7 +1,7 @@
 """The example-robot-data zoo: every fixed-base robot under its default settings.
 
 Run:  python benchmarks/zoo.py [--duration 1] [--jobs 1] [--robots ur5 panda ...]
-      [--json zoo.json]
+      [--fix-base] [--json zoo.json]
 
 For each robot of ``robots.fixed_base_robots()`` (31 with example-robot-data
 5.0) this runs what ``adaptive-rfpt run --robot NAME --duration D`` runs
@@ -16,7 +16,8 @@ scenario (a second load, the base space, the relative K_D, the excitation) [s]
 and the simulation's µs per control cycle (its wall time over its cycles,
 logging every cycle). Each robot runs in a fresh worker process
 (``--jobs`` at a time; 1 keeps the timings clean), after one warm-up run that
-fills the kernel cache.
+fills the kernel cache. ``--fix-base`` runs the floating-base robots instead,
+their root welded to the world (``adaptive-rfpt run --robot NAME --fix-base``).
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 
-def measure(name: str, duration: float) -> dict:
+def measure(name: str, duration: float, fix_base: bool = False) -> dict:
     """One robot: its table row (plain data)."""
     from adaptive_rfpt.dynamics.joint_columns import joint_column_counts
     from adaptive_rfpt.plotting import transient_time
@@ -41,10 +42,11 @@ def measure(name: str, duration: float) -> dict:
     row: dict = {"robot": name}
     try:
         t0 = time.perf_counter()
-        load_robot(name)  # the first load reads the files (and imports example-robot-data)
+        options = {"fix_base": True} if fix_base else {}
+        load_robot(name, **options)  # the first load reads the files (and imports e-r-d)
         row["load_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        built = robot_scenario(name, duration=duration).build()
+        built = robot_scenario(name, duration=duration, robot={"name": name, **options}).build()
         row["build_s"] = time.perf_counter() - t0
         space = built.controller.space
         row["n"], row["dim"] = built.robot.n, space.dim
@@ -97,13 +99,23 @@ def main() -> None:
     parser.add_argument("--duration", type=float, default=1.0, help="simulated time [s]")
     parser.add_argument("--jobs", type=int, default=1, help="robots run at a time")
     parser.add_argument("--robots", nargs="*", help="these robots only")
+    parser.add_argument("--fix-base", action="store_true",
+                        help="the floating-base robots, their root welded to the world")
     parser.add_argument("--json", help="also write the rows to this JSON file")
     args = parser.parse_args()
-    names = args.robots or fixed_base_robots()
+    if args.robots:
+        names = args.robots
+    elif args.fix_base:
+        from adaptive_rfpt.robots.loader import example_robot_data_names
+
+        names = [n for n in example_robot_data_names() if n not in fixed_base_robots()]
+    else:
+        names = fixed_base_robots()
     measure("double_pendulum", 0.01)  # compile or load the kernels once, untimed
     start = time.perf_counter()
     with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(measure, names, [args.duration] * len(names)))
+        rows = list(pool.map(measure, names, [args.duration] * len(names),
+                             [args.fix_base] * len(names)))
     print(f"{len(names)} robots, {args.duration:g} s each, {args.jobs} at a time, "
           f"{time.perf_counter() - start:.0f} s; {platform.processor() or platform.machine()}, "
           f"Python {platform.python_version()}\n")

@@ -85,6 +85,13 @@ def robot_urdf_text(robot: Robot) -> str:
             "plant's URDF (load the robot with load_robot)"
         )
     kind, source = spec.get("kind"), spec.get("source")
+    if spec.get("root_pose") is not None:
+        raise ValueError("the MuJoCo plant welds a floating base at the origin: leave "
+                         "robot.root_pose out with plant_engine = 'mujoco'")
+    if kind == "urdf_file" and str(source).lower().endswith(".xacro"):
+        from ..robots.loader import expand_xacro
+
+        return expand_xacro(Path(source), spec.get("package_path") or ())
     if kind == "bundled":
         if spec.get("parameters"):
             return cart_beam_hamper_urdf(CartBeamHamperParameters(**spec["parameters"]))

@@ -106,3 +106,19 @@ def test_bad_robot_keys_name_the_key(value, message, tmp_path, capsys):
     code, _, err = run(capsys, "--robot", "ur5", *SHORT, "--set", value,
                        "--out", str(tmp_path / "x"))
     assert code == 2 and message in err
+
+
+def test_the_robots_table_shows_what_gravity_does_to_the_effort_limits(outside_robots):
+    import warnings
+
+    from adaptive_rfpt.cli.robots import gravity_load_text
+    from adaptive_rfpt.robots import load_robot
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        robot = load_robot(outside_robots.urdf, lock_joints=["J5"])
+        weak = load_robot(outside_robots.urdf.read_text().replace('effort="10"', 'effort="1"'),
+                          lock_joints=["J5"])
+    # J2 carries the forearm (1 kg at 0.15 m): 1.47 N m of its 10 N m at q = 0.
+    assert gravity_load_text(robot) == "gravity at neutral: <= 15 % of the effort limits"
+    assert gravity_load_text(weak) == "gravity beyond the effort limit of J2 (lock them)"

@@ -229,3 +229,14 @@ def test_a_fixed_joint_and_a_link_sharing_a_name_survive_a_lock(outside_robots):
     pin.updateGeometryPlacements(robot.model, data, robot.visual_model, gdata, np.zeros(2))
     k = robot.visual_model.getGeometryId("flange_0")
     np.testing.assert_allclose(gdata.oMg[k].translation, [0.8, 0.0, 0.0], atol=1e-12)
+
+
+def test_the_mujoco_plant_builds_from_a_xacro_file(outside_robots):
+    pytest.importorskip("xacro")
+    pytest.importorskip("mujoco")
+    from adaptive_rfpt.dynamics.mujoco_dynamics import MuJoCoDynamics
+
+    robot = load_robot(outside_robots.xacro)
+    q = np.array([0.4, -0.9])
+    np.testing.assert_allclose(MuJoCoDynamics(robot).inertia(q),
+                               RigidBodyDynamics(robot).inertia(q), rtol=1e-9, atol=1e-12)
