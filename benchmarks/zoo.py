@@ -46,7 +46,10 @@ def measure(name: str, duration: float, fix_base: bool = False) -> dict:
         load_robot(name, **options)  # the first load reads the files (and imports e-r-d)
         row["load_s"] = time.perf_counter() - t0
         t0 = time.perf_counter()
-        built = robot_scenario(name, duration=duration, robot={"name": name, **options}).build()
+        scenario = robot_scenario(name, duration=duration)
+        if fix_base:
+            scenario = scenario.replace(robot={"name": name, **options})
+        built = scenario.build()
         row["build_s"] = time.perf_counter() - t0
         space = built.controller.space
         row["n"], row["dim"] = built.robot.n, space.dim

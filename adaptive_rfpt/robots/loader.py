@@ -76,6 +76,9 @@ TIAGO_DUAL_BASE = (
 DEFAULT_LOCKED_JOINTS = {
     "panda": ("panda_finger_joint1", "panda_finger_joint2"),
     "bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
+    # The same arm on two vehicles (floating bases: --fix-base).
+    "bluevolta_bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
+    "falcon_bravo7_gripper": ("bravo_finger1_joint", "bravo_finger2_joint"),
     "tiago_dual": TIAGO_DUAL_BASE,
 }
 
