@@ -20,6 +20,8 @@ from .loader import (
     fixed_base_robots,
     load_robot,
 )
+from .meshes import MissingMeshWarning
+from .urdf_limits import JointLimitWarning
 from .validity import PhysicallyDubiousWarning
 
 __all__ = [
@@ -32,6 +34,8 @@ __all__ = [
     "PAPER_TRUE",
     "STANDARD_ARMS",
     "CartBeamHamperParameters",
+    "JointLimitWarning",
+    "MissingMeshWarning",
     "PhysicallyDubiousWarning",
     "Robot",
     "RobotLoadError",

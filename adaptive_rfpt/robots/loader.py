@@ -9,7 +9,12 @@ Joints are revolute, prismatic or continuous. A continuous joint (Pinocchio's
 position limits, so every quantity is one number per degree of freedom: the
 state advances as ``pin.integrate`` would, errors are angle differences
 (:mod:`~adaptive_rfpt.robots.continuous_joints`). Spherical, planar and
-free-flyer joints are refused (lock them, or change them in the URDF).
+free-flyer joints are refused (lock them, or change them in the URDF); a
+floating base (example-robot-data's free flyer) is welded to the world with
+``fix_base``. A ``.xacro`` file is expanded first (the ``xacro`` package).
+Visual meshes are found through ``package_path`` and stand-in shapes replace
+those that are not (:mod:`~adaptive_rfpt.robots.meshes`); joints are locked
+(:func:`reduced_geometry` keeps every visual) before the model is checked.
 
 Every loaded model is checked (:mod:`~adaptive_rfpt.robots.validity`): a
 physically invalid one (non-finite mass, a joint that moves nothing, a zero
