@@ -1,4 +1,4 @@
-"""Compilation of the package's numerical laws (layer 0: imports nothing of the package).
+"""Compilation of the package's numerical laws (layer 0: imports only :mod:`.atomic`).
 
 Every law of the control cycle is written once, as a function over explicit
 arrays and scalar records in the subset of Python that numba compiles.
@@ -27,7 +27,10 @@ serves every robot size.
 :func:`specialise` returns the compiled entry point of a kernel for the types
 of given arguments: calling it skips numba's per-call type dispatch (about
 0.05 µs per argument), which matters in a loop that calls a few kernels per
-control cycle with the same buffers every time.
+control cycle with the same buffers every time. It compiles with Ctrl-C,
+SIGTERM and SIGHUP held back (:func:`~.atomic.deferred_signals`): an interrupt
+raised inside numba's C callbacks would be swallowed and leave the compiler
+broken; held back, it arrives as soon as the compilation ends.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import deferred_signals
 
 #: Environment variable that runs every kernel as plain Python.
 NO_NUMBA_ENV = "ADAPTIVE_RFPT_NO_NUMBA"
@@ -118,7 +123,8 @@ def specialise(func: Callable, args: Sequence) -> Callable:
         return func
     signature = tuple(func.typeof_pyval(a) for a in args)
     try:
-        return func.compile(signature)
+        with deferred_signals():
+            return func.compile(signature)
     except Exception:  # pragma: no cover - numba internals changed: dispatch as usual
         return func
 

@@ -51,6 +51,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("adaptive-rfpt: interrupted", file=sys.stderr)
         return common.EXIT_INTERRUPTED
+    except OSError as exc:  # e.g. a deleted working directory
+        return _os_error(exc)
     if args.command is None:
         parser.print_help(sys.stderr)
         return common.EXIT_USAGE
@@ -60,6 +62,9 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         common.error(str(exc))
         return common.EXIT_USAGE
+    except common.OutputError as exc:  # a full disk: not the input's fault
+        common.error(str(exc))
+        return common.EXIT_FAILED
     except KeyboardInterrupt:
         signum = common.stop_signal()
         what = ("interrupted" if signum == signal.SIGINT
@@ -71,6 +76,8 @@ def main(argv: list[str] | None = None) -> int:
         with contextlib.suppress(OSError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return common.EXIT_OK
+    except OSError as exc:  # a full disk, a read-only folder, stdout that cannot be written
+        return _os_error(exc)
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
         if getattr(args, "debug", False):
             traceback.print_exc()
@@ -78,3 +85,16 @@ def main(argv: list[str] | None = None) -> int:
                      + ("" if getattr(args, "debug", False)
                         else " (rerun with --debug for the traceback)"))
         return common.EXIT_FAILED
+
+
+def _os_error(exc: OSError) -> int:
+    """One line for an ``OSError`` that reached the top: a failed write (a full disk)
+    exits 1, a path that cannot be used (read-only, too long, ...) 2."""
+    code, message = common.os_error_report(exc)
+    with contextlib.suppress(OSError):  # stdout itself may be what failed
+        sys.stdout.flush()
+    if exc.errno in common.WRITE_FAILURES:  # keep the interpreter's last flush quiet
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+    common.error(message)
+    return code

@@ -1,7 +1,8 @@
 """What every command shares: exit codes, argument types, messages, signals.
 
 Exit codes: 0 success; 1 a simulation diverged (its partial result is saved),
-a sweep point failed, or an internal error (a bug: one line, ``--debug``
+a sweep point failed, an output could not be written (:class:`OutputError`:
+a full disk), or an internal error (a bug: one line, ``--debug``
 shows the traceback); 2 bad usage or input (:class:`~adaptive_rfpt.errors.InputError`
 and nothing else); 3 ``run``: the simulation completed but lost tracking (it
 ends farther from its nominal motion than the motion is large; the full set
@@ -12,77 +13,41 @@ of outputs is written, docs/method.md §15); 128 + N a signal N ended the run
 from __future__ import annotations
 
 import argparse
-import contextlib
+import errno
 import math
 import os
 import re
 import signal
 import sys
-import threading
-from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+from .signals import (  # noqa: F401 - re-exported: the commands take them from here
+    STOP_SIGNALS,
+    Stopped,
+    holding_signals,
+    interrupted_code,
+    raise_if_stopped,
+    stop_requested,
+    stop_signal,
+    stop_signals_raise,
+)
 
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
 EXIT_LOST_TRACKING = 3
 EXIT_INTERRUPTED = 128 + signal.SIGINT
-#: Signals that stop a command as Ctrl-C does (exit 128 + the signal).
-STOP_SIGNALS = tuple(getattr(signal, name) for name in ("SIGTERM", "SIGHUP")
-                     if hasattr(signal, name))
 
 
 class CLIError(InputError):
     """Bad usage or input: printed as ``adaptive-rfpt: error: ...``, exit code 2."""
 
 
-class OutputError(InputError):
-    """An output could not be written (a full disk, a folder made read-only, ...)."""
-
-
-class Stopped(KeyboardInterrupt):
-    """SIGTERM or SIGHUP, raised where Ctrl-C would be (so a run saves its partial result)."""
-
-    def __init__(self, signum: int):
-        super().__init__(f"stopped by {signal.Signals(signum).name}")
-        self.signum = signum
-
-
-#: The signal that stopped the current command (None: none, or Ctrl-C).
-_received: list[int] = []
-
-
-def stop_signal() -> int:
-    """The signal that interrupted the command: SIGTERM, SIGHUP or SIGINT."""
-    return _received[-1] if _received else signal.SIGINT
-
-
-def interrupted_code() -> int:
-    """The exit code of an interrupted command: 128 + the signal."""
-    return 128 + stop_signal()
-
-
-@contextlib.contextmanager
-def stop_signals_raise() -> Iterator[None]:
-    """During the block SIGTERM and SIGHUP raise :class:`Stopped` (like Ctrl-C)."""
-    _received.clear()
-    if threading.current_thread() is not threading.main_thread():
-        yield
-        return
-
-    def handler(signum, frame):
-        _received.append(signum)
-        raise Stopped(signum)
-
-    old = {sig: signal.signal(sig, handler) for sig in STOP_SIGNALS}
-    try:
-        yield
-    finally:
-        for sig, previous in old.items():
-            signal.signal(sig, previous)
+class OutputError(Exception):
+    """An output could not be written (a full disk, a folder made read-only, ...): not
+    bad input, so the command exits with 1 (one line naming what is missing)."""
 
 
 # -- messages ------------------------------------------------------------------------
@@ -115,6 +80,34 @@ def oserror_text(exc: OSError) -> str:
     """``PATH: reason`` of an ``OSError``."""
     where = f"{exc.filename}: " if exc.filename else ""
     return f"{where}{exc.strerror or exc}"
+
+
+#: ``errno`` of a write that failed for lack of room: exit 1, not bad input.
+WRITE_FAILURES = frozenset(getattr(errno, name) for name in ("ENOSPC", "EDQUOT", "EIO", "EFBIG")
+                           if hasattr(errno, name))
+#: Why a path given cannot be used, by ``errno``: bad input (exit 2), with the fix.
+PATH_PROBLEMS = {
+    errno.EROFS: "the file system is read-only: choose a folder on a writable one",
+    errno.EACCES: "permission denied: choose a path you may write to",
+    errno.EPERM: "permission denied: choose a path you may write to",
+    errno.ENAMETOOLONG: "a name in the path is too long (at most 255 bytes): shorten it",
+    errno.ENOTDIR: "a part of the path is a file, not a folder: choose another path",
+    errno.EISDIR: "it is a folder, not a file: choose another path",
+    errno.ELOOP: "the path is a loop of symbolic links: fix the link",
+    errno.ENOENT: "it does not exist (was the working directory deleted?)",
+}
+
+
+def os_error_report(exc: OSError) -> tuple[int, str]:
+    """The exit code and the one-line message of an ``OSError`` that ended a command."""
+    where = f"{exc.filename}: " if exc.filename else ""
+    if exc.errno in WRITE_FAILURES:
+        target = where or "an output: "
+        return EXIT_FAILED, f"could not write {target}{exc.strerror or exc}"
+    fix = PATH_PROBLEMS.get(exc.errno)
+    if fix is not None:
+        return EXIT_USAGE, f"cannot use {where or 'a path: '}{fix}"
+    return EXIT_FAILED, f"{where}{exc.strerror or exc}"
 
 
 # -- argument types ------------------------------------------------------------------

@@ -52,9 +52,25 @@ class RunFolder:
         except FolderBusyError:
             raise CLIError(f"another adaptive-rfpt run is writing into {self.path}: wait for it "
                            "or choose another --out folder") from None
+        try:
+            self._check_targets()
+        except BaseException:
+            self._lock.__exit__(None, None, None)
+            raise
         return self
 
+    def _check_targets(self) -> None:
+        """Refuse, before anything runs, a folder where a file of the set cannot go
+        (``result.npz`` being a folder would fail only at the final move)."""
+        for name in sorted(run_file_names()):
+            target = self.path / name
+            if target.exists() and not target.is_file():
+                raise CLIError(f"{target} is not a file: a run writes its {name} there; "
+                               "remove it or choose another --out folder")
+
     def __exit__(self, *exc) -> None:
+        """Remove the staging folder (unless :meth:`commit` failed and kept it) and
+        release the lock."""
         try:
             if self._stage is not None:
                 shutil.rmtree(self._stage, ignore_errors=True)
@@ -103,11 +119,31 @@ class RunFolder:
         earlier = {name for name in run_file_names() if (self.path / name).is_file()}
         order = sorted(self.staged, key=lambda name: name == last)
         mode = umask_mode()
+        moved: list[str] = []
         with deferred_signals():
-            for name in sorted(earlier - set(self.staged)):
-                (self.path / name).unlink(missing_ok=True)
-                self.replaced.append(name)
-            for name in order:
-                os.chmod(self.staged[name], mode)
-                os.replace(self.staged[name], self.path / name)
+            try:
+                for name in sorted(earlier - set(self.staged)):
+                    (self.path / name).unlink(missing_ok=True)
+                    self.replaced.append(name)
+                for name in order:
+                    os.chmod(self.staged[name], mode)
+                    os.replace(self.staged[name], self.path / name)
+                    moved.append(name)
+            except OSError as exc:
+                raise OutputError(self._keep_staged(order, moved, exc)) from None
         return order
+
+    def _keep_staged(self, order: list[str], moved: list[str], exc: OSError) -> str:
+        """A failed commit keeps what it could not move (in a visible folder next to
+        the set) and says where it is."""
+        kept = self._stage
+        visible = self.path / f"unsaved-{kept.name.removeprefix('.incoming-')}"
+        try:
+            os.rename(kept, visible)
+            kept = visible
+        except OSError:
+            pass
+        self._stage = None  # __exit__ must not remove it
+        left = [name for name in order if name not in moved]
+        return (f"could not put {left[0]} in place in {self.path}: {oserror_text(exc)}; "
+                f"the run's files not moved ({', '.join(left)}) are kept in {kept}")

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import signal
 import sys
 import warnings
 from pathlib import Path
@@ -17,11 +18,15 @@ from .common import (
     EXIT_OK,
     CLIError,
     error,
+    holding_signals,
     interrupted_code,
     note,
     positive_float,
     print_warnings,
+    raise_if_stopped,
     say,
+    stop_requested,
+    stop_signal,
     subparser,
     warn,
     whole_number,
@@ -189,12 +194,13 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
     try:
-        result = built.run(progress=bar)
+        result = built.run(progress=_checking_stops(bar))
     except (DivergenceError, SimulationInterrupted) as exc:
         if bar:
             bar.close()
-        folder.write(PARTIAL, exc.result.save, required=True)
-        folder.commit()
+        with holding_signals():  # a second Ctrl-C or SIGTERM must not lose the result
+            folder.write(PARTIAL, exc.result.save, required=True)
+            folder.commit()
         _report_replaced(folder)
         path = folder.path / PARTIAL
         if isinstance(exc, DivergenceError):
@@ -202,12 +208,17 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
                  f"is in {path}")
             for line in reliability_lines(exc.result)[1]:
                 warn(line)
-            return EXIT_FAILED
+            return interrupted_code() if stop_requested() else EXIT_FAILED
         note(f"{exc}; the partial result ({len(exc.result.t)} logged rows) is in {path}")
         return interrupted_code()
     if bar:
         bar.close()
-    _write_set(args, scenario, built, result, folder)
+    stopped = _write_set(args, scenario, built, result, folder)
+    if stopped:  # the simulation had finished: its result and summary are kept
+        missing = ", ".join(folder.missing) or "none"
+        note(f"{signal_name(stop_signal())} while the outputs were written: the result "
+             f"and summary are in {folder.path}; not written: {missing}")
+        return interrupted_code()
     say(args, format_summary(result, _transient(scenario)))
     info, warned = reliability_lines(result)
     for line in info:
@@ -227,35 +238,76 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
     return EXIT_LOST_TRACKING if result.status == LOST_TRACKING else EXIT_OK
 
 
+def _checking_stops(bar):
+    """The run's progress callback: the bar (if any), and a stop signal whose own
+    interrupt was swallowed (it came while numba compiled) ends the run."""
+
+    def report(progress) -> None:
+        if progress.t < progress.duration:  # not the last call
+            raise_if_stopped()
+        if bar is not None:
+            bar(progress)
+
+    return report
+
+
+def signal_name(signum: int) -> str:
+    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
+
+
 def _transient(scenario) -> float:
     from ..plotting import transient_time
 
     return transient_time(scenario.duration)
 
 
-def _write_set(args, scenario, built, result, folder: RunFolder) -> None:
-    """Stage the result first, then the figures and the replay, the summary last."""
-    folder.write(RESULT, result.save, required=True)
+def _write_set(args, scenario, built, result, folder: RunFolder) -> bool:
+    """Stage the result first, then the figures and the replay, the summary last.
+
+    The result and the summary are written with stop signals held back; a signal
+    while the figures or the replay are written skips the rest of them (listed
+    as missing), and the result and summary are still put in place. Returns
+    whether a stop signal (or Ctrl-C) came."""
+    with holding_signals():
+        folder.write(RESULT, result.save, required=True)
     summary = result.summary(transient=_transient(scenario))
     summary["scenario"] = scenario.to_dict()
     for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
                 "safeguard", "initial_state", "version"):
         if key in result.metadata:
             summary[key] = result.metadata[key]
-    if not args.no_figures:
+    extras = []
+    if not args.no_figures and len(result.t) >= 2:
         from ..plotting import RESULT_FIGURES, write_result_figures
 
-        if len(result.t) >= 2:
-            folder.write_many([f"{stem}.png" for stem in RESULT_FIGURES],
-                              lambda staging: write_result_figures(result, staging))
+        names = [f"{stem}.png" for stem in RESULT_FIGURES]
+        extras.append((names, lambda: folder.write_many(
+            names, lambda staging: write_result_figures(result, staging))))
     if not args.no_replay:
-        _write_replay(result, built, folder)
-    summary["files"] = [*folder.staged, SUMMARY]
-    if folder.missing:
-        summary["missing"] = dict(folder.missing)
-    folder.write(SUMMARY, lambda p: write_atomic(p, json.dumps(json_safe(summary), indent=2)
-                                                  + "\n"))
-    folder.commit(last=SUMMARY)
+        extras.append(([REPLAY], lambda: _write_replay(result, built, folder)))
+    stopped = False
+    try:
+        for _, write in extras:
+            raise_if_stopped()
+            write()
+        raise_if_stopped()
+    except KeyboardInterrupt:
+        stopped = True  # what is not staged is missing
+    stopped = stopped or stop_requested()
+    if stopped:
+        reason = f"interrupted by {signal_name(stop_signal())}"
+        for names, _ in extras:
+            for name in names:
+                if name not in folder.staged:
+                    folder.missing.setdefault(name, reason)
+    with holding_signals():
+        summary["files"] = [*folder.staged, SUMMARY]
+        if folder.missing:
+            summary["missing"] = dict(folder.missing)
+        folder.write(SUMMARY, lambda p: write_atomic(
+            p, json.dumps(json_safe(summary), indent=2) + "\n"))
+        folder.commit(last=SUMMARY)
+    return stopped or stop_requested()
 
 
 def _write_replay(result, built, folder: RunFolder) -> None:

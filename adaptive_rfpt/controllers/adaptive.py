@@ -29,7 +29,8 @@ from ..dynamics.column_maps import (
     polarization_velocities,
 )
 from ..dynamics.parameter_spaces import has_physical_blocks
-from ..kernels import as_array, kernel, record
+from ..kernels import kernel, record
+from .boundary import JointArrayError, joint_vector
 from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
 from .parametrization import (
@@ -337,10 +338,13 @@ class RobotController:
         self._tuning_blocks: Callable[[], None] | None = None
 
     def _checked_theta(self, theta0) -> np.ndarray:
-        theta0 = np.array(theta0, dtype=float)
+        try:
+            theta0 = np.array(theta0, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise JointArrayError(f"theta0: is not an array of numbers ({exc})") from None
         space = self.space
         if theta0.shape != (space.dim,):
-            raise ValueError(
+            raise JointArrayError(
                 f"theta0 has {theta0.size} entries but the parameter space has {space.dim} "
                 f"({', '.join(space.names[:6])}{', ...' if space.dim > 6 else ''})"
             )
@@ -516,9 +520,10 @@ class RobotController:
         """Torque of this cycle from the measured state and the nominal motion
         (the arrays of the result are copies)."""
         self._require_reset()
-        k = self.kernels
-        code = controller_command(k.command, k.metric, k.rfpt, as_array(q), as_array(dq),
-                                  as_array(qN), as_array(dqN), as_array(ddqN))
+        k, n = self.kernels, self.n
+        code = controller_command(k.command, k.metric, k.rfpt, joint_vector(q, n, "q"),
+                                  joint_vector(dq, n, "dq"), joint_vector(qN, n, "qN"),
+                                  joint_vector(dqN, n, "dqN"), joint_vector(ddqN, n, "ddqN"))
         if code == STEPPED_TWICE:
             raise RuntimeError(
                 f"controller {self.name!r}: step() called again before update(): give it "
@@ -543,8 +548,9 @@ class RobotController:
         self._require_reset()
         if not self.record[0]["stepped"]:
             raise RuntimeError("update() needs a step() first in the same cycle")
-        self.acceleration[:] = ddq
-        self.tau_used[:] = self.tau if tau_applied is None else tau_applied
+        self.acceleration[:] = joint_vector(ddq, self.n, "ddq")
+        self.tau_used[:] = (self.tau if tau_applied is None
+                            else joint_vector(tau_applied, self.n, "tau_applied"))
         k = self.kernels
         if self._tuning_blocks is not None:
             self._tuning_blocks()

@@ -47,14 +47,15 @@ from ..controllers.adaptive import (
     controller_torque,
     controller_tune,
 )
+from ..controllers.boundary import joint_vector
 from ..controllers.safeguard import safeguard_limit
 from ..disturbances import friction_forces
 from ..dynamics import SingularInertiaError
-from ..kernels import as_array, kernel, record, specialise
+from ..kernels import kernel, record, specialise
 from ..trajectories import SumOfSines, sum_of_sines
 from .cycle_arrays import cycle_arrays
 from .cycle_log import CycleLog, log_row
-from .events import event_schedule, fire_events
+from .events import checked_events, event_schedule, fire_events
 from .integrators import INTEGRATORS, euler_update, rk4, semi_implicit_euler_update, within_bound
 from .plant import Plant, saturate
 from .sensors import NEEDS_NOISE, SensorModel, sensor_measure
@@ -294,8 +295,10 @@ class ClosedLoop:
         self.dt = float(dt)
         self.integrator = integrator
         self.sensor = sensor
-        self.events = list(events)
-        self.theta_true = theta_true
+        self.events = checked_events(events)
+        self.theta_true = (None if theta_true is None
+                           else joint_vector(theta_true, controller.space.dim, "theta_true",
+                                        "parameter"))
         self.divergence_bound = float(divergence_bound)
         self._base_dynamics = plant.dynamics
         self._ready = False
@@ -314,9 +317,12 @@ class ClosedLoop:
         dynamics are those it had when the loop was made."""
         plant, n = self.plant, self.plant.n
         plant.dynamics = self._base_dynamics
-        qN, dqN, _ = self.trajectory(0.0)
-        self.q = np.array(as_array(qN if q0 is None else q0)).reshape(n)
-        self.dq = np.array(as_array(dqN if dq0 is None else dq0)).reshape(n)
+        qN, dqN, ddqN = self.trajectory(0.0)
+        for name, value in (("the trajectory's qN(0)", qN), ("the trajectory's dqN(0)", dqN),
+                            ("the trajectory's ddqN(0)", ddqN)):
+            joint_vector(value, n, name)
+        self.q = joint_vector(qN if q0 is None else q0, n, "q0").copy()
+        self.dq = joint_vector(dqN if dq0 is None else dq0, n, "dq0").copy()
         self.controller.reset(self.dt)
         if self.sensor is not None:
             self.sensor.reset(self.dt, self.q, self.dq)

@@ -16,11 +16,16 @@ chunk, so the run's memory does not grow with its length; the result's arrays
 are then read-only memory maps of those files, which
 :meth:`~.result.SimulationResult.save` copies into the ``.npz`` without
 reading them into memory. The files are removed when the result is garbage
-collected (or at exit).
+collected (or at exit), and on every error path with the log itself. Their
+folder is named after the process (``adaptive_rfpt-log-<pid>-*``): a process
+that was killed (SIGKILL) cannot remove its own, so every new spill first
+removes the folders of processes that no longer run (:func:`reap_stale_logs`).
 """
 
 from __future__ import annotations
 
+import os
+import re
 import shutil
 import struct
 import tempfile
@@ -176,13 +181,55 @@ def npy_header(shape: tuple[int, ...], dtype=np.float64, length: int = NPY_HEADE
         text + " " * (body - len(text) - 1) + "\n").encode("latin1")
 
 
+#: Prefix of a spill folder: ``adaptive_rfpt-log-<pid>-<random>``.
+SPILL_PREFIX = "adaptive_rfpt-log-"
+_SPILL_NAME = re.compile(re.escape(SPILL_PREFIX) + r"(\d+)-")
+
+
+def _running(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except (PermissionError, OverflowError):
+        return True  # another user's process (or not a pid): not ours to judge
+    return True
+
+
+def reap_stale_logs(folder: str | os.PathLike | None = None) -> list[Path]:
+    """Remove the spill folders in ``folder`` (default: ``tempfile``'s) of processes
+    that no longer run; returns the folders removed."""
+    root = Path(folder if folder is not None else tempfile.gettempdir())
+    removed = []
+    try:
+        entries = list(root.iterdir())
+    except OSError:
+        return removed
+    for entry in entries:
+        match = _SPILL_NAME.match(entry.name)
+        if match is None or int(match.group(1)) == os.getpid() or _running(int(match.group(1))):
+            continue
+        try:
+            if entry.is_dir() and not entry.is_symlink() and entry.stat().st_uid == os.getuid():
+                shutil.rmtree(entry, ignore_errors=True)
+                removed.append(entry)
+        except OSError:
+            continue
+    return removed
+
+
 class SpillFiles:
     """One ``.npy`` file per logged array in a temporary folder: ``capacity`` rows of
     ``widths[name]`` columns (None: one value per row), written row block by row
-    block; files start sparse (zeros) at their full size."""
+    block; files start sparse (zeros) at their full size. The folder goes with
+    this object (garbage collected, or at exit) until :meth:`remove_with` hands
+    it to the result."""
 
     def __init__(self, capacity: int, widths: dict[str, int | None]):
-        self.folder = Path(tempfile.mkdtemp(prefix="adaptive_rfpt-log-"))
+        reap_stale_logs()
+        self.folder = Path(tempfile.mkdtemp(prefix=f"{SPILL_PREFIX}{os.getpid()}-"))
+        self._finalizer = weakref.finalize(self, shutil.rmtree, str(self.folder),
+                                           ignore_errors=True)
         self.capacity = capacity
         self.widths = dict(widths)
         self._files = {}
@@ -194,7 +241,7 @@ class SpillFiles:
                 handle.truncate(NPY_HEADER_BYTES + capacity * self._row_bytes(name))
         except BaseException:
             self.close()
-            shutil.rmtree(self.folder, ignore_errors=True)
+            self._finalizer()
             raise
 
     def _shape(self, name: str, rows: int) -> tuple[int, ...]:
@@ -208,8 +255,14 @@ class SpillFiles:
     def write(self, name: str, row: int, block: np.ndarray) -> None:
         """Rows ``row ...`` of ``name`` from ``block`` (float64)."""
         handle = self._files[name]
-        handle.seek(NPY_HEADER_BYTES + row * self._row_bytes(name))
-        handle.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+        try:
+            handle.seek(NPY_HEADER_BYTES + row * self._row_bytes(name))
+            handle.write(np.ascontiguousarray(block, dtype=np.float64).tobytes())
+        except OSError as exc:
+            raise OSError(exc.errno, f"{exc.strerror or exc} (a long run's log goes to "
+                                     f"{self.folder.parent}: free space there or set TMPDIR "
+                                     "to a larger disk)", str(self.folder / f"{name}.npy")
+                          ) from None
 
     def arrays(self, rows: int) -> dict[str, np.ndarray]:
         """Read-only memory maps of the first ``rows`` rows of every array (the files
@@ -237,9 +290,11 @@ class SpillFiles:
         self._files = {}
 
     def remove_with(self, owner) -> None:
-        """Remove the folder when ``owner`` is garbage collected (or at exit)."""
+        """Remove the folder when ``owner`` is garbage collected (or at exit), no
+        longer with this object."""
+        self._finalizer.detach()
         weakref.finalize(owner, shutil.rmtree, str(self.folder), ignore_errors=True)
 
 
-__all__ = ["CHUNK_ROWS", "JOINT_LOG", "LOG", "SPILL_BYTES", "CycleLog", "SpillFiles", "log_row",
-           "npy_header"]
+__all__ = ["CHUNK_ROWS", "JOINT_LOG", "LOG", "SPILL_BYTES", "SPILL_PREFIX", "CycleLog",
+           "SpillFiles", "log_row", "npy_header", "reap_stale_logs"]

@@ -141,6 +141,20 @@ def event_from_dict(spec: dict[str, Any]) -> PayloadChange:
     return PayloadChange(**spec)
 
 
+def checked_events(events) -> list[PayloadChange]:
+    """``events`` as a list, each a plant event; ``TypeError`` naming the first that is not."""
+    try:
+        events = list(events)
+    except TypeError:
+        raise TypeError(f"events must be a list of plant events, got "
+                        f"{type(events).__name__}") from None
+    for k, event in enumerate(events):
+        if not isinstance(event, PayloadChange):
+            raise TypeError(f"events[{k}] is a {type(event).__name__}, not a plant event: "
+                            "give PayloadChange(...) (adaptive_rfpt.simulation.events)")
+    return events
+
+
 def event_cycle(event, dt: float) -> int:
     """The cycle an event happens in: the first ``k`` with ``k dt >= time``."""
     return max(0, math.ceil(event.time / dt - 1e-9))
@@ -268,6 +282,7 @@ def payload_response(
 __all__ = [
     "EVENT_TYPES",
     "PayloadChange",
+    "checked_events",
     "event_cycle",
     "event_from_dict",
     "event_schedule",

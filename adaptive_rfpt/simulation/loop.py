@@ -16,7 +16,7 @@ from ..budget import check_run_budget
 from ..kernels import NUMBA_ENABLED
 from .closed_loop import DIVERGENCE_BOUND, ClosedLoop, Diverged
 from .cycle_log import CycleLog
-from .events import event_cycle
+from .events import checked_events, event_cycle
 from .integrators import get_integrator
 from .result import SimulationResult
 from .tracking import LOST_TRACKING, lost_tracking
@@ -126,6 +126,7 @@ def simulate(
     # What the run needs before anything is allocated (adaptive_rfpt.budget).
     check_run_budget(duration, dt, log_every, n, controller.theta.size)
     cycles = int(round(duration / dt))
+    events = checked_events(events)
     for event in events:
         if event_cycle(event, dt) >= cycles:
             raise ValueError(

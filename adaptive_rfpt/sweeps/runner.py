@@ -15,11 +15,12 @@ The output folder holds:
   another sweep that was in the folder, kept when ``overwrite=True`` replaces it.
 
 Running the same sweep into the same folder again resumes it: points with a
-``completed`` or ``diverged`` row (and their ``.npz`` with ``keep_results``)
-are not run again; ``failed`` points are. A sweep that extends the one in the
-folder (every old row is one of its points) resumes too; any other sweep is
-refused unless ``overwrite=True``: rows are never dropped silently. One sweep
-at a time writes into a folder (a lock file, released when its process ends).
+``completed`` or ``diverged`` row (and, with ``keep_results``, an ``.npz`` that
+loads: a corrupt one is run again) are not run again; ``failed`` points are.
+A sweep that extends the one in the folder (every old row is one of its
+points) resumes too; any other sweep is refused unless ``overwrite=True``:
+rows are never dropped silently. One sweep at a time writes into a folder (a
+lock file, released when its process ends).
 """
 
 from __future__ import annotations
@@ -307,9 +308,8 @@ def _resume(spec, store: ResultsTable, out: Path, keep_results: bool,
         point = points.get(cells.get("key", ""))
         if point is None or not compatible or cells.get("status") not in DONE_STATUSES:
             continue
-        if keep_results and not (cells.get("result_file")
-                                 and (out / cells["result_file"]).is_file()):
-            continue
+        if keep_results and not _readable_result(out, cells.get("result_file")):
+            continue  # missing or corrupt: the point runs again
         try:
             row = _typed_row(point, cells, store.columns, spec.axis_paths)
         except ValueError:
@@ -317,6 +317,19 @@ def _resume(spec, store: ResultsTable, out: Path, keep_results: bool,
         done[point.key] = row  # a later row of the same point wins
     store.rewrite(sorted(done.values(), key=lambda r: r["point"]))
     return done, previous
+
+
+def _readable_result(out: Path, relative: str | None) -> bool:
+    """Whether ``out/relative`` is a result file that loads (checked in full)."""
+    from ..simulation import ResultFileError, SimulationResult
+
+    if not relative or not (out / relative).is_file():
+        return False
+    try:
+        SimulationResult.load(out / relative)
+    except ResultFileError:
+        return False
+    return True
 
 
 def _free_previous(out: Path) -> Path:

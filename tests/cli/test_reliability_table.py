@@ -401,20 +401,29 @@ def test_a_re_run_replaces_the_earlier_set_as_a_whole(tmp_path, monkeypatch, cap
     assert len(SimulationResult.load(tmp_path / "o" / "result.npz").t) != len(first.t)
 
 
-def test_ctrl_c_while_writing_leaves_the_earlier_set(tmp_path, monkeypatch):
+def test_ctrl_c_while_writing_keeps_the_finished_result_as_one_set(tmp_path, monkeypatch,
+                                                                    capsys):
+    """The simulation had finished: its result and summary replace the earlier set
+    as a whole (no file of the earlier run is left next to them), and the message
+    names what is missing."""
     from adaptive_rfpt.cli import run as cli_run
 
     monkeypatch.chdir(tmp_path)
-    assert main(["run", "--duration", "0.02", "--out", "o", *QUICK]) == 0
-    before = {p.name: p.read_bytes() for p in (tmp_path / "o").iterdir()}
+    assert main(["run", "--duration", "0.02", "--out", "o", "--no-figures", "-q"]) == 0
+    assert (tmp_path / "o" / "replay.html").is_file()
 
     def interrupted(*args, **kwargs):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(cli_run, "_write_replay", interrupted)
+    capsys.readouterr()
     assert main(["run", "--duration", "0.03", "--no-figures", "--out", "o", "-q"]) == 130
-    after = {p.name: p.read_bytes() for p in (tmp_path / "o").iterdir()}
-    assert after == before  # nothing of the second run, nothing left half-written
+    err = capsys.readouterr().err
+    assert "not written: replay.html" in err
+    assert sorted(p.name for p in (tmp_path / "o").iterdir()) == ["result.npz", "summary.json"]
+    assert len(SimulationResult.load(tmp_path / "o" / "result.npz").t) == 300  # the new run
+    summary = json.loads((tmp_path / "o" / "summary.json").read_text())
+    assert summary["missing"] == {"replay.html": "interrupted by Ctrl-C"}
 
 
 def test_plot_leaves_no_half_set_of_figures(tmp_path, monkeypatch, capsys):
@@ -431,7 +440,7 @@ def test_plot_leaves_no_half_set_of_figures(tmp_path, monkeypatch, capsys):
         return real(self, path, **kwargs)
 
     monkeypatch.setattr(Figure, "savefig", third_fails)
-    assert main(["plot", "r.npz", "--out", "figs"]) == 2
+    assert main(["plot", "r.npz", "--out", "figs"]) == 1  # a full disk is not bad input
     assert "none was written" in capsys.readouterr().err
     assert list((tmp_path / "figs").iterdir()) == []
 
