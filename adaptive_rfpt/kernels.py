@@ -9,9 +9,9 @@ argument), and the machine code goes to numba's on-disk cache, so only the
 first run of an installation pays for compiling. ``kernel(inline=False)`` is
 for laws that run rarely and would make their callers long to compile (the
 inertia safeguard's searches). With the environment
-variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` numba is not imported and the same
-functions run as plain Python: slow, for debugging, and bit for bit the same
-numbers.
+variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` (or numba's ``NUMBA_DISABLE_JIT=1``) numba
+is not imported and the same functions run as plain Python: slow, for
+debugging, and bit for bit the same numbers.
 
 The cache lives in a directory named after a digest of every source file of
 the package that defines a kernel (:func:`kernel_cache_dir`): numba itself
@@ -72,7 +72,12 @@ def kernel_cache_dir(root: Path = PACKAGE_DIR) -> Path:
     return Path(base) / f"kernels-{kernel_sources_digest(root)}"
 
 
-if os.environ.get(NO_NUMBA_ENV, "") not in ("", "0"):
+#: numba's own switch: its "disabled" dispatchers recurse through the compiled
+#: entry points, so it means plain Python here too.
+NUMBA_DISABLE_ENV = "NUMBA_DISABLE_JIT"
+
+
+if any(os.environ.get(name, "") not in ("", "0") for name in (NO_NUMBA_ENV, NUMBA_DISABLE_ENV)):
     _numba = None
     _CACHE_DIR = ""
 else:

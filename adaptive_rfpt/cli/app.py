@@ -42,6 +42,15 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``adaptive-rfpt``; returns the exit code."""
+    # The commands write figures to files and never open a window: a backend
+    # named in MPLBACKEND that does not exist would fail the first figure.
+    os.environ["MPLBACKEND"] = "agg"
+    try:
+        os.getcwd()
+    except OSError as exc:  # relative paths (and the parser's imports) need it
+        common.error(f"the working directory cannot be read ({exc.strerror}): was it "
+                     "deleted? cd to a folder that exists")
+        return common.EXIT_USAGE
     try:  # the parser imports the layers its choices come from: Ctrl-C may land here
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -63,6 +72,9 @@ def main(argv: list[str] | None = None) -> int:
         common.error(str(exc))
         return common.EXIT_USAGE
     except common.OutputError as exc:  # a full disk: not the input's fault
+        if isinstance(exc, common.StdoutError):  # keep the interpreter's last flush quiet
+            with contextlib.suppress(OSError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         common.error(str(exc))
         return common.EXIT_FAILED
     except KeyboardInterrupt:
@@ -91,10 +103,5 @@ def _os_error(exc: OSError) -> int:
     """One line for an ``OSError`` that reached the top: a failed write (a full disk)
     exits 1, a path that cannot be used (read-only, too long, ...) 2."""
     code, message = common.os_error_report(exc)
-    with contextlib.suppress(OSError):  # stdout itself may be what failed
-        sys.stdout.flush()
-    if exc.errno in common.WRITE_FAILURES:  # keep the interpreter's last flush quiet
-        with contextlib.suppress(OSError):
-            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
     common.error(message)
     return code

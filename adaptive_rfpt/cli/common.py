@@ -50,16 +50,56 @@ class OutputError(Exception):
     bad input, so the command exits with 1 (one line naming what is missing)."""
 
 
+#: The most logged rows ``plot`` and ``replay`` read from a result (checked before
+#: reading: a file may declare any number).
+MAX_RESULT_ROWS = 2_000_000
+
+
 # -- messages ------------------------------------------------------------------------
+
+
+class StdoutError(OutputError):
+    """The standard output cannot be written (``> /dev/full``)."""
+
+
+def show(*parts: Any, end: str = "\n") -> None:
+    """Print to stdout; :class:`StdoutError` when it cannot be written (a closed
+    pipe stays a ``BrokenPipeError``: the reader has all it wanted)."""
+    try:
+        print(*parts, end=end, flush=True)
+    except BrokenPipeError:
+        raise
+    except OSError as exc:
+        raise StdoutError(f"cannot write to the standard output: {exc.strerror or exc}"
+                          ) from None
 
 
 def say(args, *parts: Any) -> None:
     """Print to stdout unless ``--quiet``."""
     if not getattr(args, "quiet", False):
-        print(*parts, flush=True)
+        show(*parts)
+
+
+#: The longest error message printed (a message quoting a huge value is cut).
+MESSAGE_LIMIT = 2000
+
+
+#: The longest unbroken word of a message printed (a huge value quoted in it is cut).
+WORD_LIMIT = 200
+_LONG_WORD = re.compile(rf"\S{{{WORD_LIMIT + 1},}}")
+
+
+def _cut_word(match: re.Match) -> str:
+    word = match.group(0)
+    return f"{word[:100]}...[{len(word) - 150} characters]...{word[-50:]}"
 
 
 def error(message: str) -> None:
+    """Print one error line (long values quoted in it cut, see :data:`WORD_LIMIT`)."""
+    message = _LONG_WORD.sub(_cut_word, " ".join(message.splitlines()))
+    if len(message) > MESSAGE_LIMIT:
+        message = (f"{message[:MESSAGE_LIMIT - 200]} ... [{len(message) - MESSAGE_LIMIT + 100} "
+                   f"characters left out] ... {message[-100:]}")
     print(f"adaptive-rfpt: error: {message}", file=sys.stderr, flush=True)
 
 
@@ -159,11 +199,17 @@ def robot_argument(text: str) -> str:
     path (made absolute)."""
     from ..robots import BUNDLED
 
+    if not text.strip():
+        raise CLIError("--robot: is empty: give a robot name (adaptive-rfpt robots) or a "
+                       "URDF path")
     if text in BUNDLED or text.lstrip().startswith("<"):
         return text
     path = Path(text).expanduser()
-    if text.lower().endswith(".urdf") or os.sep in text or "/" in text or path.exists():
-        return str(path.resolve())
+    try:
+        if text.lower().endswith(".urdf") or os.sep in text or "/" in text or path.exists():
+            return str(path.resolve())
+    except (RuntimeError, OSError) as exc:  # a loop of symbolic links
+        raise CLIError(f"--robot: cannot resolve the URDF path {text}: {exc}") from None
     return text
 
 

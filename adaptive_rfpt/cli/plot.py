@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import EXIT_OK, CLIError, OutputError, oserror_text, say, subparser
+from .common import EXIT_OK, MAX_RESULT_ROWS, CLIError, OutputError, oserror_text, say, subparser
 
 
 def add_parser(subs):
@@ -23,7 +23,7 @@ def command(args) -> int:
     from ..plotting import write_result_figures
     from ..simulation import SimulationResult
 
-    result = SimulationResult.load(args.result)
+    result = SimulationResult.load(args.result, max_rows=MAX_RESULT_ROWS)
     if len(result.t) < 2:
         raise CLIError(f"{args.result} holds fewer than two logged rows: nothing to plot")
     out = check_output_folder(Path(args.out) if args.out else Path(args.result).parent)

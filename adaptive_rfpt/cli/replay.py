@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import argparse
 from pathlib import Path
 
 from .common import (
     EXIT_OK,
+    MAX_RESULT_ROWS,
     CLIError,
     OutputError,
     oserror_text,
@@ -28,8 +30,9 @@ def add_parser(subs):
     replay.add_argument("--html", metavar="OUT", help="write the replay to this HTML file")
     replay.add_argument("--zmq-url", metavar="URL",
                         help="use the running Meshcat server at URL (implies --live)")
-    replay.add_argument("--speed", type=positive_float, metavar="X",
-                        help="live replay speed factor (default 1, implies --live)")
+    replay.add_argument("--speed", type=replay_speed, metavar="X",
+                        help=f"live replay speed factor in [{MIN_SPEED:g}, {MAX_SPEED:g}] "
+                             "(default 1, implies --live)")
     replay.add_argument("--loop", action="store_true", help="repeat the live replay")
     replay.add_argument("--port", type=port, metavar="PORT",
                         help="web port (1-65535) of the live viewer started here (implies "
@@ -47,6 +50,20 @@ def add_parser(subs):
     return replay
 
 
+#: The speed factors of a live replay: beyond them a replay takes hours or shows
+#: nothing but its last frame.
+MIN_SPEED, MAX_SPEED = 1e-3, 1e3
+
+
+def replay_speed(text: str) -> float:
+    """A ``--speed`` value: a number in ``[MIN_SPEED, MAX_SPEED]``."""
+    value = positive_float(text)
+    if not MIN_SPEED <= value <= MAX_SPEED:
+        raise argparse.ArgumentTypeError(f"must be between {MIN_SPEED:g} and {MAX_SPEED:g}, "
+                                         f"got {text}")
+    return value
+
+
 def default_html_path(result_path: Path) -> Path:
     stem = result_path.name.removesuffix(".npz")
     name = "replay.html" if stem == "result" else f"{stem}.replay.html"
@@ -56,9 +73,15 @@ def default_html_path(result_path: Path) -> Path:
 def command(args) -> int:
     from ..simulation import SimulationResult
 
-    result = SimulationResult.load(args.result)  # ResultFileError -> exit 2
+    result = SimulationResult.load(args.result, max_rows=MAX_RESULT_ROWS)  # -> exit 2
     live = (args.live or args.zmq_url is not None or args.speed is not None or args.loop
             or args.port is not None)
+    if live and args.html is not None:
+        given = [option for option, on in (("--live", args.live), ("--speed", args.speed),
+                                           ("--loop", args.loop), ("--port", args.port),
+                                           ("--zmq-url", args.zmq_url)) if on]
+        raise CLIError(f"--html writes an offline file, {' '.join(given)} a live replay: "
+                       "give one of them (two commands for both)")
     if args.zmq_url is not None and args.port is not None:
         raise CLIError("--port applies to a Meshcat server started here, not to --zmq-url")
     try:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_OK, subparser
+from .common import EXIT_OK, show, subparser
 
 
 def add_parser(subs):
@@ -42,20 +42,20 @@ def command(args) -> int:
         checked += [n for n in others if n not in checked]
     rows = [(name, *_robot_row(name)) for name in checked]
     width = max(len(r[0]) for r in rows)
-    print(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason")
+    show(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason")
     for name, dof, usable, detail in rows:
         where = " (bundled)" if name in BUNDLED else ""
-        print(f"{name:<{width}}  {dof:>3}  {usable:<17}  {detail}{where}")
+        show(f"{name:<{width}}  {dof:>3}  {usable:<17}  {detail}{where}")
     rest = [n for n in others if n not in checked]
     if rest:
-        print("\nOther example-robot-data robots (not loaded; `adaptive-rfpt robots --all` "
+        show("\nOther example-robot-data robots (not loaded; `adaptive-rfpt robots --all` "
               "checks each, slowly):")
         line = " "
         for name in rest:
             if len(line) + len(name) + 2 > 88:
-                print(line.rstrip(", "))
+                show(line.rstrip(", "))
                 line = " "
             line += f" {name},"
-        print(line.rstrip(","))
-    print("\nUse one with: adaptive-rfpt run --robot NAME (or a URDF path)")
+        show(line.rstrip(","))
+    show("\nUse one with: adaptive-rfpt run --robot NAME (or a URDF path)")
     return EXIT_OK

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_OK, subparser
+from .common import EXIT_OK, show, subparser
 from .overrides import resolve_scenario, scenario_of_result
 
 
@@ -30,11 +30,11 @@ def command(args) -> int:
                 print(line, file=sys.stderr)
         else:
             scenario, _ = resolve_scenario(args.show)
-        sys.stdout.write(scenario_to_toml(scenario))
+        show(scenario_to_toml(scenario), end="")
         return EXIT_OK
     width = max(len(name) for name in BUILTIN_SCENARIOS)
     for name, s in BUILTIN_SCENARIOS.items():
-        print(f"{name:<{width}}  {s.description}")
-    print("\nRun one with: adaptive-rfpt run NAME; write one out as TOML with: "
+        show(f"{name:<{width}}  {s.description}")
+    show("\nRun one with: adaptive-rfpt run NAME; write one out as TOML with: "
           "adaptive-rfpt scenarios --show NAME > my.toml")
     return EXIT_OK

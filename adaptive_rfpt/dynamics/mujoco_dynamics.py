@@ -88,13 +88,13 @@ def robot_urdf_text(robot: Robot) -> str:
     if kind == "bundled":
         if spec.get("parameters"):
             return cart_beam_hamper_urdf(CartBeamHamperParameters(**spec["parameters"]))
-        return bundled_urdf_path(source).read_text()
+        return bundled_urdf_path(source).read_text(encoding="utf-8")
     if kind == "urdf_file":
-        return Path(source).read_text()
+        return Path(source).read_text(encoding="utf-8")
     if kind == "urdf_string":
         return str(source)
     if kind == "example_robot_data":
-        return Path(_example_robot_data_urdf(source)).read_text()
+        return Path(_example_robot_data_urdf(source)).read_text(encoding="utf-8")
     raise ValueError(f"cannot find the URDF of robot {robot.name!r} (spec {spec!r})")
 
 

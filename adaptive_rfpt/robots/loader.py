@@ -262,10 +262,26 @@ def _bundled(name, gravity, lock_joints, plant_parameters) -> Robot:
 
 
 def _from_urdf_file(path: Path, gravity, lock_joints) -> Robot:
+    try:
+        kind = _not_a_urdf_file(path)
+    except (OSError, RuntimeError) as exc:  # a loop of symbolic links, a name too long
+        raise RobotLoadError(f"cannot read URDF file {path}: {exc}") from None
+    if kind is not None:
+        raise RobotLoadError(f"{path} is {kind}, not a URDF file: give the path of a .urdf "
+                             "file")
     if not path.is_file():
         raise RobotLoadError(f"URDF file not found: {path}")
     try:
-        text = path.read_text()
+        size = path.stat().st_size
+        if size > MAX_URDF_BYTES:
+            raise RobotLoadError(f"URDF file {path} has {size} bytes; the limit is "
+                                 f"{MAX_URDF_BYTES} ({MAX_URDF_BYTES // 2**20} MiB)")
+        with open(path, "rb") as handle:  # read no more than the limit, whatever stat said
+            raw = handle.read(MAX_URDF_BYTES + 1)
+        if len(raw) > MAX_URDF_BYTES:
+            raise RobotLoadError(f"URDF file {path} has more than {MAX_URDF_BYTES} bytes "
+                                 f"(the limit, {MAX_URDF_BYTES // 2**20} MiB)")
+        text = raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise RobotLoadError(f"cannot read URDF file {path}: {exc}") from None
     robot = _from_urdf_string(text, str(path), gravity, lock_joints, mesh_dirs=[str(path.parent)])
@@ -276,6 +292,25 @@ def _from_urdf_file(path: Path, gravity, lock_joints) -> Robot:
     if lock_joints:
         robot.spec["lock_joints"] = list(lock_joints)
     return robot
+
+
+#: The largest URDF file read [bytes] (the biggest example-robot-data URDF has 0.2 MB).
+MAX_URDF_BYTES = 64 * 2**20
+
+
+def _not_a_urdf_file(path: Path) -> str | None:
+    """What ``path`` is when it exists but is no regular file (a folder, a device),
+    else None."""
+    import stat
+
+    if not path.exists():
+        return None
+    mode = path.stat().st_mode
+    if stat.S_ISDIR(mode):
+        return "a folder"
+    if not stat.S_ISREG(mode):
+        return "a device or special file"
+    return None
 
 
 def _from_urdf_string(text, where, gravity, lock_joints, mesh_dirs=None) -> Robot:

@@ -5,7 +5,8 @@ joints) and returns two lists of messages, each naming the link (and the
 joint that moves it) and the fix:
 
 - *invalid* (the loader refuses the robot): a mass, centre of mass or
-  inertia that is not finite; a negative mass; a joint that moves nothing,
+  inertia that is not finite or absurdly large (:data:`MAX_MAGNITUDE`); a
+  negative mass; a joint that moves nothing,
   so that ``H(q)`` is singular for every ``q`` (its link and every link after
   it without mass and inertia, e.g. links without ``<inertial>``; a
   prismatic joint that moves no mass; a last link whose inertia about a
@@ -34,6 +35,12 @@ _REVOLUTE = ("JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevolute
 _PRISMATIC = ("JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned")
 _AXES = {"X": np.array([1.0, 0.0, 0.0]), "Y": np.array([0.0, 1.0, 0.0]),
          "Z": np.array([0.0, 0.0, 1.0])}
+
+
+#: The largest magnitudes taken in a link's <inertial> (beyond them the dynamics
+#: overflow, as the scenario keys' limit of 1e12 guards against).
+MAX_MAGNITUDE = {"mass": 1e12, "centre of mass": 1e6, "inertia": 1e12}
+UNITS = {"mass": "kg", "centre of mass": "m", "inertia": "kg m^2"}
 
 
 class PhysicallyDubiousWarning(UserWarning):
@@ -81,6 +88,16 @@ def model_problems(model) -> tuple[list[str], list[str]]:
             continue
         if mass < 0.0:
             invalid.append(f"{where} has the negative mass {mass!r} kg: a mass is >= 0")
+            continue
+        largest = {"mass": mass, "centre of mass": float(np.max(np.abs(lever))),
+                   "inertia": float(np.max(np.abs(rotational)))}
+        absurd = [f"{what} {value:.3g} {UNITS[what]}" for what, value in largest.items()
+                  if value > MAX_MAGNITUDE[what]]
+        if absurd:
+            invalid.append(f"{where} has an absurd {', '.join(absurd)} (the limits: "
+                           + ", ".join(f"{what} {MAX_MAGNITUDE[what]:g} {UNITS[what]}"
+                                       for what in MAX_MAGNITUDE)
+                           + "): fix its <inertial>")
             continue
         axis = joint_axis(model.joints[i])
         if axis is not None and not (np.all(np.isfinite(axis)) and np.linalg.norm(axis) > 0.0):

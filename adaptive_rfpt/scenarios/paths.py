@@ -34,7 +34,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from ..errors import InputError
 from .scenario import FIELDS
 from .specs import MODEL_KINDS
-from .values import suggest
+from .values import quoted, suggest
 
 #: Fields that do not change a run (they are left out of a point's key).
 COSMETIC_FIELDS = ("name", "description")
@@ -142,10 +142,14 @@ def parse_setting(text: str) -> tuple[str, Any]:
     split_path(path)
     check_root(path, cosmetic=True)
     try:
-        value = tomllib.loads(f"value = {raw}")["value"]
+        parsed = tomllib.loads(f"value = {raw}")
     except (tomllib.TOMLDecodeError, RecursionError):
         if not _BARE_WORD.fullmatch(raw):
-            raise PathError(f"the value of {path} in {text!r} is not a TOML value (numbers, "
-                            "true/false, \"strings\", [arrays], { tables })") from None
-        value = raw
-    return path, value
+            raise PathError(f"the value of {path} in {quoted(text)} is not a TOML value "
+                            "(numbers, true/false, \"strings\", [arrays], { tables })"
+                            ) from None
+        return path, raw
+    if list(parsed) != ["value"]:  # more lines after the value: keys or tables of their own
+        raise PathError(f"the value of {path} in {quoted(text)} is more than one TOML value "
+                        "(it goes on after a line break): give one value per --set")
+    return path, parsed["value"]

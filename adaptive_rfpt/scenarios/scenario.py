@@ -96,7 +96,8 @@ class ScenarioSpec:
             safeguard=s.SafeguardSpec.parse(data["safeguard"], at("safeguard")),
             sensor=s.SensorSpec.parse(data["sensor"], at("sensor")),
             saturation=s.saturation(data["saturation"], at("saturation")),
-            events=s.list_of(s.EventSpec, data["events"], at("events"), "events"),
+            events=s.list_of(s.EventSpec, data["events"], at("events"), "events",
+                             limit=s.MAX_EVENTS),
             rfpt_monitor=s.RfptMonitorSpec.parse(data["rfpt_monitor"], at("rfpt_monitor")),
             initial_state=s.InitialStateSpec.parse(data["initial_state"], at("initial_state")),
         )
@@ -244,9 +245,10 @@ class Scenario:
         return cls(**copy.deepcopy(data), where=where)
 
     def replace(self, **changes: Any) -> Scenario:
-        """A copy with some fields changed (checked again)."""
+        """A copy with some fields changed (checked again); NumPy arrays and scalars
+        are taken as the lists and numbers they hold."""
         data = self.to_dict()
-        data.update(copy.deepcopy(changes))
+        data.update(copy.deepcopy(_without_numpy(changes)))
         return Scenario.from_dict(data)
 
     def build(self):
@@ -263,6 +265,18 @@ class Scenario:
         """
         scenario = self.replace(**overrides) if overrides else self
         return scenario.build().run(progress=progress)
+
+
+def _without_numpy(value: Any) -> Any:
+    """``value`` with NumPy arrays and scalars (anything with ``tolist``) turned
+    into Python lists and numbers, inside dicts, lists and tuples too."""
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return value.tolist()
+    if isinstance(value, dict):
+        return {key: _without_numpy(item) for key, item in value.items()}
+    if isinstance(value, (list, tuple)):
+        return type(value)(_without_numpy(item) for item in value)
+    return value
 
 
 #: The fields of a scenario, in file order.

@@ -61,6 +61,10 @@ SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
 SENSOR_KEYS = ("q_resolution", "dq_resolution", "q_noise", "dq_noise", "delay", "cutoff",
                "seed", "faults")
 FAULT_KEYS = ("type", "start", "cycles", "joints")
+#: The longest sensor fault [cycles]: the longest run (adaptive_rfpt.budget).
+MAX_FAULT_CYCLES = 10**9
+#: The most plant events of a scenario (each holds a copy of the plant's dynamics).
+MAX_EVENTS = 100
 #: Keys of a payload event and of the RFPT monitor.
 PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
 MONITOR_KEYS = ("window", "growth", "fallback")
@@ -573,7 +577,7 @@ class FaultSpec:
         kind = v.required_choice(data, "type", where, FAULT_TYPES)
         start = v.number(v.require(data, "start", where, "the time the fault begins [s]"),
                          where.at("start"), nonnegative=True, unit=" [s]")
-        cycles = v.integer(data.get("cycles", 1), where.at("cycles"), 1)
+        cycles = v.integer(data.get("cycles", 1), where.at("cycles"), 1, MAX_FAULT_CYCLES)
         joints = _joint_list(data["joints"], where.at("joints")) if "joints" in data else None
         return cls(kind, start, cycles, joints)
 
@@ -681,9 +685,13 @@ def saturation(value: Any, where: Where) -> bool | str:
                       f"except for cart_beam_hamper), got {v.describe_value(value)}")
 
 
-def list_of(spec, value: Any, where: Where, table_name: str) -> tuple:
-    """An array of tables, each read by ``spec.parse``."""
+def list_of(spec, value: Any, where: Where, table_name: str, limit: int | None = None
+            ) -> tuple:
+    """An array of tables (at most ``limit``, counted before any is read), each read
+    by ``spec.parse``."""
     if not isinstance(value, list):
         raise where.error(f"must be an array of tables ([[{table_name}]]), got "
                           f"{v.describe_value(value)}")
+    if limit is not None and len(value) > limit:
+        raise where.error(f"has {len(value)} tables; the limit is {limit} {table_name}")
     return tuple(spec.parse(item, where.at(i)) for i, item in enumerate(value))

@@ -78,21 +78,34 @@ from ..atomic import write_atomic
 from .scenario import Scenario, safe_name
 from .values import ScenarioError, Where
 
-__all__ = ["MAX_DEPTH", "dumps_toml", "load_scenario", "loads_scenario", "parse_toml",
-           "plain", "read_toml_text", "save_scenario", "scenario_from_dict",
+__all__ = ["MAX_DEPTH", "MAX_TOML_BYTES", "dumps_toml", "load_scenario", "loads_scenario",
+           "parse_toml", "plain", "read_toml_text", "save_scenario", "scenario_from_dict",
            "scenario_to_toml"]
 
 #: Deepest nesting of tables and arrays a scenario or sweep file may have.
 MAX_DEPTH = 32
+#: The largest scenario or sweep file read [bytes].
+MAX_TOML_BYTES = 16 * 2**20
 
 
 def read_toml_text(path: Path, what: str, error: type[ScenarioError] = ScenarioError) -> str:
     """The UTF-8 text of a TOML file; ``error`` (naming ``what`` file) when it is
     missing or unreadable."""
-    if not path.is_file():
+    try:
+        regular = path.is_file()
+        if not regular and path.exists():
+            raise error(f"{path} is not a file: give the path of a {what} file (.toml)")
+    except (OSError, RuntimeError) as exc:  # a loop of symbolic links, a name too long
+        raise error(f"cannot read {what} file {path}: {exc}") from None
+    if not regular:
         raise error(f"{what} file not found: {path}")
     try:
-        return path.read_bytes().decode("utf-8")
+        with open(path, "rb") as handle:  # no more than the limit, whatever the file says
+            raw = handle.read(MAX_TOML_BYTES + 1)
+        if len(raw) > MAX_TOML_BYTES:
+            raise error(f"{what} file {path} has more than {MAX_TOML_BYTES} bytes (the limit, "
+                        f"{MAX_TOML_BYTES // 2**20} MiB)")
+        return raw.decode("utf-8")
     except (OSError, UnicodeDecodeError) as exc:
         raise error(f"cannot read {what} file {path}: {exc}") from None
 
@@ -131,6 +144,9 @@ def _too_deep(data: Any) -> str | None:
 
 def load_scenario(path: str | os.PathLike) -> Scenario:
     """Read and check a scenario TOML file (relative URDF paths: against its folder)."""
+    if not isinstance(path, (str, os.PathLike)):
+        raise ScenarioError(f"load_scenario needs the path of a scenario file, got "
+                            f"{type(path).__name__}")
     path = Path(path)
     text = read_toml_text(path, "scenario")
     return loads_scenario(text, source=str(path), base_dir=path.parent,

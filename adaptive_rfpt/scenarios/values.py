@@ -65,12 +65,26 @@ class Where:
         return kind(": ".join([*parts, problem]), source=self.source, path=self.path)
 
 
+#: The most characters of a value a message quotes.
+QUOTE_LIMIT = 60
+
+
+def quoted(text: str, limit: int = QUOTE_LIMIT) -> str:
+    """``repr(text)``, its middle left out beyond ``limit`` characters."""
+    if len(text) <= limit:
+        return repr(text)
+    half = limit // 2
+    return f"{text[:half]!r}...{text[-half:]!r} ({len(text)} characters)"
+
+
 def describe_value(value: Any) -> str:
     """How a value reads in a message: "the string 'x'", "a table", ..."""
     if isinstance(value, bool):
         return f"the boolean {str(value).lower()}"
     if isinstance(value, str):
-        return f"the string {value!r}"
+        return f"the string {quoted(value)}"
+    if isinstance(value, int) and abs(value) > 10**30:
+        return f"the number {value:.3e}"
     if isinstance(value, (int, float)):
         return f"the number {value!r}"
     if isinstance(value, (list, tuple)):
@@ -173,10 +187,18 @@ def number(value: Any, where: Where, *, positive: bool = False, nonnegative: boo
     return value
 
 
+#: The largest whole number a key takes without a limit of its own (it must fit
+#: a 64-bit integer wherever it goes).
+INTEGER_LIMIT = 2**62
+
+
 def integer(value: Any, where: Where, minimum: int, maximum: int | None = None) -> int:
-    """A whole number in ``[minimum, maximum]``."""
+    """A whole number in ``[minimum, maximum]`` (``maximum`` at most
+    :data:`INTEGER_LIMIT`)."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise where.error(f"must be a whole number >= {minimum}, got {describe_value(value)}")
+    if maximum is None and value > INTEGER_LIMIT:
+        raise where.error(f"must be <= 2**62 (a 64-bit integer), got {describe_value(value)}")
     if value < minimum:
         raise where.error(f"must be >= {minimum}, got {value}")
     if maximum is not None and value > maximum:

@@ -143,13 +143,23 @@ class SimulationResult:
         return path
 
     @classmethod
-    def load(cls, path: str | os.PathLike) -> SimulationResult:
+    def load(cls, path: str | os.PathLike, *, max_rows: int | None = None) -> SimulationResult:
         """Read a file written by :meth:`save`, checking it first: the members'
-        shapes and dtypes (before reading them), the metadata's schema.
-        :class:`ResultFileError` names the member that is wrong."""
+        shapes and dtypes (before reading them), the metadata's schema, a time
+        vector that is finite and nondecreasing. ``max_rows``: refuse a result of
+        more logged rows (before reading them). :class:`ResultFileError` names the
+        member that is wrong."""
         path = Path(path)
         if not path.is_file():
             raise ResultFileError(f"result file not found: {path}")
+        try:
+            with open(path, "rb") as handle:
+                magic = handle.read(4)
+        except OSError as exc:
+            raise ResultFileError(f"cannot read result file {path}: {exc}") from None
+        if magic != b"PK\x03\x04":  # np.load would try to unpickle anything else
+            raise ResultFileError(f"cannot read result file {path}: it is not an .npz archive "
+                                  "(a zip file); give a result written by adaptive-rfpt")
         try:
             with np.load(path, allow_pickle=False) as data:
                 missing = [name for name in (*ARRAYS, "metadata") if name not in data.files]
@@ -164,6 +174,10 @@ class SimulationResult:
                     raise ResultFileError(f"{path}: member 't' has shape {shapes['t']}, "
                                           "expected 1-D (one time per logged row)")
                 rows = shapes["t"][0]
+                if max_rows is not None and rows > max_rows:
+                    raise ResultFileError(
+                        f"{path}: holds {rows} logged rows; the limit is {max_rows} rows: "
+                        "re-run it with a larger log_every (--log-every N)")
                 for name, shape in shapes.items():
                     if name == "t":
                         continue
@@ -173,6 +187,10 @@ class SimulationResult:
                             f"{path}: member {name!r} has shape {shape}, expected "
                             f"({rows}, {width}): one row per time, one column per {what}")
                 arrays = {name: data[name] for name in ARRAYS}
+                t = arrays["t"]
+                if not np.all(np.isfinite(t)) or np.any(np.diff(t) < 0):
+                    raise ResultFileError(f"{path}: member 't' must be finite and "
+                                          "nondecreasing (the time of each logged row)")
         except ResultFileError:
             raise
         except (OSError, ValueError, zipfile.BadZipFile, EOFError, KeyError,
@@ -302,6 +320,14 @@ def _header(path: Path, data) -> dict[str, Any]:
         if key in inner and not isinstance(inner[key], kind):
             raise ResultFileError(f"{path}: metadata 'metadata.{key}' has the wrong type "
                                   f"({type(inner[key]).__name__})")
+    robot = inner.get("robot")
+    if isinstance(robot, dict):
+        for key, kind, what in (("kind", str, "a string"), ("source", str, "a string"),
+                                ("gravity", (int, float), "a number")):
+            value = robot.get(key)
+            if key in robot and (isinstance(value, bool) or not isinstance(value, kind)):
+                raise ResultFileError(f"{path}: metadata 'metadata.robot.{key}' must be {what}, "
+                                      f"got {type(value).__name__}")
     for key in ("dt", "duration", "wall_time", "real_time_factor"):
         if key in inner and (isinstance(inner[key], bool)
                              or not isinstance(inner[key], (int, float))):

@@ -180,12 +180,69 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
             pass
 
 
+#: Seconds a Dask scheduler has to answer: the TCP connection and its handshake.
+HANDSHAKE_TIMEOUT = 10.0
+#: The largest first message (the handshake) taken from a scheduler [bytes]; Dask's
+#: own reader allocates whatever length the peer's first 8 bytes declare.
+MAX_HANDSHAKE_BYTES = 2**20
+
+
+def scheduler_address(address: str) -> tuple[str, str, int | None]:
+    """``(protocol, host, port)`` of a scheduler address (``tcp://HOST:PORT`` or
+    ``HOST:PORT``; the port is None for protocols other than tcp); :class:`SweepError`
+    when it is not one."""
+    protocol, _, rest = address.rpartition("://")
+    protocol = protocol or "tcp"
+    if protocol != "tcp":
+        return protocol, rest, None
+    host, _, port = rest.rpartition(":")
+    host = host.strip("[]")
+    if not host or not port.isdigit() or not 0 < int(port) < 65536:
+        raise SweepError(f"--scheduler: {address!r} is not a scheduler address HOST:PORT "
+                         "(e.g. tcp://127.0.0.1:8786)")
+    return protocol, host, int(port)
+
+
+def probe_scheduler(address: str, timeout: float | None = None) -> None:
+    """Check that a Dask scheduler answers at a tcp address: it sends its handshake
+    (an 8-byte length, then the message) within ``timeout`` seconds (default
+    :data:`HANDSHAKE_TIMEOUT`), of at most :data:`MAX_HANDSHAKE_BYTES`."""
+    import socket
+    import struct
+
+    protocol, host, port = scheduler_address(address)
+    if port is None:
+        return
+    timeout = HANDSHAKE_TIMEOUT if timeout is None else timeout
+    where = f"the Dask scheduler at {address}"
+    try:
+        with socket.create_connection((host, port), timeout=timeout) as connection:
+            head = b""
+            while len(head) < 8:
+                chunk = connection.recv(8 - len(head))
+                if not chunk:
+                    raise SweepError(f"{where} closed the connection before its handshake: "
+                                     "is it a Dask scheduler?")
+                head += chunk
+    except TimeoutError:
+        raise SweepError(f"{where} sent no Dask handshake within {timeout:g} s (the limit): "
+                         "is it a Dask scheduler?") from None
+    except OSError as exc:
+        raise SweepError(f"cannot connect to {where}: {exc.strerror or exc}") from None
+    (size,) = struct.unpack("<Q", head)
+    if not 0 < size <= MAX_HANDSHAKE_BYTES:
+        raise SweepError(f"{where} is not a Dask scheduler: its first message declares "
+                         f"{size} bytes (a handshake has at most {MAX_HANDSHAKE_BYTES})")
+
+
 class DaskBackend:
     """Runs the points on a Dask distributed cluster."""
 
     name = "dask"
 
     def __init__(self, scheduler: str | None = None, workers: int | None = None):
+        if scheduler is not None:
+            scheduler_address(scheduler)
         self.scheduler = scheduler
         self.workers = workers
 
@@ -201,9 +258,10 @@ class DaskBackend:
             raise SweepError("the dask executor needs Dask distributed: "
                              "pip install 'adaptive_rfpt[dask]'") from None
         if self.scheduler:
+            probe_scheduler(self.scheduler)
             try:
                 # Timeout: Dask's distributed.comm.timeouts.connect (default 30 s).
-                return Client(self.scheduler), None
+                return Client(self.scheduler, timeout=HANDSHAKE_TIMEOUT), None
             except (OSError, TimeoutError) as exc:
                 raise SweepError(f"cannot connect to the Dask scheduler at {self.scheduler}: "
                                  f"{exc}") from None

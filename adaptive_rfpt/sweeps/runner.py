@@ -40,6 +40,8 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import FolderBusyError, folder_lock, write_atomic
+from ..checks import check_output_folder
+from ..errors import InputError
 from .backends import SweepError, make_backend
 from .progress import SweepProgress
 from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
@@ -167,7 +169,14 @@ def run_sweep(
     if parquet and not parquet_available():
         raise SweepError("a Parquet table needs pyarrow: pip install 'adaptive_rfpt[parquet]'")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        check_output_folder(out)  # a file, a path under a file, a read-only file system
+    except InputError as exc:
+        raise SweepError(str(exc)) from None
+    for name in (RESULTS_CSV, SPEC_JSON):
+        if (out / name).exists() and not (out / name).is_file():
+            raise SweepError(f"{out / name} is not a file: a sweep writes its {name} there; "
+                             "remove it or use another folder")
     try:
         with folder_lock(out):
             return _run(spec, out, backend, keep_results, max_points, progress, figure,

@@ -455,6 +455,9 @@ def _grid_values(item, where: Where) -> tuple[list[Any], bool]:
     if isinstance(item, list):
         if not item:
             raise where.error("is an empty array: give at least one value")
+        if len(item) > MAX_AXIS_VALUES:
+            raise where.error(f"has {len(item)} values; the limit is {MAX_AXIS_VALUES:.0e} "
+                              "per axis")
         return list(item), False
     if not isinstance(item, Mapping):
         raise where.error("must be an array of values or a range table { start, stop, num "

@@ -42,6 +42,12 @@ TAMPERED = {
     "parameter-names-short": ("parameters", "metadata 'metadata.theta_true' must be 2 numbers "
                                             "(one per parameter)"),
     "theta-hat-width": ("theta_hat", "member 'theta_hat' has shape (3, 4), expected (3, 5)"),
+    # round three: a string where a number belongs, a time that is not a time, not a zip
+    "robot-gravity-string": ("gravity", "metadata 'metadata.robot.gravity' must be a number, "
+                                        "got str"),
+    "t-nan": ("t_nan", "member 't' must be finite and nondecreasing"),
+    "t-backwards": ("t_backwards", "member 't' must be finite and nondecreasing"),
+    "text-named-npz": ("text", "it is not an .npz archive (a zip file)"),
 }
 #: Commands that read a result.
 READERS = {
@@ -187,6 +193,75 @@ CASES = {
                        "duration: must be a number [s], got the boolean true"),
     "set into a number": (["run", "--set", "duration.x=1"], None,
                           "duration is the number 20.0, not a table or an array"),
+    # -- round three: where the input is at fault, exit 2 and the cause (not "internal") --
+    "fault cycles a huge integer": (["run", "{tmp}/s.toml"],
+                                    {"s.toml": "duration = 0.01\n[sensor]\n[[sensor.faults]]\n"
+                                               'type = "nan"\nstart = 0.001\n'
+                                               f"cycles = {10**29}\n"},
+                                    "sensor.faults[0].cycles: must be <= 1000000000"),
+    "log_every a huge integer": (["run", "{tmp}/s.toml"], {"s.toml": f"log_every = {10**40}\n"},
+                                 "log_every: must be <= 2**62 (a 64-bit integer), got the "
+                                 "number 1.000e+40"),
+    "urdf a loop of symbolic links": (["run", "--robot", "{tmp}/loop1.urdf"], None,
+                                      "--robot: cannot resolve the URDF path"),
+    "urdf /dev/null": (["run", "--robot", "/dev/null"], None,
+                       "/dev/null is a device or special file, not a URDF file"),
+    "urdf /dev/zero": (["run", "--robot", "/dev/zero"], None,
+                       "/dev/zero is a device or special file, not a URDF file"),
+    "urdf a folder": (["run", "--robot", "{tmp}/csv-is-a-folder"], None,
+                      "csv-is-a-folder is a folder, not a URDF file"),
+    "robot empty": (["run", "--robot", ""], None, "--robot: is empty: give a robot name"),
+    "urdf beyond the size limit": (["run", "--robot", "{tmp}/huge.urdf"], None,
+                                   "has 68157440 bytes; the limit is 67108864 (64 MiB)"),
+    "toml beyond the size limit": (["run", "{tmp}/huge.toml"], None,
+                                   "has more than 16777216 bytes (the limit, 16 MiB)"),
+    "scenario file a folder": (["run", "{tmp}/folder.toml"], None,
+                               "folder.toml is not a file: give the path of a scenario file"),
+    "urdf mass 1e300": (["run", "--robot", "{tmp}/bad.urdf"],
+                        {"bad.urdf": _two_links(tool=_inertial(mass="1e300"))},
+                        "has an absurd mass 1e+300 kg (the limits: mass 1e+12 kg"),
+    "urdf centre of mass 1e9": (["run", "--robot", "{tmp}/bad.urdf"],
+                                {"bad.urdf": _two_links(tool=_inertial(xyz="1e9 0 0"))},
+                                "has an absurd centre of mass 1e+09 m"),
+    "events beyond the limit": (["run", "{tmp}/s.toml"],
+                                {"s.toml": "duration = 1.0\n" + '[[events]]\ntype = "payload"\n'
+                                           "time = 0.5\nmass = 1.0\n" * 101},
+                                "events: has 101 tables; the limit is 100 events"),
+    "a value of 1 MB is not echoed whole": (["run", "{tmp}/s.toml"],
+                                            {"s.toml": f'controller = "{"x" * 10**6}"\n'},
+                                            "characters]...xxxx"),
+    "out component longer than 255": (["run", "--duration", "0.01", "--out",
+                                       "{tmp}/" + "a" * 300], None,
+                                      "a name in the path is too long (at most 255 bytes)"),
+    "set value spanning lines": (["run", "--set", "gains.Lambda=5\nfoo=3"], None,
+                                 "is more than one TOML value (it goes on after a line break)"),
+    "set value spanning a table": (["run", "--set", 'description="x"\n[gains]\nLambda=1'], None,
+                                   "is more than one TOML value"),
+    "replay speed huge": (["replay", "{tmp}/ur5.npz", "--speed", "1e9"], None,
+                          "--speed: must be between 0.001 and 1000, got 1e9"),
+    "replay speed tiny": (["replay", "{tmp}/ur5.npz", "--speed", "1e-9"], None,
+                          "--speed: must be between 0.001 and 1000"),
+    "replay html and live": (["replay", "{tmp}/ur5.npz", "--html", "{tmp}/r.html", "--live"],
+                             None, "--html writes an offline file, --live a live replay"),
+    "replay html and loop": (["replay", "{tmp}/ur5.npz", "--html", "{tmp}/r.html", "--loop"],
+                             None, "--html writes an offline file, --loop a live replay"),
+    "sweep out a file": (["sweep", "{tmp}/w.toml", "--out", "{tmp}/a_file"],
+                         {"w.toml": SWEEP + '[sweep.grid]\n"gains.Lambda" = [5.0]\n'},
+                         "a_file is a file, not a folder"),
+    "sweep out under a file": (["sweep", "{tmp}/w.toml", "--out", "{tmp}/a_file/w"],
+                               {"w.toml": SWEEP + '[sweep.grid]\n"gains.Lambda" = [5.0]\n'},
+                               "a_file is a file, not a folder"),
+    "sweep results.csv a folder": (["sweep", "{tmp}/w.toml", "--out", "{tmp}/csv-is-a-folder"],
+                                   {"w.toml": SWEEP + '[sweep.grid]\n"gains.Lambda" = [5.0]\n'},
+                                   "results.csv is not a file: a sweep writes its results.csv"),
+    "sweep scheduler not an address": (["sweep", "{tmp}/w.toml", "--out", "{tmp}/w",
+                                        "--scheduler", "not-an-address"],
+                                       {"w.toml": SWEEP + '[sweep.grid]\n"gains.Lambda" = [5.0]\n'},
+                                       "--scheduler: 'not-an-address' is not a scheduler address"),
+    "sweep literal axis beyond the limit": (
+        ["sweep", "{tmp}/w.toml", "--out", "{tmp}/w", "--dry-run"],
+        {"w.toml": SWEEP + '[sweep.grid]\n"gains.Lambda" = [' + "1.0, " * 1_000_001 + "]\n"},
+        'sweep.grid."gains.Lambda": has 1000001 values; the limit is 1e+06 per axis'),
 }
 for _kind, (_how, _fragment) in TAMPERED.items():
     for _reader, _argv in READERS.items():
@@ -233,6 +308,16 @@ def _tamper(good: Path, dst: Path, how: str) -> None:
         replace["q"] = _npy(result.q[:, :2])
     elif how == "theta_hat":
         replace["theta_hat"] = _npy(result.theta_hat[:, :4])
+    elif how == "gravity":
+        inner = {**header["metadata"], "robot": {**header["metadata"]["robot"], "gravity": "x"}}
+        replace["metadata"] = _npy(np.array(json.dumps({**header, "metadata": inner})))
+    elif how == "t_nan":
+        replace["t"] = _npy(np.where(np.arange(len(result.t)) == 1, np.nan, result.t))
+    elif how == "t_backwards":
+        replace["t"] = _npy(result.t[::-1].copy())
+    elif how == "text":
+        dst.write_text("just some text, saved as .npz\n")
+        return
     _rewrite(good, dst, replace)
 
 
@@ -244,11 +329,19 @@ def files(tmp_path_factory):
     get_scenario("paper-nominal").run(duration=3e-4).save(good)
     for kind, (how, _) in TAMPERED.items():
         _tamper(good, tmp / f"tampered-{kind}.npz", how)
+    (tmp / "a_file").write_text("not a folder")
+    (tmp / "loop1.urdf").symlink_to(tmp / "loop2.urdf")
+    (tmp / "loop2.urdf").symlink_to(tmp / "loop1.urdf")
+    (tmp / "folder.toml").mkdir()
+    (tmp / "csv-is-a-folder" / "results.csv").mkdir(parents=True)
+    for name, size in (("huge.toml", 17 * 2**20), ("huge.urdf", 65 * 2**20)):
+        with open(tmp / name, "wb") as handle:  # sparse: no disk space used
+            handle.truncate(size)
     return tmp
 
 
 def test_the_table_covers_every_class():
-    assert len(CASES) >= 60
+    assert len(CASES) >= 110
 
 
 @pytest.mark.parametrize("case", list(CASES))
