@@ -68,18 +68,31 @@ def atomic_path(path: str | os.PathLike) -> Iterator[Path]:
 
 @contextlib.contextmanager
 def deferred_signals() -> Iterator[None]:
-    """Hold Ctrl-C, SIGTERM and SIGHUP back during the block (POSIX, main thread);
-    a signal that arrived is delivered when it ends."""
-    usable = (hasattr(signal, "pthread_sigmask") and DEFERRED_SIGNALS
-              and threading.current_thread() is threading.main_thread())
-    if not usable:
+    """Hold Ctrl-C, SIGTERM and SIGHUP back during the block (main thread); a signal
+    that arrived is delivered, to the handler that was in place, when it ends.
+
+    The signals are recorded by a Python handler rather than masked: a process
+    signal is delivered to any thread that does not mask it (numba's and
+    Pinocchio's threads), and Python runs its handlers in the main thread anyway.
+    """
+    if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, DEFERRED_SIGNALS)
+    arrived: list[int] = []
+
+    def record(signum, frame):
+        arrived.append(signum)
+
+    previous = {}
     try:
+        for sig in DEFERRED_SIGNALS:
+            previous[sig] = signal.signal(sig, record)
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+        for sig in arrived:  # in the order they came (a handler that raises ends it)
+            signal.raise_signal(sig)
 
 
 @contextlib.contextmanager

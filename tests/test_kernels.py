@@ -1,8 +1,12 @@
 """Layer 0: the kernel decorator's cache directory follows the kernels' sources."""
 
+import os
+import signal
+import time
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from adaptive_rfpt import kernels
 from adaptive_rfpt.kernels import kernel_cache_dir, kernel_sources_digest, record, specialise
@@ -41,3 +45,25 @@ def test_specialise_calls_the_same_law():
     rec = record(np.dtype([("value", np.float64)]))
     fast = specialise(add, (rec, np.ones(1)))
     assert fast(rec, np.ones(1)) == 1.0 and add(rec, np.full(1, 2.0)) == 3.0
+
+
+@pytest.mark.skipif(not kernels.NUMBA_ENABLED or os.name != "posix",
+                    reason="needs numba and POSIX signals")
+def test_a_signal_during_compilation_arrives_when_it_ends():
+    """Ctrl-C inside numba's compiler (its C callbacks swallow the interrupt and
+    leave the compiler broken) is held back until the compilation ends."""
+    finished = []
+
+    class Compiling:
+        def typeof_pyval(self, value):
+            return type(value)
+
+        def compile(self, signature):
+            os.kill(os.getpid(), signal.SIGINT)
+            time.sleep(0.05)  # an unblocked SIGINT would interrupt here
+            finished.append(signature)
+            return "compiled"
+
+    with pytest.raises(KeyboardInterrupt):
+        kernels.specialise(Compiling(), (1.0,))
+    assert finished == [(float,)]

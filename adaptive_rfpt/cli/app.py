@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import pickle
 import signal
 import sys
 import traceback
@@ -45,6 +46,9 @@ def main(argv: list[str] | None = None) -> int:
     # The commands write figures to files and never open a window: a backend
     # named in MPLBACKEND that does not exist would fail the first figure.
     os.environ["MPLBACKEND"] = "agg"
+    for stream in (sys.stdout, sys.stderr):  # a name the terminal's encoding lacks: escaped
+        with contextlib.suppress(AttributeError, ValueError, OSError):
+            stream.reconfigure(errors="backslashreplace")
     try:
         os.getcwd()
     except OSError as exc:  # relative paths (and the parser's imports) need it
@@ -90,6 +94,12 @@ def main(argv: list[str] | None = None) -> int:
         return common.EXIT_OK
     except OSError as exc:  # a full disk, a read-only folder, stdout that cannot be written
         return _os_error(exc)
+    except pickle.UnpicklingError as exc:  # only numba's cache is unpickled here
+        from ..kernels import kernel_cache_dir
+
+        common.error(f"the cache of compiled kernels is corrupt ({exc}): remove "
+                     f"{kernel_cache_dir()} (it is rebuilt by the next run)")
+        return common.EXIT_USAGE
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
         if getattr(args, "debug", False):
             traceback.print_exc()

@@ -202,6 +202,47 @@ def test_the_bundled_urdf_reads_as_utf8_in_any_locale(tmp_path):
     assert process.returncode == 0, process.stderr
 
 
+ONE_JOINT = """<robot name="twö"><link name="base"/>
+  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
+    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="10"/></joint>
+  <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
+    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link></robot>
+"""
+
+
+def test_a_non_ascii_robot_name_on_an_ascii_terminal(tmp_path):
+    (tmp_path / "robé.urdf").write_text(ONE_JOINT, encoding="utf-8")
+    process = _cli(["run", "--robot", "robé.urdf", "--duration", "0.01", "--out", "o",
+                    "--no-figures", "--no-replay"], tmp_path, PYTHONIOENCODING="ascii")
+    assert process.returncode == 0, process.stderr
+    assert "rob\\xe9" in process.stdout  # escaped, not an internal error
+    process = _cli(["run", "--robot", "nowhére.urdf"], tmp_path, PYTHONIOENCODING="ascii")
+    assert process.returncode == 2
+    _one_error_line(process.stderr)
+
+
+@pytest.mark.skipif(os.environ.get("ADAPTIVE_RFPT_NO_NUMBA", "") not in ("", "0"),
+                    reason="needs numba's cache")
+def test_a_corrupt_kernel_cache_names_the_folder_to_remove(tmp_path):
+    from adaptive_rfpt.kernels import kernel_cache_dir
+
+    real = kernel_cache_dir()
+    get_scenario("paper-nominal").run(duration=0.001)  # the cache holds the kernels
+    indexes = list(real.rglob("*.nbi"))
+    assert indexes
+    copy = tmp_path / "cache"
+    for index in indexes:  # the same cache, every index truncated
+        target = copy / real.name / index.relative_to(real)
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_bytes(index.read_bytes()[:7])
+    process = _cli(["run", "--duration", "0.01", "--out", "o", *QUICK], tmp_path,
+                   NUMBA_CACHE_DIR=str(copy))
+    assert process.returncode == 2, process.stderr
+    _one_error_line(process.stderr)
+    assert "the cache of compiled kernels is corrupt" in process.stderr
+    assert f"remove {copy / real.name} (it is rebuilt by the next run)" in process.stderr
+
+
 @pytest.mark.slow
 def test_numba_switched_off_runs_as_plain_python(tmp_path):
     process = _cli(["run", "--duration", "0.005", "--out", "o", *QUICK], tmp_path,
