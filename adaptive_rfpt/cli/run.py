@@ -194,7 +194,11 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
     try:
-        result = built.run(progress=_checking_stops(bar))
+        # Held back, a stop signal ends the run at its next progress report (every
+        # 0.1 s): inside the loop, so the partial result is always made and saved;
+        # after the loop it leaves the finished result to be written.
+        with holding_signals():
+            result = built.run(progress=_checking_stops(bar))
     except (DivergenceError, SimulationInterrupted) as exc:
         if bar:
             bar.close()
@@ -216,8 +220,8 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
     stopped = _write_set(args, scenario, built, result, folder)
     if stopped:  # the simulation had finished: its result and summary are kept
         missing = ", ".join(folder.missing) or "none"
-        note(f"{signal_name(stop_signal())} while the outputs were written: the result "
-             f"and summary are in {folder.path}; not written: {missing}")
+        note(f"stopped by {signal_name(stop_signal())} after the simulation finished: the "
+             f"result and summary are in {folder.path}; not written: {missing}")
         return interrupted_code()
     say(args, format_summary(result, _transient(scenario)))
     info, warned = reliability_lines(result)
@@ -239,12 +243,12 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
 
 
 def _checking_stops(bar):
-    """The run's progress callback: the bar (if any), and a stop signal whose own
-    interrupt was swallowed (it came while numba compiled) ends the run."""
+    """The run's progress callback: the bar (if any), and a stop signal (held back
+    during the run, or swallowed while numba compiled) ends the run."""
 
     def report(progress) -> None:
         if progress.t < progress.duration:  # not the last call
-            raise_if_stopped()
+            raise_if_stopped(holding_too=True)
         if bar is not None:
             bar(progress)
 
@@ -270,12 +274,12 @@ def _write_set(args, scenario, built, result, folder: RunFolder) -> bool:
     whether a stop signal (or Ctrl-C) came."""
     with holding_signals():
         folder.write(RESULT, result.save, required=True)
-    summary = result.summary(transient=_transient(scenario))
-    summary["scenario"] = scenario.to_dict()
-    for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
-                "safeguard", "initial_state", "version"):
-        if key in result.metadata:
-            summary[key] = result.metadata[key]
+        summary = result.summary(transient=_transient(scenario))
+        summary["scenario"] = scenario.to_dict()
+        for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
+                    "safeguard", "initial_state", "version"):
+            if key in result.metadata:
+                summary[key] = result.metadata[key]
     extras = []
     if not args.no_figures and len(result.t) >= 2:
         from ..plotting import RESULT_FIGURES, write_result_figures

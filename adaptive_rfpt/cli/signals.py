@@ -65,10 +65,11 @@ def _interrupt(signum: int) -> KeyboardInterrupt:
     return KeyboardInterrupt() if signum == signal.SIGINT else Stopped(signum)
 
 
-def raise_if_stopped() -> None:
+def raise_if_stopped(*, holding_too: bool = False) -> None:
     """Raise the interrupt of a signal that came (its own raise may have been
-    swallowed); nothing while a result is being saved."""
-    if _state.received and not _state.holding:
+    swallowed, or held back); nothing while a result is being saved, unless
+    ``holding_too`` (a point where the command can stop cleanly)."""
+    if _state.received and (holding_too or not _state.holding):
         raise _interrupt(_state.received[0])
 
 
@@ -77,8 +78,9 @@ def _handler(signum, frame) -> None:
     count = len(_state.received)
     if count >= ABORT_AT or (count == 1 and not _state.holding):
         raise _interrupt(signum)
-    with contextlib.suppress(OSError):  # os.write: print() is not safe in a handler
-        os.write(2, b"adaptive-rfpt: saving the result first (a third signal aborts)\n")
+    if count >= 2:
+        with contextlib.suppress(OSError):  # os.write: print() is not safe in a handler
+            os.write(2, b"adaptive-rfpt: saving the result first (a third signal aborts)\n")
 
 
 @contextlib.contextmanager

@@ -143,13 +143,16 @@ class ResultsTable:
     def append(self, row: dict[str, Any]) -> None:
         """Append one row and flush it to disk."""
         new = not self.path.is_file() or self.path.stat().st_size == 0
-        with open(self.path, "a", encoding="utf-8", newline="") as handle:
-            writer = csv.writer(handle, lineterminator="\n")
-            if new:
-                writer.writerow(self.columns)
-            writer.writerow([format_cell(row.get(c)) for c in self.columns])
-            handle.flush()
-            os.fsync(handle.fileno())
+        try:
+            with open(self.path, "a", encoding="utf-8", newline="") as handle:
+                writer = csv.writer(handle, lineterminator="\n")
+                if new:
+                    writer.writerow(self.columns)
+                writer.writerow([format_cell(row.get(c)) for c in self.columns])
+                handle.flush()
+                os.fsync(handle.fileno())
+        except OSError as exc:  # a full disk: name the table (the rows before it are kept)
+            raise OSError(exc.errno, exc.strerror or str(exc), str(self.path)) from None
 
 
 def to_structured_array(rows: list[dict[str, Any]], columns: list[str]) -> np.ndarray:

@@ -69,7 +69,7 @@ def test_a_signal_while_the_replay_is_written_keeps_the_result(name, in_tmp, mon
     assert summary["missing"] == {"replay.html": f"interrupted by "
                                   f"{'Ctrl-C' if name == 'SIGINT' else name}"}
     assert "result.npz" in summary["files"] and "replay.html" not in summary["files"]
-    assert "while the outputs were written: the result and summary are in o; not written: " \
+    assert "after the simulation finished: the result and summary are in o; not written: " \
            "replay.html" in err
     assert "Traceback" not in err
 
@@ -129,14 +129,16 @@ def test_a_swallowed_signal_still_stops_the_command(in_tmp, monkeypatch, capsys)
 
 
 def _interrupt_the_simulation(monkeypatch, first: int) -> None:
-    """The first signal arrives while the loop runs, after 50 cycles."""
+    """The first signal arrives while the loop runs, after 50 cycles, and ends it
+    at the loop's next progress report."""
     from adaptive_rfpt.simulation.closed_loop import ClosedLoop
 
     real = ClosedLoop.run
 
     def run(self, cycles, log, report=None, report_every=0.1):
-        real(self, 50, log, report, report_every)
-        _signal_self(first)
+        real(self, 50, log, None, report_every)
+        _signal_self(first)  # held back during the run
+        report(self.cycle, 1.0)
         raise AssertionError("the signal did not interrupt")  # pragma: no cover
 
     monkeypatch.setattr(ClosedLoop, "run", run)
@@ -191,6 +193,26 @@ def test_a_third_signal_aborts_the_save(in_tmp, monkeypatch, capsys):
     assert err.endswith("adaptive-rfpt: interrupted\n") and "Traceback" not in err
     assert not (in_tmp / "o" / "result.partial.npz").exists()  # nothing half-written
     assert not [p for p in (in_tmp / "o").iterdir()]
+
+
+@posix
+def test_a_signal_just_after_the_loop_keeps_the_complete_result(in_tmp, monkeypatch, capsys):
+    """The loop had finished when SIGTERM came: the complete result is written."""
+    from adaptive_rfpt.simulation import loop
+
+    real = loop.lost_tracking
+
+    def signalled(*args, **kwargs):
+        _signal_self(signal.SIGTERM)
+        return real(*args, **kwargs)
+
+    monkeypatch.setattr(loop, "lost_tracking", signalled)
+    assert main(["run", "--duration", "0.03", "--out", "o", "--no-figures", "-q"]) == 143
+    err = capsys.readouterr().err
+    result = SimulationResult.load(in_tmp / "o" / "result.npz")
+    assert result.status == "completed" and len(result.t) == 300
+    assert "stopped by SIGTERM after the simulation finished" in err
+    assert "not written: replay.html" in err
 
 
 # -- 3. temporary log files of dead processes ---------------------------------------------

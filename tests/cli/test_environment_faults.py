@@ -282,3 +282,20 @@ def test_plot_and_replay_read_a_bounded_number_of_rows(short_result, in_tmp, mon
         assert "holds 100 logged rows; the limit is 50 rows: re-run it with a larger " \
                "log_every" in err
     assert not (in_tmp / "figs").exists() and not (in_tmp / "r.html").exists()
+
+
+def test_a_full_disk_during_a_sweep_exits_1_naming_the_table(in_tmp, monkeypatch, capsys):
+    from adaptive_rfpt.sweeps import table
+
+    (in_tmp / "w.toml").write_text(SWEEP)
+
+    def full(path, mode="r", *args, **kwargs):
+        if "a" in mode:
+            raise OSError(errno.ENOSPC, "No space left on device")
+        return open(path, mode, *args, **kwargs)
+
+    monkeypatch.setattr(table, "open", full, raising=False)  # the table's appends fail
+    assert main(["sweep", "w.toml", "--out", "w", "--workers", "1", "-q"]) == 1
+    err = capsys.readouterr().err
+    _one_error_line(err)
+    assert f"could not write {Path('w') / 'results.csv'}: No space left on device" in err
