@@ -50,6 +50,8 @@ def add_parser(subs):
     return replay
 
 
+#: How long a live replay waits for a browser to show its page [s].
+BROWSER_WAIT = 600.0
 #: The speed factors of a live replay: beyond them a replay takes hours or shows
 #: nothing but its last frame.
 MIN_SPEED, MAX_SPEED = 1e-3, 1e3
@@ -111,15 +113,15 @@ def command(args) -> int:
         say(args, f"wrote {path} (open it in a browser; works offline)")
     if live:
         def show_url(url: str) -> None:
-            say(args, f"open {url} in a browser; the replay starts when it is shown "
-                      "(Ctrl-C ends it)")
+            say(args, f"open {url} in a browser within {BROWSER_WAIT:g} s; the replay "
+                      "starts when it is shown (Ctrl-C ends it)")
 
         try:
             visualization.play_live(result, robot=robot, zmq_url=args.zmq_url,
                                     speed=args.speed or 1.0, loop=args.loop,
                                     ghost=not args.no_ghost,
                                     open_url_callback=show_url, wait_for_browser=True,
-                                    web_port=args.port)
+                                    browser_timeout=BROWSER_WAIT, web_port=args.port)
         except visualization.ViewerError as exc:
             raise CLIError(str(exc)) from None
     return EXIT_OK
