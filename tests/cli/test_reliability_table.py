@@ -615,12 +615,16 @@ def test_sigterm_and_sighup_save_the_partial_result(name, tmp_path):
 
 @posix_script
 def test_ctrl_c_during_start_up_prints_no_traceback():
-    """SIGINT at several moments of the start-up (imports): never a traceback. (The
-    first ~30 ms are the interpreter's own start-up, before any code of ours runs.)"""
-    for delay in (0.06, 0.1, 0.15, 0.2, 0.3, 0.5):
+    """SIGINT at several moments of the start-up (imports): never a traceback. The
+    interpreter's own start-up (``site``, before any code of ours runs) is timed
+    first, and the signals come after it: on a loaded machine it takes longer."""
+    start = time.perf_counter()
+    subprocess.run([sys.executable, "-c", "import adaptive_rfpt.cli.entry"], check=True)
+    floor = time.perf_counter() - start  # the interpreter, site and our entry module
+    for delay in (0.0, 0.04, 0.09, 0.14, 0.24, 0.44):
         process = subprocess.Popen([str(_script()), "robots"], stdout=subprocess.PIPE,
                                    stderr=subprocess.PIPE, text=True)
-        time.sleep(delay)
+        time.sleep(floor + delay)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
         assert "Traceback" not in err, (delay, err)
