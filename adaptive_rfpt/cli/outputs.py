@@ -145,5 +145,6 @@ class RunFolder:
             pass
         self._stage = None  # __exit__ must not remove it
         left = [name for name in order if name not in moved]
-        return (f"could not put {left[0]} in place in {self.path}: {oserror_text(exc)}; "
-                f"the run's files not moved ({', '.join(left)}) are kept in {kept}")
+        return (f"could not put the run's files in place in {self.path}: "
+                f"{oserror_text(exc)}; the files not moved ({', '.join(left)}) are kept in "
+                f"{kept}")

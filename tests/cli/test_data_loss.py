@@ -301,9 +301,10 @@ def test_a_failed_commit_keeps_the_staged_files(in_tmp, monkeypatch, capsys):
     err = capsys.readouterr().err
     kept = [p for p in (in_tmp / "o").iterdir() if p.name.startswith("unsaved-")]
     assert len(kept) == 1 and sorted(p.name for p in kept[0].iterdir()) == ["summary.json"]
-    assert "could not put summary.json in place in o" in err
-    assert ("the run's files not moved (summary.json) are kept in "
-            f"{kept[0].relative_to(in_tmp)}") in err
+    assert "could not put the run's files in place in o: o/summary.json: Input/output " \
+           "error" in err
+    assert f"the files not moved (summary.json) are kept in {kept[0].relative_to(in_tmp)}" \
+           in err
     assert SimulationResult.load(in_tmp / "o" / "result.npz").status == "completed"
     assert json.loads((kept[0] / "summary.json").read_text())["status"] == "completed"
 
