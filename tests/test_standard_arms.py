@@ -88,9 +88,13 @@ def test_every_controller_runs_on_every_arm(arm_build, controller):
     c = make_controller(controller, space, theta0, **controller_gains(controller, gains))
     if c.tuning is not None and not physical:
         c.safeguard = InertiaSafeguard(**DEFAULT_SAFEGUARD)
+    # Θ in the controller's own space (the base space's Θ has another length)
+    theta_true = space.parameters_of(arm_build.plant.dynamics) if physical else \
+        arm_build.theta_true
     r = simulate(arm_build.plant, c, arm_build.trajectory, duration=0.05, log_every=10,
-                 theta_true=arm_build.theta_true)
+                 theta_true=theta_true)
     assert r.status == "completed"
+    assert r.parameter_error().shape == (len(r.t),)
     assert np.all(np.isfinite(r.theta_hat))
     assert np.max(np.abs(r.e)) < 0.05
 
