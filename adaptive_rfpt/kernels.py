@@ -1,4 +1,4 @@
-"""Compilation of the package's numerical laws (layer 0: imports nothing of the package).
+"""Compilation of the package's numerical laws (layer 0: imports only :mod:`.atomic`).
 
 Every law of the control cycle is written once, as a function over explicit
 arrays and scalar records in the subset of Python that numba compiles.
@@ -9,9 +9,9 @@ argument), and the machine code goes to numba's on-disk cache, so only the
 first run of an installation pays for compiling. ``kernel(inline=False)`` is
 for laws that run rarely and would make their callers long to compile (the
 inertia safeguard's searches). With the environment
-variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` numba is not imported and the same
-functions run as plain Python: slow, for debugging, and bit for bit the same
-numbers.
+variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` (or numba's ``NUMBA_DISABLE_JIT=1``) numba
+is not imported and the same functions run as plain Python: slow, for
+debugging, and bit for bit the same numbers.
 
 The cache lives in a directory named after a digest of every source file of
 the package that defines a kernel (:func:`kernel_cache_dir`): numba itself
@@ -27,7 +27,10 @@ serves every robot size.
 :func:`specialise` returns the compiled entry point of a kernel for the types
 of given arguments: calling it skips numba's per-call type dispatch (about
 0.05 µs per argument), which matters in a loop that calls a few kernels per
-control cycle with the same buffers every time.
+control cycle with the same buffers every time. It compiles with Ctrl-C,
+SIGTERM and SIGHUP held back (:func:`~.atomic.deferred_signals`): an interrupt
+raised inside numba's C callbacks would be swallowed and leave the compiler
+broken; held back, it arrives as soon as the compilation ends.
 """
 
 from __future__ import annotations
@@ -38,6 +41,8 @@ from collections.abc import Callable, Sequence
 from pathlib import Path
 
 import numpy as np
+
+from .atomic import deferred_signals
 
 #: Environment variable that runs every kernel as plain Python.
 NO_NUMBA_ENV = "ADAPTIVE_RFPT_NO_NUMBA"
@@ -67,7 +72,12 @@ def kernel_cache_dir(root: Path = PACKAGE_DIR) -> Path:
     return Path(base) / f"kernels-{kernel_sources_digest(root)}"
 
 
-if os.environ.get(NO_NUMBA_ENV, "") not in ("", "0"):
+#: numba's own switch: its "disabled" dispatchers recurse through the compiled
+#: entry points, so it means plain Python here too.
+NUMBA_DISABLE_ENV = "NUMBA_DISABLE_JIT"
+
+
+if any(os.environ.get(name, "") not in ("", "0") for name in (NO_NUMBA_ENV, NUMBA_DISABLE_ENV)):
     _numba = None
     _CACHE_DIR = ""
 else:
@@ -118,7 +128,8 @@ def specialise(func: Callable, args: Sequence) -> Callable:
         return func
     signature = tuple(func.typeof_pyval(a) for a in args)
     try:
-        return func.compile(signature)
+        with deferred_signals():
+            return func.compile(signature)
     except Exception:  # pragma: no cover - numba internals changed: dispatch as usual
         return func
 

@@ -6,6 +6,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import pickle
 import signal
 import sys
 import traceback
@@ -42,6 +43,18 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of ``adaptive-rfpt``; returns the exit code."""
+    # The commands write figures to files and never open a window: a backend
+    # named in MPLBACKEND that does not exist would fail the first figure.
+    os.environ["MPLBACKEND"] = "agg"
+    for stream in (sys.stdout, sys.stderr):  # a name the terminal's encoding lacks: escaped
+        with contextlib.suppress(AttributeError, ValueError, OSError):
+            stream.reconfigure(errors="backslashreplace")
+    try:
+        os.getcwd()
+    except OSError as exc:  # relative paths (and the parser's imports) need it
+        common.error(f"the working directory cannot be read ({exc.strerror}): was it "
+                     "deleted? cd to a folder that exists")
+        return common.EXIT_USAGE
     try:  # the parser imports the layers its choices come from: Ctrl-C may land here
         parser = build_parser()
         args = parser.parse_args(argv)
@@ -51,6 +64,8 @@ def main(argv: list[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("adaptive-rfpt: interrupted", file=sys.stderr)
         return common.EXIT_INTERRUPTED
+    except OSError as exc:  # e.g. a deleted working directory
+        return _os_error(exc)
     if args.command is None:
         parser.print_help(sys.stderr)
         return common.EXIT_USAGE
@@ -60,6 +75,12 @@ def main(argv: list[str] | None = None) -> int:
     except InputError as exc:
         common.error(str(exc))
         return common.EXIT_USAGE
+    except common.OutputError as exc:  # a full disk: not the input's fault
+        if isinstance(exc, common.StdoutError):  # keep the interpreter's last flush quiet
+            with contextlib.suppress(OSError):
+                os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        common.error(str(exc))
+        return common.EXIT_FAILED
     except KeyboardInterrupt:
         signum = common.stop_signal()
         what = ("interrupted" if signum == signal.SIGINT
@@ -71,6 +92,14 @@ def main(argv: list[str] | None = None) -> int:
         with contextlib.suppress(OSError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
         return common.EXIT_OK
+    except OSError as exc:  # a full disk, a read-only folder, stdout that cannot be written
+        return _os_error(exc)
+    except pickle.UnpicklingError as exc:  # only numba's cache is unpickled here
+        from ..kernels import kernel_cache_dir
+
+        common.error(f"the cache of compiled kernels is corrupt ({exc}): remove "
+                     f"{kernel_cache_dir()} (it is rebuilt by the next run)")
+        return common.EXIT_USAGE
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
         if getattr(args, "debug", False):
             traceback.print_exc()
@@ -78,3 +107,11 @@ def main(argv: list[str] | None = None) -> int:
                      + ("" if getattr(args, "debug", False)
                         else " (rerun with --debug for the traceback)"))
         return common.EXIT_FAILED
+
+
+def _os_error(exc: OSError) -> int:
+    """One line for an ``OSError`` that reached the top: a failed write (a full disk)
+    exits 1, a path that cannot be used (read-only, too long, ...) 2."""
+    code, message = common.os_error_report(exc)
+    common.error(message)
+    return code

@@ -15,11 +15,12 @@ The output folder holds:
   another sweep that was in the folder, kept when ``overwrite=True`` replaces it.
 
 Running the same sweep into the same folder again resumes it: points with a
-``completed`` or ``diverged`` row (and their ``.npz`` with ``keep_results``)
-are not run again; ``failed`` points are. A sweep that extends the one in the
-folder (every old row is one of its points) resumes too; any other sweep is
-refused unless ``overwrite=True``: rows are never dropped silently. One sweep
-at a time writes into a folder (a lock file, released when its process ends).
+``completed`` or ``diverged`` row (and, with ``keep_results``, an ``.npz`` that
+loads: a corrupt one is run again) are not run again; ``failed`` points are.
+A sweep that extends the one in the folder (every old row is one of its
+points) resumes too; any other sweep is refused unless ``overwrite=True``:
+rows are never dropped silently. One sweep at a time writes into a folder (a
+lock file, released when its process ends).
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import FolderBusyError, folder_lock, write_atomic
+from ..checks import check_output_folder
+from ..errors import InputError
 from .backends import SweepError, make_backend
 from .progress import SweepProgress
 from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
@@ -166,7 +169,14 @@ def run_sweep(
     if parquet and not parquet_available():
         raise SweepError("a Parquet table needs pyarrow: pip install 'adaptive_rfpt[parquet]'")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        check_output_folder(out)  # a file, a path under a file, a read-only file system
+    except InputError as exc:
+        raise SweepError(str(exc)) from None
+    for name in (RESULTS_CSV, SPEC_JSON):
+        if (out / name).exists() and not (out / name).is_file():
+            raise SweepError(f"{out / name} is not a file: a sweep writes its {name} there; "
+                             "remove it or use another folder")
     try:
         with folder_lock(out):
             return _run(spec, out, backend, keep_results, max_points, progress, figure,
@@ -307,9 +317,8 @@ def _resume(spec, store: ResultsTable, out: Path, keep_results: bool,
         point = points.get(cells.get("key", ""))
         if point is None or not compatible or cells.get("status") not in DONE_STATUSES:
             continue
-        if keep_results and not (cells.get("result_file")
-                                 and (out / cells["result_file"]).is_file()):
-            continue
+        if keep_results and not _readable_result(out, cells.get("result_file")):
+            continue  # missing or corrupt: the point runs again
         try:
             row = _typed_row(point, cells, store.columns, spec.axis_paths)
         except ValueError:
@@ -317,6 +326,19 @@ def _resume(spec, store: ResultsTable, out: Path, keep_results: bool,
         done[point.key] = row  # a later row of the same point wins
     store.rewrite(sorted(done.values(), key=lambda r: r["point"]))
     return done, previous
+
+
+def _readable_result(out: Path, relative: str | None) -> bool:
+    """Whether ``out/relative`` is a result file that loads (checked in full)."""
+    from ..simulation import ResultFileError, SimulationResult
+
+    if not relative or not (out / relative).is_file():
+        return False
+    try:
+        SimulationResult.load(out / relative)
+    except ResultFileError:
+        return False
+    return True
 
 
 def _free_previous(out: Path) -> Path:
