@@ -14,6 +14,7 @@ LAYERS = {
     "kernels": 0,
     "atomic": 0,
     "budget": 0,
+    "declarations": 0,
     "robots": 1,
     "_robot_files": 1,
     "dynamics": 2,

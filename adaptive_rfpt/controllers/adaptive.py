@@ -42,7 +42,8 @@ from .parametrization import (
     parametrized_regressor,
     parametrized_step,
 )
-from .rfpt import RFPT, RFPTDeformation, rfpt_command, rfpt_observe
+from .rfpt import DECLARATION as RFPT_DECLARATION
+from .rfpt import RFPT, RFPT_STATE, RFPTDeformation, rfpt_command, rfpt_observe
 from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
 from .torque import control_torque
 from .tuning import (
@@ -78,13 +79,15 @@ OK, STEPPED_TWICE, NOT_STEPPED, CHECK_DUE = range(4)
 #: ``polarize`` (compute ``½(dq ± v)`` for a Slotine-Li regressor),
 #: ``has_safeguard``, ``dt`` [s]; state ``stepped`` (a step awaits its update);
 #: and the records of its parts side by side (one kernel argument for all):
-#: ``metric``, ``rfpt``, ``tuning``, ``safeguard`` (each part's ``record`` or
-#: ``settings`` is a view of its field after :meth:`RobotController.reset`).
+#: ``metric``, ``rfpt`` and ``rfpt_state``, ``tuning``, ``safeguard`` (each part's
+#: ``record``, ``settings`` or ``state`` is a view of its field after
+#: :meth:`RobotController.reset`).
 CONTROLLER = np.dtype([
     ("structure", np.int64), ("has_rfpt", np.bool_), ("diagonal_gain", np.bool_),
     ("tuning_kind", np.int64), ("tuning_regressor", np.int64), ("polarize", np.bool_),
     ("has_safeguard", np.bool_), ("dt", np.float64), ("stepped", np.bool_),
-    ("metric", METRIC), ("rfpt", RFPT), ("tuning", TUNING), ("safeguard", SAFEGUARD),
+    ("metric", METRIC), ("rfpt", RFPT), ("rfpt_state", RFPT_STATE), ("tuning", TUNING),
+    ("safeguard", SAFEGUARD),
 ])
 #: A controller's vectors, joint by joint: the measured state ``q, dq`` of the
 #: current step, the error signals ``e, de, S, v, dv, ddq_des`` (docs/method.md
@@ -168,7 +171,7 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
     if s["has_rfpt"]:
         vectors = rfpt[0]
         r = vectors["r"]
-        rfpt_command(rec["rfpt"], ddq_des, vectors["realized"], r)
+        rfpt_command(rec["rfpt"], rec["rfpt_state"], ddq_des, vectors["realized"], r)
         for i in range(n):
             a[i] = r[i]
     elif s["structure"] == SLOTINE_LI:
@@ -264,7 +267,7 @@ def controller_finish(tune, finish, param, acceleration):
             theta[k] = theta_next[k]
         parametrization_finish(param)
     if s["has_rfpt"]:
-        rfpt_observe(rec["rfpt"], acceleration, r_vectors["realized"])
+        rfpt_observe(rec["rfpt_state"], acceleration, r_vectors["realized"])
     integrate_error(xi, joints["e"], s["dt"])
     s["stepped"] = False
 
@@ -414,7 +417,8 @@ class RobotController:
         rfpt_part = rfpt if rfpt is not None else RFPTDeformation()
         guard_part = guard if guard is not None else InertiaSafeguard()
         self._adopt(self.metric, "settings", "metric")
-        self._adopt(rfpt_part, "record", "rfpt")
+        self._adopt(rfpt_part, "settings", "rfpt")
+        self._adopt(rfpt_part, "state", "rfpt_state")
         self._adopt(law, "settings", "tuning")
         self._adopt(guard_part, "record", "safeguard")
         r_data = rfpt_part.kernel_data
@@ -584,7 +588,12 @@ def computed_torque(space, theta, *, Lambda=10.0) -> RobotController:
     return RobotController(space, theta, Lambda=Lambda, structure="computed-torque")
 
 
-def fixed_model_rfpt(space, theta, *, Lambda=10.0, K_c=-1e7, B_c=1.0, A_c=1e-8) -> RobotController:
+#: The RFPT's defaults (its declaration's), the defaults of the factories' K_c, B_c, A_c.
+_RFPT = RFPT_DECLARATION.defaults
+
+
+def fixed_model_rfpt(space, theta, *, Lambda=10.0, K_c=_RFPT["K_c"], B_c=_RFPT["B_c"],
+                     A_c=_RFPT["A_c"]) -> RobotController:
     """``Q = H^ r + C^ dq + g^`` with the RFPT-deformed ``r`` and a fixed model."""
     return RobotController(
         space,
@@ -622,9 +631,9 @@ def modified_slotine_li_rfpt(
     alpha=1.0,
     epsilon=1e-6,
     scaling=False,
-    K_c=-1e7,
-    B_c=1.0,
-    A_c=1e-8,
+    K_c=_RFPT["K_c"],
+    B_c=_RFPT["B_c"],
+    A_c=_RFPT["A_c"],
 ) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning and the RFPT command ``r``."""
     return RobotController(
@@ -662,7 +671,8 @@ def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0,
 
 
 def natural_slotine_li_rfpt(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0, Gamma=1.0,
-                            K_c=-1e7, B_c=1.0, A_c=1e-8) -> RobotController:
+                            K_c=_RFPT["K_c"], B_c=_RFPT["B_c"],
+                            A_c=_RFPT["A_c"]) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the natural law (:func:`natural_slotine_li`, its
     gradient from ``Y(q, dq, v, dv)``, ``gamma`` and ``Gamma`` as there) and the RFPT
     command ``r``."""

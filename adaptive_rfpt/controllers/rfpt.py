@@ -29,67 +29,104 @@ import math
 
 import numpy as np
 
-from ..kernels import as_array, kernel, record
-from .gains import finite_scalar, positive_scalar
+from ..declarations import Component, Setting, StateField
+from ..kernels import as_array, kernel
+from .gains import GainError
 
-#: Below this ‖h‖ the command is kept (docs/method.md §7 [choice]).
-H_MIN = 1e-10
-#: Convergence monitor: consecutive cycles of rising ‖h‖ ...
-MONITOR_WINDOW = 15
-#: ... and the growth factor over them that count as leaving the convergence region.
-MONITOR_GROWTH = 1e3
-#: The growth is measured from at least this fraction of the envelope of recent
-#: ‖h‖ peaks, which decays by this factor per cycle in which ‖h‖ does not rise.
-ENVELOPE_FRACTION = 0.1
-ENVELOPE_DECAY = 0.9995
-#: What to do when that happens (see the module docstring).
-FALLBACKS = ("none", "reset", "off")
-FALLBACK_NONE, FALLBACK_RESET, FALLBACK_OFF = range(3)
 #: Detections kept in detail (later ones are only counted).
 MAX_WARNINGS = 100
 #: The window of a switched-off monitor: more cycles than any run has.
 _NEVER = 2**62
+#: The envelope of recent ‖h‖ peaks: the growth is measured from at least this
+#: fraction of it, and it decays by this factor per cycle in which ‖h‖ does not rise.
+ENVELOPE_FRACTION = 0.1
+ENVELOPE_DECAY = 0.9995
+#: What to do when the monitor detects leaving the region (see the module docstring).
+FALLBACKS = ("none", "reset", "off")
+FALLBACK_NONE, FALLBACK_RESET, FALLBACK_OFF = range(3)
 
 #: One recorded detection: cycle index, ‖h‖, growth since the rise began, rising cycles.
 WARNING = np.dtype([("cycle", np.int64), ("h_norm", np.float64), ("growth", np.float64),
                     ("rising_cycles", np.int64)])
-#: Settings and state of one deformation. Settings: ``K_c, B_c, A_c, h_min``,
-#: the monitor's ``window`` (cycles), ``growth`` and ``fallback`` (index into
-#: :data:`FALLBACKS`). State: ``cycle`` (commands so far), ``h_norm`` (‖h‖ of
-#: the last command), ``has_command`` / ``has_response`` (``r_{n−1}`` and
-#: ``f_{n−1}`` exist), ``off`` (fallback "off" happened), the monitor's
-#: ``h_last``, ``h_start``, ``envelope``, ``rising``, ``warning_count`` and the
-#: first :data:`MAX_WARNINGS` detections (``warnings``, of :data:`WARNING`).
-RFPT = np.dtype([
-    ("K_c", np.float64), ("B_c", np.float64), ("A_c", np.float64), ("h_min", np.float64),
-    ("window", np.int64), ("growth", np.float64), ("fallback", np.int64),
-    ("cycle", np.int64), ("h_norm", np.float64), ("has_command", np.bool_),
-    ("has_response", np.bool_), ("off", np.bool_), ("h_last", np.float64),
-    ("h_start", np.float64), ("envelope", np.float64), ("rising", np.int64),
-    ("warning_count", np.int64), ("warnings", WARNING, (MAX_WARNINGS,)),
-])
+
+#: The deformation's declaration: its settings (``K_c, B_c, A_c, h_min`` of the law,
+#: the monitor's ``window``, ``growth``, ``fallback``) and its state.
+DECLARATION = Component(
+    "rfpt",
+    doc="The RFPT deformation of the acceleration command and its convergence monitor.",
+    section="§7",
+    error=GainError,
+    settings=(
+        Setting("K_c", np.float64, -1e7, "the deformation's gain (its sign: docs/method.md §7)",
+                unit="rad/s^2 or m/s^2", nonzero=True),
+        Setting("B_c", np.float64, 1.0, "the factor of the sigmoid B = B_c σ(A_c ‖h‖)",
+                nonzero=True),
+        Setting("A_c", np.float64, 1e-8, "the sigmoid's scale of ‖h‖", unit="s^2/rad or s^2/m",
+                low=0.0, strict=True),
+        Setting("h_min", np.float64, 1e-10, "below this ‖h‖ the command is kept [choice]",
+                unit="rad/s^2 or m/s^2", low=0.0),
+        Setting("window", np.int64, 15, "monitor: consecutive cycles of rising ‖h‖ ...",
+                unit="cycles", low=2, high=10**9, off=_NEVER),
+        Setting("growth", np.float64, 1e3, "... and the growth over them that count as "
+                "leaving the convergence region", low=1.0, strict=True),
+        Setting("fallback", np.int64, "none", "what a detection does (module docstring)",
+                choices=FALLBACKS),
+    ),
+    state=(
+        StateField("cycle", np.int64, "commands so far"),
+        StateField("h_norm", np.float64, "‖h‖ of the last command [rad/s^2 or m/s^2]"),
+        StateField("has_command", np.bool_, "r_{n−1} exists"),
+        StateField("has_response", np.bool_, "f_{n−1} exists"),
+        StateField("off", np.bool_, "the fallback 'off' happened"),
+        StateField("h_last", np.float64, "the monitor's previous ‖h‖", reset=math.inf),
+        StateField("h_start", np.float64, "‖h‖ where the current rise began (or the "
+                   "envelope's floor)"),
+        StateField("envelope", np.float64, "the envelope of recent ‖h‖ peaks"),
+        StateField("rising", np.int64, "cycles of rising ‖h‖ so far"),
+        StateField("warning_count", np.int64, "detections so far"),
+        StateField("warnings", WARNING, f"the first {MAX_WARNINGS} detections",
+                   shape=(MAX_WARNINGS,)),
+    ),
+)
+#: The settings that are gains of a scenario (``gains.K_c``), and those of its monitor
+#: (``rfpt_monitor.window``); ``h_min`` is no scenario key.
+GAIN_SETTINGS = ("K_c", "B_c", "A_c")
+MONITOR_SETTINGS = ("window", "growth", "fallback")
+#: Below this ‖h‖ the command is kept (docs/method.md §7 [choice]).
+H_MIN = DECLARATION.default("h_min")
+#: Convergence monitor: consecutive cycles of rising ‖h‖ ...
+MONITOR_WINDOW = DECLARATION.default("window")
+#: ... and the growth factor over them that count as leaving the convergence region.
+MONITOR_GROWTH = DECLARATION.default("growth")
+#: The settings record of a deformation (the fields of :data:`DECLARATION`'s settings).
+RFPT = DECLARATION.settings_dtype
+#: The state record of a deformation (the fields of :data:`DECLARATION`'s state).
+RFPT_STATE = DECLARATION.state_dtype
 #: The deformation's vectors, joint by joint: the last command ``r`` and the last
 #: response ``realized``.
 RFPT_JOINT = np.dtype([("r", np.float64), ("realized", np.float64)])
 
 
+@kernel
 def sigmoid(x: float) -> float:
-    """``σ(x) = x / (1 + |x|)``."""
+    """``σ(x) = x / (1 + |x|)`` (the sigmoid of :func:`rfpt_command`)."""
     return x / (1.0 + abs(x))
 
 
 @kernel
-def rfpt_command(rec, ddq_des, realized, r):
+def rfpt_command(settings, state, ddq_des, realized, r):
     """The deformed command ``r_n`` into ``r`` (n,) (docs/method.md §7).
 
     ``h = f_{n−1} − ddq_des_n`` (``realized`` holds ``f_{n−1}``); if
     ``‖h‖ > h_min``: ``B = B_c σ(A_c ‖h‖)``, ``r_n = (1 + B) r_{n−1} +
     B K_c h / ‖h‖``; ``r_0 = ddq_des_0``. Runs the convergence monitor and its
     fallback (module docstring); returns 1 when it detected leaving the
-    convergence region in this cycle (recorded in the record's ``warnings``
-    while there is room), else 0.
+    convergence region in this cycle (recorded in the state's ``warnings``
+    while there is room), else 0. ``settings``, ``state``: the records
+    :data:`RFPT`, :data:`RFPT_STATE`.
     """
-    s = rec[0]
+    c = settings[0]
+    s = state[0]
     n = ddq_des.shape[0]
     s["cycle"] += 1
     if s["off"] or not (s["has_command"] and s["has_response"]):
@@ -108,7 +145,7 @@ def rfpt_command(rec, ddq_des, realized, r):
     detected = 0
     if norm > s["h_last"]:
         s["rising"] += 1
-        if s["rising"] >= s["window"] and norm >= s["growth"] * s["h_start"]:
+        if s["rising"] >= c["window"] and norm >= c["growth"] * s["h_start"]:
             detected = 1
             count = s["warning_count"]
             if count < MAX_WARNINGS:
@@ -121,8 +158,8 @@ def rfpt_command(rec, ddq_des, realized, r):
             s["rising"] = 0
             s["h_start"] = norm
             s["h_last"] = norm
-            if s["fallback"] != FALLBACK_NONE:
-                if s["fallback"] == FALLBACK_OFF:
+            if c["fallback"] != FALLBACK_NONE:
+                if c["fallback"] == FALLBACK_OFF:
                     s["off"] = True
                 for i in range(n):
                     r[i] = ddq_des[i]
@@ -136,21 +173,21 @@ def rfpt_command(rec, ddq_des, realized, r):
         floor = ENVELOPE_FRACTION * envelope
         s["h_start"] = norm if norm > floor else floor
     s["h_last"] = norm
-    if norm > s["h_min"]:
-        x = s["A_c"] * norm
-        B = s["B_c"] * (x / (1.0 + abs(x)))
-        c = B * s["K_c"] / norm
+    if norm > c["h_min"]:
+        B = c["B_c"] * sigmoid(c["A_c"] * norm)
+        step = B * c["K_c"] / norm
         for i in range(n):
-            r[i] = (1.0 + B) * r[i] + c * (realized[i] - ddq_des[i])
+            r[i] = (1.0 + B) * r[i] + step * (realized[i] - ddq_des[i])
     return detected
 
 
 @kernel
-def rfpt_observe(rec, acceleration, realized):
-    """Store the acceleration realised in this cycle (``f_n``) for the next command."""
+def rfpt_observe(state, acceleration, realized):
+    """Store the acceleration realised in this cycle (``f_n``) for the next command
+    (``state``: the record :data:`RFPT_STATE`)."""
     for i in range(realized.shape[0]):
         realized[i] = acceleration[i]
-    rec[0]["has_response"] = True
+    state[0]["has_response"] = True
 
 
 class RFPTDeformation:
@@ -161,75 +198,54 @@ class RFPTDeformation:
     ``r_n = (1 + B) r_{n−1} + B K_c h / ‖h‖``; ``r_0 = ddq_des_0``.
     Any controller that commands an acceleration can wrap its command in it.
     ``window``, ``growth``, ``fallback``: the convergence monitor (module
-    docstring; ``window=None`` switches it off).
+    docstring; ``window=None`` switches it off). The settings, their defaults
+    and their allowed values are those of :data:`DECLARATION`.
 
-    State: ``record`` (:data:`RFPT`: settings, scalar state and the recorded
-    detections) and ``vectors`` (n,) of :data:`RFPT_JOINT` (the last command
-    ``r``, the last response ``realized``). A controller keeps ``record`` in
-    a field of its own record (one kernel argument), so ``record`` may be a
-    view.
+    ``settings`` (:data:`RFPT`) and ``state`` (:data:`RFPT_STATE`: scalar state
+    and the recorded detections) are records; ``vectors`` (n,) of
+    :data:`RFPT_JOINT` the last command ``r`` and the last response
+    ``realized``. A controller keeps both records in fields of its own record
+    (one kernel argument), so they may be views.
     """
 
-    def __init__(
-        self, K_c: float = -1e7, B_c: float = 1.0, A_c: float = 1e-8, h_min: float = H_MIN,
-        *, window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
-        fallback: str = "none",
-    ):
-        self.record = record(RFPT)
-        s = self.record[0]
-        s["K_c"] = finite_scalar(K_c, "K_c", nonzero=True)
-        s["B_c"] = finite_scalar(B_c, "B_c", nonzero=True)
-        s["A_c"] = positive_scalar(A_c, "A_c")
-        s["h_min"] = positive_scalar(h_min, "h_min", allow_zero=True)
+    def __init__(self, K_c: float = DECLARATION.default("K_c"),
+                 B_c: float = DECLARATION.default("B_c"),
+                 A_c: float = DECLARATION.default("A_c"), h_min: float = H_MIN, *,
+                 window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
+                 fallback: str = DECLARATION.default("fallback")):
+        self.settings = DECLARATION.settings_record(
+            {"K_c": K_c, "B_c": B_c, "A_c": A_c, "h_min": h_min, "window": window,
+             "growth": growth, "fallback": fallback})
+        self.state = DECLARATION.state_record()
         self.vectors = np.zeros(0, dtype=RFPT_JOINT)
-        self.monitor(window=window, growth=growth, fallback=fallback)
-        self.reset()
 
     # -- settings ----------------------------------------------------------------------
-    K_c = property(lambda self: float(self.record[0]["K_c"]))
-    B_c = property(lambda self: float(self.record[0]["B_c"]))
-    A_c = property(lambda self: float(self.record[0]["A_c"]))
-    h_min = property(lambda self: float(self.record[0]["h_min"]))
+    def setting(self, name: str):
+        """The Python value of the setting ``name`` (of :data:`DECLARATION`)."""
+        return DECLARATION[name].python(self.settings[0][name])
+
+    K_c = property(lambda self: self.setting("K_c"))
+    B_c = property(lambda self: self.setting("B_c"))
+    A_c = property(lambda self: self.setting("A_c"))
+    h_min = property(lambda self: self.setting("h_min"))
+    window = property(lambda self: self.setting("window"),
+                      doc="Cycles of rising ‖h‖ the monitor needs (None: the monitor is off).")
+    growth = property(lambda self: self.setting("growth"))
+    fallback = property(lambda self: self.setting("fallback"))
 
     def monitor(self, *, window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
-                fallback: str = "none") -> None:
+                fallback: str = DECLARATION.default("fallback")) -> None:
         """Set the convergence monitor: ``window`` cycles (>= 2; None: off),
-        ``growth`` factor (> 1), ``fallback`` one of :data:`FALLBACKS`."""
-        if window is not None and (
-            isinstance(window, bool) or int(window) != window or window < 2
-        ):
-            raise ValueError(f"RFPT monitor window must be a whole number >= 2, got {window!r}")
-        growth = float(growth)
-        if not (math.isfinite(growth) and growth > 1.0):
-            raise ValueError(f"RFPT monitor growth must be a finite factor > 1, got {growth!r}")
-        if fallback not in FALLBACKS:
-            raise ValueError(f"RFPT fallback {fallback!r}: choose one of {', '.join(FALLBACKS)}")
-        s = self.record[0]
-        s["window"] = _NEVER if window is None else int(window)
-        s["growth"] = growth
-        s["fallback"] = FALLBACKS.index(fallback)
-
-    @property
-    def window(self) -> int | None:
-        """Cycles of rising ‖h‖ the monitor needs (None: the monitor is off)."""
-        w = int(self.record[0]["window"])
-        return None if w == _NEVER else w
-
-    growth = property(lambda self: float(self.record[0]["growth"]))
-    fallback = property(lambda self: FALLBACKS[int(self.record[0]["fallback"])])
+        ``growth`` factor (> 1), ``fallback`` one of :data:`FALLBACKS` (the other
+        settings are kept)."""
+        values = DECLARATION.values(self.settings)
+        values.update(window=window, growth=growth, fallback=fallback)
+        self.settings[0] = DECLARATION.settings_record(values)[0]
 
     # -- state -------------------------------------------------------------------------
     def reset(self, n: int | None = None) -> None:
         """Forget the previous command and response (``n``: allocate for n joints)."""
-        s = self.record[0]
-        s["cycle"] = 0
-        s["h_norm"] = 0.0
-        s["has_command"] = s["has_response"] = s["off"] = False
-        s["h_last"] = math.inf
-        s["h_start"] = 0.0
-        s["envelope"] = 0.0
-        s["rising"] = 0
-        s["warning_count"] = 0
+        DECLARATION.reset(self.state)
         if n is not None:
             self._allocate(n)
 
@@ -239,23 +255,23 @@ class RFPTDeformation:
 
     @property
     def kernel_data(self) -> tuple:
-        """``(vectors,)``: the arrays :func:`rfpt_command` takes besides the record (as
+        """``(vectors,)``: the arrays :func:`rfpt_command` takes besides the records (as
         ``vectors['realized'], vectors['r']``)."""
         return (self.vectors,)
 
     @property
     def r(self) -> np.ndarray | None:
         """The last command ``r_n`` (None before the first)."""
-        return self.vectors["r"] if self.record[0]["has_command"] else None
+        return self.vectors["r"] if self.state[0]["has_command"] else None
 
     @property
     def realized(self) -> np.ndarray | None:
         """The last response ``f_n`` given to :meth:`observe` (None before the first)."""
-        return self.vectors["realized"] if self.record[0]["has_response"] else None
+        return self.vectors["realized"] if self.state[0]["has_response"] else None
 
-    cycle = property(lambda self: int(self.record[0]["cycle"]))
-    h_norm = property(lambda self: float(self.record[0]["h_norm"]))
-    warning_count = property(lambda self: int(self.record[0]["warning_count"]))
+    cycle = property(lambda self: int(self.state[0]["cycle"]))
+    h_norm = property(lambda self: float(self.state[0]["h_norm"]))
+    warning_count = property(lambda self: int(self.state[0]["warning_count"]))
 
     @property
     def warnings(self) -> list[dict]:
@@ -264,7 +280,7 @@ class RFPTDeformation:
         kept = min(self.warning_count, MAX_WARNINGS)
         return [{"cycle": int(w["cycle"]), "h_norm": float(w["h_norm"]),
                  "growth": float(w["growth"]), "rising_cycles": int(w["rising_cycles"]),
-                 "fallback": fallback} for w in self.record[0]["warnings"][:kept]]
+                 "fallback": fallback} for w in self.state[0]["warnings"][:kept]]
 
     # -- the law -----------------------------------------------------------------------
     def command(self, ddq_des: np.ndarray) -> np.ndarray:
@@ -272,16 +288,16 @@ class RFPTDeformation:
         ddq_des = as_array(ddq_des)
         if self.vectors.shape != ddq_des.shape:
             self._allocate(ddq_des.size)
-            self.record[0]["has_command"] = self.record[0]["has_response"] = False
+            self.state[0]["has_command"] = self.state[0]["has_response"] = False
         v = self.vectors
-        rfpt_command(self.record, ddq_des, v["realized"], v["r"])
+        rfpt_command(self.settings, self.state, ddq_des, v["realized"], v["r"])
         return v["r"].copy()
 
     def observe(self, realized: np.ndarray) -> None:
         """Store the acceleration the plant realised in this cycle (``f_n``)."""
         realized = as_array(realized)
         self._allocate(realized.size)
-        rfpt_observe(self.record, realized, self.vectors["realized"])
+        rfpt_observe(self.state, realized, self.vectors["realized"])
 
     def diagnostics(self, dt: float | None = None) -> dict:
         """The monitor's settings and detections (JSON-able); with ``dt`` [s] each

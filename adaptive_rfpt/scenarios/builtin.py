@@ -46,9 +46,7 @@ ARM_GAINS = {
     "Lambda": 10.0,
     "alpha": 1.0,
     "K_D": {"relative": 200.0},
-    "K_c": -1e7,
-    "B_c": 1.0,
-    "A_c": 1e-8,
+    **{k: PAPER_GAINS[k] for k in ("K_c", "B_c", "A_c")},
 }
 #: LuGre at the ur5's elbow [N m, rad]: the paper's shape with torques of the
 #: elbow's size and a bristle stiffness that explicit Euler at δt = 1e-4 s

@@ -16,6 +16,7 @@ from dataclasses import InitVar, asdict, dataclass, field
 from typing import Any
 
 from ..budget import RunBudgetError, check_run_budget
+from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..simulation import INTEGRATORS
 from . import specs as s
 from . import values as v
@@ -28,8 +29,10 @@ AUTO_SPACE_DEFAULT = "base"
 #: The safeguard of new scenarios (``Scenario.safeguard``; False: off), see
 #: :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard`.
 DEFAULT_SAFEGUARD = {"relative": 0.1, "every": 10}
-#: Gains of the paper (docs/method.md §13; common to the paper scenarios).
-PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0, "K_c": -1e7, "B_c": 1.0, "A_c": 1e-8}
+#: Gains of the paper (docs/method.md §13; common to the paper scenarios). The RFPT's
+#: are its declaration's defaults (controllers/rfpt.py), which are the paper's.
+PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0,
+               **{k: RFPT_DECLARATION.default(k) for k in s.RFPT_GAINS}}
 #: A scenario name: letters, digits and ``._+-``, not starting with a dot
 #: (it names the output folder ``runs/NAME``).
 NAME_PATTERN = re.compile(r"[A-Za-z0-9_][A-Za-z0-9._+-]{0,99}")

@@ -20,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from ..controllers import CONTROLLERS
-from ..controllers.rfpt import FALLBACKS
+from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
+from ..controllers.rfpt import GAIN_SETTINGS, MONITOR_SETTINGS
 from ..controllers.safeguard import InertiaSafeguard
+from ..declarations import Component
 from ..disturbances import LuGreFriction, ViscousCoulombFriction
 from ..dynamics import JOINT_COLUMN_KINDS, SPACE_NAMES
 from ..robots import BUNDLED
@@ -63,7 +65,9 @@ SENSOR_KEYS = ("q_resolution", "dq_resolution", "q_noise", "dq_noise", "delay", 
 FAULT_KEYS = ("type", "start", "cycles", "joints")
 #: Keys of a payload event and of the RFPT monitor.
 PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
-MONITOR_KEYS = ("window", "growth", "fallback")
+MONITOR_KEYS = MONITOR_SETTINGS
+#: Gains that are settings of the RFPT (checked by its declaration).
+RFPT_GAINS = GAIN_SETTINGS
 #: Options of ``{"type": "excitation"}`` trajectories.
 EXCITATION_KEYS = tuple(
     name for name, p in inspect.signature(excitation_trajectory).parameters.items()
@@ -71,6 +75,17 @@ EXCITATION_KEYS = tuple(
 )
 #: Largest seed of a random generator (numpy takes any integer >= 0; TOML's are 64-bit).
 MAX_SEED = 2**63 - 1
+
+
+def declared(component: Component, key: str, value: Any, where: Where) -> Any:
+    """``value`` of the setting ``key`` of ``component``, checked by its declaration
+    (the problem reported at ``where``)."""
+    if value is None:  # TOML has no None; a Python scenario leaves the key out
+        raise where.error("must not be None: leave the key out for its default")
+    problem = component[key].problem(value)
+    if problem is not None:
+        raise where.error(problem)
+    return value
 
 
 def _joint_list(value: Any, where: Where) -> list:
@@ -282,7 +297,9 @@ class GainsSpec:
         data = v.table(value, where, cls.KEYS)
         for key, item in data.items():
             here = where.at(key)
-            if key in BOOLEAN_GAINS:
+            if key in RFPT_GAINS:
+                declared(RFPT_DECLARATION, key, item, here)
+            elif key in BOOLEAN_GAINS:
                 v.boolean(item, here)
             elif isinstance(item, dict):
                 relative = v.table(item, here, ("relative",))
@@ -412,12 +429,8 @@ class RfptMonitorSpec(SwitchSpec):
         data = _switch(value, where, MONITOR_KEYS, "false")
         if data is None:
             return cls(None)
-        if "window" in data:
-            v.integer(data["window"], where.at("window"), 2, 10**9)
-        if "growth" in data and v.number(data["growth"], where.at("growth")) <= 1.0:
-            raise where.at("growth").error(f"must be a factor > 1, got {data['growth']!r}")
-        if "fallback" in data:
-            v.choice(data["fallback"], where.at("fallback"), FALLBACKS)
+        for key, item in data.items():
+            declared(RFPT_DECLARATION, key, item, where.at(key))
         return cls(data)
 
 
