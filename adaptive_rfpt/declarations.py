@@ -77,8 +77,10 @@ class Setting:
 
     Allowed values: a number within ``low``/``high`` (``strict``: the bounds
     themselves excluded), ``nonzero``; ``choices`` (strings, stored as their
-    index); ``off``: None is allowed and stored as this number. ``key``: the
-    scenario key where it differs from ``name``.
+    index); ``off``: None is allowed and stored as this number. ``array``: a
+    gain that may also be a vector or a matrix (kept in an array of its owner,
+    not in the settings record; the bounds apply to a scalar, the owner checks
+    an array's shape and definiteness).
     """
 
     name: str
@@ -92,6 +94,7 @@ class Setting:
     nonzero: bool = False
     choices: tuple[str, ...] | None = None
     off: float | None = None
+    array: bool = False
 
     def problem(self, value: Any) -> str | None:
         """What is wrong with ``value`` (``"must be > 0, got -1"``), None if nothing."""
@@ -103,6 +106,8 @@ class Setting:
                 hint = f" (did you mean {close!r}?)" if close else ""
                 shown = repr(value) if isinstance(value, str) else _describe(value)
                 return f"is {shown}{hint}: choose one of {', '.join(self.choices)}"
+            return None
+        if self.array and isinstance(value, (list, tuple, np.ndarray)):
             return None
         if self.dtype is np.bool_:
             return None if isinstance(value, (bool, np.bool_)) else \
@@ -166,6 +171,8 @@ class Setting:
             text = f"whole, {text}"
         if self.off is not None:
             text += "; none: off"
+        if self.array:
+            text += " (a scalar; or per entry, or a matrix)"
         return text
 
 
@@ -227,7 +234,7 @@ class Component:
     @property
     def settings_dtype(self) -> np.dtype:
         """The record dtype of the settings (one field per setting, by name)."""
-        return np.dtype([(s.name, s.dtype) for s in self.settings])
+        return np.dtype([(s.name, s.dtype) for s in self.settings if not s.array])
 
     @property
     def state_dtype(self) -> np.dtype:
@@ -263,13 +270,13 @@ class Component:
         """A record (1,) of :attr:`settings_dtype` holding :meth:`check` of ``values``."""
         checked = self.check(values or {})
         rec = np.zeros(1, dtype=self.settings_dtype)
-        for s in self.settings:
-            rec[0][s.name] = s.stored(checked[s.name])
+        for name in rec.dtype.names:
+            rec[0][name] = self._by_name[name].stored(checked[name])
         return rec
 
     def values(self, rec: np.ndarray) -> dict[str, Any]:
         """The Python values of a settings record (inverse of :meth:`settings_record`)."""
-        return {s.name: s.python(rec[0][s.name]) for s in self.settings}
+        return {name: self._by_name[name].python(rec[0][name]) for name in rec.dtype.names}
 
     def reset(self, state: np.ndarray) -> None:
         """Set a state record (1,) of :attr:`state_dtype` to its reset values."""
@@ -297,13 +304,19 @@ def _shown(value: Any) -> str:
         return str(value).lower()
     if isinstance(value, str):
         return f'"{value}"'
-    return f"{value:g}" if isinstance(value, float) else str(value)
+    if isinstance(value, float):
+        return f"{value:g}".replace("e+0", "e").replace("e-0", "e-").replace("e+", "e")
+    return str(value)
 
 
 def settings_table(components: Iterable[Component]) -> str:
     """The Markdown table of every setting of ``components``, one section each."""
     lines: list[str] = []
+    seen: set[str] = set()
     for c in components:
+        if c.name in seen:
+            raise ValueError(f"two components are named {c.name!r}")
+        seen.add(c.name)
         title = f"## {c.name}" + (f" (docs/method.md {c.section})" if c.section else "")
         lines += [title, "", c.doc, "", "| key | default | unit | allowed | meaning |",
                   "|---|---|---|---|---|"]

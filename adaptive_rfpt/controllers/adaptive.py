@@ -30,6 +30,7 @@ from ..dynamics.column_maps import (
 )
 from ..dynamics.parameter_spaces import has_physical_blocks
 from ..kernels import as_array, kernel, record
+from .error_metric import DECLARATION as METRIC_DECLARATION
 from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
 from .parametrization import (
@@ -45,11 +46,15 @@ from .parametrization import (
 from .rfpt import DECLARATION as RFPT_DECLARATION
 from .rfpt import RFPT, RFPT_STATE, RFPTDeformation, rfpt_command, rfpt_observe
 from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
+from .torque import DECLARATION as TORQUE_DECLARATION
 from .torque import control_torque
 from .tuning import (
     GEOMETRIC,
+    GEOMETRIC_DECLARATION,
     LYAPUNOV,
+    LYAPUNOV_DECLARATION,
     NATURAL,
+    NATURAL_DECLARATION,
     NO_TUNING,
     TUNING,
     GeometricTuning,
@@ -299,8 +304,8 @@ class RobotController:
         space,
         theta0,
         *,
-        Lambda=10.0,
-        K_D=100.0,
+        Lambda=METRIC_DECLARATION.defaults["Lambda"],
+        K_D=TORQUE_DECLARATION.defaults["K_D"],
         structure: str = "slotine-li",
         rfpt: RFPTDeformation | None = None,
         tuning: TuningLaw | None = None,
@@ -582,18 +587,23 @@ def _default_name(structure, rfpt, tuning) -> str:
 
 # -- the named controllers of docs/method.md §6 ------------------------------------------
 
+#: The declarations of a controller's parts (error metric, torque, RFPT, tuning laws).
+DECLARATIONS = (METRIC_DECLARATION, TORQUE_DECLARATION, RFPT_DECLARATION,
+                GEOMETRIC_DECLARATION, LYAPUNOV_DECLARATION, NATURAL_DECLARATION)
+#: The factories' default gains, from the declarations (Gamma: the Lyapunov law's and
+#: the natural law's free columns' share their default).
+_D = {key: c.default(key) for c in DECLARATIONS for key in c.keys if key != "h_min"}
 
-def computed_torque(space, theta, *, Lambda=10.0) -> RobotController:
+
+def computed_torque(space, theta, *, Lambda=_D["Lambda"]) -> RobotController:
     """``Q = H^ ddq_des + C^ dq + g^`` with a fixed model."""
     return RobotController(space, theta, Lambda=Lambda, structure="computed-torque")
 
 
-#: The RFPT's defaults (its declaration's), the defaults of the factories' K_c, B_c, A_c.
-_RFPT = RFPT_DECLARATION.defaults
 
 
-def fixed_model_rfpt(space, theta, *, Lambda=10.0, K_c=_RFPT["K_c"], B_c=_RFPT["B_c"],
-                     A_c=_RFPT["A_c"]) -> RobotController:
+def fixed_model_rfpt(space, theta, *, Lambda=_D["Lambda"], K_c=_D["K_c"], B_c=_D["B_c"],
+                     A_c=_D["A_c"]) -> RobotController:
     """``Q = H^ r + C^ dq + g^`` with the RFPT-deformed ``r`` and a fixed model."""
     return RobotController(
         space,
@@ -604,13 +614,15 @@ def fixed_model_rfpt(space, theta, *, Lambda=10.0, K_c=_RFPT["K_c"], B_c=_RFPT["
     )
 
 
-def slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, Gamma=1.0) -> RobotController:
+def slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
+               Gamma=_D["Gamma"]) -> RobotController:
     """Classic ASLRC: ``Q = Y(q, dq, v, dv) Θ^ + K_D S``, Lyapunov tuning."""
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=LyapunovTuning(Gamma))
 
 
 def modified_slotine_li(
-    space, theta0, *, Lambda=10.0, K_D=100.0, alpha=1.0, epsilon=1e-6, scaling=False
+    space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"], alpha=_D["alpha"],
+    epsilon=_D["epsilon"], scaling=_D["scaling"]
 ) -> RobotController:
     """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the Gram-Schmidt tuning."""
     return RobotController(
@@ -626,14 +638,14 @@ def modified_slotine_li_rfpt(
     space,
     theta0,
     *,
-    Lambda=10.0,
-    K_D=100.0,
-    alpha=1.0,
-    epsilon=1e-6,
-    scaling=False,
-    K_c=_RFPT["K_c"],
-    B_c=_RFPT["B_c"],
-    A_c=_RFPT["A_c"],
+    Lambda=_D["Lambda"],
+    K_D=_D["K_D"],
+    alpha=_D["alpha"],
+    epsilon=_D["epsilon"],
+    scaling=_D["scaling"],
+    K_c=_D["K_c"],
+    B_c=_D["B_c"],
+    A_c=_D["A_c"],
 ) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning and the RFPT command ``r``."""
     return RobotController(
@@ -646,8 +658,8 @@ def modified_slotine_li_rfpt(
     )
 
 
-def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0,
-                       Gamma=1.0) -> RobotController:
+def natural_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
+                       gamma=_D["gamma"], Gamma=_D["Gamma"]) -> RobotController:
     """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the natural adaptation law (docs/method.md
     §16): ``dĴ_i/dt = (1/γ_i) Ĵ_i W_i Ĵ_i``, ``W_i`` the adjoint of link i's part
     of ``Yᵀ(q, dq, v, dv) S``. Its Lyapunov function (Lee, Kwon, Park 2018)
@@ -670,9 +682,9 @@ def natural_slotine_li(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0,
                            tuning=NaturalTuning(gamma=gamma, Gamma=Gamma))
 
 
-def natural_slotine_li_rfpt(space, theta0, *, Lambda=10.0, K_D=100.0, gamma=1.0, Gamma=1.0,
-                            K_c=_RFPT["K_c"], B_c=_RFPT["B_c"],
-                            A_c=_RFPT["A_c"]) -> RobotController:
+def natural_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
+                            gamma=_D["gamma"], Gamma=_D["Gamma"], K_c=_D["K_c"],
+                            B_c=_D["B_c"], A_c=_D["A_c"]) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the natural law (:func:`natural_slotine_li`, its
     gradient from ``Y(q, dq, v, dv)``, ``gamma`` and ``Gamma`` as there) and the RFPT
     command ``r``."""

@@ -6,8 +6,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, record
-from .gains import diagonal_or_none, gain_matrix
+from .gains import GainError, diagonal_or_none, gain_matrix
+
+#: The metric's declaration: its gain Λ (a scenario's ``gains.Lambda``).
+DECLARATION = Component(
+    "error metric",
+    doc="The error metric S = (d/dt + Λ)² ξ of the Slotine-Li family.",
+    section="§5",
+    error=GainError,
+    settings=(Setting("Lambda", np.float64, 10.0, "the metric's gain Λ (positive definite)",
+                      unit="1/s", low=0.0, strict=True, array=True),),
+)
 
 #: Settings record of :class:`ErrorMetric`: whether Λ is diagonal (then it acts
 #: as a vector: the same numbers as the matrix products, fewer operations).

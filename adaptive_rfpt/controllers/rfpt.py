@@ -208,11 +208,11 @@ class RFPTDeformation:
     (one kernel argument), so they may be views.
     """
 
-    def __init__(self, K_c: float = DECLARATION.default("K_c"),
-                 B_c: float = DECLARATION.default("B_c"),
-                 A_c: float = DECLARATION.default("A_c"), h_min: float = H_MIN, *,
+    def __init__(self, K_c: float = DECLARATION.defaults["K_c"],
+                 B_c: float = DECLARATION.defaults["B_c"],
+                 A_c: float = DECLARATION.defaults["A_c"], h_min: float = H_MIN, *,
                  window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
-                 fallback: str = DECLARATION.default("fallback")):
+                 fallback: str = DECLARATION.defaults["fallback"]):
         self.settings = DECLARATION.settings_record(
             {"K_c": K_c, "B_c": B_c, "A_c": A_c, "h_min": h_min, "window": window,
              "growth": growth, "fallback": fallback})
@@ -234,7 +234,7 @@ class RFPTDeformation:
     fallback = property(lambda self: self.setting("fallback"))
 
     def monitor(self, *, window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
-                fallback: str = DECLARATION.default("fallback")) -> None:
+                fallback: str = DECLARATION.defaults["fallback"]) -> None:
         """Set the convergence monitor: ``window`` cycles (>= 2; None: off),
         ``growth`` factor (> 1), ``fallback`` one of :data:`FALLBACKS` (the other
         settings are kept)."""

@@ -4,7 +4,23 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from ..declarations import Component, Setting
 from ..kernels import kernel
+from .gains import GainError
+
+#: The Slotine-Li torque's declaration: its damping gain (a scenario's ``gains.K_D``;
+#: also ``{relative = κ}``, κ [1/s] times the model's inertia matrix at the start).
+DECLARATION = Component(
+    "torque",
+    doc="The Slotine-Li torque τ = Y(q, dq, v, a) Θ^ + K_D S (computed torque has no gain).",
+    section="§6",
+    error=GainError,
+    settings=(Setting("K_D", np.float64, 100.0, "the damping gain K_D of S (positive "
+                      "definite; a scenario may give {relative = κ})",
+                      unit="N m s/rad or N s/m", low=0.0, strict=True, array=True),),
+)
 
 
 @kernel

@@ -14,19 +14,56 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, record
-from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
+from .gains import GainError, diagonal_or_none, gain_matrix
 
+#: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
+GEOMETRIC_DECLARATION = Component(
+    "geometric tuning",
+    doc="The modified Slotine-Li tuning: Gram-Schmidt projections of b = Q − Z Θ^.",
+    section="§8",
+    error=GainError,
+    settings=(
+        Setting("alpha", np.float64, 1.0, "the rate of the projections", unit="1/s",
+                low=0.0, strict=True),
+        Setting("epsilon", np.float64, 1e-6, "the regulariser of the rows' norms ‖z~‖² + ε, "
+                "in their units (which depend on the space) [choice]", low=0.0, strict=True),
+        Setting("scaling", np.bool_, False, "run in the coordinates Θ = diag(|Θ^_0|) p "
+                "[choice]"),
+    ),
+)
+LYAPUNOV_DECLARATION = Component(
+    "lyapunov tuning",
+    doc="The classic ASLRC tuning dΘ^/dt = Γ⁻¹ Yᵀ(q, dq, v, dv) S.",
+    section="§8",
+    error=GainError,
+    settings=(Setting("Gamma", np.float64, 1.0, "the gain Γ (positive definite, one per "
+                      "parameter of the space; its units: those of Θ's entries)", low=0.0,
+                      strict=True, array=True),),
+)
+NATURAL_DECLARATION = Component(
+    "natural tuning",
+    doc="The natural adaptation law dĴ_i/dt = (1/γ_i) Ĵ_i W_i Ĵ_i (log-cholesky space).",
+    section="§16",
+    error=GainError,
+    settings=(
+        Setting("gamma", np.float64, 1.0, "the weight γ_i of link i's log-det divergence "
+                "(one per link with a mass)", unit="J", low=0.0, strict=True, array=True),
+        Setting("Gamma", np.float64, 1.0, "the Lyapunov gain of the free (joint) columns "
+                "(one per free column, diagonal)", low=0.0, strict=True, array=True),
+    ),
+)
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
-EPSILON = 1e-6
+EPSILON = GEOMETRIC_DECLARATION.default("epsilon")
 #: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16).
 NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL = range(4)
 
 #: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
-#: :data:`LYAPUNOV`), the geometric law's rate ``alpha`` [1/s], ``epsilon`` and
-#: whether it runs ``scaled``.
-TUNING = np.dtype([("kind", np.int64), ("alpha", np.float64), ("epsilon", np.float64),
-                   ("scaled", np.bool_)])
+#: :data:`LYAPUNOV`, :data:`NATURAL`) and the geometric law's settings (the
+#: record of :data:`GEOMETRIC_DECLARATION`: ``alpha`` [1/s], ``epsilon``,
+#: ``scaling``); the other laws' gains are arrays.
+TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.descr])
 #: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
 #: vector and the ``rate`` ``dΘ^/dt`` it computes.
 TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate", np.float64)])
@@ -93,12 +130,13 @@ def geometric_rate_of_residual(settings, scale, Z, b, norms2, rate):
     ``b`` (:func:`response_residual`): :func:`gram_schmidt_projection` with rate
     ``alpha``; with ``scaled``, in coordinates ``Θ = diag(s) p``: ``Z diag(s)``
     in the Gram-Schmidt and the step times ``α s``. ``Z`` (n, p) and ``b`` are
-    overwritten. ``Z`` may be the regressor in other coordinates than the
+    overwritten (``scaled``: the setting ``scaling``). ``Z`` may be the regressor in
+    other coordinates than the
     residual's (docs/method.md §16: ``Z ∂π/∂η``)."""
     s = settings[0]
     n, p = Z.shape
     alpha = s["alpha"]
-    if s["scaled"]:
+    if s["scaling"]:
         for i in range(n):
             for k in range(p):
                 Z[i, k] = Z[i, k] * scale[k]
@@ -242,9 +280,9 @@ class LyapunovTuning(TuningLaw):
 
     kind = LYAPUNOV
 
-    def __init__(self, Gamma=1.0):
+    def __init__(self, Gamma=LYAPUNOV_DECLARATION.defaults["Gamma"]):
         if np.ndim(Gamma) == 0:
-            positive_scalar(Gamma, "Gamma")
+            LYAPUNOV_DECLARATION.check({"Gamma": Gamma})
         self.Gamma = Gamma
         super().__init__()
 
@@ -271,19 +309,21 @@ class GeometricTuning(TuningLaw):
 
     def __init__(
         self,
-        alpha: float = 1.0,
+        alpha: float = GEOMETRIC_DECLARATION.defaults["alpha"],
         epsilon: float = EPSILON,
-        scaling: bool = False,
+        scaling: bool = GEOMETRIC_DECLARATION.defaults["scaling"],
         scale: np.ndarray | None = None,
     ):
         self.scale: np.ndarray | None = None
         super().__init__()
-        self.alpha = positive_scalar(alpha, "alpha")
-        self.epsilon = positive_scalar(epsilon, "epsilon")
-        self.scaling = bool(scaling) or scale is not None
+        values = GEOMETRIC_DECLARATION.check({"alpha": alpha, "epsilon": epsilon,
+                                              "scaling": bool(scaling) or scale is not None})
+        self.alpha = float(values["alpha"])
+        self.epsilon = float(values["epsilon"])
+        self.scaling = values["scaling"]
         self._given_scale = None if scale is None else np.asarray(scale, dtype=float)
         s = self.settings[0]
-        s["alpha"], s["epsilon"], s["scaled"] = self.alpha, self.epsilon, self.scaling
+        s["alpha"], s["epsilon"], s["scaling"] = self.alpha, self.epsilon, self.scaling
 
     def _start(self, theta0: np.ndarray) -> None:
         if not self.scaling:
@@ -319,7 +359,8 @@ class NaturalTuning(TuningLaw):
 
     kind = NATURAL
 
-    def __init__(self, gamma=1.0, Gamma=1.0):
+    def __init__(self, gamma=NATURAL_DECLARATION.defaults["gamma"],
+                 Gamma=NATURAL_DECLARATION.defaults["Gamma"]):
         gamma_array = np.asarray(gamma, dtype=float)
         if gamma_array.ndim > 1 or not np.all(np.isfinite(gamma_array)) or \
                 not np.all(gamma_array > 0.0):
@@ -327,7 +368,7 @@ class NaturalTuning(TuningLaw):
                              f"link, got {gamma!r}")
         Gamma_array = np.asarray(Gamma, dtype=float)
         if Gamma_array.ndim == 0:
-            positive_scalar(Gamma, "Gamma")
+            NATURAL_DECLARATION.check({"Gamma": Gamma})
         elif Gamma_array.ndim == 1 and not (np.all(np.isfinite(Gamma_array))
                                             and np.all(Gamma_array > 0.0)):
             raise GainError(f"Gamma of the natural law's free columns must be positive "

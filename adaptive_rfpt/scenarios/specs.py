@@ -20,8 +20,10 @@ from pathlib import Path
 from typing import Any
 
 from ..controllers import CONTROLLERS
+from ..controllers.adaptive import DECLARATIONS as CONTROLLER_DECLARATIONS
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
-from ..controllers.rfpt import GAIN_SETTINGS, MONITOR_SETTINGS
+from ..controllers.rfpt import GAIN_SETTINGS as RFPT_GAIN_SETTINGS
+from ..controllers.rfpt import MONITOR_SETTINGS
 from ..controllers.safeguard import InertiaSafeguard
 from ..declarations import Component
 from ..disturbances import LuGreFriction, ViscousCoulombFriction
@@ -54,9 +56,9 @@ GAIN_NAMES = tuple(sorted(
     set().union(*(inspect.signature(f).parameters for f in CONTROLLERS.values()))
     - {"space", "theta", "theta0"}
 ))
-#: Gains that must be positive as scalars, and gains that are switches.
-POSITIVE_GAINS = ("Lambda", "K_D", "alpha", "Gamma", "epsilon", "gamma")
-BOOLEAN_GAINS = ("scaling",)
+#: The declared setting of each gain (docs/settings.md): its checks and default.
+GAIN_SETTINGS = {key: c[key] for c in CONTROLLER_DECLARATIONS for key in c.keys
+                 if key in GAIN_NAMES}
 #: Settings of the inertia safeguard (``safeguard``).
 SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
 #: Settings of the sensor (``sensor``) and of one of its faults.
@@ -66,8 +68,8 @@ FAULT_KEYS = ("type", "start", "cycles", "joints")
 #: Keys of a payload event and of the RFPT monitor.
 PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
 MONITOR_KEYS = MONITOR_SETTINGS
-#: Gains that are settings of the RFPT (checked by its declaration).
-RFPT_GAINS = GAIN_SETTINGS
+#: Gains that are settings of the RFPT.
+RFPT_GAINS = RFPT_GAIN_SETTINGS
 #: Options of ``{"type": "excitation"}`` trajectories.
 EXCITATION_KEYS = tuple(
     name for name, p in inspect.signature(excitation_trajectory).parameters.items()
@@ -297,19 +299,20 @@ class GainsSpec:
         data = v.table(value, where, cls.KEYS)
         for key, item in data.items():
             here = where.at(key)
-            if key in RFPT_GAINS:
-                declared(RFPT_DECLARATION, key, item, here)
-            elif key in BOOLEAN_GAINS:
-                v.boolean(item, here)
-            elif isinstance(item, dict):
+            setting = GAIN_SETTINGS[key]
+            if isinstance(item, dict) and key == "K_D":
                 relative = v.table(item, here, ("relative",))
                 v.number(v.require(relative, "relative", here, "a gain as a table is "
                                    "{relative = κ} (κ [1/s] times the model's inertia matrix)"),
                          here.at("relative"), positive=True)
-            elif isinstance(item, list):
+            elif isinstance(item, list) and setting.array:
                 v.matrix(item, here)
             else:
-                v.number(item, here, positive=key in POSITIVE_GAINS)
+                if setting.kind == "number":
+                    v.number(item, here)  # the scenario's magnitude limit
+                problem = setting.problem(item)
+                if problem is not None:
+                    raise here.error(problem)
         return cls(data)
 
     def for_controller(self, controller: str) -> dict[str, Any]:

@@ -34,7 +34,7 @@ import math
 import sys
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import make_dataclass
 
 import numpy as np
 
@@ -57,6 +57,7 @@ from .cycle_log import CycleLog, log_row
 from .events import event_schedule, fire_events
 from .integrators import INTEGRATORS, euler_update, rk4, semi_implicit_euler_update, within_bound
 from .plant import Plant, saturate
+from .result import JOINT_ARRAYS
 from .sensors import NEEDS_NOISE, SensorModel, sensor_measure
 
 #: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence.
@@ -104,27 +105,16 @@ class Diverged(RuntimeError):
         self.time = t
 
 
-@dataclass
-class CycleOutput:
-    """What one cycle computed (copies): the time ``t`` [s] and state ``q, dq`` at
-    the start of the cycle, the plant's ``ddq``, the reference, ``e = qN − q``,
-    ``S``, the torque the plant received ``tau``, ``ddq_des``, the command
-    ``a``, the ``friction`` and the estimate ``theta`` the torque used."""
-
-    t: float
-    q: np.ndarray
-    dq: np.ndarray
-    ddq: np.ndarray
-    qN: np.ndarray
-    dqN: np.ndarray
-    ddqN: np.ndarray
-    e: np.ndarray
-    S: np.ndarray
-    tau: np.ndarray
-    ddq_des: np.ndarray
-    a: np.ndarray
-    friction: np.ndarray
-    theta: np.ndarray
+CycleOutput = make_dataclass(
+    "CycleOutput", [("t", float), *((name, np.ndarray) for name in JOINT_ARRAYS),
+                    ("theta", np.ndarray)])
+CycleOutput.__module__ = __name__
+CycleOutput.__doc__ = """What one cycle computed (copies): the time ``t`` [s] and, for
+each name of :data:`~.result.JOINT_ARRAYS` (the result's per-joint arrays, the one
+list of them: the state ``q, dq`` at the start of the cycle, the plant's ``ddq``, the
+reference, ``e = qN − q``, ``S``, the torque the plant received ``tau``, ``ddq_des``,
+the command ``a``, the ``friction``), an array (n,); the estimate ``theta`` (dim,)
+the torque used."""
 
 
 # -- the entry kernels --------------------------------------------------------------------

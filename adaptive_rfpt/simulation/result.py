@@ -10,7 +10,7 @@ import json
 import math
 import os
 import zipfile
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
@@ -18,11 +18,6 @@ import numpy as np
 
 from ..atomic import atomic_path
 from ..errors import InputError
-
-#: Per-joint arrays (K, n) of a result, in this order.
-JOINT_ARRAYS = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des", "a", "friction")
-#: All arrays saved to ``.npz``.
-ARRAYS = ("t", *JOINT_ARRAYS, "theta_hat")
 
 #: How a run ended (``lost-tracking``: completed, but far off its motion at the end,
 #: see :mod:`~.tracking`).
@@ -210,6 +205,15 @@ class SimulationResult:
             if key in self.metadata:
                 out[key] = self.metadata[key]
         return out
+
+
+#: All arrays saved to ``.npz``, in this order: the array fields of
+#: :class:`SimulationResult` (the one list of them): ``t``, the per-joint arrays,
+#: ``theta_hat``.
+ARRAYS = tuple(f.name for f in fields(SimulationResult) if f.type == "np.ndarray")
+#: Per-joint arrays (K, n) of a result, in this order: what a cycle logs per joint
+#: (:class:`~.cycle_log.CycleLog`) and returns (:class:`~.closed_loop.CycleOutput`).
+JOINT_ARRAYS = ARRAYS[1:-1]
 
 
 def _write_npz(handle, arrays: dict[str, Any]) -> None:

@@ -36,7 +36,8 @@ def test_plain_data_round_trips_through_the_spec(name):
 
 
 def test_a_scenario_is_checked_when_it_is_made():
-    with pytest.raises(ScenarioError, match=r"^scenario 'x': gains\.K_D: must be > 0, got -1$"):
+    with pytest.raises(ScenarioError, match=r"^scenario 'x': gains\.K_D: must be > 0 "
+                       r"\[N m s/rad or N s/m\], got -1$"):
         Scenario(name="x", gains={"K_D": -1})
     with pytest.raises(ScenarioError, match="my.toml: controller: is 'pid'"):
         Scenario.from_dict({"name": "x", "controller": "pid"}, source="my.toml")

@@ -1,0 +1,117 @@
+"""The components' declarations: records, defaults, checks and the generated page."""
+
+import inspect
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.controllers import CONTROLLERS, GainError, RFPTDeformation
+from adaptive_rfpt.controllers.adaptive import DECLARATIONS
+from adaptive_rfpt.controllers.rfpt import DECLARATION as RFPT_DECLARATION
+from adaptive_rfpt.controllers.rfpt import RFPT, RFPT_STATE
+from adaptive_rfpt.declarations import Component, Setting, SettingError, StateField
+from adaptive_rfpt.errors import InputError
+from adaptive_rfpt.scenarios import PAPER_GAINS, Scenario, ScenarioError
+from adaptive_rfpt.settings_page import PAGE, page
+
+ROOT = Path(__file__).resolve().parents[1]
+
+TOY = Component(
+    "toy",
+    settings=(
+        Setting("rate", np.float64, 2.0, "a rate", unit="1/s", low=0.0, strict=True),
+        Setting("count", np.int64, 3, "a count", low=1, high=9, off=-1),
+        Setting("mode", np.int64, "b", "a mode", choices=("a", "b")),
+        Setting("on", np.bool_, True, "a switch"),
+    ),
+    state=(StateField("x", np.float64, "a value", reset=np.inf),
+           StateField("v", np.int64, "a vector", shape=(4,))),
+)
+
+
+def test_records_follow_the_declaration():
+    assert TOY.settings_dtype.names == ("rate", "count", "mode", "on")
+    rec = TOY.settings_record({"rate": 0.5, "count": None, "mode": "a"})
+    assert rec[0]["rate"] == 0.5 and rec[0]["count"] == -1 and rec[0]["mode"] == 0
+    assert TOY.values(rec) == {"rate": 0.5, "count": None, "mode": "a", "on": True}
+    state = TOY.state_record()
+    assert state[0]["x"] == np.inf and state.dtype["v"].shape == (4,)
+    state[0]["x"], state[0]["v"] = 1.0, 7
+    TOY.reset(state)
+    assert state[0]["x"] == np.inf and not state[0]["v"].any()
+
+
+@pytest.mark.parametrize("values, match", [
+    ({"rate": 0.0}, r"toy\.rate: must be > 0 \[1/s\], got 0\.0"),
+    ({"rate": "x"}, r"toy\.rate: must be a number \[1/s\], got the string 'x'"),
+    ({"count": 10}, r"toy\.count: must be <= 9, got 10"),
+    ({"count": 2.5}, r"toy\.count: must be a whole number, got 2\.5"),
+    ({"mode": "B"}, r"toy\.mode: is 'B' \(did you mean 'b'\?\): choose one of a, b"),
+    ({"on": 1}, r"toy\.on: must be true or false, got the number 1"),
+    ({"rte": 1.0}, r"toy: unknown setting 'rte' \(did you mean 'rate'\?\)"),
+    ({"zzz": 1.0}, r"the settings are rate, count, mode, on"),
+])
+def test_a_check_names_the_key_and_the_problem(values, match):
+    with pytest.raises(SettingError, match=match) as info:
+        TOY.check(values)
+    assert isinstance(info.value, InputError)
+
+
+def test_a_default_outside_its_range_is_refused_when_declared():
+    with pytest.raises(ValueError, match="the default 0"):
+        Component("bad", settings=(Setting("x", np.float64, 0.0, "x", low=0.0, strict=True),))
+
+
+def test_the_rfpt_records_are_its_declarations():
+    assert RFPT == RFPT_DECLARATION.settings_dtype
+    assert RFPT_STATE == RFPT_DECLARATION.state_dtype
+    assert not set(RFPT.names) & set(RFPT_STATE.names)  # settings apart from state
+    rfpt = RFPTDeformation()
+    assert {k: rfpt.setting(k) for k in RFPT_DECLARATION.keys} == dict(
+        RFPT_DECLARATION.defaults)
+    with pytest.raises(GainError, match=r"rfpt\.growth: must be > 1"):
+        rfpt.monitor(growth=1.0)
+    assert rfpt.growth == RFPT_DECLARATION.default("growth")  # unchanged by a refused call
+
+
+def test_every_factory_default_is_its_declarations():
+    defaults = {k: c.default(k) for c in DECLARATIONS for k in c.keys}
+    seen = set()
+    for factory in CONTROLLERS.values():
+        for name, p in inspect.signature(factory).parameters.items():
+            if p.default is not inspect.Parameter.empty:
+                assert p.default == defaults[name], (factory.__name__, name)
+                seen.add(name)
+    assert seen == {"Lambda", "K_D", "alpha", "epsilon", "scaling", "Gamma", "gamma", "K_c",
+                    "B_c", "A_c"}
+    for key in ("K_c", "B_c", "A_c"):
+        assert PAPER_GAINS[key] == RFPT_DECLARATION.default(key)
+
+
+@pytest.mark.parametrize("gains, match", [
+    ({"A_c": -1e-8}, r"gains\.A_c: must be > 0"),
+    ({"K_c": 0}, r"gains\.K_c: must not be 0"),
+    ({"K_c": [1.0, 2.0]}, r"gains\.K_c: must be a number"),
+    ({"scaling": 1}, r"gains\.scaling: must be true or false"),
+    ({"alpha": -1.0}, r"gains\.alpha: must be > 0 \[1/s\]"),
+])
+def test_scenario_gains_are_checked_by_the_declarations(gains, match):
+    with pytest.raises(ScenarioError, match=match):
+        Scenario.from_dict({"name": "x", "gains": {**PAPER_GAINS, **gains}})
+
+
+def test_scenario_monitor_is_checked_by_the_rfpt_declaration():
+    with pytest.raises(ScenarioError, match=r"rfpt_monitor\.fallback: is 'of' \(did you mean "
+                                            r"'off'\?\)"):
+        Scenario.from_dict({"name": "x", "rfpt_monitor": {"fallback": "of"}})
+    with pytest.raises(ScenarioError, match=r"rfpt_monitor\.window: must be >= 2"):
+        Scenario.from_dict({"name": "x", "rfpt_monitor": {"window": 1}})
+
+
+def test_the_committed_settings_page_is_up_to_date():
+    committed = (ROOT / PAGE).read_text(encoding="utf-8")
+    assert committed == page(), "regenerate it: python -m adaptive_rfpt.settings_page"
+    for c in DECLARATIONS:
+        for key in c.keys:
+            assert f"| {key} | " in committed
