@@ -20,7 +20,9 @@ The work is done by three compiled entry kernels (:func:`cycle_start`,
 controllers, the plant and the sensor) around the Pinocchio calls of the
 parameter space's raw regressor blocks and of the forward dynamics; every
 tenth cycle (the safeguard's default) a check adds the inertia basis and
-:func:`cycle_finish_checked`. Each kernel takes the loop's
+:func:`cycle_finish_checked`; with RK4, three stages of :func:`rk4_stage` (each
+followed by the forward dynamics at the stage's state) and :func:`rk4_end`
+(the same laws as :func:`~.integrators.rk4`). Each kernel takes the loop's
 :class:`~.cycle_arrays.CycleArrays`: every array of the loop, the
 controller, the sensor and the log, by name, as one argument.
 :meth:`ClosedLoop.step` runs one cycle and returns what it computed;
@@ -55,7 +57,14 @@ from ..trajectories import SumOfSines, sum_of_sines
 from .cycle_arrays import cycle_arrays
 from .cycle_log import CycleLog, log_row
 from .events import event_schedule, fire_events
-from .integrators import INTEGRATORS, euler_update, rk4, semi_implicit_euler_update, within_bound
+from .integrators import (
+    INTEGRATORS,
+    euler_update,
+    rk4_combine,
+    rk4_stage_state,
+    semi_implicit_euler_update,
+    within_bound,
+)
 from .plant import Plant, saturate
 from .result import JOINT_ARRAYS
 from .sensors import NEEDS_NOISE, SensorModel, sensor_measure
@@ -68,7 +77,7 @@ EULER, SEMI_IMPLICIT_EULER, RK4 = range(3)
 #: Status bits of the entry kernels (0: the cycle went through).
 FLUSH = 1  # the log's chunk is full
 CHECK = 2  # the safeguard checks this cycle: the basis, then cycle_finish_checked
-NEEDS_RK4 = 4  # the integration is left to the Python RK4
+NEEDS_RK4 = 4  # the integration is RK4: its stages (rk4_stage, forward dynamics, rk4_end)
 NOISE = 8  # the sensor's noise block is used up
 NOT_FINITE_TORQUE = 16
 NOT_FINITE_DDQ = 32
@@ -237,6 +246,87 @@ def cycle_finish_checked(b):
     return _cycle_tail(b)
 
 
+@kernel
+def _rk4_input(b):
+    """The friction at the RK4 stage's state and the torque its forward dynamics gets
+    (as :func:`cycle_torque` does for the cycle's state)."""
+    J, Z = b.rk4_joints, b.rk4_z
+    dz = Z[1]
+    for i in range(dz.shape[0]):
+        dz[i] = 0.0
+    force, applied, tau, ext = J[3], J[2], b.loop_joints["tau"], b.rk4_ext
+    friction_forces(b.table, J[1], Z[0], force, dz)
+    external = b.loop_record[0]["has_external"]
+    for i in range(tau.shape[0]):
+        x = tau[i] - force[i]
+        if external:
+            x = x + ext[i]
+        applied[i] = x
+
+
+@kernel
+def _rk4_keep(b, stage):
+    """Keep the derivatives of RK4 stage ``stage`` (1 to 3: its state's ``dq``, its
+    ``ddq``, its ``dz``) as the next stage's slopes; returns whether ``ddq`` is finite."""
+    J, K, Z, ddq = b.rk4_joints, b.rk4_k, b.rk4_z, b.rk4_ddq
+    j = stage - 1
+    finite = True
+    for i in range(ddq.shape[0]):
+        K[j, i] = J[1, i]
+        K[3 + j, i] = ddq[i]
+        if not math.isfinite(ddq[i]):
+            finite = False
+    for i in range(Z.shape[1]):
+        Z[2 + j, i] = Z[1, i]
+    return finite
+
+
+@kernel
+def rk4_stage(b, stage):
+    """Stage ``stage`` (1 to 3) of the classic RK4 with the torque held (docs/method.md
+    §12): after the previous stage's forward dynamics (``stage > 1``) keeps its slopes,
+    then the state ``x + h k`` (``h = δt/2, δt/2, δt``) and the input of this stage's
+    forward dynamics. Returns :data:`NOT_FINITE_DDQ` when the previous stage's ``ddq``
+    is not finite, else 0. ``rk4_ext`` holds the external force at ``t + h``."""
+    dt = b.loop_record[0]["dt"]
+    J, Z = b.rk4_joints, b.rk4_z
+    if stage == 1:
+        h = 0.5 * dt
+        rk4_stage_state(b.q, h, b.dq, J[0])
+        rk4_stage_state(b.dq, h, b.ddq, J[1])
+        rk4_stage_state(b.friction["z"], h, b.friction["dz"], Z[0])
+    else:
+        if not _rk4_keep(b, stage - 1):
+            return NOT_FINITE_DDQ
+        h = 0.5 * dt if stage == 2 else dt
+        j = stage - 2
+        K = b.rk4_k
+        rk4_stage_state(b.q, h, K[j], J[0])
+        rk4_stage_state(b.dq, h, K[3 + j], J[1])
+        rk4_stage_state(b.friction["z"], h, Z[2 + j], Z[0])
+    _rk4_input(b)
+    return 0
+
+
+@kernel
+def rk4_end(b):
+    """After the third stage's forward dynamics: ``x += δt/6 (k1 + 2 k2 + 2 k3 + k4)``
+    for ``q, dq, z`` and the divergence test (:data:`NOT_FINITE_DDQ`,
+    :data:`OUT_OF_BOUND` or 0)."""
+    if not _rk4_keep(b, 3):
+        return NOT_FINITE_DDQ
+    s = b.loop_record[0]
+    w = s["dt"] / 6.0
+    K, Z = b.rk4_k, b.rk4_z
+    z, dz = b.friction["z"], b.friction["dz"]
+    rk4_combine(b.q, w, b.dq, K[0], K[1], K[2])  # q before dq: k1 of q is dq
+    rk4_combine(b.dq, w, b.ddq, K[3], K[4], K[5])
+    rk4_combine(z, w, dz, Z[2], Z[3], Z[4])
+    if not within_bound(b.q, b.dq, z, s["bound"]):
+        return OUT_OF_BOUND
+    return 0
+
+
 # -- the loop -----------------------------------------------------------------------------
 
 
@@ -331,6 +421,12 @@ class ClosedLoop:
             self.joints["limit"] = limit
         self.applied = np.zeros(n)
         self.friction = np.zeros(plant.state_size, dtype=FRICTION_STATE)
+        # RK4's stages: rows q, dq, applied, force of the stage (n,); the slopes dq and
+        # ddq of stages 1-3; rows z, dz of the stage and the slopes dz of stages 1-3.
+        self._rk4_joints = np.zeros((4, n))
+        self._rk4_k = np.zeros((6, n))
+        self._rk4_z = np.zeros((5, plant.state_size))
+        self._rk4_ext = np.zeros(n)
         self._table = plant.friction_table()
         self._reference = traj.kernel_data if compiled else SumOfSines([[0.0]], [[0.0]]
                                                                        ).kernel_data
@@ -351,8 +447,11 @@ class ClosedLoop:
         self._log = log
         c = self.controller
         k = c.kernels
-        self._plan = plan = self.plant.dynamics.forward_dynamics_plan(self.q, self.dq,
-                                                                      self.applied)
+        dynamics = self.plant.dynamics
+        self._plan = plan = dynamics.forward_dynamics_plan(self.q, self.dq, self.applied)
+        rk4_state = self._rk4_joints
+        self._stage_plan = dynamics.forward_dynamics_plan(rk4_state[0], rk4_state[1],
+                                                          rk4_state[2])
         sensor = self.sensor if self.sensor is not None else self._no_sensor
         acceleration = plan.ddq if self.sensor is None else sensor.estimator.estimate
         controller_record, controller_joints = k.command
@@ -373,6 +472,8 @@ class ClosedLoop:
             loop_record=self.record, q=self.q, dq=self.dq, loop_joints=self.joints,
             applied=self.applied, friction=self.friction, table=self._table, sines=sines,
             offsets=offsets, ddq=plan.ddq, acceleration=acceleration,
+            rk4_joints=self._rk4_joints, rk4_k=self._rk4_k, rk4_z=self._rk4_z,
+            rk4_ext=self._rk4_ext, rk4_ddq=self._stage_plan.ddq,
             controller_record=controller_record, controller_joints=controller_joints,
             parameters=parameters, Y=Y, R=R, K_D=K_D, gains=gains, xi=xi,
             rfpt_vectors=rfpt_vectors, tuning_parameters=tuning_parameters,
@@ -391,6 +492,9 @@ class ClosedLoop:
         torque = specialise(cycle_torque, (b,))
         finish = specialise(cycle_finish, (b,))
         self._finish_checked = None  # compiled at the first safeguard check
+        if self.integrator == "rk4":
+            self._rk4_stage = specialise(rk4_stage, (b, 1))
+            self._rk4_end = specialise(rk4_end, (b,))
         torque_blocks = c.torque_blocks()
         tuning_blocks = c.tuning_blocks(acceleration)
         aba = plan.call
@@ -456,20 +560,27 @@ class ClosedLoop:
                 self._finish_checked = specialise(cycle_finish_checked, (self.arrays,))
             code = self._finish_checked(self.arrays)
         if code & NEEDS_RK4:
-            self._integrate_rk4(t)
-            code = 0 if within_bound(self.q, self.dq, self.friction["z"],
-                                     self.record[0]["bound"]) else OUT_OF_BOUND
+            code = self._integrate_rk4(t)
         if code & OUT_OF_BOUND:  # the cycle's row is logged; the state is the next one's
             check_state(t + self.dt, self.q, self.dq, self.friction["z"],
                         self.divergence_bound)
             raise Diverged(t + self.dt, "the state left the bound")
 
-    def _integrate_rk4(self, t: float) -> None:
-        z = self.friction["z"]
-        q, dq, z_next = rk4(self.plant, t, self.dt, self.q, self.dq, z, self.joints["tau"],
-                            self._plan.ddq.copy(), self.friction["dz"])
-        self.q[:], self.dq[:] = q, dq
-        self.friction["z"] = z_next
+    def _integrate_rk4(self, t: float) -> int:
+        """The RK4 step of the cycle at ``t`` [s]: three stages of :func:`rk4_stage` and
+        the forward dynamics at the stage's state, then :func:`rk4_end`; its status."""
+        b, plan, external = self.arrays, self._stage_plan, self.plant.external_force
+        dt = self.dt
+        for stage, h in ((1, 0.5 * dt), (2, 0.5 * dt), (3, dt)):
+            if external is not None:
+                self._rk4_ext[:] = np.asarray(external(t + h), dtype=float)
+            if self._rk4_stage(b, stage):
+                raise Diverged(t, str(plan.failure()))
+            plan.call()
+        code = self._rk4_end(b)
+        if code & NOT_FINITE_DDQ:
+            raise Diverged(t, str(plan.failure()))
+        return code
 
     def step(self) -> CycleOutput:
         """Run one cycle; what it computed (see :class:`CycleOutput`)."""

@@ -22,6 +22,9 @@ FIELDS = (
     # the acceleration the controller gets (ddq, or the sensor's estimate)
     "loop_record", "q", "dq", "loop_joints", "applied", "friction", "table", "sines",
     "offsets", "ddq", "acceleration",
+    # the loop's RK4 stages (ClosedLoop): stage state and input, derivatives, external
+    # force at the stage's time, the stage's forward dynamics' output
+    "rk4_joints", "rk4_k", "rk4_z", "rk4_ext", "rk4_ddq",
     # the controller (RobotController, and its metric, RFPT, tuning law, safeguard)
     "controller_record", "controller_joints", "parameters", "Y", "R", "K_D", "gains", "xi",
     "rfpt_vectors", "tuning_parameters", "tuning_joints", "Gamma_inv", "q_next",

@@ -176,6 +176,29 @@ def test_integrators_equal_their_public_functions(paper, integrator):
         q, dq, z = step(plant, t, DT, q, dq, z, out.tau, ddq, dz)
 
 
+def test_compiled_rk4_equals_the_public_function_with_an_external_force(paper):
+    """The loop's RK4 stages (friction, the external force at each stage's time) are the
+    public rk4's, bit for bit."""
+    plant = Plant(paper.plant.dynamics, friction=paper.plant.friction,
+                  external_force=lambda t: np.array([50.0 * np.sin(300.0 * t), 0.0, -20.0]))
+    c, traj = paper.controller, paper.trajectory
+    result = simulate(plant, c, traj, duration=0.005, integrator="rk4", q0=paper.q0,
+                      dq0=paper.dq0)
+    step = get_integrator("rk4")
+    c.reset(DT)
+    q, dq, z = np.array(paper.q0, float), np.array(paper.dq0, float), plant.initial_state()
+    for k in range(50):
+        t = k * DT
+        np.testing.assert_array_equal(q, result.q[k])
+        np.testing.assert_array_equal(dq, result.dq[k])
+        out = c.step(q, dq, *traj(t))
+        ddq, force, dz = plant.acceleration(t, q, dq, z, out.tau)
+        np.testing.assert_array_equal(force, result.friction[k])
+        c.update(ddq)
+        q, dq, z = step(plant, t, DT, q, dq, z, out.tau, ddq, dz)
+    assert np.any(z != 0.0)  # the friction states moved
+
+
 def _one_joint_robots():
     cart = load_robot("cart_beam_hamper", lock_joints=["beam", "hamper"])
     urdf = """<robot name="pendulum">
