@@ -123,6 +123,60 @@ def specialise(func: Callable, args: Sequence) -> Callable:
         return func
 
 
+def named_struct(name: str, fields: Sequence[str], module: str) -> type:
+    """The class of structs named ``name`` with the attributes ``fields``, defined in
+    the module named ``module`` (the caller: its globals get ``name``, and with numba
+    ``name + "Type"``, so that pickling and numba's cache find them).
+
+    A struct holds arrays (and other structs) by name and crosses into a kernel
+    as one argument (about 0.2 µs): kernels read ``struct.field``. With numba it
+    is a ``numba.experimental.structref`` proxy (its fields typed by the values
+    it is made with), built in a kernel of the caller (``cls(*values)`` in the
+    order of ``fields``, cached like every kernel); without, a plain object
+    with ``__slots__``. It refers to the values, it copies nothing. Build one
+    with :func:`struct_values`.
+    """
+    import sys
+
+    fields = tuple(fields)
+    namespace = vars(sys.modules[module])
+    doc = f"A struct of the fields {', '.join(fields)}."
+    if _numba is None:
+        def __init__(self, *values):
+            for key, value in zip(fields, values, strict=True):
+                setattr(self, key, value)
+
+        cls = type(name, (), {"__slots__": fields, "__init__": __init__,
+                              "__module__": module, "__doc__": doc})
+    else:
+        from numba.core import types
+        from numba.experimental import structref
+
+        def preprocess_fields(self, members):
+            return tuple((key, types.unliteral(typ)) for key, typ in members)
+
+        struct_type = type(f"{name}Type", (types.StructRef,),
+                           {"preprocess_fields": preprocess_fields, "__module__": module})
+        structref.register(struct_type)
+        namespace[f"{name}Type"] = struct_type
+        cls = type(name, (structref.StructRefProxy,), {"__module__": module, "__doc__": doc})
+        structref.define_proxy(cls, struct_type, list(fields))
+    cls.fields = fields
+    namespace[name] = cls
+    return cls
+
+
+def struct_values(cls: type, values: dict) -> tuple:
+    """The values of a struct of ``cls`` (:func:`named_struct`) in its fields' order,
+    from keywords naming every field (``TypeError`` naming a missing or unknown one)."""
+    fields = cls.fields
+    missing = sorted(set(fields) - set(values))
+    unknown = sorted(set(values) - set(fields))
+    if missing or unknown:
+        raise TypeError(f"{cls.__name__}: missing {missing}, unknown {unknown}")
+    return tuple(values[key] for key in fields)
+
+
 __all__ = [
     "NO_NUMBA_ENV",
     "NUMBA_ENABLED",
@@ -130,6 +184,8 @@ __all__ = [
     "kernel",
     "kernel_cache_dir",
     "kernel_sources_digest",
+    "named_struct",
     "record",
     "specialise",
+    "struct_values",
 ]

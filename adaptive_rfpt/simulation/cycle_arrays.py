@@ -13,7 +13,7 @@ plant or the log changes).
 
 from __future__ import annotations
 
-from ..kernels import NUMBA_ENABLED, kernel
+from ..kernels import kernel, named_struct, struct_values
 
 #: The fields, grouped by owner (see each owner's documentation):
 FIELDS = (
@@ -41,47 +41,17 @@ FIELDS = (
     "log_record", "chunk", "times", "thetas",
 )
 
-if NUMBA_ENABLED:
-    from numba.core import types
-    from numba.experimental import structref
+CycleArrays = named_struct("CycleArrays", FIELDS, __name__)
 
-    @structref.register
-    class CycleArraysType(types.StructRef):
-        """The numba type of :class:`CycleArrays` (its fields' types)."""
 
-        def preprocess_fields(self, fields):
-            return tuple((name, types.unliteral(typ)) for name, typ in fields)
-
-    class CycleArrays(structref.StructRefProxy):
-        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
-
-    structref.define_proxy(CycleArrays, CycleArraysType, FIELDS)
-
-    @kernel(inline=False)
-    def _make(*fields):
-        return CycleArrays(*fields)
-
-else:
-
-    class CycleArrays:  # type: ignore[no-redef]
-        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
-
-        __slots__ = FIELDS
-
-        def __init__(self, *fields):
-            for name, value in zip(FIELDS, fields, strict=True):
-                setattr(self, name, value)
-
-    _make = CycleArrays
+@kernel(inline=False)
+def _make(*fields):
+    return CycleArrays(*fields)
 
 
 def cycle_arrays(**arrays) -> CycleArrays:
     """A :class:`CycleArrays` of the arrays named by :data:`FIELDS` (all of them)."""
-    missing = sorted(set(FIELDS) - set(arrays))
-    unknown = sorted(set(arrays) - set(FIELDS))
-    if missing or unknown:
-        raise TypeError(f"cycle arrays: missing {missing}, unknown {unknown}")
-    return _make(*(arrays[name] for name in FIELDS))
+    return _make(*struct_values(CycleArrays, arrays))
 
 
 __all__ = ["FIELDS", "CycleArrays", "cycle_arrays"]
