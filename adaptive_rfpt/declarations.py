@@ -293,11 +293,12 @@ class Component:
     # -- documentation ------------------------------------------------------------------
     def rows(self) -> list[tuple[str, str, str, str, str]]:
         """One row per setting: key, default, unit, allowed values, doc."""
-        return [(s.name, _shown(s.default), s.unit or "–", s.allowed(), s.doc)
+        return [(s.name, shown_value(s.default), s.unit or "–", s.allowed(), s.doc)
                 for s in self.settings]
 
 
-def _shown(value: Any) -> str:
+def shown_value(value: Any) -> str:
+    """How a setting's value reads in the table and in comments."""
     if value is None:
         return "none"
     if isinstance(value, bool):
@@ -326,4 +327,5 @@ def settings_table(components: Iterable[Component]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Component", "Setting", "SettingError", "StateField", "closest", "settings_table"]
+__all__ = ["Component", "Setting", "SettingError", "StateField", "closest", "settings_table",
+           "shown_value"]

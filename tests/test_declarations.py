@@ -115,3 +115,15 @@ def test_the_committed_settings_page_is_up_to_date():
     for c in DECLARATIONS:
         for key in c.keys:
             assert f"| {key} | " in committed
+
+
+def test_a_written_scenario_comments_its_settings_and_reads_back():
+    from adaptive_rfpt.scenarios import get_scenario
+    from adaptive_rfpt.scenarios.toml_io import loads_scenario, scenario_to_toml
+
+    scenario = get_scenario("paper-lugre-rfpt").replace(rfpt_monitor={"window": 20})
+    text = scenario_to_toml(scenario)
+    k_c = RFPT_DECLARATION["K_c"]
+    assert f"K_c = -10000000.0  # {k_c.doc} [{k_c.unit}]; default -1e7" in text
+    assert "window = 20  # the monitor's window" in text and "; default 15" in text
+    assert loads_scenario(text) == scenario

@@ -3,7 +3,7 @@
 from .acceleration_estimate import DEFAULT_CUTOFF, AccelerationEstimator
 from .adaptive import (
     CONTROLLERS,
-    ControllerKernels,
+    ControllerArrays,
     ControlOutput,
     RobotController,
     computed_torque,
@@ -27,7 +27,7 @@ __all__ = [
     "DEFAULT_CUTOFF",
     "AccelerationEstimator",
     "ControlOutput",
-    "ControllerKernels",
+    "ControllerArrays",
     "ErrorMetric",
     "ErrorSignals",
     "GainError",

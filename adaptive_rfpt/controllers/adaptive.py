@@ -7,13 +7,15 @@ an optional tuning law and an optional inertia safeguard. Each cycle:
 :meth:`RobotController.update` takes the plant's response ``ddq_n`` of that
 cycle (tuning, RFPT memory, ``ξ += δt e``).
 
-The cycle is written as four phase laws over the controller's explicit
-arrays (:class:`ControllerKernels`): :func:`controller_command` (error
+The cycle is written as phase laws over the controller's explicit arrays,
+by name (:data:`ControllerArrays`): :func:`controller_command` (error
 signals, the acceleration command), then the space's raw regressor blocks,
 :func:`controller_torque` (the regressor and the torque),
-:func:`controller_tune` (the tuning step, the safeguard's cycle count) and
-:func:`controller_finish` (Θ^, RFPT memory, ξ). ``step`` and ``update`` call
-them; the simulation's closed loop calls the same laws inside its own kernels.
+:func:`controller_tune` (the tuning step, the safeguard's cycle count),
+:func:`controller_check` (the safeguard, when due) and
+:func:`controller_finish` (Θ^, RFPT memory, ξ), in the order of
+:data:`PHASES`. ``step`` and ``update`` call them; the simulation's closed
+loop calls the same laws inside its own kernels.
 """
 
 from __future__ import annotations
@@ -29,7 +31,7 @@ from ..dynamics.column_maps import (
     polarization_velocities,
 )
 from ..dynamics.parameter_spaces import has_physical_blocks
-from ..kernels import as_array, kernel, record
+from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .error_metric import DECLARATION as METRIC_DECLARATION
 from .error_metric import METRIC, ErrorMetric, ErrorSignals, error_signals, integrate_error
 from .gains import GainError, diagonal_or_none, gain_matrix, positive_scalar
@@ -118,48 +120,46 @@ class ControlOutput:
     signals: ErrorSignals
 
 
-@dataclass
-class ControllerKernels:
-    """The arguments of the phase laws, built by :meth:`RobotController.reset`.
+#: The arrays of a controller the phase laws take, by name, grouped by owner:
+#: the controller's ``record`` (:data:`CONTROLLER`), ``joints`` (n,)
+#: :data:`CONTROLLER_JOINT`, ``parameters`` (dim,) :data:`PARAMETER`, the torque's
+#: regressor ``Y`` and the tuning's ``R`` (n, dim), ``K_D`` (n, n); the error
+#: metric's ``gains`` and ``xi``; the RFPT's ``rfpt_vectors``; the tuning law's
+#: ``tuning_parameters``, ``tuning_joints``, ``Gamma_inv``; the safeguard's ``q_next``,
+#: ``guard_parameters``, ``basis``, ``guard_matrices``; the space's raw regressor
+#: blocks and column map ``nonzeros``, ``extras``, ``PT``, ``MT``, ``GT``; the
+#: parametrization's :data:`~.parametrization.ParametrizationArrays` ``param``.
+ControllerArrays = named_struct("ControllerArrays", (
+    "record", "joints", "parameters", "Y", "R", "K_D",
+    "gains", "xi",
+    "rfpt_vectors",
+    "tuning_parameters", "tuning_joints", "Gamma_inv",
+    "q_next", "guard_parameters", "basis", "guard_matrices",
+    "nonzeros", "extras", "PT", "MT", "GT",
+    "param",
+), __name__)
 
-    Tuples of the controller's own arrays (the same arrays until the next
-    reset), each documented where it is unpacked: ``command``
-    (:func:`controller_command`), ``torque`` (:func:`controller_torque`),
-    ``tune`` (:func:`controller_tune`), ``finish`` (:func:`controller_finish`);
-    the parts' own: ``metric`` (ErrorMetric), ``rfpt`` (RFPTDeformation),
-    ``tuning`` (TuningLaw), ``guard`` and ``guard_check`` (InertiaSafeguard),
-    ``terms`` (the space's raw regressor blocks and column map), ``param``
-    (the :class:`~.parametrization.Parametrization` of the tuning's coordinates).
-    """
 
-    command: tuple
-    metric: tuple
-    rfpt: tuple
-    torque: tuple
-    terms: tuple
-    tune: tuple
-    tuning: tuple
-    guard: tuple
-    guard_check: tuple
-    finish: tuple
-    param: tuple
+@kernel(inline=False)
+def _new_controller_arrays(*values):
+    return ControllerArrays(*values)
 
 
 # -- the phase laws -----------------------------------------------------------------------
+# Each takes a controller's ControllerArrays ``c``; RobotController.step/update and
+# the closed loop's entry kernels call them in the order of PHASES.
 
 
 @kernel
-def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
+def controller_command(c, q_in, dq_in, qN, dqN, ddqN):
     """Phase 1: store the measured state, the error signals (docs/method.md §5) and the
     acceleration command ``a`` (``r`` of the RFPT, else ``dv`` for Slotine-Li,
     ``ddq_des`` for computed torque; §6-7); ``½(dq ± v)`` for the regressor.
 
-    ``command = (record, joints)`` (:data:`CONTROLLER`, (n,)
-    :data:`CONTROLLER_JOINT`), ``metric = (gains, xi)``, ``rfpt = (vectors,)``.
     Returns :data:`STEPPED_TWICE` (and changes nothing) when the previous step
     has not had its update.
     """
-    rec, joints = command
+    rec, joints = c.record, c.joints
     s = rec[0]
     if s["stepped"]:
         return STEPPED_TWICE
@@ -170,11 +170,11 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
     for i in range(n):
         q[i] = q_in[i]
         dq[i] = dq_in[i]
-    gains, xi = metric
-    error_signals(rec["metric"], gains["Lambda"], gains["Lambda2"], xi, q, dq, qN, dqN, ddqN,
-                  joints["e"], joints["de"], joints["S"], v, dv, ddq_des)
+    gains = c.gains
+    error_signals(rec["metric"], gains["Lambda"], gains["Lambda2"], c.xi, q, dq, qN, dqN,
+                  ddqN, joints["e"], joints["de"], joints["S"], v, dv, ddq_des)
     if s["has_rfpt"]:
-        vectors = rfpt[0]
+        vectors = c.rfpt_vectors
         r = vectors["r"]
         rfpt_command(rec["rfpt"], rec["rfpt_state"], ddq_des, vectors["realized"], r)
         for i in range(n):
@@ -191,64 +191,60 @@ def controller_command(command, metric, rfpt, q_in, dq_in, qN, dqN, ddqN):
 
 
 @kernel
-def controller_torque(torque, terms):
+def controller_torque(c):
     """Phase 2 (after the torque regressor's raw blocks): ``Y`` and the torque
-    (docs/method.md §6). ``torque = (record, joints, parameters, Y, K_D)``
-    (parameters: (dim,) :data:`PARAMETER`); returns whether the torque is
-    finite."""
-    rec, joints, parameters, Y, K_D = torque
-    nonzeros, extras, PT, MT, GT = terms
-    s = rec[0]
+    (docs/method.md §6); returns whether the torque is finite."""
+    joints, Y = c.joints, c.Y
+    s = c.record[0]
     dq, a = joints["dq"], joints["a"]
     slotine_li = s["structure"] == SLOTINE_LI
     if slotine_li:
-        assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], a, Y)
+        assemble_slotine_li(c.nonzeros, c.extras, c.PT, c.MT, c.GT, dq, joints["v"], a, Y)
     else:
-        assemble_regressor(nonzeros, extras, PT, GT, dq, a, Y)
-    return control_torque(slotine_li, s["diagonal_gain"], Y, parameters["theta"], K_D,
+        assemble_regressor(c.nonzeros, c.extras, c.PT, c.GT, dq, a, Y)
+    return control_torque(slotine_li, s["diagonal_gain"], Y, c.parameters["theta"], c.K_D,
                           joints["S"], joints["tau"])
 
 
 @kernel
-def controller_tune(tune, terms, tuning, guard, param, acceleration, tau_used):
+def controller_tune(c, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
-    law (docs/method.md §8) into ``theta_next``; counts the safeguard's cycles.
+    law (docs/method.md §8) into ``theta_next``, in the parametrization's
+    coordinates (docs/method.md §16); counts the safeguard's cycles.
 
-    ``tune = (record, joints, parameters, R)`` with ``R`` the tuning's
-    regressor, ``tuning = (parameters, joints, Gamma_inv)`` of the law,
-    ``guard = (q_next,)``, ``param`` the parametrization's kernel data (the
-    law's coordinates, docs/method.md §16); ``acceleration`` the plant's
-    response ``ddq_n`` (or its estimate), ``tau_used`` the torque the plant
-    received. Returns :data:`CHECK_DUE` when the safeguard checks this step
-    (``q_next`` of ``guard`` then holds ``q + δt dq``), :data:`NOT_STEPPED`
-    without a step.
+    ``acceleration``: the plant's response ``ddq_n`` (or its estimate), ``tau_used``
+    the torque the plant received. Returns :data:`CHECK_DUE` when the safeguard
+    checks this step (``q_next`` then holds ``q + δt dq``: the inertia basis at it,
+    then :func:`controller_check`), :data:`NOT_STEPPED` without a step.
     """
-    rec, joints, parameters, R = tune
+    rec, joints, parameters, R = c.record, c.joints, c.parameters, c.R
     s = rec[0]
     if not s["stepped"]:
         return NOT_STEPPED
     if s["tuning_kind"] == NO_TUNING:
         return OK
-    nonzeros, extras, PT, MT, GT = terms
     q, dq = joints["q"], joints["dq"]
     mode = s["tuning_regressor"]
     if mode == TUNE_RESPONSE:
-        assemble_regressor(nonzeros, extras, PT, GT, dq, acceleration, R)
+        assemble_regressor(c.nonzeros, c.extras, c.PT, c.GT, dq, acceleration, R)
     elif mode == TUNE_SLOTINE_LI:
-        assemble_slotine_li(nonzeros, extras, PT, MT, GT, dq, joints["v"], joints["dv"], R)
+        assemble_slotine_li(c.nonzeros, c.extras, c.PT, c.MT, c.GT, dq, joints["v"],
+                            joints["dv"], R)
     theta, theta_next = parameters["theta"], parameters["theta_next"]
     settings = rec["tuning"]
-    if param[0][0]["kind"] == LOG_CHOLESKY:
+    tuning = (c.tuning_parameters, c.tuning_joints, c.Gamma_inv)
+    param = c.param
+    if param.record[0]["kind"] == LOG_CHOLESKY:
         # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
         tuning_residual(settings, tuning, R, tau_used, theta)
         parametrized_regressor(param, R, theta)
-        tuning_law_rate(settings, tuning, param[6], joints["S"])
+        tuning_law_rate(settings, tuning, param.Rc, joints["S"])
     else:
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
     dt = s["dt"]
-    parametrized_step(param, tuning[0]["rate"], dt, theta, theta_next)
+    parametrized_step(param, c.tuning_parameters["rate"], dt, theta, theta_next)
     if s["has_safeguard"]:
-        q_next = guard[0]
+        q_next = c.q_next
         g = rec["safeguard"][0]
         g["cycle"] += 1
         if g["cycle"] % g["every"] == 0:
@@ -259,22 +255,37 @@ def controller_tune(tune, terms, tuning, guard, param, acceleration, tau_used):
 
 
 @kernel
-def controller_finish(tune, finish, param, acceleration):
+def controller_check(c):
+    """Phase 3b (when :func:`controller_tune` returned :data:`CHECK_DUE`, after the
+    inertia basis at ``q_next``): the safeguard limits ``theta_next``."""
+    safeguard_limit(c.record["safeguard"], (c.q_next, c.guard_parameters, c.basis,
+                                            c.guard_matrices), c.parameters["theta_next"])
+
+
+@kernel
+def controller_finish(c, acceleration):
     """Phase 4: ``Θ^ ← Θ^_{n+1}`` (and the parametrization's coordinates), the RFPT's
-    memory ``f_n``, ``ξ += δt e``; the step is done. ``tune`` as for
-    :func:`controller_tune`, ``finish = (xi, rfpt_vectors)``."""
-    rec, joints, parameters, R = tune
-    xi, r_vectors = finish
+    memory ``f_n``, ``ξ += δt e``; the step is done."""
+    rec, parameters = c.record, c.parameters
     s = rec[0]
     if s["tuning_kind"] != NO_TUNING:
         theta, theta_next = parameters["theta"], parameters["theta_next"]
         for k in range(theta.shape[0]):
             theta[k] = theta_next[k]
-        parametrization_finish(param)
+        parametrization_finish(c.param)
     if s["has_rfpt"]:
-        rfpt_observe(rec["rfpt_state"], acceleration, r_vectors["realized"])
-    integrate_error(xi, joints["e"], s["dt"])
+        rfpt_observe(rec["rfpt_state"], acceleration, c.rfpt_vectors["realized"])
+    integrate_error(c.xi, c.joints["e"], s["dt"])
     s["stepped"] = False
+
+
+#: The order of a cycle's phases, between which the caller computes a space's raw
+#: regressor blocks (Pinocchio), the plant's response and the safeguard's basis:
+#: :meth:`RobotController.step` (command, torque blocks, torque), then
+#: :meth:`RobotController.update` (tuning blocks, tune, [basis, check], finish); the
+#: closed loop's entry kernels run the same phases in the same order.
+PHASES = ("command", "torque blocks", "torque", "tuning blocks", "tune", "inertia basis",
+          "check", "finish")
 
 
 # -- the controller -----------------------------------------------------------------------
@@ -340,7 +351,8 @@ class RobotController:
         self.R_tuning = np.zeros((n, space.dim))
         # The coordinates the tuning law moves (docs/method.md §16), set by reset().
         self.parametrization = Parametrization()
-        self.kernels: ControllerKernels | None = None
+        #: The arrays of the phase laws (a ControllerArrays), built by reset().
+        self.kernels = None
         self._torque_blocks: Callable[[], None] | None = None
         self._tuning_blocks: Callable[[], None] | None = None
 
@@ -426,21 +438,17 @@ class RobotController:
         self._adopt(rfpt_part, "state", "rfpt_state")
         self._adopt(law, "settings", "tuning")
         self._adopt(guard_part, "record", "safeguard")
-        r_data = rfpt_part.kernel_data
-        rec, joints, parameters = self.record, self.joints, self.parameters
-        self.kernels = ControllerKernels(
-            command=(rec, joints),
-            metric=self.metric.kernel_data,
-            rfpt=r_data,
-            torque=(rec, joints, parameters, self.Y, K_D),
-            terms=self.terms.arrays,
-            tune=(rec, joints, parameters, R),
-            tuning=law.kernel_data,
-            guard=guard_part.kernel_data,
-            guard_check=guard_part.kernel_data_check,
-            finish=(self.metric.xi, r_data[0]),
-            param=self.parametrization.kernel_data,
-        )
+        tuning_parameters, tuning_joints, Gamma_inv = law.kernel_data
+        q_next, guard_parameters, basis, guard_matrices = guard_part.kernel_data_check
+        nonzeros, extras, PT, MT, GT = self.terms.arrays
+        self.kernels = _new_controller_arrays(*struct_values(ControllerArrays, dict(
+            record=self.record, joints=self.joints, parameters=self.parameters, Y=self.Y,
+            R=R, K_D=K_D, gains=self.metric.gains, xi=self.metric.xi,
+            rfpt_vectors=rfpt_part.vectors, tuning_parameters=tuning_parameters,
+            tuning_joints=tuning_joints, Gamma_inv=Gamma_inv, q_next=q_next,
+            guard_parameters=guard_parameters, basis=basis, guard_matrices=guard_matrices,
+            nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
+            param=self.parametrization.kernel_data)))
         terms = self.terms
         if self.structure == "slotine-li":
             self._torque_blocks = terms.slotine_li_call(self.q, self.dq, self.v, self.a,
@@ -526,15 +534,15 @@ class RobotController:
         (the arrays of the result are copies)."""
         self._require_reset()
         k = self.kernels
-        code = controller_command(k.command, k.metric, k.rfpt, as_array(q), as_array(dq),
-                                  as_array(qN), as_array(dqN), as_array(ddqN))
+        code = controller_command(k, as_array(q), as_array(dq), as_array(qN), as_array(dqN),
+                                  as_array(ddqN))
         if code == STEPPED_TWICE:
             raise RuntimeError(
                 f"controller {self.name!r}: step() called again before update(): give it "
                 "the response of the previous step first (a lost tuning step otherwise)"
             )
         self._torque_blocks()
-        controller_torque(k.torque, k.terms)
+        controller_torque(k)
         return ControlOutput(
             tau=self.tau.copy(),
             a=self.a.copy(),
@@ -557,13 +565,12 @@ class RobotController:
         k = self.kernels
         if self._tuning_blocks is not None:
             self._tuning_blocks()
-        code = controller_tune(k.tune, k.terms, k.tuning, k.guard, k.param, self.acceleration,
-                               self.tau_used)
+        code = controller_tune(k, self.acceleration, self.tau_used)
         if code == CHECK_DUE:
             guard = self.safeguard
             self.space.inertia_basis_into(guard.q_next, guard.basis)
-            safeguard_limit(guard.record, k.guard_check, self.theta_next)
-        controller_finish(k.tune, k.finish, k.param, self.acceleration)
+            controller_check(k)
+        controller_finish(k, self.acceleration)
 
 
 def natural_space_message(space) -> str:

@@ -43,7 +43,7 @@ from ..dynamics.pseudo_inertia import (
 )
 from ..dynamics.symmetric_matrices import matrix_product
 from ..errors import InputError
-from ..kernels import kernel, record
+from ..kernels import kernel, named_struct, record, struct_values
 
 #: Kinds of the :data:`PARAMETRIZATION` record.
 IDENTITY, LOG_CHOLESKY, NATURAL_STEP = range(3)
@@ -59,6 +59,18 @@ BOUNDARY_MARGIN = 1e-6
 #: mass and of the law's ``coordinates``.
 PARAMETRIZATION = np.dtype([("kind", np.int64), ("links", np.int64),
                             ("coordinates", np.int64)])
+#: The arrays the parametrization's laws take, by name (:attr:`Parametrization.kernel_data`):
+#: ``record`` (:data:`PARAMETRIZATION`), ``link_columns`` (L,), ``free_columns`` (F,),
+#: ``eta``, ``eta_next``, ``phi_next`` (L, 10), ``Rc`` (n, 10 L + F), ``link_gain`` (L,)
+#: ``= 1/γ_i``, ``free_gain`` (F,) ``= 1/Γ_k``, ``work`` (6, 4, 4).
+ParametrizationArrays = named_struct(
+    "ParametrizationArrays", ("record", "link_columns", "free_columns", "eta", "eta_next",
+                              "phi_next", "Rc", "link_gain", "free_gain", "work"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return ParametrizationArrays(*values)
 
 
 @kernel
@@ -67,7 +79,8 @@ def parametrized_regressor(param, R, theta):
     to ``η`` (:func:`~adaptive_rfpt.dynamics.log_cholesky.log_cholesky_pullback`,
     row by row), free columns copied. ``R`` (n, dim) and ``theta = π(η)`` (dim,)
     in the space's coordinates. ``param``: :attr:`Parametrization.kernel_data`."""
-    _, link_columns, free_columns, eta, _, _, Rc, _, _, work = param
+    link_columns, free_columns, eta, Rc, work = (param.link_columns, param.free_columns,
+                                                 param.eta, param.Rc, param.work)
     n = R.shape[0]
     links = link_columns.shape[0]
     U, W = work[0], work[1]
@@ -98,7 +111,8 @@ def natural_step(param, g, dt, theta, theta_next):
     ``Ĵ^½ exp(X) Ĵ^½`` to second order, and since ``1 + x + x²/2 ≥ ½`` for every
     real ``x``, ``Ĵ_{n+1} ⪰ ½ Ĵ ≻ 0`` for any step. Free columns:
     ``Θ + δt g / Γ``; fixed columns are not written."""
-    _, link_columns, free_columns, _, _, _, _, link_gain, free_gain, work = param
+    link_columns, free_columns, work = param.link_columns, param.free_columns, param.work
+    link_gain, free_gain = param.link_gain, param.free_gain
     J, W, N, A, P, J_next = work[0], work[1], work[2], work[3], work[4], work[5]
     for m in range(link_columns.shape[0]):
         c = link_columns[m]
@@ -124,12 +138,13 @@ def natural_step(param, g, dt, theta, theta_next):
 @kernel
 def parametrized_step(param, rate, dt, theta, theta_next):
     """``Θ^_{n+1}`` into ``theta_next`` from the law's ``rate`` (its coordinates)."""
-    rec, link_columns, free_columns, eta, eta_next, phi_next, _, _, _, work = param
-    kind = rec[0]["kind"]
+    kind = param.record[0]["kind"]
     if kind == IDENTITY:
         for k in range(theta.shape[0]):
             theta_next[k] = theta[k] + dt * rate[k]
     elif kind == LOG_CHOLESKY:
+        link_columns, free_columns = param.link_columns, param.free_columns
+        eta, eta_next, phi_next, work = param.eta, param.eta_next, param.phi_next, param.work
         links = link_columns.shape[0]
         for m in range(links):
             for k in range(LINK):
@@ -149,8 +164,8 @@ def parametrized_step(param, rate, dt, theta, theta_next):
 @kernel
 def parametrization_finish(param):
     """After ``Θ^ ← Θ^_{n+1}``: the coordinates ``η ← η_{n+1}`` (LOG_CHOLESKY)."""
-    rec, _, _, eta, eta_next, _, _, _, _, _ = param
-    if rec[0]["kind"] == LOG_CHOLESKY:
+    if param.record[0]["kind"] == LOG_CHOLESKY:
+        eta, eta_next = param.eta, param.eta_next
         for m in range(eta.shape[0]):
             for k in range(LINK):
                 eta[m, k] = eta_next[m, k]
@@ -160,9 +175,8 @@ class Parametrization:
     """The coordinates of a controller's tuning law and their arrays.
 
     :meth:`reset` chooses the kind and the start; :attr:`kernel_data` is what
-    the phase laws take: ``(record, link_columns (L,), free_columns (F,), eta
-    (L, 10), eta_next (L, 10), phi_next (L, 10), Rc (n, 10 L + F), link_gain
-    (L,) = 1/γ_i, free_gain (F,) = 1/Γ_k, work (6, 4, 4))``. ``moved_links``:
+    the phase laws take: a :data:`ParametrizationArrays` of the arrays of the same
+    names (attributes of the parametrization). ``moved_links``:
     the links whose start was moved inside the cone (:func:`interior_start`).
     """
 
@@ -236,9 +250,12 @@ class Parametrization:
         return self.link_columns[:, None] + np.arange(LINK)
 
     @property
-    def kernel_data(self) -> tuple:
-        return (self.record, self.link_columns, self.free_columns, self.eta, self.eta_next,
-                self.phi_next, self.Rc, self.link_gain, self.free_gain, self.work)
+    def kernel_data(self) -> ParametrizationArrays:
+        """A :data:`ParametrizationArrays` of the current arrays (a new one after a
+        :meth:`reset` that allocates)."""
+        names = ParametrizationArrays.fields
+        return _new_arrays(*struct_values(ParametrizationArrays,
+                                          {k: getattr(self, k) for k in names}))
 
     def describe(self) -> dict:
         """JSON-able description (result metadata)."""

@@ -65,11 +65,13 @@ DECLARATION = Component(
                 low=0.0, strict=True),
         Setting("h_min", np.float64, 1e-10, "below this ‖h‖ the command is kept [choice]",
                 unit="rad/s^2 or m/s^2", low=0.0),
-        Setting("window", np.int64, 15, "monitor: consecutive cycles of rising ‖h‖ ...",
+        Setting("window", np.int64, 15, "the monitor's window: consecutive cycles of rising "
+                "‖h‖ that (with growth) count as leaving the convergence region",
                 unit="cycles", low=2, high=10**9, off=_NEVER),
-        Setting("growth", np.float64, 1e3, "... and the growth over them that count as "
-                "leaving the convergence region", low=1.0, strict=True),
-        Setting("fallback", np.int64, "none", "what a detection does (module docstring)",
+        Setting("growth", np.float64, 1e3, "the monitor's factor of ‖h‖ over the window that "
+                "counts as leaving the convergence region", low=1.0, strict=True),
+        Setting("fallback", np.int64, "none", "what a detection does: none (recorded only), "
+                "reset (r restarts from ddq_des), off (the deformation stops)",
                 choices=FALLBACKS),
     ),
     state=(

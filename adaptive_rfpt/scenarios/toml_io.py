@@ -75,7 +75,10 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from ..atomic import write_atomic
+from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
+from ..declarations import shown_value
 from .scenario import Scenario, safe_name
+from .specs import GAIN_SETTINGS, MONITOR_KEYS
 from .values import ScenarioError, Where
 
 __all__ = ["MAX_DEPTH", "dumps_toml", "load_scenario", "loads_scenario", "parse_toml",
@@ -197,10 +200,31 @@ def dumps_toml(data: Mapping[str, Any]) -> str:
     return tomli_w.dumps(plain(data))
 
 
+def setting_comments(text: str) -> str:
+    """``text`` (TOML of a scenario) with a comment after each declared setting of the
+    ``[gains]`` and ``[rfpt_monitor]`` tables: its meaning, unit and default, from the
+    component's declaration (docs/settings.md)."""
+    tables = {"gains": GAIN_SETTINGS, "rfpt_monitor": {k: RFPT_DECLARATION[k]
+                                                       for k in MONITOR_KEYS}}
+    settings: dict = {}
+    lines = text.split("\n")
+    for i, line in enumerate(lines):
+        if line.startswith("["):
+            settings = tables.get(line.strip("[] "), {})
+            continue
+        key = line.split("=", 1)[0].strip()
+        if "=" in line and key in settings:
+            s = settings[key]
+            unit = f" [{s.unit}]" if s.unit else ""
+            lines[i] = f"{line}  # {s.doc}{unit}; default {shown_value(s.default)}"
+    return "\n".join(lines)
+
+
 def scenario_to_toml(scenario: Scenario, *, header: bool = True) -> str:
     """TOML text of ``scenario``; :func:`loads_scenario` reads it back identically.
-    A table ``initial_state`` gets a comment naming the joints in model order."""
-    text = dumps_toml(scenario.to_dict())
+    A table ``initial_state`` gets a comment naming the joints in model order, each
+    gain and monitor setting one with its meaning (:func:`setting_comments`)."""
+    text = setting_comments(dumps_toml(scenario.to_dict()))
     if isinstance(scenario.initial_state, Mapping):
         names = _joint_names(scenario)
         comment = ("# the plant's state at t = 0: q [rad or m], dq [rad/s or m/s]"

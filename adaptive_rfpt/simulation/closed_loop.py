@@ -44,12 +44,12 @@ from ..controllers.adaptive import (
     CHECK_DUE,
     STEPPED_TWICE,
     RobotController,
+    controller_check,
     controller_command,
     controller_finish,
     controller_torque,
     controller_tune,
 )
-from ..controllers.safeguard import safeguard_limit
 from ..disturbances import friction_forces
 from ..dynamics import SingularInertiaError
 from ..kernels import as_array, kernel, record, specialise
@@ -138,9 +138,6 @@ def cycle_start(b):
     qN, dqN, ddqN = j["qN"], j["dqN"], j["ddqN"]
     if s["compiled_reference"]:
         sum_of_sines(b.sines, b.offsets, s["cycle"] * s["dt"], qN, dqN, ddqN)
-    command = (b.controller_record, b.controller_joints)
-    metric = (b.gains, b.xi)
-    rfpt = (b.rfpt_vectors,)
     status = 0
     if s["has_sensor"]:
         sensor = (b.sensor_record, b.delayed, b.noise, b.schedule, b.fault_joints,
@@ -148,10 +145,10 @@ def cycle_start(b):
         estimator = (b.estimator_record, b.estimator_joints, b.estimate)
         if sensor_measure(sensor, estimator, b.q, b.dq) == NEEDS_NOISE:
             status = NOISE
-        code = controller_command(command, metric, rfpt, b.sensor_joints["valid_q"],
+        code = controller_command(b.controller, b.sensor_joints["valid_q"],
                                   b.sensor_joints["valid_dq"], qN, dqN, ddqN)
     else:
-        code = controller_command(command, metric, rfpt, b.q, b.dq, qN, dqN, ddqN)
+        code = controller_command(b.controller, b.q, b.dq, qN, dqN, ddqN)
     return status | (DOUBLE_STEP if code == STEPPED_TWICE else 0)
 
 
@@ -159,13 +156,11 @@ def cycle_start(b):
 def cycle_torque(b):
     """Steps 4 (second half) and 5: the torque, saturation, friction and the torque
     ``applied`` that the plant's forward dynamics gets."""
-    torque = (b.controller_record, b.controller_joints, b.parameters, b.Y, b.K_D)
-    terms = (b.nonzeros, b.extras, b.PT, b.MT, b.GT)
-    if not controller_torque(torque, terms):
+    if not controller_torque(b.controller):
         return NOT_FINITE_TORQUE
     s = b.loop_record[0]
     joints = b.loop_joints
-    commanded = b.controller_joints["tau"]
+    commanded = b.controller.joints["tau"]
     tau = joints["tau"]
     if s["has_limit"]:
         if saturate(joints["limit"], commanded, tau, joints["saturated"]):
@@ -188,18 +183,10 @@ def cycle_torque(b):
 
 
 @kernel
-def _param(b):
-    """The controller's parametrization arrays (its ``kernel_data``) of ``b``."""
-    return (b.param_record, b.link_columns, b.free_columns, b.eta, b.eta_next, b.phi_next,
-            b.Rc, b.link_gain, b.free_gain, b.param_work)
-
-
-@kernel
 def _cycle_tail(b):
     """Steps 7 (end) and 8: the controller's finish, integration, divergence test;
     the next cycle's number."""
-    tune = (b.controller_record, b.controller_joints, b.parameters, b.R)
-    controller_finish(tune, (b.xi, b.rfpt_vectors), _param(b), b.acceleration)
+    controller_finish(b.controller, b.acceleration)
     s = b.loop_record[0]
     s["cycle"] += 1
     q, dq, ddq, z, dz = b.q, b.dq, b.ddq, b.friction["z"], b.friction["dz"]
@@ -224,16 +211,14 @@ def cycle_finish(b):
         if not math.isfinite(ddq[i]):
             return NOT_FINITE_DDQ
     s = b.loop_record[0]
-    j, c = b.loop_joints, b.controller_joints
+    controller = b.controller
+    j, c = b.loop_joints, controller.joints
     log = (b.log_record, b.chunk, b.times, b.thetas)
     full = log_row(log, s["cycle"] * s["dt"], b.q, b.dq, ddq, j["qN"], j["dqN"], j["ddqN"],
-                   c["S"], j["tau"], c["ddq_des"], c["a"], j["force"], b.parameters["theta"])
+                   c["S"], j["tau"], c["ddq_des"], c["a"], j["force"],
+                   controller.parameters["theta"])
     status = FLUSH if full else 0
-    tune = (b.controller_record, c, b.parameters, b.R)
-    terms = (b.nonzeros, b.extras, b.PT, b.MT, b.GT)
-    tuning = (b.tuning_parameters, b.tuning_joints, b.Gamma_inv)
-    if controller_tune(tune, terms, tuning, (b.q_next,), _param(b), b.acceleration,
-                       j["tau"]) == CHECK_DUE:
+    if controller_tune(controller, b.acceleration, j["tau"]) == CHECK_DUE:
         return status | CHECK
     return status | _cycle_tail(b)
 
@@ -241,8 +226,7 @@ def cycle_finish(b):
 @kernel
 def cycle_finish_checked(b):
     """The rest of :func:`cycle_finish` after the safeguard's inertia basis."""
-    guard = (b.q_next, b.guard_parameters, b.basis, b.guard_matrices)
-    safeguard_limit(b.controller_record["safeguard"], guard, b.parameters["theta_next"])
+    controller_check(b.controller)
     return _cycle_tail(b)
 
 
@@ -454,15 +438,6 @@ class ClosedLoop:
                                                           rk4_state[2])
         sensor = self.sensor if self.sensor is not None else self._no_sensor
         acceleration = plan.ddq if self.sensor is None else sensor.estimator.estimate
-        controller_record, controller_joints = k.command
-        _, _, parameters, Y, K_D = k.torque
-        R = k.tune[3]
-        (gains, xi), (rfpt_vectors,) = k.metric, k.rfpt
-        tuning_parameters, tuning_joints, Gamma_inv = k.tuning
-        q_next, guard_parameters, basis, guard_matrices = k.guard_check
-        nonzeros, extras, PT, MT, GT = k.terms
-        (param_record, link_columns, free_columns, eta, eta_next, phi_next, Rc, link_gain,
-         free_gain, param_work) = k.param
         (sensor_record, delayed, noise, schedule, fault_joints,
          sensor_joints) = sensor.kernel_data
         estimator_record, estimator_joints, estimate = sensor.estimator.kernel_data
@@ -474,15 +449,7 @@ class ClosedLoop:
             offsets=offsets, ddq=plan.ddq, acceleration=acceleration,
             rk4_joints=self._rk4_joints, rk4_k=self._rk4_k, rk4_z=self._rk4_z,
             rk4_ext=self._rk4_ext, rk4_ddq=self._stage_plan.ddq,
-            controller_record=controller_record, controller_joints=controller_joints,
-            parameters=parameters, Y=Y, R=R, K_D=K_D, gains=gains, xi=xi,
-            rfpt_vectors=rfpt_vectors, tuning_parameters=tuning_parameters,
-            tuning_joints=tuning_joints, Gamma_inv=Gamma_inv, q_next=q_next,
-            guard_parameters=guard_parameters, basis=basis, guard_matrices=guard_matrices,
-            param_record=param_record, link_columns=link_columns, free_columns=free_columns,
-            eta=eta, eta_next=eta_next, phi_next=phi_next, Rc=Rc, link_gain=link_gain,
-            free_gain=free_gain, param_work=param_work,
-            nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
+            controller=k,
             sensor_record=sensor_record, delayed=delayed, noise=noise, schedule=schedule,
             fault_joints=fault_joints, sensor_joints=sensor_joints,
             estimator_record=estimator_record, estimator_joints=estimator_joints,

@@ -25,15 +25,9 @@ FIELDS = (
     # the loop's RK4 stages (ClosedLoop): stage state and input, derivatives, external
     # force at the stage's time, the stage's forward dynamics' output
     "rk4_joints", "rk4_k", "rk4_z", "rk4_ext", "rk4_ddq",
-    # the controller (RobotController, and its metric, RFPT, tuning law, safeguard)
-    "controller_record", "controller_joints", "parameters", "Y", "R", "K_D", "gains", "xi",
-    "rfpt_vectors", "tuning_parameters", "tuning_joints", "Gamma_inv", "q_next",
-    "guard_parameters", "basis", "guard_matrices",
-    # the controller's parametrization (the tuning's coordinates, docs/method.md §16)
-    "param_record", "link_columns", "free_columns", "eta", "eta_next", "phi_next", "Rc",
-    "link_gain", "free_gain", "param_work",
-    # the raw regressor blocks and column map (RegressorTerms of the controller)
-    "nonzeros", "extras", "PT", "MT", "GT",
+    # the controller (RobotController): its ControllerArrays (the arrays of its metric,
+    # RFPT, tuning law, safeguard, parametrization and regressor blocks, by name)
+    "controller",
     # the sensor (SensorModel and its AccelerationEstimator)
     "sensor_record", "delayed", "noise", "schedule", "fault_joints", "sensor_joints",
     "estimator_record", "estimator_joints", "estimate",
