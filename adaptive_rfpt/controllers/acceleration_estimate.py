@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ..kernels import as_array, kernel, record
+from ..kernels import as_array, kernel, named_struct, record, struct_values
 
 #: Default cut-off [Hz] of the estimate's low-pass.
 DEFAULT_CUTOFF = 200.0
@@ -58,6 +58,15 @@ def estimate_acceleration(rec, joints, estimate, dq, valid):
         else:
             gap[i] = g
     s["started"] = True
+
+
+#: An estimator's state arrays by name (:attr:`AccelerationEstimator.kernel_data`).
+EstimatorArrays = named_struct("EstimatorArrays", ("record", "joints", "estimate"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return EstimatorArrays(*values)
 
 
 class AccelerationEstimator:
@@ -103,10 +112,11 @@ class AccelerationEstimator:
         s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), bool(first_sample)
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(record, joints, estimate)``: the state arguments of
-        :func:`estimate_acceleration`."""
-        return (self.record, self.joints, self.estimate)
+    def kernel_data(self) -> EstimatorArrays:
+        """An :data:`EstimatorArrays` of ``record``, ``joints`` and ``estimate``: the
+        state arguments of :func:`estimate_acceleration`, by name."""
+        return _new_arrays(*struct_values(EstimatorArrays, {
+            "record": self.record, "joints": self.joints, "estimate": self.estimate}))
 
     def update(self, dq: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
         """Take this cycle's measured velocity (``valid``: per joint, default all);
@@ -114,5 +124,5 @@ class AccelerationEstimator:
         if self.record[0]["dt"] == 0.0:
             raise RuntimeError("AccelerationEstimator.update() needs reset(dt, dq0) first")
         mask = self.all_valid if valid is None else np.asarray(valid, dtype=np.bool_)
-        estimate_acceleration(*self.kernel_data, as_array(dq), mask)
+        estimate_acceleration(self.record, self.joints, self.estimate, as_array(dq), mask)
         return self.estimate.copy()

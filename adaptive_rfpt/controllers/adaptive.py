@@ -125,16 +125,16 @@ class ControlOutput:
 #: :data:`CONTROLLER_JOINT`, ``parameters`` (dim,) :data:`PARAMETER`, the torque's
 #: regressor ``Y`` and the tuning's ``R`` (n, dim), ``K_D`` (n, n); the error
 #: metric's ``gains`` and ``xi``; the RFPT's ``rfpt_vectors``; the tuning law's
-#: ``tuning_parameters``, ``tuning_joints``, ``Gamma_inv``; the safeguard's ``q_next``,
-#: ``guard_parameters``, ``basis``, ``guard_matrices``; the space's raw regressor
+#: :data:`~.tuning.TuningArrays` ``tuning``; the safeguard's
+#: :data:`~.safeguard.SafeguardArrays` ``guard``; the space's raw regressor
 #: blocks and column map ``nonzeros``, ``extras``, ``PT``, ``MT``, ``GT``; the
 #: parametrization's :data:`~.parametrization.ParametrizationArrays` ``param``.
 ControllerArrays = named_struct("ControllerArrays", (
     "record", "joints", "parameters", "Y", "R", "K_D",
     "gains", "xi",
     "rfpt_vectors",
-    "tuning_parameters", "tuning_joints", "Gamma_inv",
-    "q_next", "guard_parameters", "basis", "guard_matrices",
+    "tuning",
+    "guard",
     "nonzeros", "extras", "PT", "MT", "GT",
     "param",
 ), __name__)
@@ -232,7 +232,7 @@ def controller_tune(c, acceleration, tau_used):
                             joints["dv"], R)
     theta, theta_next = parameters["theta"], parameters["theta_next"]
     settings = rec["tuning"]
-    tuning = (c.tuning_parameters, c.tuning_joints, c.Gamma_inv)
+    tuning = c.tuning
     param = c.param
     if param.record[0]["kind"] == LOG_CHOLESKY:
         # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
@@ -242,9 +242,9 @@ def controller_tune(c, acceleration, tau_used):
     else:
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
     dt = s["dt"]
-    parametrized_step(param, c.tuning_parameters["rate"], dt, theta, theta_next)
+    parametrized_step(param, tuning.parameters["rate"], dt, theta, theta_next)
     if s["has_safeguard"]:
-        q_next = c.q_next
+        q_next = c.guard.q_next
         g = rec["safeguard"][0]
         g["cycle"] += 1
         if g["cycle"] % g["every"] == 0:
@@ -258,8 +258,7 @@ def controller_tune(c, acceleration, tau_used):
 def controller_check(c):
     """Phase 3b (when :func:`controller_tune` returned :data:`CHECK_DUE`, after the
     inertia basis at ``q_next``): the safeguard limits ``theta_next``."""
-    safeguard_limit(c.record["safeguard"], (c.q_next, c.guard_parameters, c.basis,
-                                            c.guard_matrices), c.parameters["theta_next"])
+    safeguard_limit(c.record["safeguard"], c.guard, c.parameters["theta_next"])
 
 
 @kernel
@@ -438,16 +437,12 @@ class RobotController:
         self._adopt(rfpt_part, "state", "rfpt_state")
         self._adopt(law, "settings", "tuning")
         self._adopt(guard_part, "record", "safeguard")
-        tuning_parameters, tuning_joints, Gamma_inv = law.kernel_data
-        q_next, guard_parameters, basis, guard_matrices = guard_part.kernel_data_check
         nonzeros, extras, PT, MT, GT = self.terms.arrays
         self.kernels = _new_controller_arrays(*struct_values(ControllerArrays, dict(
             record=self.record, joints=self.joints, parameters=self.parameters, Y=self.Y,
             R=R, K_D=K_D, gains=self.metric.gains, xi=self.metric.xi,
-            rfpt_vectors=rfpt_part.vectors, tuning_parameters=tuning_parameters,
-            tuning_joints=tuning_joints, Gamma_inv=Gamma_inv, q_next=q_next,
-            guard_parameters=guard_parameters, basis=basis, guard_matrices=guard_matrices,
-            nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
+            rfpt_vectors=rfpt_part.vectors, tuning=law.kernel_data,
+            guard=guard_part.kernel_data, nonzeros=nonzeros, extras=extras, PT=PT, MT=MT, GT=GT,
             param=self.parametrization.kernel_data)))
         terms = self.terms
         if self.structure == "slotine-li":

@@ -125,13 +125,6 @@ class ErrorMetric:
     def xi(self, value) -> None:
         self._xi[:] = value
 
-    @property
-    def kernel_data(self) -> tuple:
-        """``(gains, xi)``: the arrays :func:`error_signals` takes besides ``settings``
-        (as ``gains['Lambda'], gains['Lambda2']``). A controller keeps ``settings`` in
-        a field of its own record, so ``settings`` may be a view."""
-        return (self.gains, self._xi)
-
     def reset(self, xi0: np.ndarray | None = None) -> None:
         """Set the integrated error ξ (zero by default)."""
         self._xi[:] = 0.0 if xi0 is None else np.asarray(xi0, dtype=float)

@@ -256,12 +256,6 @@ class RFPTDeformation:
             self.vectors = np.zeros(n, dtype=RFPT_JOINT)
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(vectors,)``: the arrays :func:`rfpt_command` takes besides the records (as
-        ``vectors['realized'], vectors['r']``)."""
-        return (self.vectors,)
-
-    @property
     def r(self) -> np.ndarray | None:
         """The last command ``r_n`` (None before the first)."""
         return self.vectors["r"] if self.state[0]["has_command"] else None

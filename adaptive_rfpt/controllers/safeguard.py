@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels import as_array, kernel, record
+from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import positive_scalar
 from .matrix_checks import cholesky_succeeds, model_inertia, smallest_eigenvalue
 
@@ -143,15 +143,27 @@ def _repair(rec, B, anchor, start, candidate, out, H0, H, D, L, step, trial):
         out[k] = candidate[k] + hi * step[k]
 
 
+#: The safeguard's arrays its law takes, by name: ``q_next`` (n,), ``parameters``
+#: (dim,) :data:`SAFEGUARD_PARAMETER`, the inertia ``basis`` (n, n, dim) at ``q_next``,
+#: ``matrices`` (n, n) :data:`SAFEGUARD_MATRIX`.
+SafeguardArrays = named_struct("SafeguardArrays", ("q_next", "parameters", "basis",
+                                                   "matrices"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return SafeguardArrays(*values)
+
+
 @kernel(inline=False)
 def safeguard_limit(rec, guard, theta_next):
     """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
 
-    ``rec`` (:data:`SAFEGUARD`), ``guard = (q_next, parameters, basis, matrices)``
+    ``rec`` (:data:`SAFEGUARD`), ``guard`` the safeguard's :data:`SafeguardArrays`
     with ``basis`` the inertia basis at ``q_next``
-    (:attr:`InertiaSafeguard.kernel_data_check`).
+    (:attr:`InertiaSafeguard.kernel_data`).
     """
-    q_next, parameters, B, matrices = guard
+    parameters, B, matrices = guard.parameters, guard.basis, guard.matrices
     anchor, checked, candidate = parameters["anchor"], parameters["checked"], \
         parameters["candidate"]
     step, trial = parameters["step"], parameters["trial"]
@@ -258,16 +270,13 @@ class InertiaSafeguard:
         s["min_lambda"] = s["min_bound"] = s["min_margin"] = math.inf
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(q_next,)``: where the tuning step says the next check looks (it counts the
-        cycles in the record)."""
-        return (self.q_next,)
-
-    @property
-    def kernel_data_check(self) -> tuple:
-        """``(q_next, parameters, basis, matrices)``: the ``guard`` of
-        :func:`safeguard_limit` (``basis`` filled at ``q_next``)."""
-        return (self.q_next, self.parameters, self.basis, self.matrices)
+    def kernel_data(self) -> SafeguardArrays:
+        """A :data:`SafeguardArrays` of the current arrays: the ``guard`` of
+        :func:`safeguard_limit` (``basis`` filled at ``q_next``, where the tuning step
+        says the next check looks)."""
+        return _new_arrays(*struct_values(SafeguardArrays, {
+            "q_next": self.q_next, "parameters": self.parameters, "basis": self.basis,
+            "matrices": self.matrices}))
 
     # -- the model's inertia matrix ----------------------------------------------------
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
@@ -300,7 +309,7 @@ class InertiaSafeguard:
         self.q_next[:] = as_array(q) + dt * as_array(dq)
         self.space.inertia_basis_into(self.q_next, self.basis)
         out = np.array(candidate, dtype=float)
-        safeguard_limit(self.record, self.kernel_data_check, out)
+        safeguard_limit(self.record, self.kernel_data, out)
         return out
 
     def diagnostics(self) -> dict[str, Any]:

@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..declarations import Component, Setting
-from ..kernels import as_array, kernel, record
+from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import GainError, diagonal_or_none, gain_matrix
 
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
@@ -69,6 +69,15 @@ TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.des
 TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate", np.float64)])
 #: Per-joint work of the geometric law: the carried ``b`` and the row norms ``norms2``.
 TUNING_JOINT = np.dtype([("b", np.float64), ("norms2", np.float64)])
+#: A law's arrays, by name (:attr:`TuningLaw.kernel_data`): ``parameters`` (dim,)
+#: :data:`TUNING_PARAMETER`, ``joints`` (n,) :data:`TUNING_JOINT`, ``Gamma_inv``
+#: (dim, dim) (the Lyapunov law's Γ⁻¹; empty for the others).
+TuningArrays = named_struct("TuningArrays", ("parameters", "joints", "Gamma_inv"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return TuningArrays(*values)
 
 
 @kernel
@@ -168,7 +177,7 @@ def tuning_residual(settings, tuning, R, tau, theta):
     """The geometric law's residual ``b = Q − Z Θ^`` into the law's ``joints['b']``
     (nothing for the other laws); ``R`` the regressor in the coordinates of ``theta``."""
     if settings[0]["kind"] == GEOMETRIC:
-        response_residual(R, tau, theta, tuning[1]["b"])
+        response_residual(R, tau, theta, tuning.joints["b"])
 
 
 @kernel
@@ -177,13 +186,13 @@ def tuning_law_rate(settings, tuning, R, S):
     (n, p) in the law's coordinates (after :func:`tuning_residual`): geometric
     (``R = Z``, overwritten), Lyapunov ``Γ⁻¹ Rᵀ S``, natural ``Rᵀ S`` (the gradient
     that the natural step preconditions, docs/method.md §16)."""
-    parameters, joints, Gamma_inv = tuning
+    parameters, joints = tuning.parameters, tuning.joints
     kind = settings[0]["kind"]
     if kind == GEOMETRIC:
         geometric_rate_of_residual(settings, parameters["scale"], R, joints["b"],
                                    joints["norms2"], parameters["rate"])
     elif kind == LYAPUNOV:
-        lyapunov_rate(Gamma_inv, R, S, parameters["work"], parameters["rate"])
+        lyapunov_rate(tuning.Gamma_inv, R, S, parameters["work"], parameters["rate"])
     elif kind == NATURAL:
         transposed_times(R, S, parameters["rate"])
 
@@ -191,7 +200,7 @@ def tuning_law_rate(settings, tuning, R, S):
 @kernel
 def tuning_rate(settings, tuning, R, S, tau, theta):
     """``dΘ^/dt`` of the law of ``settings`` (:data:`TUNING`) into ``parameters['rate']``
-    of ``tuning = (parameters, joints, Gamma_inv)`` (:attr:`TuningLaw.kernel_data`);
+    of ``tuning`` (the law's :data:`TuningArrays`, :attr:`TuningLaw.kernel_data`);
     ``R`` the law's regressor (Z for the geometric law, which overwrites it; Y
     for Lyapunov and the natural law's gradient ``Yᵀ S``)."""
     tuning_residual(settings, tuning, R, tau, theta)
@@ -236,9 +245,11 @@ class TuningLaw:
         self.Gamma_inv = np.zeros((0, 0))
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(parameters, joints, Gamma_inv)``: the ``tuning`` of :func:`tuning_rate`."""
-        return (self.parameters, self.joints, self.Gamma_inv)
+    def kernel_data(self) -> TuningArrays:
+        """A :data:`TuningArrays` of the current arrays: the ``tuning`` of
+        :func:`tuning_rate`."""
+        return _new_arrays(*struct_values(TuningArrays, {
+            "parameters": self.parameters, "joints": self.joints, "Gamma_inv": self.Gamma_inv}))
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         """The law's rate for this cycle, shape (dim,): ``dΘ^/dt`` of the geometric

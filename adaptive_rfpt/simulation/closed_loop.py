@@ -140,13 +140,11 @@ def cycle_start(b):
         sum_of_sines(b.sines, b.offsets, s["cycle"] * s["dt"], qN, dqN, ddqN)
     status = 0
     if s["has_sensor"]:
-        sensor = (b.sensor_record, b.delayed, b.noise, b.schedule, b.fault_joints,
-                  b.sensor_joints)
-        estimator = (b.estimator_record, b.estimator_joints, b.estimate)
-        if sensor_measure(sensor, estimator, b.q, b.dq) == NEEDS_NOISE:
+        sensor = b.sensor
+        if sensor_measure(sensor, b.estimator, b.q, b.dq) == NEEDS_NOISE:
             status = NOISE
-        code = controller_command(b.controller, b.sensor_joints["valid_q"],
-                                  b.sensor_joints["valid_dq"], qN, dqN, ddqN)
+        code = controller_command(b.controller, sensor.joints["valid_q"],
+                                  sensor.joints["valid_dq"], qN, dqN, ddqN)
     else:
         code = controller_command(b.controller, b.q, b.dq, qN, dqN, ddqN)
     return status | (DOUBLE_STEP if code == STEPPED_TWICE else 0)
@@ -213,8 +211,7 @@ def cycle_finish(b):
     s = b.loop_record[0]
     controller = b.controller
     j, c = b.loop_joints, controller.joints
-    log = (b.log_record, b.chunk, b.times, b.thetas)
-    full = log_row(log, s["cycle"] * s["dt"], b.q, b.dq, ddq, j["qN"], j["dqN"], j["ddqN"],
+    full = log_row(b.log, s["cycle"] * s["dt"], b.q, b.dq, ddq, j["qN"], j["dqN"], j["ddqN"],
                    c["S"], j["tau"], c["ddq_des"], c["a"], j["force"],
                    controller.parameters["theta"])
     status = FLUSH if full else 0
@@ -438,10 +435,6 @@ class ClosedLoop:
                                                           rk4_state[2])
         sensor = self.sensor if self.sensor is not None else self._no_sensor
         acceleration = plan.ddq if self.sensor is None else sensor.estimator.estimate
-        (sensor_record, delayed, noise, schedule, fault_joints,
-         sensor_joints) = sensor.kernel_data
-        estimator_record, estimator_joints, estimate = sensor.estimator.kernel_data
-        log_record, chunk, times, thetas = log.kernel_data
         sines, offsets = self._reference
         self.arrays = b = cycle_arrays(
             loop_record=self.record, q=self.q, dq=self.dq, loop_joints=self.joints,
@@ -450,10 +443,8 @@ class ClosedLoop:
             rk4_joints=self._rk4_joints, rk4_k=self._rk4_k, rk4_z=self._rk4_z,
             rk4_ext=self._rk4_ext, rk4_ddq=self._stage_plan.ddq,
             controller=k,
-            sensor_record=sensor_record, delayed=delayed, noise=noise, schedule=schedule,
-            fault_joints=fault_joints, sensor_joints=sensor_joints,
-            estimator_record=estimator_record, estimator_joints=estimator_joints,
-            estimate=estimate, log_record=log_record, chunk=chunk, times=times, thetas=thetas,
+            sensor=sensor.kernel_data, estimator=sensor.estimator.kernel_data,
+            log=log.kernel_data,
         )
         start = specialise(cycle_start, (b,))
         torque = specialise(cycle_torque, (b,))

@@ -28,11 +28,11 @@ FIELDS = (
     # the controller (RobotController): its ControllerArrays (the arrays of its metric,
     # RFPT, tuning law, safeguard, parametrization and regressor blocks, by name)
     "controller",
-    # the sensor (SensorModel and its AccelerationEstimator)
-    "sensor_record", "delayed", "noise", "schedule", "fault_joints", "sensor_joints",
-    "estimator_record", "estimator_joints", "estimate",
-    # the log (CycleLog)
-    "log_record", "chunk", "times", "thetas",
+    # the sensor (SensorModel) and its AccelerationEstimator: their SensorArrays and
+    # EstimatorArrays
+    "sensor", "estimator",
+    # the log (CycleLog): its LogArrays
+    "log",
 )
 
 CycleArrays = named_struct("CycleArrays", FIELDS, __name__)

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from ..kernels import kernel, record
+from ..kernels import kernel, named_struct, record, struct_values
 from .result import JOINT_ARRAYS, SimulationResult
 
 #: Rows of the chunk the cycle writes into before a flush.
@@ -47,14 +47,24 @@ JOINT_LOG = np.dtype([(name, np.float64) for name in JOINT_ARRAYS])
 LOG = np.dtype([("every", np.int64), ("countdown", np.int64), ("row", np.int64)])
 
 
+#: A log's arrays by name (:attr:`CycleLog.kernel_data`): ``record`` (:data:`LOG`), the
+#: ``chunk`` (rows, n) :data:`JOINT_LOG`, its ``times`` (rows,) and ``thetas`` (rows, p).
+LogArrays = named_struct("LogArrays", ("record", "chunk", "times", "thetas"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return LogArrays(*values)
+
+
 @kernel
 def log_row(log, t, q, dq, ddq, qN, dqN, ddqN, S, tau, ddq_des, a, friction, theta):
     """Write this cycle's row when one is due (``e = qN − q``); returns whether the
     chunk is full (flush it before the next row).
 
-    ``log = (record, chunk, times, thetas)`` (:attr:`CycleLog.kernel_data`).
+    ``log``: the log's :data:`LogArrays` (:attr:`CycleLog.kernel_data`).
     """
-    rec, chunk, times, thetas = log
+    rec, chunk, times, thetas = log.record, log.chunk, log.times, log.thetas
     s = rec[0]
     if s["countdown"] > 0:
         s["countdown"] -= 1
@@ -119,9 +129,12 @@ class CycleLog:
         return self._capacity
 
     @property
-    def kernel_data(self) -> tuple:
-        """``(record, chunk, times, thetas)``: what :func:`log_row` takes."""
-        return (self.record, self.chunk, self.times, self.thetas)
+    def kernel_data(self) -> LogArrays:
+        """A :data:`LogArrays` of ``record``, ``chunk``, ``times``, ``thetas``: what
+        :func:`log_row` takes."""
+        return _new_arrays(*struct_values(LogArrays, {
+            "record": self.record, "chunk": self.chunk, "times": self.times,
+            "thetas": self.thetas}))
 
     def flush(self) -> None:
         """Move the chunk's rows into the arrays (or the files)."""

@@ -67,7 +67,7 @@ from ..controllers.acceleration_estimate import (
     AccelerationEstimator,
     estimate_acceleration,
 )
-from ..kernels import as_array, kernel, record
+from ..kernels import as_array, kernel, named_struct, record, struct_values
 
 #: Fault types of :attr:`SensorModel.faults`.
 FAULT_TYPES = ("drop", "freeze", "nan")
@@ -186,6 +186,19 @@ def _detect_faults(s, joints, c):
         s["last"] = c
 
 
+#: A sensor model's arrays by name (:attr:`SensorModel.kernel_data`): ``record``
+#: (:data:`SENSOR`), ``delayed`` (delay, n) :data:`DELAYED`, the ``noise`` block,
+#: ``schedule`` (F,) :data:`FAULT`, ``faults`` (F, n) :data:`FAULT_JOINT`, ``joints``
+#: (n,) :data:`SENSOR_JOINT`.
+SensorArrays = named_struct("SensorArrays", ("record", "delayed", "noise", "schedule",
+                                             "faults", "joints"), __name__)
+
+
+@kernel(inline=False)
+def _new_arrays(*values):
+    return SensorArrays(*values)
+
+
 @kernel
 def sensor_measure(sensor, estimator, q, dq):
     """One measurement (module docstring) of the true state ``q, dq`` (n,): the held
@@ -194,12 +207,11 @@ def sensor_measure(sensor, estimator, q, dq):
     velocity samples. Returns :data:`NEEDS_NOISE` when the noise block is used
     up (the caller draws the next before the next measurement), else 0.
 
-    ``sensor = (record, delayed, noise, schedule, faults, joints)``
-    (:attr:`SensorModel.kernel_data`: :data:`SENSOR`, (delay, n)
-    :data:`DELAYED`, the noise block, (F,) :data:`FAULT`, (F, n)
-    :data:`FAULT_JOINT`, (n,) :data:`SENSOR_JOINT`).
+    ``sensor``: the model's :data:`SensorArrays` (:attr:`SensorModel.kernel_data`),
+    ``estimator`` the estimator's
+    :data:`~adaptive_rfpt.controllers.acceleration_estimate.EstimatorArrays`.
     """
-    rec, delayed, noise, schedule, faults, joints = sensor
+    rec, delayed, noise, joints = sensor.record, sensor.delayed, sensor.noise, sensor.joints
     ring_q, ring_dq = delayed["q"], delayed["dq"]
     qs, dqs, valid = joints["q"], joints["dq"], joints["valid"]
     s = rec[0]
@@ -241,14 +253,13 @@ def sensor_measure(sensor, estimator, q, dq):
             status = NEEDS_NOISE
     if s["has_faults"]:
         c = s["cycle"]
-        _inject_faults(s, schedule, faults, joints, c)
+        _inject_faults(s, sensor.schedule, sensor.faults, joints, c)
         _detect_faults(s, joints, c)
     else:
         for i in range(n):
             valid[i] = True
     s["cycle"] += 1
-    e_rec, e_joints, estimate = estimator
-    estimate_acceleration(e_rec, e_joints, estimate, dqs, valid)
+    estimate_acceleration(estimator.record, estimator.joints, estimator.estimate, dqs, valid)
     valid_q, valid_dq = joints["valid_q"], joints["valid_dq"]
     for i in range(n):
         if valid[i]:
@@ -302,7 +313,8 @@ class SensorModel:
         self.faults = [_checked_fault(f, i) for i, f in enumerate(self.faults or [])]
         self.estimator = AccelerationEstimator(self.cutoff)
         self.record = record(SENSOR)
-        self.kernel_data: tuple | None = None
+        #: The arrays of the compiled measurement (a SensorArrays), built by reset().
+        self.kernel_data = None
         self.dt = math.nan
 
     def reset(self, dt: float, q0: np.ndarray, dq0: np.ndarray) -> None:
@@ -334,7 +346,10 @@ class SensorModel:
         for key, value in (("valid_q", q0), ("valid_dq", dq0), ("out_q", q0), ("out_dq", dq0)):
             joints[key] = value
         self.joints = joints
-        self.kernel_data = (self.record, delayed, noise, schedule, fault_joints, joints)
+        self._noise = noise  # the block the compiled measurement reads (draw_noise refills it)
+        self.kernel_data = _new_arrays(*struct_values(SensorArrays, {
+            "record": self.record, "delayed": delayed, "noise": noise, "schedule": schedule,
+            "faults": fault_joints, "joints": joints}))
 
     def _schedule(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         schedule = np.zeros(len(self.faults), dtype=FAULT)
@@ -352,7 +367,7 @@ class SensorModel:
 
     def draw_noise(self) -> None:
         """The next block of noise (after :func:`sensor_measure` said :data:`NEEDS_NOISE`)."""
-        self._rng.standard_normal(out=self.kernel_data[2])
+        self._rng.standard_normal(out=self._noise)
         self.record[0]["noise_row"] = 0
 
     def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
