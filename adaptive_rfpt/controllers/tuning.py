@@ -137,10 +137,9 @@ def response_residual(Z, tau, theta, b):
 def geometric_rate_of_residual(settings, scale, Z, b, norms2, rate):
     """``dΘ^/dt`` of the modified Slotine-Li tuning into ``rate`` (p,) for a residual
     ``b`` (:func:`response_residual`): :func:`gram_schmidt_projection` with rate
-    ``alpha``; with ``scaled``, in coordinates ``Θ = diag(s) p``: ``Z diag(s)``
+    ``alpha``; with ``scaling``, in coordinates ``Θ = diag(s) p``: ``Z diag(s)``
     in the Gram-Schmidt and the step times ``α s``. ``Z`` (n, p) and ``b`` are
-    overwritten (``scaled``: the setting ``scaling``). ``Z`` may be the regressor in
-    other coordinates than the
+    overwritten. ``Z`` may be the regressor in other coordinates than the
     residual's (docs/method.md §16: ``Z ∂π/∂η``)."""
     s = settings[0]
     n, p = Z.shape

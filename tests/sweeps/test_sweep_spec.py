@@ -189,7 +189,7 @@ def test_unknown_dotted_paths():
 def test_bad_values_are_caught_before_any_run():
     message = error('[sweep.grid]\n"gains.Lambda" = [5.0, -1.0]\n')
     assert "sweep point 1: gains.Lambda = -1.0" in message
-    assert "gains.Lambda: must be > 0, got -1.0" in message
+    assert "gains.Lambda: must be > 0 [1/s], got -1.0" in message
     assert "controller" in error('[sweep.grid]\ncontroller = ["modified-slotine-lee"]\n')
     assert "not shorter than the duration" in error(
         'transient = 2.0\n[sweep.grid]\nduration = [1.0, 5.0]\n')
