@@ -20,8 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from ..controllers import CONTROLLERS
-from ..controllers.rfpt import FALLBACKS
+from ..controllers.adaptive import DECLARATIONS as CONTROLLER_DECLARATIONS
+from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
+from ..controllers.rfpt import GAIN_SETTINGS as RFPT_GAIN_SETTINGS
+from ..controllers.rfpt import MONITOR_SETTINGS
 from ..controllers.safeguard import InertiaSafeguard
+from ..declarations import Component
 from ..disturbances import LuGreFriction, ViscousCoulombFriction
 from ..dynamics import JOINT_COLUMN_KINDS, SPACE_NAMES
 from ..robots import BUNDLED
@@ -52,9 +56,9 @@ GAIN_NAMES = tuple(sorted(
     set().union(*(inspect.signature(f).parameters for f in CONTROLLERS.values()))
     - {"space", "theta", "theta0"}
 ))
-#: Gains that must be positive as scalars, and gains that are switches.
-POSITIVE_GAINS = ("Lambda", "K_D", "alpha", "Gamma", "epsilon", "gamma")
-BOOLEAN_GAINS = ("scaling",)
+#: The declared setting of each gain (docs/settings.md): its checks and default.
+GAIN_SETTINGS = {key: c[key] for c in CONTROLLER_DECLARATIONS for key in c.keys
+                 if key in GAIN_NAMES}
 #: Settings of the inertia safeguard (``safeguard``).
 SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
 #: Settings of the sensor (``sensor``) and of one of its faults.
@@ -67,7 +71,9 @@ MAX_FAULT_CYCLES = 10**9
 MAX_EVENTS = 100
 #: Keys of a payload event and of the RFPT monitor.
 PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
-MONITOR_KEYS = ("window", "growth", "fallback")
+MONITOR_KEYS = MONITOR_SETTINGS
+#: Gains that are settings of the RFPT.
+RFPT_GAINS = RFPT_GAIN_SETTINGS
 #: Options of ``{"type": "excitation"}`` trajectories.
 EXCITATION_KEYS = tuple(
     name for name, p in inspect.signature(excitation_trajectory).parameters.items()
@@ -75,6 +81,17 @@ EXCITATION_KEYS = tuple(
 )
 #: Largest seed of a random generator (numpy takes any integer >= 0; TOML's are 64-bit).
 MAX_SEED = 2**63 - 1
+
+
+def declared(component: Component, key: str, value: Any, where: Where) -> Any:
+    """``value`` of the setting ``key`` of ``component``, checked by its declaration
+    (the problem reported at ``where``)."""
+    if value is None:  # TOML has no None; a Python scenario leaves the key out
+        raise where.error("must not be None: leave the key out for its default")
+    problem = component[key].problem(value)
+    if problem is not None:
+        raise where.error(problem)
+    return value
 
 
 def _joint_list(value: Any, where: Where) -> list:
@@ -352,17 +369,20 @@ class GainsSpec:
         data = v.table(value, where, cls.KEYS)
         for key, item in data.items():
             here = where.at(key)
-            if key in BOOLEAN_GAINS:
-                v.boolean(item, here)
-            elif isinstance(item, dict):
+            setting = GAIN_SETTINGS[key]
+            if isinstance(item, dict) and key == "K_D":
                 relative = v.table(item, here, ("relative",))
                 v.number(v.require(relative, "relative", here, "a gain as a table is "
                                    "{relative = κ} (κ [1/s] times the model's inertia matrix)"),
                          here.at("relative"), positive=True)
-            elif isinstance(item, list):
+            elif isinstance(item, list) and setting.array:
                 v.matrix(item, here)
             else:
-                v.number(item, here, positive=key in POSITIVE_GAINS)
+                if setting.kind == "number":
+                    v.number(item, here)  # the scenario's magnitude limit
+                problem = setting.problem(item)
+                if problem is not None:
+                    raise here.error(problem)
         return cls(data)
 
     def for_controller(self, controller: str) -> dict[str, Any]:
@@ -482,12 +502,8 @@ class RfptMonitorSpec(SwitchSpec):
         data = _switch(value, where, MONITOR_KEYS, "false")
         if data is None:
             return cls(None)
-        if "window" in data:
-            v.integer(data["window"], where.at("window"), 2, 10**9)
-        if "growth" in data and v.number(data["growth"], where.at("growth")) <= 1.0:
-            raise where.at("growth").error(f"must be a factor > 1, got {data['growth']!r}")
-        if "fallback" in data:
-            v.choice(data["fallback"], where.at("fallback"), FALLBACKS)
+        for key, item in data.items():
+            declared(RFPT_DECLARATION, key, item, where.at(key))
         return cls(data)
 
 

@@ -13,7 +13,7 @@ plant or the log changes).
 
 from __future__ import annotations
 
-from ..kernels import NUMBA_ENABLED, kernel
+from ..kernels import kernel, named_struct, struct_values
 
 #: The fields, grouped by owner (see each owner's documentation):
 FIELDS = (
@@ -22,63 +22,30 @@ FIELDS = (
     # the acceleration the controller gets (ddq, or the sensor's estimate)
     "loop_record", "q", "dq", "loop_joints", "applied", "friction", "table", "sines",
     "offsets", "ddq", "acceleration",
-    # the controller (RobotController, and its metric, RFPT, tuning law, safeguard)
-    "controller_record", "controller_joints", "parameters", "Y", "R", "K_D", "gains", "xi",
-    "rfpt_vectors", "tuning_parameters", "tuning_joints", "Gamma_inv", "q_next",
-    "guard_parameters", "basis", "guard_matrices",
-    # the controller's parametrization (the tuning's coordinates, docs/method.md §16)
-    "param_record", "link_columns", "free_columns", "eta", "eta_next", "phi_next", "Rc",
-    "link_gain", "free_gain", "param_work",
-    # the raw regressor blocks and column map (RegressorTerms of the controller)
-    "nonzeros", "extras", "PT", "MT", "GT",
-    # the sensor (SensorModel and its AccelerationEstimator)
-    "sensor_record", "delayed", "noise", "schedule", "fault_joints", "sensor_joints",
-    "estimator_record", "estimator_joints", "estimate",
-    # the log (CycleLog)
-    "log_record", "chunk", "times", "thetas",
+    # the loop's RK4 stages (ClosedLoop): stage state and input, derivatives, external
+    # force at the stage's time, the stage's forward dynamics' output
+    "rk4_joints", "rk4_k", "rk4_z", "rk4_ext", "rk4_ddq",
+    # the controller (RobotController): its ControllerArrays (the arrays of its metric,
+    # RFPT, tuning law, safeguard, parametrization and regressor blocks, by name)
+    "controller",
+    # the sensor (SensorModel) and its AccelerationEstimator: their SensorArrays and
+    # EstimatorArrays
+    "sensor", "estimator",
+    # the log (CycleLog): its LogArrays
+    "log",
 )
 
-if NUMBA_ENABLED:
-    from numba.core import types
-    from numba.experimental import structref
+CycleArrays = named_struct("CycleArrays", FIELDS, __name__)
 
-    @structref.register
-    class CycleArraysType(types.StructRef):
-        """The numba type of :class:`CycleArrays` (its fields' types)."""
 
-        def preprocess_fields(self, fields):
-            return tuple((name, types.unliteral(typ)) for name, typ in fields)
-
-    class CycleArrays(structref.StructRefProxy):
-        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
-
-    structref.define_proxy(CycleArrays, CycleArraysType, FIELDS)
-
-    @kernel(inline=False)
-    def _make(*fields):
-        return CycleArrays(*fields)
-
-else:
-
-    class CycleArrays:  # type: ignore[no-redef]
-        """The arrays of one closed loop (the fields of :data:`FIELDS`)."""
-
-        __slots__ = FIELDS
-
-        def __init__(self, *fields):
-            for name, value in zip(FIELDS, fields, strict=True):
-                setattr(self, name, value)
-
-    _make = CycleArrays
+@kernel(inline=False)
+def _make(*fields):
+    return CycleArrays(*fields)
 
 
 def cycle_arrays(**arrays) -> CycleArrays:
     """A :class:`CycleArrays` of the arrays named by :data:`FIELDS` (all of them)."""
-    missing = sorted(set(FIELDS) - set(arrays))
-    unknown = sorted(set(arrays) - set(FIELDS))
-    if missing or unknown:
-        raise TypeError(f"cycle arrays: missing {missing}, unknown {unknown}")
-    return _make(*(arrays[name] for name in FIELDS))
+    return _make(*struct_values(CycleArrays, arrays))
 
 
 __all__ = ["FIELDS", "CycleArrays", "cycle_arrays"]
