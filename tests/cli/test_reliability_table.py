@@ -617,18 +617,25 @@ def test_sigterm_and_sighup_save_the_partial_result(name, tmp_path):
 def test_ctrl_c_during_start_up_prints_no_traceback():
     """SIGINT at several moments of the start-up (imports): never a traceback. The
     interpreter's own start-up (``site``, before any code of ours runs) is timed
-    first, and the signals come after it: on a loaded machine it takes longer."""
+    first and the signals come after it; on a loaded machine it can still outlast
+    that, and such a sample (Python's "init_import_site" error) says nothing of
+    our code: most samples must reach it."""
     start = time.perf_counter()
     subprocess.run([sys.executable, "-c", "import adaptive_rfpt.cli.entry"], check=True)
     floor = time.perf_counter() - start  # the interpreter, site and our entry module
-    for delay in (0.0, 0.04, 0.09, 0.14, 0.24, 0.44):
+    reached = 0
+    for delay in (0.02, 0.05, 0.1, 0.15, 0.25, 0.45):
         process = subprocess.Popen([str(_script()), "robots"], stdout=subprocess.PIPE,
                                    stderr=subprocess.PIPE, text=True)
         time.sleep(floor + delay)
         process.send_signal(signal.SIGINT)
         _, err = process.communicate(timeout=60)
+        if "init_import_site" in err:
+            continue  # the interpreter had not started our code yet
+        reached += 1
         assert "Traceback" not in err, (delay, err)
         assert process.returncode in (0, 130, -signal.SIGINT), (delay, process.returncode)
+    assert reached >= 4, reached
 
 
 def test_the_entry_point_guards_its_imports(monkeypatch, capsys):
