@@ -1,0 +1,124 @@
+"""Zero-phase filtering and differentiation of logged positions (docs/method.md §17).
+
+The positions are low-passed by a Butterworth filter of order :data:`ORDER`
+run forwards and backwards (SciPy's ``filtfilt``: no phase lag, the
+magnitude response squared), then differentiated by central differences
+(``numpy.gradient``) for the velocities and once more for the accelerations.
+The first and last :data:`EDGE_PERIODS` periods of the cutoff are dropped:
+there the filter sees the padding, not the robot. A log sampled unevenly
+(steps differing by more than :data:`JITTER` relative) is first interpolated
+onto an even grid at its median step.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.signal import butter, filtfilt
+
+from .log import JointLog, LogError
+
+#: Default cutoff of the position filter [Hz]: 20 times the highest harmonic of
+#: the default 0.1 Hz, 5-harmonic excitation, far below any servo rate.
+DEFAULT_CUTOFF = 10.0
+#: Order of the Butterworth filter (before the forward-backward pass doubles it).
+ORDER = 4
+#: Periods of the cutoff dropped at each end of the log.
+EDGE_PERIODS = 2.0
+#: Relative spread of the time steps above which the log is resampled.
+JITTER = 0.01
+#: Fewest samples left after the ends are dropped.
+MIN_SAMPLES = 20
+
+
+@dataclass(frozen=True)
+class DerivedStates:
+    """The log's samples with velocities and accelerations: ``t`` (K,), ``q``,
+    ``dq``, ``ddq``, ``tau`` (K, n); ``derived``: which of dq, ddq were computed
+    (empty: all logged); ``dropped``: samples removed at each end; ``resampled``."""
+
+    t: np.ndarray
+    q: np.ndarray
+    dq: np.ndarray
+    ddq: np.ndarray
+    tau: np.ndarray
+    derived: tuple[str, ...]
+    dropped: int
+    resampled: bool
+
+
+def sample_rate(t: np.ndarray) -> float:
+    """Samples per second of the times ``t`` [Hz] (their median step)."""
+    return 1.0 / float(np.median(np.diff(t)))
+
+
+def lowpass(x: np.ndarray, cutoff: float, rate: float) -> np.ndarray:
+    """``x`` (K, n) low-passed at ``cutoff`` [Hz], zero phase, at ``rate`` [Hz]."""
+    b, a = butter(ORDER, cutoff / (0.5 * rate))
+    return filtfilt(b, a, x, axis=0, padtype="odd", padlen=min(len(x) - 1, 3 * max(len(a),
+                                                                                  len(b))))
+
+
+def edge_samples(cutoff: float, rate: float) -> int:
+    """Samples dropped at each end for a filter at ``cutoff`` [Hz] at ``rate`` [Hz]."""
+    return int(math.ceil(EDGE_PERIODS * rate / cutoff))
+
+
+def derive_states(log: JointLog, *, cutoff: float = DEFAULT_CUTOFF,
+                  logged_velocity: bool = False) -> DerivedStates:
+    """Velocities and accelerations for identification.
+
+    A log with both ``dq`` and ``ddq`` is used as it is (nothing filtered, no
+    sample dropped). Otherwise the positions are filtered and differentiated
+    (``logged_velocity``: the logged ``dq`` is filtered and differentiated for
+    ``ddq`` instead), and the filtered positions are used; the torques are
+    kept raw (their noise is independent of the states, so it does not bias
+    the least squares).
+    """
+    if log.dq is not None and log.ddq is not None:
+        return DerivedStates(log.t, log.q, log.dq, log.ddq, log.tau, (), 0, False)
+    if logged_velocity and log.dq is None:
+        raise LogError(f"{log.source}: no <joint>.dq columns to use as logged velocities")
+    t, q, tau = log.t, log.q, log.tau
+    dq_logged = log.dq
+    if len(t) < 2:
+        raise LogError(f"{log.source}: {len(t)} sample: too short to filter")
+    steps = np.diff(t)
+    step = float(np.median(steps))
+    resampled = bool(np.max(np.abs(steps - step)) > JITTER * step)
+    if resampled:
+        grid = t[0] + step * np.arange(int(math.floor((t[-1] - t[0]) / step + 1e-9)) + 1)
+        q = _interpolate(grid, t, q)
+        tau = _interpolate(grid, t, tau)
+        dq_logged = None if dq_logged is None else _interpolate(grid, t, dq_logged)
+        t = grid
+    rate = 1.0 / step
+    if not 0.0 < cutoff < 0.5 * rate:
+        raise LogError(f"the filter's cutoff {cutoff:g} Hz must be below half the log's "
+                       f"sample rate ({rate:.6g} Hz): give --cutoff below {0.5 * rate:.6g}")
+    edge = edge_samples(cutoff, rate)
+    if len(t) < 2 * edge + MIN_SAMPLES:
+        raise LogError(f"{log.source}: {len(t)} samples ({t[-1] - t[0]:.3g} s) is shorter than "
+                       f"the filter needs: {2 * edge + MIN_SAMPLES} samples ({edge} dropped at "
+                       f"each end at a {cutoff:g} Hz cutoff); log longer or raise --cutoff")
+    q = lowpass(q, cutoff, rate)
+    if logged_velocity:
+        dq = lowpass(dq_logged, cutoff, rate)
+        derived = ("ddq",)
+    else:
+        dq = np.gradient(q, step, axis=0)
+        derived = ("dq", "ddq")
+    ddq = np.gradient(dq, step, axis=0)
+    keep = slice(edge, len(t) - edge)
+    return DerivedStates(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], derived, edge,
+                         resampled)
+
+
+def _interpolate(grid: np.ndarray, t: np.ndarray, x: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(grid, t, x[:, j]) for j in range(x.shape[1])])
+
+
+__all__ = ["DEFAULT_CUTOFF", "EDGE_PERIODS", "ORDER", "DerivedStates", "derive_states",
+           "edge_samples", "lowpass", "sample_rate"]

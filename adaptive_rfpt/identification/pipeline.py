@@ -1,0 +1,201 @@
+"""From a joint log to parameter estimates (docs/method.md §17).
+
+:func:`identify` derives the states (:mod:`.filtering`), stacks the parent
+space's regressor over every sample
+(:func:`~adaptive_rfpt.dynamics.stacked_regressor.stacked_regressor`), fits
+the first ``1 − holdout`` of the log by ordinary and weighted least squares
+(:mod:`.estimators`) and, where the space's parent carries every link's
+inertial parameters, the physically consistent fit (:mod:`.consistent`), and
+scores each on the held-out last part of the log.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..dynamics import (
+    AugmentedSpace,
+    BaseSpace,
+    FullSpace,
+    ParameterSpace,
+    RigidBodyDynamics,
+    make_parameter_space,
+)
+from ..dynamics.physical_space import link_blocks_of
+from ..dynamics.stacked_regressor import stacked_regressor
+from ..robots import Robot
+from .consistent import PhysicalFit, lift, physical_fit
+from .estimators import Estimate, joint_weights, ordinary_least_squares, weighted_least_squares
+from .filtering import DEFAULT_CUTOFF, DerivedStates, derive_states
+from .log import JointLog, LogError
+
+#: Share of the log (its end) held out of the fit to score the predictions.
+HOLDOUT = 0.2
+
+#: ``progress(stage, fraction)``.
+Progress = Callable[[str, float], None]
+
+
+@dataclass(frozen=True)
+class IdentifySettings:
+    """What :func:`identify` fits: the parameter ``space`` (a name of
+    :data:`~adaptive_rfpt.dynamics.SPACE_NAMES`), its joint columns
+    (``armature``; ``friction``: the joints with viscous and Coulomb columns),
+    the filter's ``cutoff`` [Hz], ``logged_velocity`` (differentiate the logged
+    velocities rather than the positions), ``holdout`` (share of the log's end
+    not fitted) and ``physical`` (also the consistent fit)."""
+
+    space: str = "base"
+    armature: str | list = "auto"
+    friction: str | list = "all"
+    cutoff: float = DEFAULT_CUTOFF
+    logged_velocity: bool = False
+    holdout: float = HOLDOUT
+    physical: bool = True
+
+
+@dataclass
+class Identification:
+    """Everything :func:`identify` found (arrays over the held-out samples unless said)."""
+
+    robot: Robot
+    settings: IdentifySettings
+    space: ParameterSpace
+    parent: ParameterSpace
+    to_space: np.ndarray
+    states: DerivedStates
+    fit_samples: int
+    ols: Estimate
+    wls: Estimate
+    held_t: np.ndarray
+    held_tau: np.ndarray
+    held_prediction: np.ndarray
+    fit_rms: np.ndarray
+    fit_torque_rms: np.ndarray
+    held_rms: np.ndarray
+    physical: PhysicalFit | None = None
+    physical_prediction: np.ndarray | None = None
+    physical_held_rms: np.ndarray | None = None
+    physical_theta: np.ndarray | None = None
+    notes: list[str] = field(default_factory=list)
+
+    @property
+    def theta(self) -> np.ndarray:
+        """The weighted least-squares estimate in :attr:`space`, (dim,)."""
+        return self.wls.theta
+
+    @property
+    def names(self) -> list[str]:
+        return list(self.space.names)
+
+    def poorly_identified(self) -> list[tuple[str, float]]:
+        """``(name, relative std [%])`` of the parameters the log does not excite."""
+        rel = self.wls.relative_std
+        return [(self.space.names[k], float(rel[k])) for k in self.wls.poorly_excited()]
+
+
+def space_for(robot: Robot, settings: IdentifySettings) -> ParameterSpace:
+    """The parameter space to identify (joint columns as the settings say)."""
+    dynamics = RigidBodyDynamics(robot)
+    try:
+        return make_parameter_space(settings.space, dynamics, armature=settings.armature,
+                                    viscous=settings.friction, coulomb=settings.friction)
+    except ValueError as exc:
+        raise LogError(f"parameter space: {exc}") from None
+
+
+def parent_of(space: ParameterSpace) -> tuple[ParameterSpace, np.ndarray]:
+    """The space whose columns the regressor is computed in and the map ``M``
+    with ``Θ_space = M Θ_parent`` (a base space's ``K``; else the identity)."""
+    if isinstance(space, BaseSpace):
+        return space.parent, space.K
+    return space, np.eye(space.dim)
+
+
+def _independent(space: ParameterSpace, parent: ParameterSpace) -> np.ndarray:
+    if isinstance(space, BaseSpace):
+        return np.asarray(space.independent)
+    return np.arange(parent.dim)
+
+
+def has_link_parameters(parent: ParameterSpace) -> bool:
+    """Whether ``parent`` is the full inertial parameters of every link (plus joint columns)."""
+    rigid = parent.parent if isinstance(parent, AugmentedSpace) else parent
+    return isinstance(rigid, FullSpace)
+
+
+def identify(log: JointLog, robot: Robot, settings: IdentifySettings = IdentifySettings(),
+             progress: Progress | None = None) -> Identification:
+    """Identify ``robot``'s parameters from ``log`` (its joints in the robot's order)."""
+    def report(stage, fraction):
+        if progress is not None:
+            progress(stage, fraction)
+
+    if list(log.joint_names) != list(robot.joint_names):
+        raise LogError(f"{log.source}: the log's joints {log.joint_names} are not the robot's "
+                       f"{robot.joint_names}")
+    if not 0.0 < settings.holdout < 1.0:
+        raise LogError(f"the held-out share must be in (0, 1), got {settings.holdout}")
+    space = space_for(robot, settings)
+    parent, to_space = parent_of(space)
+    report("filtering", 0.0)
+    states = derive_states(log, cutoff=settings.cutoff, logged_velocity=settings.logged_velocity)
+    n, K = robot.n, len(states.t)
+    fit = int(round((1.0 - settings.holdout) * K))
+    if fit < 2 or K - fit < 1:
+        raise LogError(f"{log.source}: {K} usable samples: too few to fit and hold out "
+                       f"{100 * settings.holdout:g} %")
+    A_parent = stacked_regressor(parent, states.q, states.dq, states.ddq,
+                                 progress=lambda f: report("regressor", f))
+    b = np.ascontiguousarray(states.tau).ravel()
+    A = A_parent[:, _independent(space, parent)]
+    rows = fit * n
+    report("least squares", 0.0)
+    ols = ordinary_least_squares(A[:rows], b[:rows], n)
+    wls = weighted_least_squares(A[:rows], b[:rows], n, ols.sigma)
+    report("least squares", 1.0)
+    prediction = (A[rows:] @ wls.theta).reshape(-1, n)
+    held_tau = states.tau[fit:]
+    fit_residual = (A[:rows] @ wls.theta - b[:rows]).reshape(-1, n)
+    out = Identification(
+        robot=robot, settings=settings, space=space, parent=parent, to_space=to_space,
+        states=states, fit_samples=fit, ols=ols, wls=wls, held_t=states.t[fit:],
+        held_tau=held_tau, held_prediction=prediction,
+        fit_rms=_rms(fit_residual), fit_torque_rms=_rms(states.tau[:fit]),
+        held_rms=_rms(prediction - held_tau))
+    if settings.physical and has_link_parameters(parent):
+        report("physical fit", 0.0)
+        _physical(out, A_parent[:rows], b[:rows], A_parent[rows:])
+        report("physical fit", 1.0)
+    elif settings.physical:
+        out.notes.append(f"no physically consistent fit: the {settings.space!r} space's "
+                         "parameters are not per link (use base, full or log-cholesky)")
+    return out
+
+
+def _physical(out: Identification, A_fit: np.ndarray, b_fit: np.ndarray,
+              A_held: np.ndarray) -> None:
+    parent, n = out.parent, out.robot.n
+    blocks = link_blocks_of(parent)
+    weights = joint_weights(out.ols.sigma)[np.arange(len(b_fit)) % n]
+    R = np.linalg.qr(np.column_stack([A_fit * weights[:, None], b_fit * weights]), mode="r")
+    theta0 = parent.true_parameters()
+    scale = np.abs(theta0) + 1e-6 * max(float(np.max(np.abs(theta0))), 1e-12)
+    start = lift(out.wls.theta, out.to_space, theta0, scale)
+    kinds = [kind for _, kind, _ in parent.joint_columns]
+    fit = physical_fit(R[:, :-1], R[:, -1], start, theta0, blocks, kinds)
+    out.physical = fit
+    out.physical_theta = out.to_space @ fit.theta_parent
+    out.physical_prediction = (A_held @ fit.theta_parent).reshape(-1, n)
+    out.physical_held_rms = _rms(out.physical_prediction - out.held_tau)
+
+
+def _rms(x: np.ndarray) -> np.ndarray:
+    return np.sqrt(np.mean(np.asarray(x) ** 2, axis=0))
+
+
+__all__ = ["HOLDOUT", "Identification", "IdentifySettings", "identify", "parent_of",
+           "space_for"]
