@@ -36,6 +36,9 @@ from ..dynamics.physical_space import LINK_PARAMETERS, PhysicalBlocks, link_min_
 
 #: ``λ`` relative to the mean squared diagonal of the data's triangular factor.
 REGULARISATION = 1e-9
+#: The optimiser's relative tolerances and its budget of evaluations.
+TOLERANCE = 1e-10
+MAX_EVALUATIONS = 300
 #: Joint-column kinds bounded below by zero.
 NONNEGATIVE = ("armature", "viscous", "coulomb")
 
@@ -133,8 +136,8 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
     bounds = (np.concatenate([np.full(L * LINK_PARAMETERS, -np.inf), lower]),
               np.full(x0.size, np.inf))
     solution = least_squares(residual, x0, jac=jacobian, bounds=bounds, method="trf",
-                             x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12,
-                             max_nfev=2000)
+                             x_scale="jac", xtol=TOLERANCE, ftol=TOLERANCE,
+                             gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)
     _, _, theta = unpack(solution.x)
     _, _, theta_start = unpack(x0)
     eig = link_min_eigenvalues(theta, blocks.link_columns) if L else np.zeros(0)

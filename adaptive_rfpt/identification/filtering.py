@@ -36,8 +36,10 @@ MIN_SAMPLES = 20
 @dataclass(frozen=True)
 class DerivedStates:
     """The log's samples with velocities and accelerations: ``t`` (K,), ``q``,
-    ``dq``, ``ddq``, ``tau`` (K, n); ``derived``: which of dq, ddq were computed
-    (empty: all logged); ``dropped``: samples removed at each end; ``resampled``."""
+    ``dq``, ``ddq``, ``tau`` (K, n), all of the log's samples (the ends not yet
+    dropped); ``derived``: which of dq, ddq were computed (empty: all logged);
+    ``edge``: the samples to drop at each end; ``resampled``; the filter's
+    ``cutoff`` and the sample ``rate`` [Hz]."""
 
     t: np.ndarray
     q: np.ndarray
@@ -45,8 +47,19 @@ class DerivedStates:
     ddq: np.ndarray
     tau: np.ndarray
     derived: tuple[str, ...]
-    dropped: int
+    edge: int
     resampled: bool
+    cutoff: float
+    rate: float
+
+    @property
+    def filtered(self) -> bool:
+        """Whether the states come from the filter."""
+        return bool(self.derived)
+
+    def trim(self, x: np.ndarray) -> np.ndarray:
+        """``x`` (K, ...) without the :attr:`edge` samples at each end."""
+        return x[self.edge:len(x) - self.edge]
 
 
 def sample_rate(t: np.ndarray) -> float:
@@ -73,12 +86,14 @@ def derive_states(log: JointLog, *, cutoff: float = DEFAULT_CUTOFF,
     A log with both ``dq`` and ``ddq`` is used as it is (nothing filtered, no
     sample dropped). Otherwise the positions are filtered and differentiated
     (``logged_velocity``: the logged ``dq`` is filtered and differentiated for
-    ``ddq`` instead), and the filtered positions are used; the torques are
-    kept raw (their noise is independent of the states, so it does not bias
-    the least squares).
+    ``ddq`` instead), and the filtered positions are used. The torques are
+    returned raw: the pipeline filters them and the regressor alike (parallel
+    filtering). Nothing is dropped here: :attr:`DerivedStates.edge` says how
+    many samples to drop at each end once everything is filtered.
     """
     if log.dq is not None and log.ddq is not None:
-        return DerivedStates(log.t, log.q, log.dq, log.ddq, log.tau, (), 0, False)
+        return DerivedStates(log.t, log.q, log.dq, log.ddq, log.tau, (), 0, False, cutoff,
+                             sample_rate(log.t) if len(log.t) > 1 else 0.0)
     if logged_velocity and log.dq is None:
         raise LogError(f"{log.source}: no <joint>.dq columns to use as logged velocities")
     t, q, tau = log.t, log.q, log.tau
@@ -111,9 +126,7 @@ def derive_states(log: JointLog, *, cutoff: float = DEFAULT_CUTOFF,
         dq = np.gradient(q, step, axis=0)
         derived = ("dq", "ddq")
     ddq = np.gradient(dq, step, axis=0)
-    keep = slice(edge, len(t) - edge)
-    return DerivedStates(t[keep], q[keep], dq[keep], ddq[keep], tau[keep], derived, edge,
-                         resampled)
+    return DerivedStates(t, q, dq, ddq, tau, derived, edge, resampled, cutoff, rate)
 
 
 def _interpolate(grid: np.ndarray, t: np.ndarray, x: np.ndarray) -> np.ndarray:

@@ -119,22 +119,27 @@ def report_markdown(ident: Identification, source: str) -> str:
     names = ident.robot.joint_names
     lines = [f"# Identification of {ident.robot.name} from {source}", ""]
     derived = ", ".join(st.derived) if st.derived else "none (the log has dq and ddq)"
+    t = ident.t
     lines += [
-        f"- samples used: {len(st.t)} ({st.t[0]:.4g} s to {st.t[-1]:.4g} s), "
-        f"{st.dropped} dropped at each end by the filter"
+        f"- samples used: {len(t)} ({t[0]:.4g} s to {t[-1]:.4g} s), "
+        f"{st.edge} dropped at each end by the filter"
         + (", resampled onto an even grid" if st.resampled else ""),
         f"- derived by filtering: {derived}"
         + (f" (Butterworth, cutoff {ident.settings.cutoff:g} Hz, zero phase)"
            if st.derived else ""),
-        f"- fitted: the first {ident.fit_samples} samples; held out: the last "
-        f"{len(st.t) - ident.fit_samples} ({100 * ident.settings.holdout:g} %)",
+        f"- fitted: the first {ident.fit_samples} samples (every {ident.fit_stride}"
+        f"{'st' if ident.fit_stride == 1 else 'th'}); held out: the last "
+        f"{len(t) - ident.fit_samples} ({100 * ident.settings.holdout:g} %)"
+        + ("; torques and regressor filtered alike (parallel filtering): the held-out "
+           "errors are against the filtered torque, the raw column against the logged one"
+           if st.filtered else ""),
         f"- parameter space: {ident.settings.space}, {ident.space.dim} parameters",
         f"- condition number of the column-scaled weighted regressor: {ident.wls.condition:.4g}",
         "",
         "## Fit per joint", "",
         _row("joint", "torque RMS [N m]", "fit RMS error", "relative", "held-out RMS error",
-             "relative", "weight 1/σ"),
-        _row(*["---"] * 7)]
+             "relative", "held-out RMS error, raw torque", "weight 1/σ"),
+        _row(*["---"] * 8)]
     weights = 1.0 / np.maximum(ident.ols.sigma, 1e-300)
     held_scale = np.sqrt(np.mean(ident.held_tau ** 2, axis=0))
     for j, joint in enumerate(names):
@@ -142,7 +147,7 @@ def report_markdown(ident: Identification, source: str) -> str:
                           f"{ident.fit_rms[j] / max(ident.fit_torque_rms[j], 1e-300):.3g}",
                           f"{ident.held_rms[j]:.4g}",
                           f"{ident.held_rms[j] / max(held_scale[j], 1e-300):.3g}",
-                          f"{weights[j]:.4g}"))
+                          f"{ident.held_raw_rms[j]:.4g}", f"{weights[j]:.4g}"))
     if ident.physical is not None:
         lines += ["", "## Physically consistent fit against the unconstrained one", "",
                   _row("joint", "held-out RMS, least squares", "held-out RMS, physical",

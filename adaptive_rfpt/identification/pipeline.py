@@ -29,12 +29,14 @@ from ..dynamics.stacked_regressor import stacked_regressor
 from ..robots import Robot
 from .consistent import PhysicalFit, lift, physical_fit
 from .estimators import Estimate, joint_weights, ordinary_least_squares, weighted_least_squares
-from .filtering import DEFAULT_CUTOFF, DerivedStates, derive_states
+from .filtering import DEFAULT_CUTOFF, DerivedStates, derive_states, lowpass
 from .log import JointLog, LogError
 
 #: Share of the log (its end) held out of the fit to score the predictions.
 HOLDOUT = 0.2
 
+#: The fit samples a filtered log at this many times its cutoff (above Nyquist's 2).
+FIT_RATE_FACTOR = 5.0
 #: ``progress(stage, fraction)``.
 Progress = Callable[[str, float], None]
 
@@ -59,7 +61,11 @@ class IdentifySettings:
 
 @dataclass
 class Identification:
-    """Everything :func:`identify` found (arrays over the held-out samples unless said)."""
+    """Everything :func:`identify` found. ``t``: the samples used (the ends the
+    filter spoils dropped); the first ``fit_samples`` are fitted (every
+    ``fit_stride``-th), the rest held out. ``held_tau``: the held-out torque as
+    fitted (filtered when the states are), ``held_raw_tau``: as logged; the
+    ``*_rms`` are per joint [N m or N]."""
 
     robot: Robot
     settings: IdentifySettings
@@ -67,18 +73,25 @@ class Identification:
     parent: ParameterSpace
     to_space: np.ndarray
     states: DerivedStates
+    t: np.ndarray
     fit_samples: int
+    fit_stride: int
     ols: Estimate
     wls: Estimate
     held_t: np.ndarray
     held_tau: np.ndarray
+    held_raw_tau: np.ndarray
     held_prediction: np.ndarray
+    raw_prediction: np.ndarray
     fit_rms: np.ndarray
     fit_torque_rms: np.ndarray
     held_rms: np.ndarray
+    held_raw_rms: np.ndarray
     physical: PhysicalFit | None = None
     physical_prediction: np.ndarray | None = None
     physical_held_rms: np.ndarray | None = None
+    physical_held_raw_rms: np.ndarray | None = None
+    physical_raw_prediction: np.ndarray | None = None
     physical_theta: np.ndarray | None = None
     notes: list[str] = field(default_factory=list)
 
@@ -143,32 +156,53 @@ def identify(log: JointLog, robot: Robot, settings: IdentifySettings = IdentifyS
     parent, to_space = parent_of(space)
     report("filtering", 0.0)
     states = derive_states(log, cutoff=settings.cutoff, logged_velocity=settings.logged_velocity)
-    n, K = robot.n, len(states.t)
+    n = robot.n
+    A_parent = stacked_regressor(parent, states.q, states.dq, states.ddq,
+                                 progress=lambda f: report("regressor", f))
+    tau = states.tau
+    edge = states.edge
+    K = len(states.t) - 2 * edge
     fit = int(round((1.0 - settings.holdout) * K))
+    # The held-out rows unfiltered: their prediction against the logged torque.
+    held_unfiltered = A_parent[(edge + fit) * n:(len(states.t) - edge) * n].copy() \
+        if states.filtered else None
+    if states.filtered:  # parallel filtering: the torque and every regressor column alike
+        report("filtering", 0.5)
+        shape = A_parent.shape
+        A_parent = lowpass(A_parent.reshape(len(states.t), -1), states.cutoff,
+                           states.rate).reshape(shape)
+        tau = lowpass(tau, states.cutoff, states.rate)
+    keep = slice(edge * n, len(A_parent) - edge * n)
+    A_parent, tau, raw, t = (A_parent[keep], states.trim(tau), states.trim(states.tau),
+                             states.trim(states.t))
+    if held_unfiltered is None:
+        held_unfiltered = A_parent[fit * n:]
     if fit < 2 or K - fit < 1:
         raise LogError(f"{log.source}: {K} usable samples: too few to fit and hold out "
                        f"{100 * settings.holdout:g} %")
-    A_parent = stacked_regressor(parent, states.q, states.dq, states.ddq,
-                                 progress=lambda f: report("regressor", f))
-    b = np.ascontiguousarray(states.tau).ravel()
+    stride = fit_stride(states)
+    fit_rows = (np.arange(0, fit, stride)[:, None] * n + np.arange(n)).ravel()
+    b = np.ascontiguousarray(tau).ravel()
     A = A_parent[:, _independent(space, parent)]
     rows = fit * n
     report("least squares", 0.0)
-    ols = ordinary_least_squares(A[:rows], b[:rows], n)
-    wls = weighted_least_squares(A[:rows], b[:rows], n, ols.sigma)
+    ols = ordinary_least_squares(A[fit_rows], b[fit_rows], n)
+    wls = weighted_least_squares(A[fit_rows], b[fit_rows], n, ols.sigma)
     report("least squares", 1.0)
     prediction = (A[rows:] @ wls.theta).reshape(-1, n)
-    held_tau = states.tau[fit:]
+    independent = _independent(space, parent)
+    raw_prediction = (held_unfiltered[:, independent] @ wls.theta).reshape(-1, n)
     fit_residual = (A[:rows] @ wls.theta - b[:rows]).reshape(-1, n)
     out = Identification(
         robot=robot, settings=settings, space=space, parent=parent, to_space=to_space,
-        states=states, fit_samples=fit, ols=ols, wls=wls, held_t=states.t[fit:],
-        held_tau=held_tau, held_prediction=prediction,
-        fit_rms=_rms(fit_residual), fit_torque_rms=_rms(states.tau[:fit]),
-        held_rms=_rms(prediction - held_tau))
+        states=states, t=t, fit_samples=fit, fit_stride=stride, ols=ols, wls=wls,
+        held_t=t[fit:], held_tau=tau[fit:], held_raw_tau=raw[fit:],
+        held_prediction=prediction, fit_rms=_rms(fit_residual),
+        fit_torque_rms=_rms(tau[:fit]), held_rms=_rms(prediction - tau[fit:]),
+        raw_prediction=raw_prediction, held_raw_rms=_rms(raw_prediction - raw[fit:]))
     if settings.physical and has_link_parameters(parent):
         report("physical fit", 0.0)
-        _physical(out, A_parent[:rows], b[:rows], A_parent[rows:])
+        _physical(out, A_parent[fit_rows], b[fit_rows], A_parent[rows:], held_unfiltered)
         report("physical fit", 1.0)
     elif settings.physical:
         out.notes.append(f"no physically consistent fit: the {settings.space!r} space's "
@@ -177,7 +211,7 @@ def identify(log: JointLog, robot: Robot, settings: IdentifySettings = IdentifyS
 
 
 def _physical(out: Identification, A_fit: np.ndarray, b_fit: np.ndarray,
-              A_held: np.ndarray) -> None:
+              A_held: np.ndarray, A_held_raw: np.ndarray) -> None:
     parent, n = out.parent, out.robot.n
     blocks = link_blocks_of(parent)
     weights = joint_weights(out.ols.sigma)[np.arange(len(b_fit)) % n]
@@ -191,6 +225,16 @@ def _physical(out: Identification, A_fit: np.ndarray, b_fit: np.ndarray,
     out.physical_theta = out.to_space @ fit.theta_parent
     out.physical_prediction = (A_held @ fit.theta_parent).reshape(-1, n)
     out.physical_held_rms = _rms(out.physical_prediction - out.held_tau)
+    out.physical_raw_prediction = (A_held_raw @ fit.theta_parent).reshape(-1, n)
+    out.physical_held_raw_rms = _rms(out.physical_raw_prediction - out.held_raw_tau)
+
+
+def fit_stride(states: DerivedStates) -> int:
+    """Every how many samples the fit takes: filtered signals carry nothing above
+    the cutoff, so ``rate / (FIT_RATE_FACTOR cutoff)`` (1 for unfiltered logs)."""
+    if not states.filtered:
+        return 1
+    return max(1, int(states.rate / (FIT_RATE_FACTOR * states.cutoff)))
 
 
 def _rms(x: np.ndarray) -> np.ndarray:
