@@ -6,7 +6,8 @@ condition number and the collinearity measures do not depend on units.
 
 - :func:`ordinary_least_squares`: ``min ‖A Θ − b‖²``.
 - :func:`weighted_least_squares`: each joint's rows divided by that joint's
-  residual standard deviation ``σ_j`` of the ordinary fit, then ``min ‖W^½ (A Θ
+  residual standard deviation ``σ_j`` (of the ordinary fit, then of the
+  weighted fit, iterated), then ``min ‖W^½ (A Θ
   − b)‖²``; the covariance ``s² (Aᵀ W A)⁻¹`` with ``s²`` the weighted residual
   variance, hence each parameter's standard deviation and relative standard
   deviation ``100 σ_Θk / |Θ_k|`` [%].
@@ -24,6 +25,11 @@ import numpy as np
 #: Variance inflation above which a parameter counts as not excited by the log
 #: (its column is explained by the others up to 1e-8 of its norm squared).
 POOR_EXCITATION = 1e8
+
+
+#: Iterations of the weighted fit's noise estimate, and their relative tolerance.
+REWEIGHT_STEPS = 5
+REWEIGHT_TOLERANCE = 0.01
 
 
 @dataclass(frozen=True)
@@ -98,13 +104,20 @@ def ordinary_least_squares(A: np.ndarray, b: np.ndarray, n: int) -> Estimate:
 
 def weighted_least_squares(A: np.ndarray, b: np.ndarray, n: int,
                            sigma: np.ndarray | None = None) -> Estimate:
-    """Each joint's rows weighted by ``1 / σ_j``; ``sigma`` (n,) the joints' noise
-    levels, by default the residual standard deviations of the ordinary fit."""
-    if sigma is None:
-        sigma = ordinary_least_squares(A, b, n).sigma
-    sigma = np.asarray(sigma, dtype=float)
-    floor = 1e-12 * max(float(np.max(sigma)), 1e-300)
-    return _statistics(A, b, n, 1.0 / np.maximum(sigma, floor))
+    """Each joint's rows weighted by ``1 / σ_j``. ``sigma`` (n,): the joints' noise
+    levels; by default estimated: from the ordinary fit's residuals, then from
+    the weighted fit's, until they change by less than :data:`REWEIGHT_TOLERANCE`
+    (at most :data:`REWEIGHT_STEPS` fits: the ordinary fit's residuals overstate
+    the quiet joints' noise, which the loud joints' errors leak into)."""
+    if sigma is not None:
+        return _statistics(A, b, n, joint_weights(sigma))
+    estimate = ordinary_least_squares(A, b, n)
+    for _ in range(REWEIGHT_STEPS):
+        previous = estimate.sigma
+        estimate = _statistics(A, b, n, joint_weights(previous))
+        if np.all(np.abs(estimate.sigma - previous) <= REWEIGHT_TOLERANCE * previous):
+            break
+    return estimate
 
 
 def joint_weights(sigma: np.ndarray) -> np.ndarray:

@@ -2,7 +2,7 @@
 
 The positions are low-passed by a Butterworth filter of order :data:`ORDER`
 run forwards and backwards (SciPy's ``filtfilt``: no phase lag, the
-magnitude response squared), then differentiated by central differences
+magnitude response squared; each end continued by a fitted cubic first), then differentiated by central differences
 (``numpy.gradient``) for the velocities and once more for the accelerations.
 The first and last :data:`EDGE_PERIODS` periods of the cutoff are dropped:
 there the filter sees the padding, not the robot. A log sampled unevenly
@@ -27,6 +27,8 @@ DEFAULT_CUTOFF = 10.0
 ORDER = 4
 #: Periods of the cutoff dropped at each end of the log.
 EDGE_PERIODS = 2.0
+#: Length of the smooth continuation at each end before filtering, in edge lengths.
+PAD_EDGES = 3
 #: Relative spread of the time steps above which the log is resampled.
 JITTER = 0.01
 #: Fewest samples left after the ends are dropped.
@@ -68,10 +70,33 @@ def sample_rate(t: np.ndarray) -> float:
 
 
 def lowpass(x: np.ndarray, cutoff: float, rate: float) -> np.ndarray:
-    """``x`` (K, n) low-passed at ``cutoff`` [Hz], zero phase, at ``rate`` [Hz]."""
+    """``x`` (K, ...) low-passed along axis 0 at ``cutoff`` [Hz], zero phase, at
+    ``rate`` [Hz]. Each end is first extended by :data:`PAD_EDGES` edge lengths
+    (:func:`edge_samples`) of the cubic fitted to its last edge length of
+    samples, so the filter starts and ends on a smooth continuation (SciPy's
+    odd reflection flips the second derivative there)."""
+    x = np.asarray(x, dtype=float)
+    shape = x.shape
+    flat = x.reshape(len(x), -1)
+    edge = edge_samples(cutoff, rate)
+    span = max(min(edge, len(x)), 4)
+    pad = PAD_EDGES * edge
+    head = _cubic_extension(flat[:span][::-1], pad)[::-1]
+    tail = _cubic_extension(flat[-span:], pad)
     b, a = butter(ORDER, cutoff / (0.5 * rate))
-    return filtfilt(b, a, x, axis=0, padtype="odd", padlen=min(len(x) - 1, 3 * max(len(a),
-                                                                                  len(b))))
+    out = filtfilt(b, a, np.vstack([head, flat, tail]), axis=0, padlen=0)
+    return out[pad:pad + len(x)].reshape(shape)
+
+
+def _cubic_extension(x: np.ndarray, pad: int) -> np.ndarray:
+    """``pad`` samples continuing ``x`` (span, m) past its last row by the cubic
+    least-squares fit of its rows (samples at unit spacing)."""
+    span = len(x)
+    s = (np.arange(span) - (span - 1)) / span  # 0 at the last sample, scaled for conditioning
+    V = np.vander(s, 4)
+    coef, *_ = np.linalg.lstsq(V, x, rcond=None)
+    ahead = np.arange(1, pad + 1) / span
+    return np.vander(ahead, 4) @ coef
 
 
 def edge_samples(cutoff: float, rate: float) -> int:

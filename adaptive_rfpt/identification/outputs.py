@@ -140,7 +140,7 @@ def report_markdown(ident: Identification, source: str) -> str:
         _row("joint", "torque RMS [N m]", "fit RMS error", "relative", "held-out RMS error",
              "relative", "held-out RMS error, raw torque", "weight 1/σ"),
         _row(*["---"] * 8)]
-    weights = 1.0 / np.maximum(ident.ols.sigma, 1e-300)
+    weights = 1.0 / np.maximum(ident.wls.sigma, 1e-300)
     held_scale = np.sqrt(np.mean(ident.held_tau ** 2, axis=0))
     for j, joint in enumerate(names):
         lines.append(_row(joint, f"{ident.fit_torque_rms[j]:.4g}", f"{ident.fit_rms[j]:.4g}",

@@ -187,7 +187,7 @@ def identify(log: JointLog, robot: Robot, settings: IdentifySettings = IdentifyS
     rows = fit * n
     report("least squares", 0.0)
     ols = ordinary_least_squares(A[fit_rows], b[fit_rows], n)
-    wls = weighted_least_squares(A[fit_rows], b[fit_rows], n, ols.sigma)
+    wls = weighted_least_squares(A[fit_rows], b[fit_rows], n)
     report("least squares", 1.0)
     prediction = (A[rows:] @ wls.theta).reshape(-1, n)
     independent = _independent(space, parent)
@@ -214,7 +214,7 @@ def _physical(out: Identification, A_fit: np.ndarray, b_fit: np.ndarray,
               A_held: np.ndarray, A_held_raw: np.ndarray) -> None:
     parent, n = out.parent, out.robot.n
     blocks = link_blocks_of(parent)
-    weights = joint_weights(out.ols.sigma)[np.arange(len(b_fit)) % n]
+    weights = joint_weights(out.wls.sigma)[np.arange(len(b_fit)) % n]
     R = np.linalg.qr(np.column_stack([A_fit * weights[:, None], b_fit * weights]), mode="r")
     theta0 = parent.true_parameters()
     scale = np.abs(theta0) + 1e-6 * max(float(np.max(np.abs(theta0))), 1e-12)
