@@ -3,17 +3,20 @@
 Over the parent space of the estimated one (the full inertial parameters of
 every link plus the joint columns), minimise
 
-    ‖W^½ (A_P Θ_P − b)‖² + λ Σ_l ‖(φ_l − φ_l⁰) / s_l‖²
+    ‖W^½ (A_P Θ_P − b)‖² + λ ‖Nᵀ (φ − φ⁰) / s‖²
 
 with each link with a mass written as ``φ_l = π(η_l)`` in log-Cholesky
 coordinates (:mod:`~adaptive_rfpt.dynamics.log_cholesky`: every ``η`` is a
 physical body), the armature and friction columns bounded below by 0 and the
-offsets free; massless links keep the URDF's values. The small ``λ``
-(:data:`REGULARISATION` relative to the data term) pulls the directions the
-data do not determine towards the URDF's ``φ⁰`` (scaled per link by ``s_l``).
+offsets free; massless links keep the URDF's values. ``N`` spans the
+directions of the link parameters that the identified (base) space does not
+see: ``λ`` (:data:`REGULARISATION` relative to the data term) pulls only
+them towards the URDF's ``φ⁰`` (scaled per link by ``s``), which leaves the
+identifiable combinations to the data and makes the problem well posed.
 The data term is reduced to its triangular factor first (QR of ``W^½ [A_P | b]``),
-so the optimiser (SciPy's trust-region reflective least squares, with the
-analytic Jacobian ``∂π/∂η``) works on (dim + 1) rows whatever the log's length.
+so the optimiser (SciPy's dogleg least squares with rectangular trust
+regions, which handles the bounds; the analytic Jacobian ``∂π/∂η``) works
+on (dim + 1) rows whatever the log's length.
 
 Start: the least-squares estimate in the estimated space lifted to the parent
 by the smallest scaled change of ``Θ_P⁰``; a link that lift leaves unphysical
@@ -25,6 +28,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.linalg import null_space
 from scipy.optimize import least_squares
 
 from ..dynamics.log_cholesky import (
@@ -35,10 +39,10 @@ from ..dynamics.log_cholesky import (
 from ..dynamics.physical_space import LINK_PARAMETERS, PhysicalBlocks, link_min_eigenvalues
 
 #: ``λ`` relative to the mean squared diagonal of the data's triangular factor.
-REGULARISATION = 1e-9
+REGULARISATION = 1e-8
 #: The optimiser's relative tolerances and its budget of evaluations.
-TOLERANCE = 1e-10
-MAX_EVALUATIONS = 300
+TOLERANCE = 1e-14
+MAX_EVALUATIONS = 500
 #: Joint-column kinds bounded below by zero.
 NONNEGATIVE = ("armature", "viscous", "coulomb")
 
@@ -73,13 +77,16 @@ def lift(theta: np.ndarray, to_space: np.ndarray, theta0_parent: np.ndarray,
 
 
 def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.ndarray,
-                 blocks: PhysicalBlocks, joint_kinds: list[str]) -> PhysicalFit:
-    """Minimise ``‖R Θ_P − rhs‖² + λ‖(φ − φ⁰)/s‖²`` over physical links.
+                 blocks: PhysicalBlocks, joint_kinds: list[str],
+                 to_space: np.ndarray) -> PhysicalFit:
+    """Minimise ``‖R Θ_P − rhs‖² + λ‖Nᵀ(φ − φ⁰)/s‖²`` over physical links.
 
     ``R`` (r, P), ``rhs`` (r,): the reduced weighted data term; ``start``,
     ``theta0`` (P,): the lifted least-squares start and the URDF's Θ_P;
     ``blocks``: the links of the parent space; ``joint_kinds``: the kind of each
-    free column (the joint columns, in order)."""
+    free column (the joint columns, in order); ``to_space`` (d, P): the map to
+    the identified space, whose null space ``N`` (in scaled link coordinates)
+    the regularisation acts in."""
     P = R.shape[1]
     links = [int(c) for c in blocks.link_columns]
     free = [int(c) for c in blocks.free_columns]
@@ -96,12 +103,16 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
         if links else np.zeros(0)
     diag = np.abs(np.diag(R)) if R.shape[0] >= P else np.linalg.norm(R, axis=0)
     lam = REGULARISATION * float(np.mean(diag ** 2)) if diag.size else 0.0
-    reg_weight = np.sqrt(lam) / np.where(scale > 0, scale, 1.0)
+    inv_scale = 1.0 / np.where(scale > 0, scale, 1.0)
+    links_index = np.concatenate([np.arange(c, c + LINK_PARAMETERS) for c in links]) if links \
+        else np.zeros(0, dtype=int)
+    # Directions of the link parameters the identified space does not see.
+    N = null_space(to_space[:, links_index] * scale[None, :]) if links else np.zeros((0, 0))
+    reg = np.sqrt(lam) * N.T * inv_scale[None, :]  # (null, 10 L)
     phi0 = np.concatenate([theta0[c:c + LINK_PARAMETERS] for c in links]) if links \
         else np.zeros(0)
     L = len(links)
-    index = np.concatenate([np.arange(c, c + LINK_PARAMETERS) for c in links]) if links \
-        else np.zeros(0, dtype=int)
+    index = links_index
 
     def unpack(x):
         eta = np.ascontiguousarray(x[:L * LINK_PARAMETERS].reshape(L, LINK_PARAMETERS))
@@ -115,29 +126,28 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
 
     def residual(x):
         _, phi, theta = unpack(x)
-        return np.concatenate([R @ theta - rhs, reg_weight * (phi.ravel() - phi0)])
+        return np.concatenate([R @ theta - rhs, reg @ (phi.ravel() - phi0)])
 
     def jacobian(x):
         eta, _, _ = unpack(x)
         dphi = np.empty((L, LINK_PARAMETERS, LINK_PARAMETERS))
         if L:
             log_cholesky_jacobian(eta, dphi)
-        J = np.zeros((R.shape[0] + index.size, L * LINK_PARAMETERS + len(free)))
+        J = np.zeros((R.shape[0] + reg.shape[0], L * LINK_PARAMETERS + len(free)))
         for k, c in enumerate(links):
             cols = slice(k * LINK_PARAMETERS, (k + 1) * LINK_PARAMETERS)
             J[:R.shape[0], cols] = R[:, c:c + LINK_PARAMETERS] @ dphi[k]
-            rows = slice(R.shape[0] + k * LINK_PARAMETERS, R.shape[0] + (k + 1) * LINK_PARAMETERS)
-            J[rows, cols] = reg_weight[k * LINK_PARAMETERS:(k + 1) * LINK_PARAMETERS, None] \
-                * dphi[k]
+            J[R.shape[0]:, cols] = reg[:, cols] @ dphi[k]
         J[:R.shape[0], L * LINK_PARAMETERS:] = R[:, free]
         return J
 
     x0 = np.concatenate([eta0.ravel(), x_free])
     bounds = (np.concatenate([np.full(L * LINK_PARAMETERS, -np.inf), lower]),
               np.full(x0.size, np.inf))
-    solution = least_squares(residual, x0, jac=jacobian, bounds=bounds, method="trf",
-                             x_scale="jac", xtol=TOLERANCE, ftol=TOLERANCE,
-                             gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)
+    with np.errstate(over="ignore", invalid="ignore"):  # trial steps may overflow exp(η)
+        solution = least_squares(residual, x0, jac=jacobian, bounds=bounds, method="dogbox",
+                                 x_scale=1.0, xtol=TOLERANCE, ftol=TOLERANCE,
+                                 gtol=TOLERANCE, max_nfev=MAX_EVALUATIONS)
     _, _, theta = unpack(solution.x)
     _, _, theta_start = unpack(x0)
     eig = link_min_eigenvalues(theta, blocks.link_columns) if L else np.zeros(0)

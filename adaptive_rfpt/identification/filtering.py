@@ -2,8 +2,9 @@
 
 The positions are low-passed by a Butterworth filter of order :data:`ORDER`
 run forwards and backwards (SciPy's ``filtfilt``: no phase lag, the
-magnitude response squared; each end continued by a fitted cubic first), then differentiated by central differences
-(``numpy.gradient``) for the velocities and once more for the accelerations.
+magnitude response squared; each end continued by a fitted cubic first),
+then differentiated by central differences (``numpy.gradient``) for the
+velocities and once more for the accelerations.
 The first and last :data:`EDGE_PERIODS` periods of the cutoff are dropped:
 there the filter sees the padding, not the robot. A log sampled unevenly
 (steps differing by more than :data:`JITTER` relative) is first interpolated

@@ -220,7 +220,7 @@ def _physical(out: Identification, A_fit: np.ndarray, b_fit: np.ndarray,
     scale = np.abs(theta0) + 1e-6 * max(float(np.max(np.abs(theta0))), 1e-12)
     start = lift(out.wls.theta, out.to_space, theta0, scale)
     kinds = [kind for _, kind, _ in parent.joint_columns]
-    fit = physical_fit(R[:, :-1], R[:, -1], start, theta0, blocks, kinds)
+    fit = physical_fit(R[:, :-1], R[:, -1], start, theta0, blocks, kinds, out.to_space)
     out.physical = fit
     out.physical_theta = out.to_space @ fit.theta_parent
     out.physical_prediction = (A_held @ fit.theta_parent).reshape(-1, n)
