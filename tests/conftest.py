@@ -137,3 +137,69 @@ def _user_loop(plant, controller, trajectory, *, cycles, dt, q0=None, dq0=None,
 def user_loop():
     """``user_loop(plant, controller, trajectory, cycles=, dt=, ...)``: see ``_user_loop``."""
     return _user_loop
+
+
+# -- identification: a perturbed plant with friction following a Fourier motion --------
+
+
+def fourier_motion(robot, harmonics: int = 5, base: float = 0.1, seed: int = 1,
+                   scale: float = 0.25):
+    """A seeded 5-harmonic Fourier motion (base ``base`` Hz) around the middle of the
+    limits (``q_i = c_i + Σ_l A_il sin(2π l base t + φ_il)``)."""
+    from adaptive_rfpt.trajectories import SumOfSines
+
+    n = robot.n
+    rng = np.random.default_rng(seed)
+    order = np.arange(1, harmonics + 1)
+    amplitudes = rng.uniform(0.2, 1.0, (n, harmonics)) * scale / np.sqrt(order)
+    phases = rng.uniform(0.0, 2.0 * np.pi, (n, harmonics))
+    frequencies = np.tile(2.0 * np.pi * base * order, (n, 1))
+    lower = np.maximum(robot.lower_limits, -np.pi)
+    upper = np.minimum(robot.upper_limits, np.pi)
+    return SumOfSines(amplitudes, frequencies, phases, 0.5 * (lower + upper))
+
+
+@pytest.fixture(scope="session")
+def plant_friction():
+    """Viscous and Coulomb friction of every joint of the logged plants [N m s/rad, N m]."""
+    return (1.5, 0.8)
+
+
+@pytest.fixture(scope="session")
+def ur5_friction_values(ur5_robot, plant_friction):
+    """That friction as the parameter spaces name it (``<joint>.F_v``, ``<joint>.F_c``)."""
+    return ({f"{j}.F_v": plant_friction[0] for j in ur5_robot.joint_names}
+            | {f"{j}.F_c": plant_friction[1] for j in ur5_robot.joint_names})
+
+
+@pytest.fixture(scope="session")
+def ur5_plant(ur5_robot):
+    """ur5 with seeded random inertia errors (the plant a log comes from)."""
+    from adaptive_rfpt.robots.perturbation import perturbed
+
+    return RigidBodyDynamics(perturbed(ur5_robot, sigma=0.2, com_sigma=0.01, seed=3))
+
+
+@pytest.fixture(scope="session")
+def ur5_clean_log(ur5_robot, ur5_plant, plant_friction):
+    """8 s at 500 Hz of the perturbed ur5 with friction following a Fourier motion
+    exactly (its inverse dynamics), with exact dq and ddq."""
+    from adaptive_rfpt.identification.synthetic import inverse_dynamics_log
+
+    return inverse_dynamics_log(ur5_plant, fourier_motion(ur5_robot), 8.0, 500.0,
+                                friction={j: plant_friction for j in ur5_robot.joint_names})
+
+
+@pytest.fixture(scope="session")
+def ur5_one_joint_log(ur5_robot, ur5_plant, plant_friction):
+    """Like ``ur5_clean_log`` with every joint but the first at rest: a log that
+    cannot identify most parameters."""
+    from adaptive_rfpt.identification.synthetic import inverse_dynamics_log
+    from adaptive_rfpt.trajectories import SumOfSines
+
+    motion = fourier_motion(ur5_robot)
+    amplitudes = motion.amplitudes.copy()
+    amplitudes[1:] = 0.0
+    still = SumOfSines(amplitudes, motion.frequencies, motion.phases, motion.offsets)
+    return inverse_dynamics_log(ur5_plant, still, 8.0, 500.0,
+                                friction={j: plant_friction for j in ur5_robot.joint_names})

@@ -64,7 +64,7 @@ def parameters_toml(ident: Identification, source: str) -> str:
              f"format = {_toml_value(FORMAT)}",
              f"robot = {_toml_value(ident.robot.name)}",
              f"space = {_toml_value(s.space)}",
-             f"joints = {_toml_value(list(ident.robot.joint_names))}",
+             f"joint_names = {_toml_value(list(ident.robot.joint_names))}",
              f"estimator = {_toml_value('weighted least squares')}",
              f"condition_number = {_toml_value(ident.wls.condition)}",
              "",

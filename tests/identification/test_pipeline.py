@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from conftest import FRICTION, joint_values_of
 
 from adaptive_rfpt.dynamics import RigidBodyDynamics
 from adaptive_rfpt.dynamics.mujoco_dynamics import MuJoCoDynamics
@@ -19,15 +18,17 @@ def clean_fit(ur5_robot, ur5_clean_log):
     return identify(ur5_clean_log, ur5_robot)
 
 
-def test_noise_free_log_gives_base_parameters_and_friction(clean_fit, ur5_plant, ur5_robot):
-    truth = clean_fit.space.parameters_of(ur5_plant, joint_values_of(ur5_robot))
+def test_noise_free_log_gives_base_parameters_and_friction(clean_fit, ur5_plant, ur5_robot,
+                                                            ur5_friction_values,
+                                                            plant_friction):
+    truth = clean_fit.space.parameters_of(ur5_plant, ur5_friction_values)
     scale = np.maximum(np.abs(truth), 1e-3 * np.max(np.abs(truth)))
     assert np.max(np.abs(clean_fit.theta - truth) / scale) < 1e-6
     names = clean_fit.space.names
     for joint in ur5_robot.joint_names:
-        np.testing.assert_allclose(clean_fit.theta[names.index(f"{joint}.F_v")], FRICTION[0],
+        np.testing.assert_allclose(clean_fit.theta[names.index(f"{joint}.F_v")], plant_friction[0],
                                    rtol=1e-6)
-        np.testing.assert_allclose(clean_fit.theta[names.index(f"{joint}.F_c")], FRICTION[1],
+        np.testing.assert_allclose(clean_fit.theta[names.index(f"{joint}.F_c")], plant_friction[1],
                                    rtol=1e-6)
     assert clean_fit.poorly_identified() == []
 
@@ -42,12 +43,13 @@ def test_physical_fit_keeps_every_link_physical(clean_fit):
     assert np.all(clean_fit.physical_held_rms <= 1e-5 * torque)
 
 
-def test_identified_urdf_loads_in_pinocchio_and_mujoco(clean_fit, ur5_plant, tmp_path):
+def test_identified_urdf_loads_in_pinocchio_and_mujoco(clean_fit, ur5_plant, plant_friction,
+                                                        tmp_path):
     path = tmp_path / "identified.urdf"
     path.write_text(urdf_text(clean_fit))
     robot = load_robot(str(path))
-    np.testing.assert_allclose(robot.model.damping, FRICTION[0], rtol=1e-6)
-    np.testing.assert_allclose(robot.model.friction, FRICTION[1], rtol=1e-6)
+    np.testing.assert_allclose(robot.model.damping, plant_friction[0], rtol=1e-6)
+    np.testing.assert_allclose(robot.model.friction, plant_friction[1], rtol=1e-6)
     pinocchio = RigidBodyDynamics(robot)
     mujoco = MuJoCoDynamics(robot)
     rng = np.random.default_rng(0)
@@ -61,11 +63,12 @@ def test_identified_urdf_loads_in_pinocchio_and_mujoco(clean_fit, ur5_plant, tmp
                                    rtol=0, atol=1e-6 * scale)
 
 
-def test_noisy_log_without_accelerations(ur5_robot, ur5_clean_log, ur5_plant):
+def test_noisy_log_without_accelerations(ur5_robot, ur5_clean_log, ur5_plant,
+                                        ur5_friction_values):
     noisy = with_sensor_noise(ur5_clean_log, seed=0)
     fit = identify(noisy, ur5_robot)
     assert fit.states.derived == ("dq", "ddq")
-    truth = fit.space.parameters_of(ur5_plant, joint_values_of(ur5_robot))
+    truth = fit.space.parameters_of(ur5_plant, ur5_friction_values)
     names = fit.space.names
     friction = [k for k, name in enumerate(names) if name.endswith((".F_v", ".F_c"))]
     np.testing.assert_allclose(fit.theta[friction], truth[friction], rtol=0.1)
@@ -77,12 +80,7 @@ def test_noisy_log_without_accelerations(ur5_robot, ur5_clean_log, ur5_plant):
     assert np.linalg.norm(fit.physical_held_raw_rms) <= 1.1 * np.linalg.norm(fit.held_raw_rms)
 
 
-def test_log_that_moves_one_joint_only_is_poorly_identified(ur5_robot, ur5_clean_log):
-    log = ur5_clean_log.slice(slice(None))
-    for j in range(1, ur5_robot.n):  # every joint but the first at rest
-        log.q[:, j] = log.q[0, j]
-        log.dq[:, j] = 0.0
-        log.ddq[:, j] = 0.0
-    fit = identify(log, ur5_robot, IdentifySettings(physical=False))
+def test_log_that_moves_one_joint_only_is_poorly_identified(ur5_robot, ur5_one_joint_log):
+    fit = identify(ur5_one_joint_log, ur5_robot, IdentifySettings(physical=False))
     poorly = dict(fit.poorly_identified())
     assert "wrist_3_joint.F_c" in poorly and "shoulder_pan_joint.F_v" not in poorly
