@@ -116,6 +116,27 @@ class SumOfSines:
         }
 
 
+def fourier_trajectory(a, b, base_frequency: float, offsets) -> SumOfSines:
+    """The Fourier series of Swevers et al. (1997) as a :class:`SumOfSines`:
+
+        q_i(t) = q0_i + Σ_l [a_il / (l ω) sin(l ω t) − b_il / (l ω) cos(l ω t)]
+
+    with ``ω = 2π base_frequency`` [Hz], ``a``, ``b`` (n, L) [rad/s] and the
+    offsets ``q0`` (n,); every term has period ``1 / base_frequency``, so the
+    motion repeats (its mean is ``q0``). Term ``l`` is ``A sin(l ω t + φ)``
+    with ``A = √(a² + b²) / (l ω)``, ``φ = atan2(−b, a)``.
+    """
+    a, b = np.atleast_2d(np.asarray(a, dtype=float)), np.atleast_2d(np.asarray(b, dtype=float))
+    if a.shape != b.shape:
+        raise ValueError(f"a {a.shape} and b {b.shape} must have one shape (joints, harmonics)")
+    if not (math.isfinite(base_frequency) and base_frequency > 0.0):
+        raise ValueError(f"base_frequency must be a positive number [Hz], got {base_frequency!r}")
+    omega = 2.0 * math.pi * base_frequency * np.arange(1, a.shape[1] + 1)
+    amplitudes = np.hypot(a, b) / omega
+    phases = np.arctan2(-b, a)
+    return SumOfSines(amplitudes, np.broadcast_to(omega, a.shape).copy(), phases, offsets)
+
+
 def paper_trajectory() -> SumOfSines:
     """The nominal motion of docs/method.md §13, in the model's joint order.
 

@@ -1,0 +1,92 @@
+"""``adaptive-rfpt excite``: design a Fourier-series excitation for identification
+(docs/method.md §17; :mod:`adaptive_rfpt.identification.excitation`)."""
+
+from __future__ import annotations
+
+import argparse
+import warnings
+
+from .common import (
+    EXIT_OK,
+    CLIError,
+    positive_float,
+    print_warnings,
+    robot_argument,
+    say,
+    subparser,
+    whole_number,
+)
+from .overrides import parse_joints
+
+
+def add_parser(subs) -> argparse.ArgumentParser:
+    from ..identification.excitation import DEFAULT_ACCELERATION, OBJECTIVES, ExcitationSettings
+
+    d = ExcitationSettings()
+    p = subparser(
+        subs, "excite", "design an excitation trajectory for identification",
+        "examples:\n"
+        "  adaptive-rfpt excite --robot ur5 --out traj.toml\n"
+        "  adaptive-rfpt excite --robot panda --out traj.toml --harmonics 4 --objective logdet\n\n"
+        "A scenario runs it with trajectory = {type = \"fourier\", file = \"traj.toml\"}.\n"
+        "The motion stays inside the URDF's position limits (with the default\n"
+        "excitation's margins), 80 % of its velocity limits, an acceleration limit and,\n"
+        "with the nominal model, 80 % of its effort limits.")
+    p.add_argument("--robot", required=True, type=robot_argument,
+                   help="bundled or example-robot-data name, or URDF path")
+    p.add_argument("--out", required=True, metavar="FILE.toml", help="the trajectory file")
+    p.add_argument("--duration", type=positive_float, default=d.duration, metavar="S",
+                   help=f"length of the log it is for [s] (default {d.duration:g})")
+    p.add_argument("--harmonics", type=whole_number(1, 20), default=d.harmonics,
+                   help=f"harmonics per joint (default {d.harmonics})")
+    p.add_argument("--base-frequency", type=positive_float, default=d.base_frequency,
+                   metavar="HZ", help=f"base frequency [Hz] (default {d.base_frequency:g})")
+    p.add_argument("--objective", choices=list(OBJECTIVES), default=d.objective,
+                   help="minimise the condition number (default) or maximise the "
+                        "log-determinant of the stacked base regressor")
+    p.add_argument("--max-acceleration", type=positive_float, default=DEFAULT_ACCELERATION,
+                   metavar="A", help=f"acceleration limit [rad/s^2] (default "
+                                     f"{DEFAULT_ACCELERATION:g}; URDFs have none)")
+    p.add_argument("--friction-columns", type=parse_joints, default="all", metavar="JOINTS",
+                   help="friction columns of the base space (default all, as identify)")
+    p.add_argument("--starts", type=whole_number(1, 50), default=d.starts,
+                   help=f"seeded starts of the search (default {d.starts})")
+    p.add_argument("--iterations", type=whole_number(1, 10000), default=d.iterations,
+                   help=f"optimiser iterations per start (default {d.iterations})")
+    p.add_argument("--seed", type=whole_number(0), default=d.seed, help="seed of the starts")
+    p.add_argument("--quiet", "-q", action="store_true",
+                   help="print nothing but warnings and errors")
+    p.set_defaults(func=command)
+    return p
+
+
+def command(args) -> int:
+    from ..identification.excitation import (
+        ExcitationSettings,
+        design_excitation,
+        write_excitation,
+    )
+    from ..robots import load_robot
+
+    if not str(args.out).lower().endswith(".toml"):
+        raise CLIError(f"--out {args.out}: give a .toml file name")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        robot = load_robot(args.robot)
+    print_warnings(caught)
+    settings = ExcitationSettings(duration=args.duration, harmonics=args.harmonics,
+                                  base_frequency=args.base_frequency, objective=args.objective,
+                                  acceleration=args.max_acceleration, starts=args.starts,
+                                  seed=args.seed, iterations=args.iterations)
+    exc = design_excitation(robot, settings, friction=args.friction_columns)
+    try:
+        write_excitation(exc, args.out, robot.name)
+    except OSError as exc_:
+        raise CLIError(f"cannot write {args.out}: {exc_}") from None
+    say(args, f"{robot.name}: condition number {exc.condition:.4g} (the default excitation: "
+              f"{exc.default_condition:.4g}, {exc.default_condition / exc.condition:.3g} times "
+              "higher)")
+    say(args, "largest share of a limit: " + ", ".join(f"{k} {v:.2f}"
+                                                      for k, v in exc.limit_use.items()))
+    say(args, f"wrote {args.out}")
+    return EXIT_OK
