@@ -285,6 +285,11 @@ def _trajectory(spec, robot, n: int, dynamics=None):
                               "type = 'excitation' or 'sines'")
         return paper_trajectory()
     options = copy.deepcopy(trajectory.options)
+    if trajectory.kind == "fourier":
+        from ..identification.excitation import read_excitation
+
+        with reported_at(where.at("file")):
+            return read_excitation(options["file"], robot.joint_names)
     if trajectory.kind == "excitation":
         if "band" in options:
             options["band"] = tuple(options["band"])

@@ -40,7 +40,7 @@ PLANT_ENGINES = ("pinocchio", "closed-form", "mujoco")
 #: Parameter spaces (``parameter_space``; ``auto``: chosen by robot).
 PARAMETER_SPACES = (*SPACE_NAMES, "auto")
 #: Trajectory types (``trajectory.type``).
-TRAJECTORY_TYPES = ("paper", "sines", "excitation")
+TRAJECTORY_TYPES = ("paper", "sines", "excitation", "fourier")
 #: ``initial_state`` that starts the plant on the nominal motion.
 REFERENCE_START = "reference"
 #: cart_beam_hamper physical parameters (``robot.parameters``, ``model.parameters``).
@@ -427,8 +427,10 @@ class RfptMonitorSpec(SwitchSpec):
 @dataclass(frozen=True)
 class TrajectorySpec:
     """The nominal motion: ``kind`` ``paper``, ``sines`` (amplitudes, frequencies
-    [rad/s], phases [rad]: one row per joint, one shape; offsets: one per joint)
-    or ``excitation`` (the robot's default excitation, with its options)."""
+    [rad/s], phases [rad]: one row per joint, one shape; offsets: one per joint),
+    ``excitation`` (the robot's default excitation, with its options) or
+    ``fourier`` (``file``: a trajectory file of ``adaptive-rfpt excite``, resolved
+    against the scenario file's folder)."""
 
     kind: str
     options: dict[str, Any] = field(default_factory=dict)
@@ -446,6 +448,17 @@ class TrajectorySpec:
         elif kind == "excitation":
             v.table(data, where, ("type", *EXCITATION_KEYS))
             cls._excitation(options, where)
+        elif kind == "fourier":
+            v.table(data, where, ("type", "file"))
+            here = where.at("file")
+            path = Path(v.string(v.require(data, "file", where, "give the file that "
+                                           "adaptive-rfpt excite wrote"), here)).expanduser()
+            if not path.is_absolute():
+                path = Path(os.path.abspath(where.folder() / path))
+            if not path.is_file():
+                raise here.error(f"names the trajectory file {data['file']!r}, which was not "
+                                 f"found (looked for {path})")
+            options["file"] = str(path)
         else:
             v.table(data, where, cls.SINE_KEYS)
             cls._sines(options, where)
