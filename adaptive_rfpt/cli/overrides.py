@@ -32,6 +32,7 @@ SHORTHANDS = {
     "armature": "parameter_space.armature",
     "friction_columns": ("parameter_space.viscous", "parameter_space.coulomb"),
     "model_error": "model",
+    "model_parameters": "model",
     "saturation": "saturation",
     "friction": "disturbances",
 }
@@ -201,7 +202,8 @@ def _robot_preset(scenario, name: str, args) -> tuple[list[tuple[str, Any]], lis
             ("space", "the base parameter space" + (
                 "" if getattr(args, "armature", None) is not None else
                 " (with rotor-armature columns where the URDF has armature)")),
-            ("friction", "no disturbance")) if getattr(args, option) is None]
+            ("friction", "no disturbance")) if getattr(args, option) is None
+            and not (option == "model_error" and getattr(args, "model_parameters", None))]
         notes.append(f"note: robot {robot.name} ({robot.n} joints): using "
                      + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "
                                   "inertia safeguard and the default excitation trajectory, "
@@ -232,6 +234,8 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
             continue
         if option == "model_error":
             value = {"mass_scale": value}
+        elif option == "model_parameters":
+            value = {"parameters": str(Path(value).expanduser().resolve())}
         elif option == "friction":
             value = [d for specs in value for d in specs]
         flag = "--" + option.replace("_", "-")

@@ -96,6 +96,10 @@ def add_parser(subs) -> argparse.ArgumentParser:
     run.add_argument("--model-error", type=positive_float, metavar="FACTOR",
                      help="the controller's model: the plant with masses and inertias "
                           "scaled by FACTOR")
+    run.add_argument("--model-parameters", metavar="FILE",
+                     help="start the controller from an identified estimate: the "
+                          "parameters.toml of adaptive-rfpt identify (= --set "
+                          "'model={parameters=\"FILE\"}')")
     run.add_argument("--space", choices=[*SPACE_NAMES, "auto"],
                      help="parameter space (default: the scenario's; auto: paper for "
                           "cart_beam_hamper, base for other robots)")

@@ -90,7 +90,7 @@ def build(scenario) -> BuiltScenario:
     with reported_at(at("parameter_space")):
         space = make_parameter_space(spec.parameter_space.kind, model_dynamics,
                                      **spec.parameter_space.options())
-    theta0 = _initial_estimate(spec, space)
+    theta0 = _initial_estimate(spec, space, robot)
     names = list(plant_dynamics.joint_names)
     friction = []
     for i, d in enumerate(spec.disturbances):
@@ -162,6 +162,8 @@ def _model_dynamics(spec, robot, plant_dynamics):
     if model.kind is None:
         return plant_dynamics
     here = where.at(model.kind)
+    if model.kind == "parameters" and isinstance(model.value, str):
+        return plant_dynamics  # the kinematics; the estimate comes from the file
     if model.kind == "parameters":
         params = CartBeamHamperParameters(**model.value)
         if isinstance(plant_dynamics, CartBeamHamperDynamics):
@@ -185,7 +187,12 @@ def _model_dynamics(spec, robot, plant_dynamics):
         return RigidBodyDynamics(perturbed_from_spec(robot, perturbation))
 
 
-def _initial_estimate(spec, space) -> np.ndarray:
+def _initial_estimate(spec, space, robot) -> np.ndarray:
+    if spec.model.kind == "parameters" and isinstance(spec.model.value, str):
+        from ..identification.warm_start import initial_estimate
+
+        with reported_at(spec.where.at("model").at("parameters")):
+            return initial_estimate(spec.model.value, robot, space)
     theta = spec.model.theta
     if theta is None:
         return space.true_parameters()

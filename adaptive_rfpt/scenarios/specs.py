@@ -204,7 +204,10 @@ def plant_parameters(value: Any, where: Where) -> dict[str, Any]:
 @dataclass(frozen=True)
 class ModelSpec:
     """The controller's model: ``kind`` one of :data:`MODEL_KINDS` with its
-    ``value``, or None (the plant's own model); ``theta``: an explicit Θ^_0."""
+    ``value``, or None (the plant's own model); ``theta``: an explicit Θ^_0.
+    ``parameters`` is a table of cart_beam_hamper parameters, or the path of
+    an identified ``parameters.toml`` (``adaptive-rfpt identify``): its
+    estimate starts the controller (a warm start)."""
 
     kind: str | None = None
     value: Any = None
@@ -224,7 +227,17 @@ class ModelSpec:
         kind = kinds[0]
         here = where.at(kind)
         item = data[kind]
-        if kind == "parameters":
+        if kind == "parameters" and isinstance(item, str):  # an identified estimate
+            path = Path(item).expanduser()
+            if not path.is_absolute():
+                path = Path(os.path.abspath(where.folder() / path))
+            if not path.is_file():
+                raise here.error(f"names the parameters file {item!r}, which was not found "
+                                 f"(looked for {path})")
+            if theta is not None:
+                raise where.error("takes parameters = FILE or theta, not both")
+            item = str(path)
+        elif kind == "parameters":
             item = plant_parameters(item, here)
         elif kind == "urdf":
             item = _urdf_path(v.string(item, here), here)
