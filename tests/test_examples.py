@@ -14,6 +14,7 @@ RUNS = {
     "urdf_arm.py": (["0.3"], "base-parameter error"),
     "replay.py": (["0.5", "replay.html"], "wrote replay.html"),
     "robot_loop.py": (["0.3"], "controller latency per cycle [us]: p50"),
+    "identify_from_log.py": (["4"], "wrote ident/: parameters.toml, identified.urdf"),
 }
 
 

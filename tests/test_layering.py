@@ -84,3 +84,23 @@ def test_controllers_never_import_pinocchio():
     for path in (PACKAGE / "controllers").rglob("*.py"):
         for module, line in _imports(path):
             assert not module.startswith("pinocchio"), f"{path.name}:{line}"
+
+
+#: What identification may import of the package (it reads result files, writes files).
+IDENTIFICATION_USES = {"robots", "dynamics", "trajectories", "simulation.result", "errors",
+                       "atomic", "kernels", "identification"}
+
+
+def test_identification_imports_only_the_layers_below_and_only_cli_and_scenarios_import_it():
+    for path in SOURCES:
+        unit = _unit(path)
+        for module, line in _imports(path):
+            parts = module.split(".")
+            if parts[0] != "adaptive_rfpt" or len(parts) < 2:
+                continue
+            if unit == "identification":
+                used = parts[1] if parts[1] != "simulation" else ".".join(parts[1:3])
+                assert used in IDENTIFICATION_USES, f"{path.name}:{line} imports {module}"
+            elif parts[1] == "identification":
+                assert unit in ("cli", "scenarios", "__init__"), (
+                    f"{path.relative_to(PACKAGE)}:{line} imports {module}")
