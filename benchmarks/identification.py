@@ -7,7 +7,7 @@ Prints Markdown tables:
 1. the designed excitation's condition number next to the default excitation's
    (``adaptive-rfpt excite``);
 2. noise-free logs written by ``adaptive-rfpt run`` (10 s of the designed
-   excitation at dt = 1 ms, a plant with perturbed inertias and viscous +
+   excitation at dt = 0.1 ms, logged at 1 kHz, a plant with perturbed inertias and viscous +
    Coulomb friction on every joint, the URDF written with ``identified.urdf``'s
    writer): the largest relative error of a base parameter and of a friction
    parameter;
@@ -97,7 +97,8 @@ def excitation_table(robots, work: Path) -> dict:
 
 
 def noise_free_table(robots, excitations, work: Path) -> None:
-    print("\n## Noise-free logs written by adaptive-rfpt run (10 s, dt = 1 ms)\n")
+    print("\n## Noise-free logs written by adaptive-rfpt run "
+          "(10 s, dt = 0.1 ms, logged at 1 kHz)\n")
     print("| robot | base parameters | max relative error | friction max relative error | "
           "identify [s] |")
     print("|---|---|---|---|---|")
@@ -111,8 +112,9 @@ def noise_free_table(robots, excitations, work: Path) -> None:
         traj = excitations[name][1]
         cli("run", "--robot", str(urdf), "--set", f'trajectory={{type="fourier", '
             f'file="{traj}"}}', "--friction", f"viscous:{joints}:{FRICTION[0]}:"
-            f"coulomb={FRICTION[1]}", "--duration", "10", "--dt", "1e-3", "--out",
-            str(work / f"{name}-run"), "--no-figures", "--no-replay", "-q", "--no-saturation")
+            f"coulomb={FRICTION[1]}", "--duration", "10", "--dt", "1e-4", "--log-every", "10",
+            "--out", str(work / f"{name}-run"), "--no-figures", "--no-replay", "-q",
+            "--no-saturation")
         log = read_log(work / f"{name}-run" / "result.npz", plant.joint_names)
         start = time.perf_counter()
         fit = identify(log, load_robot(str(urdf)), IdentifySettings(physical=False))
