@@ -7,12 +7,14 @@ every link plus the joint columns), minimise
 
 with each link with a mass written as ``φ_l = π(η_l)`` in log-Cholesky
 coordinates (:mod:`~adaptive_rfpt.dynamics.log_cholesky`: every ``η`` is a
-physical body), the armature and friction columns bounded below by 0 and the
-offsets free; massless links keep the URDF's values. ``N`` spans the
-directions of the link parameters that the identified (base) space does not
-see: ``λ`` (:data:`REGULARISATION` relative to the data term) pulls only
-them towards the URDF's ``φ⁰`` (scaled per link by ``s``), which leaves the
-identifiable combinations to the data and makes the problem well posed.
+physical body), each link's factor diagonal ``e^{d_i}`` at least
+:data:`MIN_THICKNESS` (no degenerate rod or disc), the armature and
+friction columns bounded below by 0, the offsets free and the massless
+links at the URDF's values. ``N`` spans the directions of the link
+parameters that the identified (base) space does not see: ``λ``
+(:data:`REGULARISATION` relative to the data term) pulls only them towards
+the URDF's ``φ⁰`` (scaled per link by ``s``), which leaves the identifiable
+combinations to the data and makes the problem well posed.
 The data term is reduced to its triangular factor first (QR of ``W^½ [A_P | b]``),
 so the optimiser (SciPy's dogleg least squares with rectangular trust
 regions, which handles the bounds; the analytic Jacobian ``∂π/∂η``) works
@@ -25,6 +27,7 @@ is moved back towards the URDF's until it is physical.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -43,6 +46,9 @@ REGULARISATION = 1e-8
 #: The optimiser's relative tolerances and its budget of evaluations.
 TOLERANCE = 1e-14
 MAX_EVALUATIONS = 500
+#: Smallest log-Cholesky diagonal ``e^{d_i}`` [m] of a link (a length: the square
+#: root of a second moment per mass along one axis of the factor).
+MIN_THICKNESS = 1e-3
 #: Joint-column kinds bounded below by zero.
 NONNEGATIVE = ("armature", "viscous", "coulomb")
 
@@ -141,9 +147,13 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
         J[:R.shape[0], L * LINK_PARAMETERS:] = R[:, free]
         return J
 
+    # The log-Cholesky diagonal e^{d_i} [m] at least MIN_THICKNESS: no link degenerates
+    # to a rod or a disc on the cone's boundary (which MuJoCo's parser refuses).
+    eta_lower = np.full((L, LINK_PARAMETERS), -np.inf)
+    eta_lower[:, 1:4] = math.log(MIN_THICKNESS)
+    eta0 = np.maximum(eta0, eta_lower + 1e-9)
     x0 = np.concatenate([eta0.ravel(), x_free])
-    bounds = (np.concatenate([np.full(L * LINK_PARAMETERS, -np.inf), lower]),
-              np.full(x0.size, np.inf))
+    bounds = (np.concatenate([eta_lower.ravel(), lower]), np.full(x0.size, np.inf))
     with np.errstate(over="ignore", invalid="ignore"):  # trial steps may overflow exp(η)
         solution = least_squares(residual, x0, jac=jacobian, bounds=bounds, method="dogbox",
                                  x_scale=1.0, xtol=TOLERANCE, ftol=TOLERANCE,
