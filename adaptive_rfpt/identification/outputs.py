@@ -158,10 +158,12 @@ def report_markdown(ident: Identification, source: str) -> str:
         total = float(np.linalg.norm(ident.physical_held_rms) /
                       max(np.linalg.norm(ident.held_rms), 1e-300))
         eig = ident.physical.min_eigenvalues
+        smallest = float(np.min(eig)) if eig.size else float("nan")
+        verdict = ("Every link is a physical body" if eig.size and smallest > 0.0
+                   else "NOT every link is a physical body")
         lines += ["", f"Held-out RMS over all joints, physical / least squares: {total:.4g}. "
-                  f"Every link is a physical body: smallest eigenvalue of a link's "
-                  f"pseudo-inertia {float(np.min(eig)) if eig.size else float('nan'):.4g} "
-                  f"(> 0). Optimiser: {ident.physical.message} "
+                  f"{verdict}: smallest eigenvalue of a link's pseudo-inertia "
+                  f"{smallest:.4g} kg m². Optimiser: {ident.physical.message} "
                   f"({ident.physical.iterations} evaluations)."]
     lines += ["", "## Parameters", "",
               _row("parameter", "value", "std", "relative std [%]", "physical"),
