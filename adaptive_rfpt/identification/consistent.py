@@ -8,7 +8,8 @@ every link plus the joint columns), minimise
 with each link with a mass written as ``φ_l = π(η_l)`` in log-Cholesky
 coordinates (:mod:`~adaptive_rfpt.dynamics.log_cholesky`: every ``η`` is a
 physical body), each link's factor diagonal ``e^{d_i}`` at least
-:data:`MIN_THICKNESS` (no degenerate rod or disc), the armature and
+:data:`MIN_THICKNESS` (``d_i = log(MIN_THICKNESS + e^{s_i})`` with ``s_i``
+free: no degenerate rod or disc), the armature and
 friction columns bounded below by 0, the offsets free and the massless
 links at the URDF's values. ``N`` spans the directions of the link
 parameters that the identified (base) space does not see: ``λ``
@@ -27,7 +28,6 @@ is moved back towards the URDF's until it is physical.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -120,8 +120,14 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
     L = len(links)
     index = links_index
 
+    def coordinates(x):
+        """η of the optimiser's variables: ``d_i = log(MIN_THICKNESS + e^{s_i})``."""
+        eta = np.array(x[:L * LINK_PARAMETERS].reshape(L, LINK_PARAMETERS))
+        eta[:, 1:4] = np.log(MIN_THICKNESS + np.exp(eta[:, 1:4]))
+        return eta
+
     def unpack(x):
-        eta = np.ascontiguousarray(x[:L * LINK_PARAMETERS].reshape(L, LINK_PARAMETERS))
+        eta = np.ascontiguousarray(coordinates(x))
         phi = np.empty_like(eta)
         if L:
             log_cholesky_parameters(eta, phi)
@@ -139,6 +145,8 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
         dphi = np.empty((L, LINK_PARAMETERS, LINK_PARAMETERS))
         if L:
             log_cholesky_jacobian(eta, dphi)
+            grow = np.exp(x[:L * LINK_PARAMETERS].reshape(L, LINK_PARAMETERS)[:, 1:4])
+            dphi[:, :, 1:4] *= (grow / (MIN_THICKNESS + grow))[:, None, :]
         J = np.zeros((R.shape[0] + reg.shape[0], L * LINK_PARAMETERS + len(free)))
         for k, c in enumerate(links):
             cols = slice(k * LINK_PARAMETERS, (k + 1) * LINK_PARAMETERS)
@@ -147,13 +155,15 @@ def physical_fit(R: np.ndarray, rhs: np.ndarray, start: np.ndarray, theta0: np.n
         J[:R.shape[0], L * LINK_PARAMETERS:] = R[:, free]
         return J
 
-    # The log-Cholesky diagonal e^{d_i} [m] at least MIN_THICKNESS: no link degenerates
-    # to a rod or a disc on the cone's boundary (which MuJoCo's parser refuses).
-    eta_lower = np.full((L, LINK_PARAMETERS), -np.inf)
-    eta_lower[:, 1:4] = math.log(MIN_THICKNESS)
-    eta0 = np.maximum(eta0, eta_lower + 1e-9)
-    x0 = np.concatenate([eta0.ravel(), x_free])
-    bounds = (np.concatenate([eta_lower.ravel(), lower]), np.full(x0.size, np.inf))
+    # The log-Cholesky diagonal e^{d_i} [m] above MIN_THICKNESS: no link degenerates to
+    # a rod or a disc on the cone's boundary (which MuJoCo's parser refuses). The
+    # optimiser moves s_i with d_i = log(MIN_THICKNESS + e^{s_i}).
+    x_eta = eta0.copy()
+    x_eta[:, 1:4] = np.log(np.maximum(np.exp(eta0[:, 1:4]) - MIN_THICKNESS,
+                                      1e-3 * MIN_THICKNESS))
+    x0 = np.concatenate([x_eta.ravel(), x_free])
+    bounds = (np.concatenate([np.full(L * LINK_PARAMETERS, -np.inf), lower]),
+              np.full(x0.size, np.inf))
     with np.errstate(over="ignore", invalid="ignore"):  # trial steps may overflow exp(η)
         solution = least_squares(residual, x0, jac=jacobian, bounds=bounds, method="dogbox",
                                  x_scale=1.0, xtol=TOLERANCE, ftol=TOLERANCE,
