@@ -131,7 +131,10 @@ def command(args) -> int:
         worst = sorted(poorly, key=lambda p: -p[1])
         listed = "; ".join(f"{name} (relative std {rel:.3g} %)" for name, rel in worst[:4])
         more = f" and {len(worst) - 4} more" if len(worst) > 4 else ""
+        fix = ("log a richer motion (adaptive-rfpt excite)" if args.space.startswith("base")
+               else f"no motion identifies every parameter of the {args.space!r} space: use "
+                    "--space base, or log a richer motion (adaptive-rfpt excite)")
         raise CLIError(f"the log does not excite {len(poorly)} of {ident.space.dim} parameters: "
                        f"{listed}{more}; the identifiable ones are written to {args.out} "
-                       "(report.md lists all); log a richer motion (adaptive-rfpt excite)")
+                       f"(report.md lists all); {fix}")
     return EXIT_OK
