@@ -20,9 +20,7 @@ from .overrides import parse_joints
 
 
 def add_parser(subs) -> argparse.ArgumentParser:
-    from ..identification.excitation import DEFAULT_ACCELERATION, OBJECTIVES, ExcitationSettings
-
-    d = ExcitationSettings()
+    from ..identification import defaults as d
     p = subparser(
         subs, "excite", "design an excitation trajectory for identification",
         "examples:\n"
@@ -35,25 +33,26 @@ def add_parser(subs) -> argparse.ArgumentParser:
     p.add_argument("--robot", required=True, type=robot_argument,
                    help="bundled or example-robot-data name, or URDF path")
     p.add_argument("--out", required=True, metavar="FILE.toml", help="the trajectory file")
-    p.add_argument("--duration", type=positive_float, default=d.duration, metavar="S",
-                   help=f"length of the log it is for [s] (default {d.duration:g})")
-    p.add_argument("--harmonics", type=whole_number(1, 20), default=d.harmonics,
-                   help=f"harmonics per joint (default {d.harmonics})")
-    p.add_argument("--base-frequency", type=positive_float, default=d.base_frequency,
-                   metavar="HZ", help=f"base frequency [Hz] (default {d.base_frequency:g})")
-    p.add_argument("--objective", choices=list(OBJECTIVES), default=d.objective,
+    p.add_argument("--duration", type=positive_float, default=d.EXCITATION_DURATION, metavar="S",
+                   help=f"length of the log it is for [s] (default {d.EXCITATION_DURATION:g})")
+    p.add_argument("--harmonics", type=whole_number(1, 20), default=d.EXCITATION_HARMONICS,
+                   help=f"harmonics per joint (default {d.EXCITATION_HARMONICS})")
+    p.add_argument("--base-frequency", type=positive_float, default=d.EXCITATION_BASE_FREQUENCY,
+                   metavar="HZ",
+                   help=f"base frequency [Hz] (default {d.EXCITATION_BASE_FREQUENCY:g})")
+    p.add_argument("--objective", choices=list(d.OBJECTIVES), default=d.OBJECTIVES[0],
                    help="minimise the condition number (default) or maximise the "
                         "log-determinant of the stacked base regressor")
-    p.add_argument("--max-acceleration", type=positive_float, default=DEFAULT_ACCELERATION,
+    p.add_argument("--max-acceleration", type=positive_float, default=d.DEFAULT_ACCELERATION,
                    metavar="A", help=f"acceleration limit [rad/s^2] (default "
-                                     f"{DEFAULT_ACCELERATION:g}; URDFs have none)")
+                                     f"{d.DEFAULT_ACCELERATION:g}; URDFs have none)")
     p.add_argument("--friction-columns", type=parse_joints, default="all", metavar="JOINTS",
                    help="friction columns of the base space (default all, as identify)")
-    p.add_argument("--starts", type=whole_number(1, 50), default=d.starts,
-                   help=f"seeded starts of the search (default {d.starts})")
-    p.add_argument("--iterations", type=whole_number(1, 10000), default=d.iterations,
-                   help=f"optimiser iterations per start (default {d.iterations})")
-    p.add_argument("--seed", type=whole_number(0), default=d.seed, help="seed of the starts")
+    p.add_argument("--starts", type=whole_number(1, 50), default=d.EXCITATION_STARTS,
+                   help=f"seeded starts of the search (default {d.EXCITATION_STARTS})")
+    p.add_argument("--iterations", type=whole_number(1, 10000), default=d.EXCITATION_ITERATIONS,
+                   help=f"optimiser iterations per start (default {d.EXCITATION_ITERATIONS})")
+    p.add_argument("--seed", type=whole_number(0), default=0, help="seed of the starts")
     p.add_argument("--quiet", "-q", action="store_true",
                    help="print nothing but warnings and errors")
     p.set_defaults(func=command)

@@ -22,8 +22,7 @@ from .progress import progress_wanted
 
 def add_parser(subs) -> argparse.ArgumentParser:
     from ..dynamics import SPACE_NAMES
-    from ..identification.filtering import DEFAULT_CUTOFF
-    from ..identification.pipeline import HOLDOUT
+    from ..identification.defaults import DEFAULT_CUTOFF, HOLDOUT
 
     p = subparser(
         subs, "identify", "identify a robot's parameters from a log of its joints",

@@ -42,17 +42,23 @@ from ..trajectories import (
     joint_margins,
     robot_excitation_trajectory,
 )
+from .defaults import (
+    DEFAULT_ACCELERATION,
+    EXCITATION_BASE_FREQUENCY,
+    EXCITATION_DURATION,
+    EXCITATION_HARMONICS,
+    EXCITATION_ITERATIONS,
+    EXCITATION_STARTS,
+    OBJECTIVES,
+)
 
 #: ``format`` of a trajectory file written by :func:`write_excitation`.
 FORMAT = "adaptive_rfpt fourier trajectory 1"
-#: Acceleration limit [rad/s² or m/s²] where the URDF has none (URDFs never do).
-DEFAULT_ACCELERATION = 8.0
 #: Share of the URDF's velocity and effort limits the motion may use.
 VELOCITY_SHARE = 0.8
 EFFORT_SHARE = 0.8
 #: Velocity limit [rad/s] where the URDF gives none.
 DEFAULT_VELOCITY = 2.0
-OBJECTIVES = ("cond", "logdet")
 
 
 class ExcitationFileError(InputError):
@@ -66,15 +72,15 @@ class ExcitationSettings:
     ``logdet``; ``acceleration`` limit; ``starts`` and ``seed`` of the search;
     ``iterations`` per start."""
 
-    duration: float = 10.0
-    harmonics: int = 5
-    base_frequency: float = 0.1
+    duration: float = EXCITATION_DURATION
+    harmonics: int = EXCITATION_HARMONICS
+    base_frequency: float = EXCITATION_BASE_FREQUENCY
     samples: int = 100
     objective: str = "cond"
     acceleration: float = DEFAULT_ACCELERATION
-    starts: int = 2
+    starts: int = EXCITATION_STARTS
     seed: int = 0
-    iterations: int = 15
+    iterations: int = EXCITATION_ITERATIONS
 
 
 @dataclass

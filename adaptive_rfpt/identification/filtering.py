@@ -19,11 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.signal import butter, filtfilt
 
+from .defaults import DEFAULT_CUTOFF
 from .log import JointLog, LogError
 
-#: Default cutoff of the position filter [Hz]: 20 times the highest harmonic of
-#: the default 0.1 Hz, 5-harmonic excitation, far below any servo rate.
-DEFAULT_CUTOFF = 10.0
 #: Order of the Butterworth filter (before the forward-backward pass doubles it).
 ORDER = 4
 #: Periods of the cutoff dropped at each end of the log.

@@ -28,12 +28,10 @@ from ..dynamics.physical_space import link_blocks_of
 from ..dynamics.stacked_regressor import stacked_regressor
 from ..robots import Robot
 from .consistent import PhysicalFit, lift, physical_fit
+from .defaults import HOLDOUT
 from .estimators import Estimate, joint_weights, ordinary_least_squares, weighted_least_squares
 from .filtering import DEFAULT_CUTOFF, DerivedStates, derive_states, lowpass
 from .log import JointLog, LogError
-
-#: Share of the log (its end) held out of the fit to score the predictions.
-HOLDOUT = 0.2
 
 #: The fit samples a filtered log at this many times its cutoff (above Nyquist's 2).
 FIT_RATE_FACTOR = 5.0
