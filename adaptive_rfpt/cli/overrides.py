@@ -32,6 +32,7 @@ SHORTHANDS = {
     "armature": "parameter_space.armature",
     "friction_columns": ("parameter_space.viscous", "parameter_space.coulomb"),
     "model_error": "model",
+    "model_parameters": "model",
     "saturation": "saturation",
     "friction": "disturbances",
     "package_path": "robot.package_path",
@@ -224,7 +225,8 @@ def _robot_note(before, scenario, args) -> str:
         ("space", "the base parameter space" + (
             "" if getattr(args, "armature", None) is not None else
             " (with rotor-armature columns where the URDF has armature)")),
-        ("friction", "no disturbance")) if getattr(args, option, None) is None]
+        ("friction", "no disturbance")) if getattr(args, option, None) is None
+        and not (option == "model_error" and getattr(args, "model_parameters", None))]
     named = getattr(args, "scenario", None) is not None or getattr(args, "from_result", None)
     return (f"note: robot {robot.name} ({robot.n} joints): using "
             + ", ".join([*reset, "the arm gains (K_D relative to the inertia), the "
@@ -253,6 +255,8 @@ def command_line_settings(scenario, args) -> tuple[list[tuple[str, Any, str]], l
             continue
         if option == "model_error":
             value = {"mass_scale": value}
+        elif option == "model_parameters":
+            value = {"parameters": str(Path(value).expanduser().resolve())}
         elif option == "friction":
             value = [d for specs in value for d in specs]
         elif option == "package_path":
