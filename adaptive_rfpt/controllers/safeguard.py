@@ -31,7 +31,7 @@ the candidate (the law :func:`safeguard_limit`):
    candidate is kept and the check is counted as failed.
 
 Admissibility is tested with a Cholesky factorisation of ``H^(Θ) − μ I`` and
-of ``H^(Θ) − ρ H^_0`` (:mod:`.matrix_checks`). Checks run every ``every``
+of ``H^(Θ) − ρ H^_0`` (:mod:`adaptive_rfpt.dynamics.symmetric_matrices`). Checks run every ``every``
 cycles (default 10, i.e. 1 ms at δt = 1e-4 s; the basis's ``n`` regressor
 calls are the cost) at the configuration predicted for the next cycle,
 ``q + δt dq`` (exact for explicit Euler); between checks the steps pass
@@ -45,9 +45,10 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import as_array, kernel, record
 from .gains import positive_scalar
-from .matrix_checks import cholesky_succeeds, model_inertia, smallest_eigenvalue
+from .matrix_checks import model_inertia
 
 #: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
 #: state (``cycle``: tuning steps seen, the counters and minima of
@@ -81,7 +82,7 @@ def admissible(rec, B, theta, H0, H, D, L):
     ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
     s = rec[0]
     model_inertia(B, theta, H)
-    if s["mu"] > 0.0 and not cholesky_succeeds(H, s["mu"], L):
+    if s["mu"] > 0.0 and not cholesky(H, s["mu"], L):
         return False
     rho = s["relative"]
     if rho > 0.0:
@@ -89,7 +90,7 @@ def admissible(rec, B, theta, H0, H, D, L):
         for i in range(n):
             for j in range(n):
                 D[i, j] = H[i, j] - rho * H0[i, j]
-        if not cholesky_succeeds(D, 0.0, L):
+        if not cholesky(D, 0.0, L):
             return False
     return True
 

@@ -1,9 +1,13 @@
 """Small symmetric matrices (the links' 4 × 4 pseudo-inertias) as compiled kernels.
 
-Cyclic Jacobi eigen-decomposition, the smallest eigenvalue, the square root
-and exponential of a symmetric matrix through it, the exponential-map step
-``J ← J^½ exp(δ J^½ G J^½) J^½`` that keeps ``J`` positive definite, and a
-Cholesky factorisation with the inverse of a positive-definite matrix.
+Cyclic Jacobi eigen-decomposition, the square root and exponential of a
+symmetric matrix through it, the exponential-map step
+``J ← J^½ exp(δ J^½ G J^½) J^½`` that keeps ``J`` positive definite; the
+smallest eigenvalue alone (Householder tridiagonalisation and bisection: the
+inertia safeguard's, docs/method.md §9; the links' ``J`` take theirs from the
+Jacobi decomposition, relatively accurate on their scale-separated spectra);
+a Cholesky factorisation of ``A − shift·I`` (the safeguard's test of
+definiteness) with the inverse of a positive-definite matrix.
 
 Every function is an :func:`~adaptive_rfpt.kernels.kernel` (plain loops,
 ``math.sqrt`` / ``math.exp``, no ``np.linalg``, no BLAS), so it gives the same
@@ -91,21 +95,97 @@ def symmetric_eigen(A, w, V):
     return sweeps
 
 
-@kernel
-def smallest_eigenvalue(A):
-    """The smallest eigenvalue of the symmetric part of ``A`` (n × n)."""
+@kernel(inline=False)
+def smallest_eigenvalue(A, W):
+    """The smallest eigenvalue of the symmetric ``A`` (n, n), ``W`` (n, n) work.
+
+    Householder reduction to a tridiagonal matrix (the same eigenvalues), then
+    bisection on the count of eigenvalues below a shift (the Sturm sequence of
+    the LDLᵀ pivots) between the tridiagonal's Gershgorin bounds, to a width of
+    1e-14 of the bounds' magnitude.
+    """
     n = A.shape[0]
-    w = np.empty(n)
-    V = np.empty((n, n))
-    symmetric_eigen(A, w, V)
-    return w[0]
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = A[i, j]
+    p = np.empty(n)
+    for k in range(n - 2):
+        sigma = 0.0
+        for i in range(k + 1, n):
+            sigma += W[i, k] * W[i, k]
+        sigma = math.sqrt(sigma)
+        if sigma == 0.0:
+            continue
+        x0 = W[k + 1, k]
+        alpha = -sigma if x0 > 0.0 else sigma
+        # v = x − alpha e_1, kept in the column below the diagonal; h = vᵀv / 2
+        W[k + 1, k] = x0 - alpha
+        h = sigma * (sigma + abs(x0))
+        for i in range(k + 1, n):  # p = A' v / h
+            acc = 0.0
+            for j in range(k + 1, n):
+                acc += W[i, j] * W[j, k]
+            p[i] = acc / h
+        c = 0.0
+        for i in range(k + 1, n):
+            c += W[i, k] * p[i]
+        c = c / (2.0 * h)
+        for i in range(k + 1, n):  # q = p − c v
+            p[i] = p[i] - c * W[i, k]
+        for i in range(k + 1, n):  # A' −= v qᵀ + q vᵀ
+            for j in range(k + 1, n):
+                W[i, j] -= W[i, k] * p[j] + p[i] * W[j, k]
+        W[k + 1, k] = alpha
+    # the tridiagonal: diagonal W[i, i], off-diagonal W[i + 1, i]
+    lo = math.inf
+    hi = -math.inf
+    for i in range(n):
+        r = 0.0
+        if i > 0:
+            r += abs(W[i, i - 1])
+        if i < n - 1:
+            r += abs(W[i + 1, i])
+        lo = min(lo, W[i, i] - r)
+        hi = max(hi, W[i, i] + r)
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        return math.nan
+    scale = max(abs(lo), abs(hi))
+    pivmin = 1e-300
+    for _ in range(200):
+        if hi - lo <= 1e-14 * scale:
+            break
+        mid = 0.5 * (lo + hi)
+        below = False  # any eigenvalue below mid (a negative LDLᵀ pivot)
+        q = W[0, 0] - mid
+        for i in range(n):
+            if i > 0:
+                if abs(q) < pivmin:
+                    q = -pivmin
+                e = W[i, i - 1]
+                q = W[i, i] - mid - e * e / q
+            if q < 0.0:
+                below = True
+                break
+        if below:
+            hi = mid
+        else:
+            lo = mid
+    return 0.5 * (lo + hi)
 
 
 @kernel
 def smallest_eigenvalues(J, out):
-    """``out[k]``: the smallest eigenvalue of ``J[k]``, ``J`` (L, n, n), ``out`` (L,)."""
+    """``out[k]``: the smallest eigenvalue of the symmetric part of ``J[k]``, ``J``
+    (L, n, n), ``out`` (L,); from the Jacobi decomposition, whose small
+    eigenvalues keep their relative accuracy on the scale-separated pseudo-inertias
+    (cond(J) up to ~1e17): the bisection of :func:`smallest_eigenvalue` resolves
+    ``λ_min`` to ~1e-14 λ_max only."""
+    n = J.shape[1]
+    w = np.empty(n)
+    V = np.empty((n, n))
     for k in range(J.shape[0]):
-        out[k] = smallest_eigenvalue(J[k])
+        symmetric_eigen(J[k], w, V)
+        out[k] = w[0]
 
 
 @kernel
@@ -210,25 +290,25 @@ def exponential_map_step(J, G, delta, out):
 
 
 @kernel
-def cholesky(A, L):
-    """Lower-triangular ``L`` with ``A = L Lᵀ`` (n × n, ``A`` symmetric, its
-    lower triangle read); returns False if ``A`` is not positive definite."""
+def cholesky(A, shift, L):
+    """Whether ``A − shift·I`` (n, n, symmetric, its lower triangle read) is positive
+    definite: its Cholesky factor exists, written into the lower triangle of ``L``
+    (the strict upper triangle is left as it was). Not a number anywhere counts
+    as not positive definite."""
     n = A.shape[0]
-    for i in range(n):
-        for j in range(n):
-            L[i, j] = 0.0
     for j in range(n):
-        d = A[j, j]
+        s = A[j, j] - shift
         for k in range(j):
-            d -= L[j, k] * L[j, k]
-        if not d > 0.0:
+            s -= L[j, k] * L[j, k]
+        if not s > 0.0:
             return False
-        L[j, j] = math.sqrt(d)
+        d = math.sqrt(s)
+        L[j, j] = d
         for i in range(j + 1, n):
             s = A[i, j]
             for k in range(j):
                 s -= L[i, k] * L[j, k]
-            L[i, j] = s / L[j, j]
+            L[i, j] = s / d
     return True
 
 
@@ -238,7 +318,7 @@ def spd_inverse(A, out):
     factor (exactly symmetric); returns False if ``A`` is not positive definite."""
     n = A.shape[0]
     L = np.empty((n, n))
-    if not cholesky(A, L):
+    if not cholesky(A, 0.0, L):
         return False
     inv = np.zeros((n, n))  # L⁻¹, lower triangular, by forward substitution
     for j in range(n):

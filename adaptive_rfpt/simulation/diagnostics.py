@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers.matrix_checks import min_eig_model_inertia
 from ..dynamics.parameter_spaces import ParameterSpace
 from ..dynamics.physical_space import (
     SINGULAR_TOLERANCE,
@@ -46,14 +47,10 @@ def diagnostic_rows(count: int, rows: int = DIAGNOSTIC_ROWS) -> np.ndarray:
 
 
 def min_eig_model_inertia_rows(space, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """``λ_min(sym H^(q_k))`` for rows ``q`` (rows, n) and ``theta`` (rows, dim)."""
-    out = np.full(len(q), np.nan)
-    for k, (qk, tk) in enumerate(zip(q, theta, strict=True)):
-        if np.all(np.isfinite(qk)) and np.all(np.isfinite(tk)):
-            H = space.inertia_basis(np.asarray(qk, dtype=float)) @ tk
-            if np.all(np.isfinite(H)):
-                out[k] = np.linalg.eigvalsh(0.5 * (H + H.T))[0]
-    return out
+    """``λ_min(sym H^(q_k))`` for rows ``q`` (rows, n) and ``theta`` (rows, dim)
+    (:func:`~adaptive_rfpt.controllers.matrix_checks.min_eig_model_inertia`)."""
+    return np.array([min_eig_model_inertia(space, qk, tk)
+                     for qk, tk in zip(q, theta, strict=True)], dtype=float)
 
 
 def physical_consistency(result: SimulationResult, space: ParameterSpace, controller: object = None,

@@ -30,7 +30,7 @@ from .spec import (
     point_key,
     sweep_from_dict,
 )
-from .worker import METRICS, OBJECTIVES, PointTask, model_inertia, run_point
+from .worker import METRICS, OBJECTIVES, PointTask, run_point
 
 __all__ = [
     "EXECUTORS",
@@ -50,7 +50,6 @@ __all__ = [
     "default_workers",
     "load_sweep",
     "loads_sweep",
-    "model_inertia",
     "point_key",
     "run_point",
     "run_sweep",

@@ -16,6 +16,7 @@ from typing import Any
 
 import numpy as np
 
+from ..controllers.matrix_checks import min_eig_model_inertia
 from ..scenarios import Scenario
 from ..simulation import DivergenceError
 
@@ -102,22 +103,6 @@ def result_metrics(result, space, transient: float) -> dict[str, Any]:
         ),
         "simulated_time": float(summary["simulated_time"]),
     }
-
-
-def model_inertia(space, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
-    """The controller's model inertia ``H^(q)`` for the estimate ``theta``, (n, n):
-    the parameter space's inertia basis times Θ^ (docs/method.md §9)."""
-    return space.inertia_basis(np.asarray(q, dtype=float)) @ np.asarray(theta, dtype=float)
-
-
-def min_eig_model_inertia(space, q: np.ndarray, theta: np.ndarray) -> float:
-    """Smallest eigenvalue of the symmetric part of ``H^(q)`` (NaN if not finite)."""
-    if not (np.all(np.isfinite(q)) and np.all(np.isfinite(theta))):
-        return float("nan")
-    H = model_inertia(space, q, theta)
-    if not np.all(np.isfinite(H)):
-        return float("nan")
-    return float(np.linalg.eigvalsh(0.5 * (H + H.T))[0])
 
 
 def failed_outcome(message: str) -> dict[str, Any]:

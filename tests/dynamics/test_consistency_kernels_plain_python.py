@@ -37,7 +37,7 @@ def outputs():
     out["w"], out["V"] = np.empty(4), np.empty((4, 4)); sm.symmetric_eigen(A, out["w"], out["V"])
     out["exp"] = np.empty((4, 4)); sm.symmetric_exp(A, out["exp"])
     out["sqrt"] = np.empty((4, 4)); sm.symmetric_sqrt(out["J"][0], out["sqrt"])
-    out["chol"] = np.empty((4, 4)); sm.cholesky(out["J"][1], out["chol"])
+    out["chol"] = np.zeros((4, 4)); sm.cholesky(out["J"][1], 0.0, out["chol"])
     out["inv"] = np.empty((4, 4)); sm.spd_inverse(out["J"][2], out["inv"])
     G = rng.standard_normal((6, 4, 4)); G = G + G.transpose(0, 2, 1)
     out["step"] = np.empty((6, 4, 4)); sm.exponential_map_step(out["J"], G, 0.05, out["step"])

@@ -1,5 +1,5 @@
-"""Jacobi eigen-decomposition, exp / sqrt, the exponential-map step, Cholesky and
-inverse of small symmetric matrices, against NumPy's LAPACK."""
+"""Jacobi eigen-decomposition, exp / sqrt, the exponential-map step, the smallest
+eigenvalue, Cholesky and inverse of small symmetric matrices, against NumPy's LAPACK."""
 
 from __future__ import annotations
 
@@ -62,7 +62,9 @@ def test_eigen_decomposition_is_lapacks(A, rng):
     np.testing.assert_allclose(V.T @ V, np.eye(4), rtol=0, atol=1e-14)
     np.testing.assert_allclose(V @ np.diag(w) @ V.T, A, rtol=0, atol=1e-13 * scale)
     assert sweeps <= 10
-    assert smallest_eigenvalue(A) == w[0]
+    # the Householder-bisection smallest eigenvalue agrees with the Jacobi one
+    lam = smallest_eigenvalue(A, np.empty((4, 4)))
+    np.testing.assert_allclose(lam, w[0], rtol=0, atol=1e-13 * scale)
 
 
 def test_batched_smallest_eigenvalues(rng):
@@ -98,14 +100,14 @@ def test_cholesky_and_inverse(rng):
     for _ in range(20):
         A = random_spd(rng, spread=6)
         L, inv = np.empty((4, 4)), np.empty((4, 4))
-        assert cholesky(A, L)
-        np.testing.assert_allclose(L, np.linalg.cholesky(A), rtol=0,
+        assert cholesky(A, 0.0, L)
+        np.testing.assert_allclose(np.tril(L), np.linalg.cholesky(A), rtol=0,
                                    atol=1e-13 * np.sqrt(np.abs(A).max()))
         assert spd_inverse(A, inv)
         np.testing.assert_array_equal(inv, inv.T)
         np.testing.assert_allclose(inv @ A, np.eye(4), rtol=0, atol=1e-9)
     indefinite = np.diag([1.0, 1.0, -1.0, 1.0])
-    assert not cholesky(indefinite, L) and not spd_inverse(indefinite, inv)
+    assert not cholesky(indefinite, 0.0, L) and not spd_inverse(indefinite, inv)
 
 
 # -- the exponential-map step --------------------------------------------------------------
@@ -161,7 +163,7 @@ def test_exponential_map_keeps_the_pseudo_inertia_positive_definite_from_a_bad_s
         G = np.array([S_inv @ X @ S_inv / np.abs(X).max()])
         assert exponential_map_step(J, G, 0.3, out) == -1
         J = out.copy()
-        assert smallest_eigenvalue(J[0]) > 0.0
+        assert smallest_eigenvalue(J[0], np.empty((4, 4))) > 0.0
         assert np.linalg.eigvalsh(J[0])[0] > 0.0
         np.testing.assert_array_equal(J[0], J[0].T)
 
@@ -173,3 +175,30 @@ def test_exponential_map_step_reports_a_non_positive_definite_link(rng):
     assert exponential_map_step(J, G, 0.1, out) == 1
     np.testing.assert_array_equal(out[1], J[1])
     np.testing.assert_allclose(out[2], reference_step(J[2], G[2], 0.1), rtol=0, atol=1e-11)
+
+
+def _spd_of_condition(rng, n, cond=1e3):
+    Q, _ = np.linalg.qr(rng.standard_normal((n, n)))
+    return (Q * np.geomspace(1.0, 1.0 / cond, n)) @ Q.T
+
+
+@pytest.mark.parametrize("n", [1, 3, 7, 19])
+def test_shifted_cholesky_and_smallest_eigenvalue(rng, n):
+    """The inertia safeguard's tests (docs/method.md §9) on matrices of any size:
+    ``A − shift·I`` positive definite exactly when the shift is below ``λ_min``."""
+    for _ in range(20):
+        A = _spd_of_condition(rng, n) * rng.uniform(0.1, 100.0)
+        L = np.zeros((n, n))
+        assert cholesky(A, 0.0, L)
+        np.testing.assert_allclose(np.tril(L), np.linalg.cholesky(A), rtol=1e-10, atol=1e-13)
+        lam = np.linalg.eigvalsh(A)
+        assert smallest_eigenvalue(A, L) == pytest.approx(lam[0], rel=1e-10, abs=1e-13 * lam[-1])
+        assert cholesky(A, 0.99 * lam[0], L)
+        assert not cholesky(A, 1.01 * lam[0], L)
+        indefinite = A - 1.5 * lam[0] * np.eye(n)
+        assert smallest_eigenvalue(indefinite, L) == pytest.approx(-0.5 * lam[0], rel=1e-8,
+                                                                   abs=1e-13 * lam[-1])
+    bad = np.eye(n)
+    bad[0, 0] = np.nan
+    assert not cholesky(bad, 0.0, L)
+    assert np.isnan(smallest_eigenvalue(np.full((n, n), np.inf), L))

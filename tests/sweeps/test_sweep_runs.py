@@ -11,12 +11,12 @@ import numpy as np
 import pytest
 
 from adaptive_rfpt.cli import main
+from adaptive_rfpt.controllers.matrix_checks import min_eig_model_inertia
 from adaptive_rfpt.scenarios import Scenario
 from adaptive_rfpt.simulation import DivergenceError
 from adaptive_rfpt.simulation.result import SimulationResult
 from adaptive_rfpt.sweeps import SweepError, load_sweep, run_sweep
 from adaptive_rfpt.sweeps import backends as sweep_backends
-from adaptive_rfpt.sweeps.worker import min_eig_model_inertia
 
 
 def sweep_main(argv):
