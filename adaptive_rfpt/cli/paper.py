@@ -4,6 +4,7 @@ section beyond the paper (friction columns in the parameter space, §15)."""
 
 from __future__ import annotations
 
+import contextlib
 import os
 import sys
 import time
@@ -45,32 +46,35 @@ def add_parser(subs):
     paper.add_argument("--jobs", type=whole_number(1, 64), default=2, metavar="N",
                        help="scenarios run in parallel processes (default 2)")
     paper.add_argument("--no-results", action="store_true",
-                       help="do not keep the four result files (about 65 MB each)")
+                       help="do not keep the result files (about 65 MB each; the runs "
+                            "that finished before an interruption are kept anyway)")
     paper.add_argument("--quiet", "-q", action="store_true", help="print only errors")
     paper.set_defaults(func=command)
     return paper
 
 
-def paper_worker(name: str, duration: float | None, log_every: int | None = None):
-    """Run one paper scenario (in a worker process): ``(status, result)``."""
-    from ..scenarios import run_scenario
-    from ..simulation import DivergenceError, SimulationInterrupted
+def paper_tasks(duration: float | None, long_duration: float) -> list:
+    """The runs of ``adaptive-rfpt paper`` as sweep points (the long runs first: they
+    take longest). A point's key names its run: the scenario, ``-<T>s`` for a long
+    one. The scenarios are built here, so a bad size fails before any process starts."""
+    from ..paper_report import EXTENSION_SCENARIO, LONG_SCENARIOS, PAPER_SCENARIOS
+    from ..scenarios import get_scenario
+    from ..sweeps.worker import PointTask
 
-    overrides: dict[str, Any] = {} if duration is None else {"duration": duration}
-    if log_every is not None:
-        overrides["log_every"] = log_every
-    try:
-        result = run_scenario(name, **overrides)
-        return result.status, result
-    except DivergenceError as exc:
-        return "diverged", exc.result
-    except SimulationInterrupted as exc:
-        return "interrupted", exc.result
+    runs = [(name, name, duration, None) for name in PAPER_SCENARIOS]
+    if long_duration > 0:  # Fig. 4's mis-learning, and beyond the paper
+        runs = [(f"{name}-{long_duration:g}s", name, long_duration, LONG_LOG_EVERY)
+                for name in (*LONG_SCENARIOS, EXTENSION_SCENARIO)] + runs
+    tasks = []
+    for index, (key, name, T, every) in enumerate(runs):
+        overrides = {k: x for k, x in (("duration", T), ("log_every", every)) if x is not None}
+        scenario = get_scenario(name).replace(**overrides)
+        tasks.append(PointTask(index, key, scenario.to_dict(), transient=0.0,
+                               keep_result=True))
+    return tasks
 
 
 def command(args) -> int:
-    from concurrent.futures import ProcessPoolExecutor, as_completed
-
     from ..checks import check_output_folder
     from ..paper_report import (
         EXTENSION_BASELINE,
@@ -83,56 +87,56 @@ def command(args) -> int:
         paper_report_markdown,
     )
     from ..plotting import plot_friction_extension, save_figure, write_paper_figures
-    from ..scenarios import get_scenario
+    from ..sweeps.backends import make_backend
 
     out = check_output_folder(Path(args.out) if args.out else Path("runs") / "paper")
     duration = args.duration
     long_duration = args.long_duration
     if long_duration is None:  # the paper's 20 s -> 60 s; a shorter --duration scales it
         long_duration = LONG_DURATION * (duration or 20.0) / 20.0
-    jobs = [(name, duration, None, False) for name in PAPER_SCENARIOS]
-    long_names = (*LONG_SCENARIOS, EXTENSION_SCENARIO)  # Fig. 4, and beyond the paper
-    if long_duration > 0:  # the long runs first: they take longest
-        jobs = [(name, long_duration, LONG_LOG_EVERY, True) for name in long_names] + jobs
-    for name, T, every, _ in jobs:  # check the sizes here, before any process starts
-        overrides = {k: x for k, x in (("duration", T), ("log_every", every)) if x is not None}
-        get_scenario(name).replace(**overrides)
+    tasks = paper_tasks(duration, long_duration)
+    long_names = (*LONG_SCENARIOS, EXTENSION_SCENARIO)
     say(args, f"running {', '.join(PAPER_SCENARIOS)} for {duration or 20:g} s each"
               + (f", and {', '.join(long_names)} for {long_duration:g} s (Fig. 4's "
                  "mis-learning, and friction in the parameter space)" if long_duration > 0
                  else "")
               + f" ({args.jobs} in parallel) ...")
     start = time.perf_counter()
-    results, long_results = {}, {}
+    finished: dict[str, Any] = {}  # key -> result, as the runs finish
     failed = []
-    pool = ProcessPoolExecutor(max_workers=args.jobs)
+    backend = make_backend("local", workers=min(args.jobs, len(tasks)))
     try:
-        futures = {pool.submit(paper_worker, name, T, every): (name, long)
-                   for name, T, every, long in jobs}
-        for future in as_completed(futures):
-            name, long = futures[future]
-            status, result = future.result()
-            (long_results if long else results)[name] = result
-            wall = result.metadata.get("wall_time", float("nan"))
-            label = f"{name} ({long_duration:g} s)" if long else name
-            say(args, f"  {label}: {status} ({wall:.1f} s)")
-            if status not in FINISHED:
-                failed.append((f"{name}-{long_duration:g}s" if long else name, status, result))
-    except KeyboardInterrupt:
-        pool.shutdown(wait=False, cancel_futures=True)
-        for process in list((getattr(pool, "_processes", None) or {}).values()):
-            process.terminate()
-        print("adaptive-rfpt: interrupted; no figures were written", file=sys.stderr)
+        with contextlib.closing(backend.run(tasks)) as outcomes:
+            for task, outcome in outcomes:
+                status, result = outcome["status"], outcome.get("result")
+                wall = result.metadata.get("wall_time", float("nan")) if result else \
+                    outcome.get("wall_time", float("nan"))
+                say(args, f"  {task.key}: {status} ({wall:.1f} s)")
+                if result is not None:
+                    finished[task.key] = result
+                if status not in FINISHED:
+                    failed.append((task.key, outcome))
+    except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: keep the runs that finished
+        kept = [result.save(out / "results" / f"{key}.npz" if result.status in FINISHED
+                            else out / f"{key}.partial.npz")
+                for key, result in finished.items()]
+        where = (f"; the {len(kept)} runs that finished are kept: "
+                 f"{', '.join(str(p) for p in kept)}" if kept else "")
+        print(f"adaptive-rfpt: interrupted; no figures were written{where}", file=sys.stderr)
         return interrupted_code()
-    pool.shutdown()
     if failed:
-        for name, _, result in failed:
-            path = result.save(out / f"{name}.partial.npz")
-            print(f"adaptive-rfpt: {name} {result.message}; the partial result is in {path}",
+        for key, outcome in failed:
+            result = outcome.get("result")
+            if result is None:
+                print(f"adaptive-rfpt: {key} failed: {outcome['message']}", file=sys.stderr)
+                continue
+            path = result.save(out / f"{key}.partial.npz")
+            print(f"adaptive-rfpt: {key} {result.message}; the partial result is in {path}",
                   file=sys.stderr)
-        if any(status == "interrupted" for _, status, _ in failed):
-            return interrupted_code()
         return EXIT_FAILED
+    results = {name: finished[name] for name in PAPER_SCENARIOS}
+    long_results = {name: finished[f"{name}-{long_duration:g}s"] for name in long_names
+                    if f"{name}-{long_duration:g}s" in finished}
     written = []
     if not args.no_results:
         for name in PAPER_SCENARIOS:

@@ -580,6 +580,34 @@ def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path, child_pids):
     assert not [pid for pid in children if _alive(pid)], "orphan workers left running"
 
 
+@pytest.mark.slow
+@posix_script
+def test_sigterm_stops_paper_keeping_the_runs_that_finished(tmp_path):
+    """``adaptive-rfpt paper`` runs its runs as sweep points: SIGTERM after the first
+    one finished stops it with 143, the finished run kept, no figure written."""
+    out = tmp_path / "paper"
+    process = subprocess.Popen([str(_script()), "paper", "--out", str(out), "--duration", "6",
+                                "--long-duration", "0", "--jobs", "1", "--no-results"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert process.stdout.readline().startswith("running paper-nominal")
+        first = process.stdout.readline()  # the first run finished
+        assert first.strip().startswith("paper-nominal: completed"), first
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and "interrupted; no figures were written" in err
+    kept = out / "results" / "paper-nominal.npz"
+    assert str(kept) in err
+    result = SimulationResult.load(kept)
+    assert result.status == "completed" and 6.0 - 1e-3 < result.t[-1] <= 6.0
+    assert sorted(p.name for p in (out / "results").iterdir()) == ["paper-nominal.npz"]
+    assert not list(out.glob("*.png")) and not (out / "report.md").exists()
+
+
 # -- a one-joint robot is a robot (issue 17) -------------------------------------------
 
 ONE_JOINT = """<robot name="one"><link name="base"/>
