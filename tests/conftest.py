@@ -3,6 +3,9 @@ example-robot-data arm takes about half a second)."""
 
 from __future__ import annotations
 
+import contextlib
+import io
+
 import numpy as np
 import pytest
 
@@ -137,3 +140,104 @@ def _user_loop(plant, controller, trajectory, *, cycles, dt, q0=None, dq0=None,
 def user_loop():
     """``user_loop(plant, controller, trajectory, cycles=, dt=, ...)``: see ``_user_loop``."""
     return _user_loop
+
+
+# -- bad input: the command line's contract --------------------------------------------
+
+
+def _refuses_input(argv: list[str], fragment: str) -> str:
+    """Run the command line on bad input and assert its contract: exit 2, one error
+    line holding ``fragment``, no traceback, no internal error. Returns stderr."""
+    from adaptive_rfpt.cli import main
+
+    err_stream = io.StringIO()
+    with contextlib.redirect_stderr(err_stream), contextlib.redirect_stdout(io.StringIO()):
+        code = main(argv)
+    err = err_stream.getvalue()
+    assert code == 2, (argv, code, err)
+    assert "Traceback" not in err and "internal error" not in err, err
+    assert sum("error:" in line for line in err.splitlines()) == 1, err  # one error line
+    assert fragment in err, (fragment, err)
+    return err
+
+
+@pytest.fixture
+def refuses_input():
+    """``refuses_input(argv, fragment)``: see ``_refuses_input``."""
+    return _refuses_input
+
+
+# -- small URDFs ---------------------------------------------------------------------------
+
+
+def urdf_inertial(mass="1", ixx="0.01", iyy="0.01", izz="0.01", xyz="0 0 0.2") -> str:
+    """An ``<inertial>`` element: ``mass`` [kg] at ``xyz`` [m], a diagonal inertia [kg m²]."""
+    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
+            f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>')
+
+
+def _inertial_text(given, default: dict) -> str:
+    if given is None:
+        return urdf_inertial(**default)
+    return urdf_inertial(**given) if isinstance(given, dict) else given
+
+
+def two_link_urdf(axis="0 1 0", lower="-2", upper_inertial=None, tool_inertial=None) -> str:
+    """A revolute joint ``shoulder`` (axis ``axis``, lower limit ``lower``) carrying the
+    link ``upper`` and a prismatic joint ``slide`` carrying ``tool``; the links'
+    ``<inertial>`` elements (text, or the arguments of :func:`urdf_inertial` as a
+    dict) default to 1 kg and 0.5 kg."""
+    upper = _inertial_text(upper_inertial, {})
+    tool = _inertial_text(tool_inertial, {"mass": "0.5"})
+    return f"""<?xml version="1.0"?>
+<robot name="two">
+  <link name="base"/>
+  <joint name="shoulder" type="revolute">
+    <parent link="base"/><child link="upper"/><axis xyz="{axis}"/>
+    <limit lower="{lower}" upper="2" effort="10" velocity="10"/>
+  </joint>
+  <link name="upper">{upper}</link>
+  <joint name="slide" type="prismatic">
+    <parent link="upper"/><child link="tool"/><origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
+    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/>
+  </joint>
+  <link name="tool">{tool}</link>
+</robot>
+"""
+
+
+#: A one-joint pendulum: 1 kg at 0.5 m below the revolute joint ``swing`` (axis y).
+PENDULUM_URDF = """<?xml version="1.0"?>
+<robot name="pendulum">
+  <link name="base"/>
+  <joint name="swing" type="revolute">
+    <parent link="base"/><child link="bob"/><axis xyz="0 1 0"/>
+    <limit lower="-3" upper="3" effort="10" velocity="10"/>
+  </joint>
+  <link name="bob">
+    <inertial>
+      <origin xyz="0 0 0.5"/><mass value="1"/>
+      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
+    </inertial>
+  </link>
+</robot>
+"""
+
+
+@pytest.fixture(scope="session")
+def pendulum_urdf() -> str:
+    """:data:`PENDULUM_URDF`, the URDF text of a one-joint pendulum."""
+    return PENDULUM_URDF
+
+
+@pytest.fixture(scope="session")
+def two_links():
+    """``two_links(axis=, lower=, upper_inertial=, tool_inertial=)``: the URDF text of
+    :func:`two_link_urdf`."""
+    return two_link_urdf
+
+
+@pytest.fixture(scope="session")
+def inertial():
+    """``inertial(mass=, ixx=, iyy=, izz=, xyz=)``: :func:`urdf_inertial`."""
+    return urdf_inertial

@@ -164,12 +164,17 @@ def files(tmp_path_factory):
     return tmp
 
 
-def test_there_are_enough_cases():
+def test_the_table_covers_every_command_that_reads_input():
+    """Cases for every command that reads a file or a value, none repeated."""
     assert len(CASES) >= 25
+    assert {argv[0] for argv, _, _ in CASES.values()} >= {"run", "plot", "replay", "paper"}
+    inputs = [(tuple(argv), toml) for argv, toml, _ in CASES.values()]
+    assert len(set(inputs)) == len(inputs)
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_bad_input_exits_2_with_a_clear_message(case, files, tmp_path, monkeypatch, capsys):
+def test_bad_input_exits_2_with_a_clear_message(case, files, tmp_path, monkeypatch,
+                                                refuses_input):
     monkeypatch.chdir(tmp_path)
     argv, toml, fragment = CASES[case]
     if toml is not None:
@@ -177,12 +182,7 @@ def test_bad_input_exits_2_with_a_clear_message(case, files, tmp_path, monkeypat
     argv = [a.replace("{tmp}", str(files)) for a in argv]
     if argv[0] == "run":
         argv += QUICK
-    code = main(argv)
-    err = capsys.readouterr().err
-    assert code == 2, (case, code, err)
-    assert "Traceback" not in err
-    assert fragment in err, (case, err)
-    assert "error" in err
+    refuses_input(argv, fragment)
     assert not list(tmp_path.rglob("result.npz")), "a bad input must not produce a result"
 
 

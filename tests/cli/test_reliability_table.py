@@ -1,4 +1,4 @@
-"""Reliability, round two (issue 17): the classes of inputs that broke a promise,
+"""Reliability, round two: the classes of inputs that broke a promise,
 one table of cases (exit 2, one line naming the file or key and the fix), then
 the signals, concurrency and output cases one test each.
 
@@ -50,23 +50,6 @@ READERS = {
     "from-result": ["run", "--from-result", "{file}", *QUICK],
     "show": ["scenarios", "--show", "{file}"],
 }
-
-def _inertial(mass="1", xyz="0 0 0.2"):
-    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>')
-
-
-def _two_links(axis="0 1 0", tool=None) -> str:
-    """A revolute and a prismatic joint; ``tool``: the last link's <inertial>."""
-    return f"""<robot name="two"><link name="base"/>
-  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/>
-    <axis xyz="{axis}"/><limit lower="-2" upper="2" effort="10" velocity="10"/></joint>
-  <link name="upper">{_inertial()}</link>
-  <joint name="slide" type="prismatic"><parent link="upper"/><child link="tool"/>
-    <origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
-    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/></joint>
-  <link name="tool">{_inertial("0.5") if tool is None else tool}</link></robot>"""
-
 
 CASES = {
     # -- sizes that broke the run instead of the check --
@@ -152,17 +135,17 @@ CASES = {
                                      "model.perturbation.seed: must be a whole number"),
     # -- physically invalid URDFs: refused on load, naming the link (robots/validity.py) --
     "urdf mass nan": (["run", "--robot", "{tmp}/bad.urdf"],
-                      {"bad.urdf": _two_links(tool=_inertial(mass="nan"))},
+                      {"bad.urdf": {"tool_inertial": {"mass": "nan"}}},
                       "mass [nan] is not a float"),
     "urdf leaf without inertial": (["run", "--robot", "{tmp}/bad.urdf"],
-                                   {"bad.urdf": _two_links(tool="")},
+                                   {"bad.urdf": {"tool_inertial": ""}},
                                    "joint 'slide' moves nothing: its link has no mass and no "
                                    "inertia"),
     "urdf zero axis": (["run", "--robot", "{tmp}/bad.urdf"],
-                       {"bad.urdf": _two_links(axis="0 0 0")},
+                       {"bad.urdf": {"axis": "0 0 0"}},
                        "joint 'shoulder' has the axis [0.0, 0.0, 0.0]"),
     "urdf negative mass": (["run", "--robot", "{tmp}/bad.urdf"],
-                           {"bad.urdf": _two_links(tool=_inertial(mass="-1"))},
+                           {"bad.urdf": {"tool_inertial": {"mass": "-1"}}},
                            "link 'tool'"),
     # -- a scenario's name is a folder name: no path outside runs/ --
     "name with ..": (["run", "{tmp}/s.toml"], {"s.toml": 'name = "../../etc/evil"\n'},
@@ -248,26 +231,31 @@ def files(tmp_path_factory):
 
 
 def test_the_table_covers_every_class():
+    """Every command that reads user input has cases, every tampered member is read
+    by every reader, and no two cases are the same input."""
     assert len(CASES) >= 60
+    assert {argv[0] for argv, _, _ in CASES.values()} >= {"run", "replay", "sweep", "plot",
+                                                          "scenarios"}
+    for kind in TAMPERED:
+        readers = [case for case in CASES if case.startswith(f"tampered {kind} (")]
+        assert len(readers) == len(READERS), kind
+    inputs = [(tuple(argv), repr(texts)) for argv, texts, _ in CASES.values()]
+    assert len(set(inputs)) == len(inputs)
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_issue_17_inputs_exit_2_naming_the_key(case, files, tmp_path, monkeypatch, capsys):
+def test_bad_inputs_exit_2_naming_the_key(case, files, tmp_path, monkeypatch, refuses_input,
+                                          two_links):
     monkeypatch.chdir(tmp_path)
     argv, texts, fragment = CASES[case]
-    for name, text in (texts or {}).items():
-        (files / name).write_text(text)
+    for name, text in (texts or {}).items():  # a dict: the two-link URDF so changed
+        (files / name).write_text(text if isinstance(text, str) else two_links(**text))
     argv = [a.replace("{tmp}", str(files)) for a in argv]
     if argv[0] == "run" and "-q" not in argv:
         argv += QUICK
-    code = main(argv)
-    err = capsys.readouterr().err
-    assert code == 2, (case, code, err)
-    assert "Traceback" not in err and "internal error" not in err
-    assert fragment in err, (case, err)
-    assert sum("error:" in line for line in err.splitlines()) == 1, err  # one error line
+    refuses_input(argv, fragment)
     assert not list(tmp_path.rglob("result.npz"))
-    assert not list((files / "figs").glob("*.png")) if (files / "figs").exists() else True
+    assert not list((files / "figs").glob("*.png"))
 
 
 # -- one did-you-mean for a wrong path, on the command line and in a sweep file --------
@@ -608,20 +596,13 @@ def test_sigterm_stops_paper_keeping_the_runs_that_finished(tmp_path):
     assert not list(out.glob("*.png")) and not (out / "report.md").exists()
 
 
-# -- a one-joint robot is a robot (issue 17) -------------------------------------------
-
-ONE_JOINT = """<robot name="one"><link name="base"/>
-  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
-    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="10"/></joint>
-  <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
-    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link></robot>
-"""
-
+# -- a one-joint robot is a robot --------------------------------------------------------
 
 @pytest.mark.parametrize("space", ["base", "full"])
-def test_a_one_joint_robot_runs_from_the_command_line(space, tmp_path, monkeypatch):
+def test_a_one_joint_robot_runs_from_the_command_line(space, tmp_path, monkeypatch,
+                                                     pendulum_urdf):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "one.urdf").write_text(ONE_JOINT)
+    (tmp_path / "one.urdf").write_text(pendulum_urdf)
     (tmp_path / "locked.toml").write_text(
         'duration = 0.05\nparameter_space = "base"\n[robot]\nname = "cart_beam_hamper"\n'
         'lock_joints = ["beam", "hamper"]\n[trajectory]\ntype = "excitation"\n')

@@ -33,23 +33,6 @@ URDF_WITHOUT_LIMITS = """<?xml version="1.0"?>
 </robot>
 """
 
-#: A one-joint pendulum (1 kg at 0.5 m), with room for an extra line in the robot.
-PENDULUM = """<?xml version="1.0"?>
-<robot name="pendulum">
-  <link name="base"/>
-  <joint name="swing" type="revolute">
-    <parent link="base"/><child link="bob"/><axis xyz="0 1 0"/>
-    <limit lower="-3" upper="3" effort="10" velocity="10"/>
-  </joint>
-  <link name="bob">
-    <inertial>
-      <origin xyz="0 0 0.5"/><mass value="1"/>
-      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
-    </inertial>
-  </link>
-</robot>
-"""
-
 
 def inertia_at(robot, q):
     return RigidBodyDynamics(robot).inertia(q)
@@ -101,8 +84,8 @@ def test_path_string_and_name_give_the_same_model(cbh_robot, tmp_path, rng):
     assert load_robot(copy).name == "copy"
 
 
-def test_urdf_string_with_leading_whitespace():
-    robot = load_robot("\n   " + PENDULUM)
+def test_urdf_string_with_leading_whitespace(pendulum_urdf):
+    robot = load_robot("\n   " + pendulum_urdf)
     assert robot.joint_names == ["swing"]
 
 
@@ -120,19 +103,19 @@ def test_lock_joints_on_ur5(ur5_robot):
 
 
 # -- gravity ---------------------------------------------------------------------------
-def test_gravity_defaults(cbh_robot, ur5_robot):
+def test_gravity_defaults(cbh_robot, ur5_robot, pendulum_urdf):
     assert BUNDLED["cart_beam_hamper"][1] == 10.0
     assert DEFAULT_GRAVITY == 9.81
     np.testing.assert_array_equal(cbh_robot.gravity, [0.0, 0.0, -10.0])
     np.testing.assert_array_equal(ur5_robot.gravity, [0.0, 0.0, -9.81])
     # A URDF that is not a bundled name gets the generic default.
-    np.testing.assert_array_equal(load_robot(PENDULUM).gravity, [0.0, 0.0, -9.81])
+    np.testing.assert_array_equal(load_robot(pendulum_urdf).gravity, [0.0, 0.0, -9.81])
 
 
-def test_gravity_option_overrides(rng):
+def test_gravity_option_overrides(rng, pendulum_urdf):
     np.testing.assert_array_equal(load_robot("cart_beam_hamper", gravity=8).gravity, [0, 0, -8.0])
     np.testing.assert_array_equal(load_robot("ur5", gravity=3.5).gravity, [0, 0, -3.5])
-    np.testing.assert_array_equal(load_robot(PENDULUM, gravity=0).gravity, [0, 0, 0.0])
+    np.testing.assert_array_equal(load_robot(pendulum_urdf, gravity=0).gravity, [0, 0, 0.0])
     # The plant parameter g sets the gravity; the explicit option wins over it.
     np.testing.assert_array_equal(load_robot("cart_beam_hamper", g=8).gravity, [0, 0, -8.0])
     np.testing.assert_array_equal(
@@ -140,11 +123,11 @@ def test_gravity_option_overrides(rng):
     )
 
 
-def test_gravity_acts_on_the_torques():
+def test_gravity_acts_on_the_torques(pendulum_urdf):
     """The pendulum's gravity torque at 90 degrees is m g l = 1 * g * 0.5."""
     q = np.array([np.pi / 2])
     for g in (9.81, 4.0):
-        tau = RigidBodyDynamics(load_robot(PENDULUM, gravity=g)).gravity(q)
+        tau = RigidBodyDynamics(load_robot(pendulum_urdf, gravity=g)).gravity(q)
         np.testing.assert_allclose(np.abs(tau), [0.5 * g], rtol=0, atol=1e-12)
 
 
@@ -152,18 +135,18 @@ def test_gravity_acts_on_the_torques():
 @pytest.mark.parametrize(
     "make",
     [
-        lambda: load_robot("cart_beam_hamper"),
-        lambda: load_robot("cart_beam_hamper", gravity=7.0),
-        lambda: load_robot("cart_beam_hamper", M=60, m=20, theta=50, L=2.5, g=8),
-        lambda: load_robot(bundled_urdf_path("cart_beam_hamper"), gravity=3.0),
-        lambda: load_robot(PENDULUM, gravity=4.0),
-        lambda: load_robot("ur5", gravity=5.0),
-        lambda: load_robot("panda"),
+        lambda pendulum: load_robot("cart_beam_hamper"),
+        lambda pendulum: load_robot("cart_beam_hamper", gravity=7.0),
+        lambda pendulum: load_robot("cart_beam_hamper", M=60, m=20, theta=50, L=2.5, g=8),
+        lambda pendulum: load_robot(bundled_urdf_path("cart_beam_hamper"), gravity=3.0),
+        lambda pendulum: load_robot(pendulum, gravity=4.0),
+        lambda pendulum: load_robot("ur5", gravity=5.0),
+        lambda pendulum: load_robot("panda"),
     ],
     ids=["bundled", "bundled-gravity", "bundled-parameters", "file", "string", "ur5", "panda"],
 )
-def test_spec_round_trips(make, rng):
-    robot = make()
+def test_spec_round_trips(make, rng, pendulum_urdf):
+    robot = make(pendulum_urdf)
     spec = json.loads(json.dumps(robot.spec))  # JSON-able
     again = load_robot(spec)
     assert again.spec == robot.spec
@@ -245,8 +228,8 @@ def test_floating_base_is_refused():
         load_robot("solo12")
 
 
-def test_continuous_joint_in_urdf_string_loads_on_its_angle():
-    text = PENDULUM.replace('type="revolute"', 'type="continuous"')
+def test_continuous_joint_in_urdf_string_loads_on_its_angle(pendulum_urdf):
+    text = pendulum_urdf.replace('type="revolute"', 'type="continuous"')
     robot = load_robot(text)
     assert robot.model.nq == robot.model.nv == 1
     assert robot.continuous_joints == ["swing"]
@@ -271,14 +254,14 @@ def test_unknown_plant_parameter():
         load_robot("cart_beam_hamper", mass=3)
 
 
-def test_plant_parameters_only_for_cart_beam_hamper():
+def test_plant_parameters_only_for_cart_beam_hamper(pendulum_urdf):
     with pytest.raises(RobotLoadError, match=r"\['L'\] apply only to 'cart_beam_hamper'"):
-        load_robot(PENDULUM, L=2.0)
+        load_robot(pendulum_urdf, L=2.0)
 
 
-def test_unknown_lock_joint_lists_the_joints():
+def test_unknown_lock_joint_lists_the_joints(pendulum_urdf):
     with pytest.raises(RobotLoadError, match="cannot lock joint 'elbow'") as info:
-        load_robot(PENDULUM, lock_joints=["elbow"])
+        load_robot(pendulum_urdf, lock_joints=["elbow"])
     assert "has the joints swing" in str(info.value)
 
 

@@ -14,58 +14,30 @@ from adaptive_rfpt.robots import (
     load_robot,
 )
 
-#: Two links on a revolute and a prismatic joint; the placeholders are replaced.
-TEMPLATE = """<?xml version="1.0"?>
-<robot name="two">
-  <link name="base"/>
-  <joint name="shoulder" type="revolute">
-    <parent link="base"/><child link="upper"/><axis xyz="AXIS"/>
-    <limit lower="LOWER" upper="2" effort="10" velocity="10"/>
-  </joint>
-  <link name="upper">UPPER_INERTIAL</link>
-  <joint name="slide" type="prismatic">
-    <parent link="upper"/><child link="tool"/><origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
-    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/>
-  </joint>
-  <link name="tool">TOOL_INERTIAL</link>
-</robot>
-"""
 
-
-def inertial(mass="1", ixx="0.01", iyy="0.01", izz="0.01", xyz="0 0 0.2"):
-    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
-            f'<inertia ixx="{ixx}" ixy="0" ixz="0" iyy="{iyy}" iyz="0" izz="{izz}"/></inertial>')
-
-
-def urdf(axis="0 1 0", lower="-2", upper_inertial=None, tool_inertial=None) -> str:
-    return (TEMPLATE.replace("AXIS", axis).replace("LOWER", lower)
-            .replace("UPPER_INERTIAL", inertial() if upper_inertial is None else upper_inertial)
-            .replace("TOOL_INERTIAL", inertial("0.5") if tool_inertial is None else tool_inertial))
-
-
-def test_the_template_is_valid_and_quiet():
+def test_the_template_is_valid_and_quiet(two_links):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        robot = load_robot(urdf())
+        robot = load_robot(two_links())
     assert robot.joint_names == ["shoulder", "slide"]
 
 
 # -- invalid: RobotLoadError (an InputError, exit 2) naming the link and the fix -----------------
 INVALID = {
-    "mass nan": (dict(tool_inertial=inertial(mass="nan")), r"mass \[nan\] is not a float.*tool"),
-    "mass inf": (dict(upper_inertial=inertial(mass="inf")), r"mass \[inf\] is not a float.*upper"),
-    "negative mass": (dict(tool_inertial=inertial(mass="-1")), r"link 'tool'.*negative mass"),
+    "mass nan": (dict(tool_inertial={"mass": "nan"}), r"mass \[nan\] is not a float.*tool"),
+    "mass inf": (dict(upper_inertial={"mass": "inf"}), r"mass \[inf\] is not a float.*upper"),
+    "negative mass": (dict(tool_inertial={"mass": "-1"}), r"link 'tool'.*negative mass"),
     "no inertial on the leaf": (
         dict(tool_inertial=""),
         r"joint 'slide' moves nothing: its link has no mass and no inertia.*"
         r"give link 'tool' an <inertial>",
     ),
     "zero-mass zero-inertia subtree": (
-        dict(upper_inertial="", tool_inertial=inertial("0", "0", "0", "0")),
+        dict(upper_inertial="", tool_inertial={"mass": "0", "ixx": "0", "iyy": "0", "izz": "0"}),
         r"joint 'shoulder' moves nothing: its link and every link after it have no mass",
     ),
     "zero-mass prismatic leaf": (
-        dict(tool_inertial=inertial(mass="0")),
+        dict(tool_inertial={"mass": "0"}),
         r"joint 'slide' moves nothing: it slides links without mass",
     ),
     "zero axis": (dict(axis="0 0 0"), r"joint 'shoulder' has the axis \[0.0, 0.0, 0.0\].*<axis"),
@@ -73,9 +45,9 @@ INVALID = {
 
 
 @pytest.mark.parametrize("change, pattern", INVALID.values(), ids=list(INVALID))
-def test_invalid_urdf_is_a_load_error_naming_the_link(change, pattern):
+def test_invalid_urdf_is_a_load_error_naming_the_link(change, pattern, two_links):
     with pytest.raises(RobotLoadError, match=pattern) as info:
-        load_robot(urdf(**change))
+        load_robot(two_links(**change))
     assert isinstance(info.value, InputError)
     assert "\n" not in str(info.value)
 
@@ -99,25 +71,25 @@ def test_the_massless_beam_of_the_paper_plant_stays_valid(cbh_robot):
     assert cbh_robot.model.inertias[2].mass == 0.0
 
 
-def test_a_zero_mass_link_that_carries_others_is_valid():
-    robot = load_robot(urdf(upper_inertial=""))
+def test_a_zero_mass_link_that_carries_others_is_valid(two_links):
+    robot = load_robot(two_links(upper_inertial=""))
     assert robot.model.inertias[1].mass == 0.0
 
 
-def test_locking_the_joints_of_massless_links_makes_the_robot_valid():
+def test_locking_the_joints_of_massless_links_makes_the_robot_valid(two_links):
     with pytest.raises(RobotLoadError, match="joint 'slide' moves nothing"):
-        load_robot(urdf(tool_inertial=""))
-    assert load_robot(urdf(tool_inertial=""), lock_joints=["slide"]).n == 1
+        load_robot(two_links(tool_inertial=""))
+    assert load_robot(two_links(tool_inertial=""), lock_joints=["slide"]).n == 1
 
 
 # -- dubious: a warning naming the link -------------------------------------------------------
 DUBIOUS = {
     "negative principal moment": (
-        dict(upper_inertial=inertial(ixx="-0.01")),
+        dict(upper_inertial={"ixx": "-0.01"}),
         r"link 'upper' \(moved by joint 'shoulder'\) has a negative principal moment",
     ),
     "triangle inequality": (
-        dict(tool_inertial=inertial(mass="0.5", ixx="0.05")),
+        dict(tool_inertial={"mass": "0.5", "ixx": "0.05"}),
         r"link 'tool'.*break the triangle inequality",
     ),
     "lower above upper": (
@@ -128,15 +100,15 @@ DUBIOUS = {
 
 
 @pytest.mark.parametrize("change, pattern", DUBIOUS.values(), ids=list(DUBIOUS))
-def test_dubious_urdf_loads_with_a_warning_naming_the_link(change, pattern):
+def test_dubious_urdf_loads_with_a_warning_naming_the_link(change, pattern, two_links):
     with pytest.warns(PhysicallyDubiousWarning, match=pattern):
-        robot = load_robot(urdf(**change))
+        robot = load_robot(two_links(**change))
     assert robot.n == 2
 
 
 # -- parser errors: one line ------------------------------------------------------------------
-def test_parser_error_is_one_line_with_urdfdoms_reason():
-    text = urdf().replace('<limit lower="-2" upper="2" effort="10" velocity="10"/>', "")
+def test_parser_error_is_one_line_with_urdfdoms_reason(two_links):
+    text = two_links().replace('<limit lower="-2" upper="2" effort="10" velocity="10"/>', "")
     with pytest.raises(RobotLoadError) as info:
         load_robot(text)
     message = str(info.value)

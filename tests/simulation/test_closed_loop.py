@@ -176,22 +176,15 @@ def test_integrators_equal_their_public_functions(paper, integrator):
         q, dq, z = step(plant, t, DT, q, dq, z, out.tau, ddq, dz)
 
 
-def _one_joint_robots():
+def _one_joint_robots(pendulum_urdf):
     cart = load_robot("cart_beam_hamper", lock_joints=["beam", "hamper"])
-    urdf = """<robot name="pendulum">
-      <link name="base"/>
-      <link name="arm"><inertial><origin xyz="0 0 -0.4"/><mass value="2.0"/>
-        <inertia ixx="0.05" ixy="0" ixz="0" iyy="0.05" iyz="0" izz="0.01"/></inertial></link>
-      <joint name="swing" type="revolute"><parent link="base"/><child link="arm"/>
-        <axis xyz="0 1 0"/><limit lower="-3" upper="3" effort="100" velocity="10"/></joint>
-    </robot>"""
-    return {"cart": cart, "pendulum": load_robot(urdf)}
+    return {"cart": cart, "pendulum": load_robot(pendulum_urdf)}
 
 
 @pytest.mark.parametrize("space_name", ["full", "base", "log-cholesky"])
 @pytest.mark.parametrize("name", list(CONTROLLERS))
-def test_every_controller_runs_a_one_joint_robot(name, space_name):
-    for key, robot in _one_joint_robots().items():
+def test_every_controller_runs_a_one_joint_robot(name, space_name, pendulum_urdf):
+    for key, robot in _one_joint_robots(pendulum_urdf).items():
         dyn = RigidBodyDynamics(robot)
         space = make_parameter_space(space_name, dyn)
         theta = space.true_parameters()
