@@ -1,5 +1,5 @@
 """Bad input to ``adaptive-rfpt``: every case exits with 2 and a message that names
-the problem (issue 8). Each case is ``argv`` (with ``{tmp}`` for the test's folder)
+the problem. Each case is ``argv`` (with ``{tmp}`` for the test's folder)
 plus optional files to create first, and a fragment the error message must hold.
 
 Files: ``s.toml`` holds the case's TOML snippet (``"toml"``); ``empty.urdf``,

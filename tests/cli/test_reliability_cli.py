@@ -1,4 +1,4 @@
-"""``adaptive-rfpt run`` under faults (issue 8): Ctrl-C, re-running a saved result,
+"""``adaptive-rfpt run`` under faults: Ctrl-C, re-running a saved result,
 atomic outputs, and the fault reports in the console and summary.json."""
 
 from __future__ import annotations

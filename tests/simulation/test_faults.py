@@ -1,4 +1,4 @@
-"""Faults the simulation survives or reports (issue 8): torque saturation, a sudden
+"""Faults the simulation survives or reports: torque saturation, a sudden
 payload, sensor faults, the RFPT leaving its convergence region."""
 
 from __future__ import annotations

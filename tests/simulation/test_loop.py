@@ -14,7 +14,7 @@ def short_run():
 
 
 def test_closed_form_and_urdf_plants_agree():
-    """Issue 3, test 1: the URDF plant with the paper space and the closed-form
+    """The URDF plant with the paper space and the closed-form
     plant give the same paper-nominal-rfpt run over 2 s."""
     urdf = get_scenario("paper-nominal-rfpt").run(duration=2.0, log_every=10)
     closed = get_scenario("paper-nominal-rfpt").run(
@@ -64,7 +64,7 @@ def test_integrators_agree_at_small_step():
 
 
 def test_unstable_setting_stops_with_partial_result(tmp_path):
-    """Issue 3, test 7: K_c with the wrong sign diverges; the partial result survives."""
+    """K_c with the wrong sign diverges; the partial result survives."""
     s = get_scenario("paper-nominal-rfpt")
     gains = dict(s.gains, K_c=1e7)
     with pytest.raises(DivergenceError, match=r"diverged at t = 0\.0\d+ s") as info:

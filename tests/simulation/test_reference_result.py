@@ -6,7 +6,7 @@ its results). Every logged array must match to rtol 1e-12, with an absolute
 tolerance of 1e-12 times the array's largest magnitude (for the errors ``e``
 and ``S``, differences of nearly equal quantities, the magnitude of the
 positions or velocities they are differences of). The file predates the
-compiled cycle (issue 13): the laws now sum in loop order where NumPy's BLAS
+compiled cycle: the laws now sum in loop order where NumPy's BLAS
 did not, so the match is to rounding, not bit for bit; compiled and
 plain-Python runs agree bit for bit (``test_compiled_identity.py``).
 """

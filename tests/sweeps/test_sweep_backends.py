@@ -1,4 +1,4 @@
-"""Sweep execution backends (issue 9): a worker that dies, Ctrl-C, bad arguments."""
+"""Sweep execution backends: a worker that dies, Ctrl-C, bad arguments."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Running sweeps (issue 9): the same metrics on every executor and as single
+"""Running sweeps: the same metrics on every executor and as single
 runs, divergence recorded, resuming, the table, the figure and the command."""
 
 from __future__ import annotations

@@ -1,4 +1,4 @@
-"""Sweep files: axes, points, keys and validation messages (issue 9). No runs."""
+"""Sweep files: axes, points, keys and validation messages. No runs."""
 
 from __future__ import annotations
 
