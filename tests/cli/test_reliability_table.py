@@ -457,7 +457,8 @@ def test_progress_lines_fit_the_terminal():
         bar = ProgressBar(stream, columns=columns)
         bar(Progress(t=12.5, duration=200.0, cycles=1, wall_time=3.0, max_abs_error=1.5e-5))
         line = stream.getvalue().lstrip("\r")
-        assert 10 <= len(line) <= columns - 1 and "max|e|" in line[:columns] or columns < 60
+        assert 10 <= len(line) <= columns - 1 and "6%" in line, (columns, line)
+        assert ("max|e|" in line) == (columns >= 60), (columns, line)  # dropped when narrow
         tty = Terminal()
         progress = SweepProgress(1000, 10, 990, stream=tty, label="a-long-sweep-name",
                                  columns=columns)

@@ -186,8 +186,12 @@ def test_base_space_is_consistent(which, request, draw_state, rng):
         )
 
 
-def test_ur5_base_dimension(ur5_base_full):
-    assert 0 < ur5_base_full.dim < 60
+def test_ur5_base_dimension(ur5_base_full, ur5_dyn, draw_state):
+    """The base space's dimension is the rank of the full regressor over many states
+    (36 of the 60 inertial parameters of the UR5)."""
+    full = FullSpace(ur5_dyn)
+    stacked = np.vstack([full.regressor(*draw_state(ur5_dyn)) for _ in range(40)])
+    assert ur5_base_full.dim == np.linalg.matrix_rank(stacked) == 36
 
 
 def test_base_space_with_another_seed(cbh_dyn, draw_state):
