@@ -84,3 +84,50 @@ def test_controllers_never_import_pinocchio():
     for path in (PACKAGE / "controllers").rglob("*.py"):
         for module, line in _imports(path):
             assert not module.startswith("pinocchio"), f"{path.name}:{line}"
+
+
+def _module_name(path: Path) -> str:
+    rel = path.relative_to(PACKAGE).with_suffix("")
+    return ".".join(("adaptive_rfpt", *rel.parts))
+
+
+def _import_graph() -> dict[str, set[str]]:
+    """Module -> the package's modules it imports (at the top or inside a function;
+    packages' ``__init__`` left out: they gather, they hold no law)."""
+    modules = {_module_name(p) for p in SOURCES if p.name != "__init__.py"}
+    graph: dict[str, set[str]] = {}
+    for path in SOURCES:
+        if path.name == "__init__.py":
+            continue
+        targets = set()
+        for module, _ in _imports(path):
+            parts = module.split(".")
+            for end in range(len(parts), 1, -1):  # the longest prefix that is a module
+                candidate = ".".join(parts[:end])
+                if candidate in modules:
+                    targets.add(candidate)
+                    break
+        graph[_module_name(path)] = targets - {_module_name(path)}
+    return graph
+
+
+def test_no_import_cycles_between_modules():
+    """Where a thing lives shows what it needs: no two modules import each other,
+    directly or around a loop (a lazy import inside a function counts)."""
+    graph = _import_graph()
+    state: dict[str, int] = {}  # 1: on the current path, 2: done
+    cycles = []
+
+    def visit(node: str, path: list[str]) -> None:
+        state[node] = 1
+        for target in sorted(graph.get(node, ())):
+            if state.get(target) == 1:
+                cycles.append(path[path.index(target):] + [target])
+            elif target not in state:
+                visit(target, [*path, target])
+        state[node] = 2
+
+    for node in sorted(graph):
+        if node not in state:
+            visit(node, [node])
+    assert not cycles, "import cycles: " + "; ".join(" -> ".join(c) for c in cycles)

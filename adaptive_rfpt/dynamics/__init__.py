@@ -10,7 +10,6 @@ from .joint_columns import JOINT_COLUMN_KINDS, JointColumns, joint_column_name
 from .parameter_spaces import (
     BASE_SAMPLES,
     BASE_TOLERANCE,
-    SPACE_NAMES,
     AugmentedSpace,
     BaseSpace,
     ClosedFormPaperSpace,
@@ -19,13 +18,12 @@ from .parameter_spaces import (
     ParameterSpace,
     SplitGravitySpace,
     has_physical_blocks,
-    make_parameter_space,
     paper_space,
     random_states,
-    with_joint_columns,
 )
 from .regressor_terms import DirectTerms, PinocchioTerms, RegressorTerms
 from .rigid_body import INERTIAL_PARAMETER_NAMES, RigidBodyDynamics
+from .space_factory import SPACE_NAMES, make_parameter_space, with_joint_columns
 
 __all__ = [
     "BASE_SAMPLES",

@@ -28,7 +28,6 @@ from ..kernels import as_array
 from ..robots.cart_beam_hamper import JOINT_NAMES as CART_BEAM_HAMPER_JOINTS
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
 from .column_maps import (
-    COULOMB_SCALE,
     ColumnMap,
     assemble_inertia_basis,
     assemble_regressor,
@@ -38,7 +37,6 @@ from .column_maps import (
 from .interface import Dynamics
 from .joint_columns import SUFFIXES as JOINT_SUFFIX_OF_KIND
 from .joint_columns import (
-    JointColumns,
     JointColumnTerms,
     check_joint_values,
     joint_column_name,
@@ -117,6 +115,11 @@ class ParameterSpace(ABC):
         a compiled cycle fills and assembles them itself)."""
         cmap = self.column_map()
         if cmap is None:
+            if type(self).regressor is ParameterSpace.regressor or (
+                type(self).slotine_li_regressor is ParameterSpace.slotine_li_regressor
+            ):
+                raise TypeError(f"{type(self).__name__} has no column map, so it must "
+                                "implement regressor() and slotine_li_regressor() itself")
             return DirectTerms(self)
         return PinocchioTerms(self.dynamics.model, cmap)
 
@@ -555,21 +558,6 @@ def has_physical_blocks(space: object) -> bool:
     return callable(getattr(space, "physical_blocks", None))
 
 
-def with_joint_columns(space: ParameterSpace,
-                       columns: Sequence[tuple[int, str, float]]) -> ParameterSpace:
-    """``space`` with the joint columns appended (itself when there are none).
-
-    On a physical space (``log-cholesky``) the joint columns are its free
-    columns (docs/method.md §16)."""
-    if not len(columns):
-        return space
-    if has_physical_blocks(space):
-        from .physical_space import AugmentedPhysicalSpace
-
-        return AugmentedPhysicalSpace(space, columns)
-    return AugmentedSpace(space, columns)
-
-
 def paper_space(dynamics: RigidBodyDynamics) -> LinearSpace:
     """The paper's Θ = [m L, m L² + θ, θ, M + m, m g L] over split gravity.
 
@@ -611,60 +599,3 @@ class ClosedFormPaperSpace(ParameterSpace):
 
     def slotine_li_regressor(self, q, dq, v, dv):
         return self.dynamics.paper_slotine_li_regressor(q, dq, v, dv)
-
-
-#: Names accepted by :func:`make_parameter_space`.
-SPACE_NAMES = ("full", "split-gravity", "base", "base-split-gravity", "paper", "log-cholesky")
-#: Base spaces: the name of the space they reduce.
-BASE_OF = {"base": "full", "base-split-gravity": "split-gravity"}
-
-
-def make_parameter_space(
-    name: str,
-    dynamics: Dynamics,
-    *,
-    armature: str | Sequence = "auto",
-    viscous: str | Sequence = "none",
-    coulomb: str | Sequence = "none",
-    offset: str | Sequence = "none",
-    coulomb_scale: float = COULOMB_SCALE,
-) -> ParameterSpace:
-    """A parameter space by name (see :data:`SPACE_NAMES`) over ``dynamics``, with
-    per-joint columns (docs/method.md §15; :class:`~.joint_columns.JointColumns`).
-
-    ``armature``, ``viscous``, ``coulomb``, ``offset``: the joints that get that
-    column, ``"all"``, ``"none"`` or a list of joint names or model indices;
-    ``armature="auto"`` (default): the joints whose model has rotor armature.
-    ``coulomb_scale`` [rad/s or m/s]: the smooth sign ``tanh(dq / scale)``.
-    The columns come after the space's own parameters, kind by kind; a base
-    space reduces the augmented space (a joint column that coincides with a
-    link's inertia column merges into one combination).
-    """
-    choice = JointColumns(armature, viscous, coulomb, offset, coulomb_scale)
-    rigid = rigid_space(BASE_OF.get(name, name), dynamics)
-    space = with_joint_columns(rigid, choice.columns(dynamics))
-    return BaseSpace(space) if name in BASE_OF else space
-
-
-def rigid_space(name: str, dynamics: Dynamics) -> ParameterSpace:
-    """The space ``name`` of the rigid bodies alone (no joint columns, no base reduction)."""
-    if name == "paper":
-        if isinstance(dynamics, CartBeamHamperDynamics):
-            return ClosedFormPaperSpace(dynamics)
-        return paper_space(dynamics)
-    if name not in SPACE_NAMES:
-        raise ValueError(
-            f"unknown parameter space {name!r}: choose one of {', '.join(SPACE_NAMES)}")
-    if not isinstance(dynamics, RigidBodyDynamics):
-        raise ValueError(
-            f"parameter space {name!r} needs a URDF model, not {type(dynamics).__name__}"
-        )
-    if name == "full":
-        return FullSpace(dynamics)
-    if name == "split-gravity":
-        return SplitGravitySpace(dynamics)
-    if name == "log-cholesky":  # docs/method.md §16
-        from .physical_space import LogCholeskySpace
-
-        return LogCholeskySpace(dynamics)
-    raise ValueError(f"{name!r} is a base space: make it with make_parameter_space")

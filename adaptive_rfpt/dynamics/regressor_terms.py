@@ -173,13 +173,6 @@ class DirectTerms(RegressorTerms):
     (a closed form): the R-block is that regressor, the map the identity."""
 
     def __init__(self, space):
-        from .parameter_spaces import ParameterSpace
-
-        if type(space).regressor is ParameterSpace.regressor or (
-            type(space).slotine_li_regressor is ParameterSpace.slotine_li_regressor
-        ):
-            raise TypeError(f"{type(space).__name__} has no column map, so it must implement "
-                            "regressor() and slotine_li_regressor() itself")
         n, dim = space.dynamics.n, space.dim
         self.space = space
         self.column_map = ColumnMap(np.eye(dim), n=n, r_width=dim)
