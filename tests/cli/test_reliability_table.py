@@ -1,4 +1,4 @@
-"""Reliability, round two (issue 17): the classes of inputs that broke a promise,
+"""Reliability, round two: the classes of inputs that broke a promise,
 one table of cases (exit 2, one line naming the file or key and the fix), then
 the signals, concurrency and output cases one test each.
 
@@ -56,23 +56,6 @@ READERS = {
     "from-result": ["run", "--from-result", "{file}", *QUICK],
     "show": ["scenarios", "--show", "{file}"],
 }
-
-def _inertial(mass="1", xyz="0 0 0.2"):
-    return (f'<inertial><origin xyz="{xyz}"/><mass value="{mass}"/>'
-            '<inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/></inertial>')
-
-
-def _two_links(axis="0 1 0", tool=None) -> str:
-    """A revolute and a prismatic joint; ``tool``: the last link's <inertial>."""
-    return f"""<robot name="two"><link name="base"/>
-  <joint name="shoulder" type="revolute"><parent link="base"/><child link="upper"/>
-    <axis xyz="{axis}"/><limit lower="-2" upper="2" effort="10" velocity="10"/></joint>
-  <link name="upper">{_inertial()}</link>
-  <joint name="slide" type="prismatic"><parent link="upper"/><child link="tool"/>
-    <origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
-    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/></joint>
-  <link name="tool">{_inertial("0.5") if tool is None else tool}</link></robot>"""
-
 
 CASES = {
     # -- sizes that broke the run instead of the check --
@@ -158,17 +141,17 @@ CASES = {
                                      "model.perturbation.seed: must be a whole number"),
     # -- physically invalid URDFs: refused on load, naming the link (robots/validity.py) --
     "urdf mass nan": (["run", "--robot", "{tmp}/bad.urdf"],
-                      {"bad.urdf": _two_links(tool=_inertial(mass="nan"))},
+                      {"bad.urdf": {"tool_inertial": {"mass": "nan"}}},
                       "mass [nan] is not a float"),
     "urdf leaf without inertial": (["run", "--robot", "{tmp}/bad.urdf"],
-                                   {"bad.urdf": _two_links(tool="")},
+                                   {"bad.urdf": {"tool_inertial": ""}},
                                    "joint 'slide' moves nothing: its link has no mass and no "
                                    "inertia"),
     "urdf zero axis": (["run", "--robot", "{tmp}/bad.urdf"],
-                       {"bad.urdf": _two_links(axis="0 0 0")},
+                       {"bad.urdf": {"axis": "0 0 0"}},
                        "joint 'shoulder' has the axis [0.0, 0.0, 0.0]"),
     "urdf negative mass": (["run", "--robot", "{tmp}/bad.urdf"],
-                           {"bad.urdf": _two_links(tool=_inertial(mass="-1"))},
+                           {"bad.urdf": {"tool_inertial": {"mass": "-1"}}},
                            "link 'tool'"),
     # -- a scenario's name is a folder name: no path outside runs/ --
     "name with ..": (["run", "{tmp}/s.toml"], {"s.toml": 'name = "../../etc/evil"\n'},
@@ -218,10 +201,10 @@ CASES = {
     "scenario file a folder": (["run", "{tmp}/folder.toml"], None,
                                "folder.toml is not a file: give the path of a scenario file"),
     "urdf mass 1e300": (["run", "--robot", "{tmp}/bad.urdf"],
-                        {"bad.urdf": _two_links(tool=_inertial(mass="1e300"))},
+                        {"bad.urdf": {"tool_inertial": {"mass": "1e300"}}},
                         "has an absurd mass 1e+300 kg (the limits: mass 1e+12 kg"),
     "urdf centre of mass 1e9": (["run", "--robot", "{tmp}/bad.urdf"],
-                                {"bad.urdf": _two_links(tool=_inertial(xyz="1e9 0 0"))},
+                                {"bad.urdf": {"tool_inertial": {"xyz": "1e9 0 0"}}},
                                 "has an absurd centre of mass 1e+09 m"),
     "events beyond the limit": (["run", "{tmp}/s.toml"],
                                 {"s.toml": "duration = 1.0\n" + '[[events]]\ntype = "payload"\n'
@@ -341,26 +324,31 @@ def files(tmp_path_factory):
 
 
 def test_the_table_covers_every_class():
+    """Every command that reads user input has cases, every tampered member is read
+    by every reader, and no two cases are the same input."""
     assert len(CASES) >= 110
+    assert {argv[0] for argv, _, _ in CASES.values()} >= {"run", "replay", "sweep", "plot",
+                                                          "scenarios"}
+    for kind in TAMPERED:
+        readers = [case for case in CASES if case.startswith(f"tampered {kind} (")]
+        assert len(readers) == len(READERS), kind
+    inputs = [(tuple(argv), repr(texts)) for argv, texts, _ in CASES.values()]
+    assert len(set(inputs)) == len(inputs)
 
 
 @pytest.mark.parametrize("case", list(CASES))
-def test_issue_17_inputs_exit_2_naming_the_key(case, files, tmp_path, monkeypatch, capsys):
+def test_bad_inputs_exit_2_naming_the_key(case, files, tmp_path, monkeypatch, refuses_input,
+                                          two_links):
     monkeypatch.chdir(tmp_path)
     argv, texts, fragment = CASES[case]
-    for name, text in (texts or {}).items():
-        (files / name).write_text(text)
+    for name, text in (texts or {}).items():  # a dict: the two-link URDF so changed
+        (files / name).write_text(text if isinstance(text, str) else two_links(**text))
     argv = [a.replace("{tmp}", str(files)) for a in argv]
     if argv[0] == "run" and "-q" not in argv:
         argv += QUICK
-    code = main(argv)
-    err = capsys.readouterr().err
-    assert code == 2, (case, code, err)
-    assert "Traceback" not in err and "internal error" not in err
-    assert fragment in err, (case, err)
-    assert sum("error:" in line for line in err.splitlines()) == 1, err  # one error line
+    refuses_input(argv, fragment)
     assert not list(tmp_path.rglob("result.npz"))
-    assert not list((files / "figs").glob("*.png")) if (files / "figs").exists() else True
+    assert not list((files / "figs").glob("*.png"))
 
 
 # -- one did-you-mean for a wrong path, on the command line and in a sweep file --------
@@ -571,7 +559,8 @@ def test_progress_lines_fit_the_terminal():
         bar = ProgressBar(stream, columns=columns)
         bar(Progress(t=12.5, duration=200.0, cycles=1, wall_time=3.0, max_abs_error=1.5e-5))
         line = stream.getvalue().lstrip("\r")
-        assert 10 <= len(line) <= columns - 1 and "max|e|" in line[:columns] or columns < 60
+        assert 10 <= len(line) <= columns - 1 and "6%" in line, (columns, line)
+        assert ("max|e|" in line) == (columns >= 60), (columns, line)  # dropped when narrow
         tty = Terminal()
         progress = SweepProgress(1000, 10, 990, stream=tty, label="a-long-sweep-name",
                                  columns=columns)
@@ -693,20 +682,41 @@ def test_a_killed_sweep_leaves_no_worker_behind(name, tmp_path, child_pids):
     assert not [pid for pid in children if _alive(pid)], "orphan workers left running"
 
 
-# -- a one-joint robot is a robot (issue 17) -------------------------------------------
+@pytest.mark.slow
+@posix_script
+def test_sigterm_stops_paper_keeping_the_runs_that_finished(tmp_path):
+    """``adaptive-rfpt paper`` runs its runs as sweep points: SIGTERM after the first
+    one finished stops it with 143, the finished run kept, no figure written."""
+    out = tmp_path / "paper"
+    process = subprocess.Popen([str(_script()), "paper", "--out", str(out), "--duration", "6",
+                                "--long-duration", "0", "--jobs", "1", "--no-results"],
+                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert process.stdout.readline().startswith("running paper-nominal")
+        first = process.stdout.readline()  # the first run finished
+        assert first.strip().startswith("paper-nominal: completed"), first
+        process.send_signal(signal.SIGTERM)
+        _, err = process.communicate(timeout=60)
+    finally:
+        if process.poll() is None:
+            process.kill()
+    assert process.returncode == 128 + signal.SIGTERM, err
+    assert "Traceback" not in err and "interrupted; no figures were written" in err
+    kept = out / "results" / "paper-nominal.npz"
+    assert str(kept) in err
+    result = SimulationResult.load(kept)
+    assert result.status == "completed" and 6.0 - 1e-3 < result.t[-1] <= 6.0
+    assert sorted(p.name for p in (out / "results").iterdir()) == ["paper-nominal.npz"]
+    assert not list(out.glob("*.png")) and not (out / "report.md").exists()
 
-ONE_JOINT = """<robot name="one"><link name="base"/>
-  <joint name="hinge" type="revolute"><parent link="base"/><child link="arm"/>
-    <axis xyz="0 1 0"/><limit lower="-2" upper="2" effort="50" velocity="10"/></joint>
-  <link name="arm"><inertial><origin xyz="0.3 0 0"/><mass value="2"/>
-    <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.02" iyz="0" izz="0.02"/></inertial></link></robot>
-"""
 
+# -- a one-joint robot is a robot --------------------------------------------------------
 
 @pytest.mark.parametrize("space", ["base", "full"])
-def test_a_one_joint_robot_runs_from_the_command_line(space, tmp_path, monkeypatch):
+def test_a_one_joint_robot_runs_from_the_command_line(space, tmp_path, monkeypatch,
+                                                     pendulum_urdf):
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "one.urdf").write_text(ONE_JOINT)
+    (tmp_path / "one.urdf").write_text(pendulum_urdf)
     (tmp_path / "locked.toml").write_text(
         'duration = 0.05\nparameter_space = "base"\n[robot]\nname = "cart_beam_hamper"\n'
         'lock_joints = ["beam", "hamper"]\n[trajectory]\ntype = "excitation"\n')
