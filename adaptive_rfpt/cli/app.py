@@ -12,10 +12,10 @@ import traceback
 
 from .. import __version__
 from ..errors import InputError
-from . import common, paper, plot, replay, robots, run, scenarios, sweep
+from . import common, paper, plot, realtime, replay, robots, run, scenarios, sweep
 
 #: The commands, in the order ``--help`` lists them.
-COMMANDS = (run, paper, plot, replay, robots, scenarios, sweep)
+COMMANDS = (run, paper, plot, replay, robots, scenarios, sweep, realtime)
 
 
 def build_parser() -> argparse.ArgumentParser:

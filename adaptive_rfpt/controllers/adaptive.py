@@ -515,6 +515,19 @@ class RobotController:
     def step(self, q, dq, qN, dqN, ddqN) -> ControlOutput:
         """Torque of this cycle from the measured state and the nominal motion
         (the arrays of the result are copies)."""
+        self.command(q, dq, qN, dqN, ddqN)
+        return ControlOutput(
+            tau=self.tau.copy(),
+            a=self.a.copy(),
+            theta=self.theta.copy(),
+            signals=ErrorSignals(self.e.copy(), self.de.copy(), self.S.copy(), self.v.copy(),
+                                 self.dv.copy(), self.ddq_des.copy()),
+        )
+
+    def command(self, q, dq, qN, dqN, ddqN) -> np.ndarray:
+        """What :meth:`step` computes, without copies: returns the controller's own
+        torque array ``tau`` (n,), overwritten by the next cycle (for a paced loop:
+        with float64 arrays in, it allocates nothing)."""
         self._require_reset()
         k = self.kernels
         code = controller_command(k.command, k.metric, k.rfpt, as_array(q), as_array(dq),
@@ -526,13 +539,7 @@ class RobotController:
             )
         self._torque_blocks()
         controller_torque(k.torque, k.terms)
-        return ControlOutput(
-            tau=self.tau.copy(),
-            a=self.a.copy(),
-            theta=self.theta.copy(),
-            signals=ErrorSignals(self.e.copy(), self.de.copy(), self.S.copy(), self.v.copy(),
-                                 self.dv.copy(), self.ddq_des.copy()),
-        )
+        return self.tau
 
     def update(self, ddq: np.ndarray, tau_applied: np.ndarray | None = None) -> None:
         """Take the plant's response ``ddq_n`` of this cycle (shape (n,)).

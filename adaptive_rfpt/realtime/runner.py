@@ -1,0 +1,326 @@
+"""The paced control loop: a controller drives a :class:`~.interface.RobotInterface`
+at a fixed rate, one deadline per period.
+
+One cycle ``k`` (release ``t0 + k T``, deadline ``t0 + (k + 1) T``, see
+:mod:`.pacing`), in this order:
+
+1. wait for the release (sleep, then a short spin);
+2. read ``q_k, dq_k`` from the robot (the latency clock starts when it returns);
+3. the response of the previous cycle: the acceleration estimated from the
+   velocities (:class:`~adaptive_rfpt.controllers.AccelerationEstimator`, a real
+   robot has no acceleration sensor) and the controller's ``update`` with the
+   torque that was sent;
+4. the nominal motion at ``t_k = k T`` and the controller's torque
+   (:meth:`~adaptive_rfpt.controllers.RobotController.command`), clipped to the
+   effort limits when given;
+5. send it (the latency clock stops: ``latency_k`` = read → send) and log the row.
+
+A cycle is a deadline miss when its torque was sent after its deadline. The
+cycle allocates nothing once warmed up (the controller's arrays, preallocated
+log rows written by a compiled kernel), so the garbage collector has nothing
+to do in it. After the last cycle the loop reads once more for the last
+response, then stops the robot. Ctrl-C (``KeyboardInterrupt``) stops the robot
+too and keeps the rows whose response was read (status ``interrupted``); a
+torque that is not finite stops it with status ``diverged``.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..controllers import AccelerationEstimator, RobotController
+from ..controllers.acceleration_estimate import DEFAULT_CUTOFF, estimate_acceleration
+from ..kernels import kernel
+from ..simulation.plant import saturate
+from ..simulation.result import SimulationResult
+from ..simulation.tracking import LOST_TRACKING, lost_tracking
+from ..trajectories import SumOfSines, sum_of_sines
+from .interface import RobotInterface
+from .pacing import SPIN, Pacer
+
+#: The per-joint rows of the loop's log, in this order (see :func:`log_cycle`).
+LOGGED = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des", "a")
+#: Cycles run at the start state before the clock starts (loads every compiled kernel).
+WARM_UP = 25
+#: How often [s of wall time] the progress callback is called.
+REPORT_EVERY = 0.1
+
+
+@kernel
+def log_cycle(k, q, dq, qN, dqN, ddqN, e, S, tau, ddq_des, a, theta, estimate, joint_log,
+              theta_log):
+    """Row ``k`` of the log ``joint_log`` (K, len(LOGGED), n) and ``theta_log`` (K, p);
+    ``estimate`` (n,) is the response of cycle ``k − 1`` (its ``ddq``)."""
+    n = q.shape[0]
+    for i in range(n):
+        joint_log[k, 0, i] = q[i]
+        joint_log[k, 1, i] = dq[i]
+        joint_log[k, 3, i] = qN[i]
+        joint_log[k, 4, i] = dqN[i]
+        joint_log[k, 5, i] = ddqN[i]
+        joint_log[k, 6, i] = e[i]
+        joint_log[k, 7, i] = S[i]
+        joint_log[k, 8, i] = tau[i]
+        joint_log[k, 9, i] = ddq_des[i]
+        joint_log[k, 10, i] = a[i]
+        if k > 0:
+            joint_log[k - 1, 2, i] = estimate[i]
+    for j in range(theta.shape[0]):
+        theta_log[k, j] = theta[j]
+
+
+@kernel
+def all_finite(x) -> bool:
+    """Whether every entry of ``x`` is finite."""
+    for i in range(x.shape[0]):
+        if not math.isfinite(x[i]):
+            return False
+    return True
+
+
+@dataclass
+class RealtimeProgress:
+    """Passed to a progress callback (the fields :class:`~adaptive_rfpt.cli.progress.ProgressBar`
+    shows): time along the motion [s], its end [s], cycles done, wall time [s],
+    the current max |e| and the deadline misses so far."""
+
+    t: float
+    duration: float
+    cycles: int
+    wall_time: float
+    max_abs_error: float
+    deadline_misses: int
+
+    @property
+    def real_time_factor(self) -> float:
+        return self.t / self.wall_time if self.wall_time > 0 else math.inf
+
+
+@dataclass
+class RealtimeRun:
+    """What a paced run produced: the ``result`` (rows whose response was read),
+    and per cycle, on the loop's clock [s], ``release``, ``read`` (when the state
+    was in), ``sent`` (when the torque was out) and the robot's ``stamp`` of the
+    state; ``deadline`` per cycle; ``interrupted``: stopped by Ctrl-C."""
+
+    result: SimulationResult
+    release: np.ndarray
+    read: np.ndarray
+    sent: np.ndarray
+    stamp: np.ndarray
+    deadline: np.ndarray
+    interrupted: bool = False
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def latency(self) -> np.ndarray:
+        """Compute latency read → send per cycle [s]."""
+        return self.sent - self.read
+
+    @property
+    def period(self) -> np.ndarray:
+        """Time between consecutive reads [s], one fewer than the cycles."""
+        return np.diff(self.read)
+
+    @property
+    def misses(self) -> np.ndarray:
+        """Per cycle: the torque was sent after the cycle's deadline."""
+        return self.sent > self.deadline
+
+    def timing(self) -> dict[str, Any]:
+        """``latency_us`` and ``period_us`` (p50, p99, p999, max [µs]), ``deadline_misses``
+        and ``cycles`` (JSON-able)."""
+        return {"cycles": int(self.sent.size), "latency_us": percentiles_us(self.latency),
+                "period_us": percentiles_us(self.period),
+                "deadline_misses": int(np.count_nonzero(self.misses))}
+
+
+def percentiles_us(seconds: np.ndarray) -> dict[str, float | None]:
+    """``{p50, p99, p999, max}`` of ``seconds`` in µs (None for no samples)."""
+    if seconds.size == 0:
+        return {key: None for key in ("p50", "p99", "p999", "max")}
+    us = 1e6 * np.asarray(seconds, dtype=float)
+    p50, p99, p999 = np.percentile(us, [50.0, 99.0, 99.9])
+    return {"p50": float(p50), "p99": float(p99), "p999": float(p999), "max": float(us.max())}
+
+
+class RealtimeLoop:
+    """``controller`` (a reset-able :class:`~adaptive_rfpt.controllers.RobotController`)
+    drives ``robot`` along ``trajectory`` (``t -> (qN, dqN, ddqN)``, compiled when a
+    :class:`~adaptive_rfpt.trajectories.SumOfSines`) with period ``period`` [s].
+
+    ``torque_limit`` (n,) [N m or N]: the torque sent is clipped to it (None: not
+    clipped); ``cutoff`` [Hz]: the acceleration estimate's low-pass; ``spin`` [s]:
+    the busy wait before each release; ``clock``/``sleep``: the loop's time.
+    """
+
+    def __init__(self, robot: RobotInterface, controller: RobotController, trajectory, *,
+                 period: float, torque_limit: np.ndarray | None = None,
+                 cutoff: float = DEFAULT_CUTOFF, spin: float = SPIN,
+                 clock: Callable[[], float] = time.perf_counter,
+                 sleep: Callable[[float], None] = time.sleep):
+        if not isinstance(robot, RobotInterface):
+            raise TypeError(f"robot must implement RobotInterface (start, read, send, stop), "
+                            f"got {type(robot).__name__}")
+        n = controller.n
+        if len(robot.joint_names) != n:
+            raise ValueError(f"the robot has {len(robot.joint_names)} joints, the controller "
+                             f"{n}")
+        self.robot, self.controller, self.trajectory = robot, controller, trajectory
+        self.pacer = Pacer(period, spin=spin, clock=clock, sleep=sleep)
+        self.period = self.pacer.period
+        self.clock = clock
+        self.limit = None if torque_limit is None else np.array(torque_limit, dtype=float)
+        self.estimator = AccelerationEstimator(cutoff)
+        self.n = n
+
+    def run(self, duration: float, *, progress: Callable[[RealtimeProgress], None] | None
+            = None, metadata: dict | None = None, theta_true: np.ndarray | None = None
+            ) -> RealtimeRun:
+        """Run ``round(duration / period)`` cycles (at least 2); see the module docs."""
+        cycles = max(int(round(duration / self.period)), 2)
+        n, c, T = self.n, self.controller, self.period
+        p = c.space.dim
+        q, dq = np.zeros(n), np.zeros(n)
+        qN, dqN, ddqN = np.zeros(n), np.zeros(n), np.zeros(n)
+        sent_tau, saturated = np.zeros(n), np.zeros(n, dtype=np.int64)
+        joint_log = np.full((cycles, len(LOGGED), n), np.nan)
+        theta_log = np.full((cycles, p), np.nan)
+        release, read, sent, stamp = (np.full(cycles, np.nan) for _ in range(4))
+        reference = self._reference(qN, dqN, ddqN)
+        limit = self.limit
+        estimator, robot, pacer, clock = self.estimator, self.robot, self.pacer, self.clock
+        robot.start()
+        robot.read(q, dq)
+        self._warm_up(q, dq, reference, qN, dqN, ddqN, sent_tau, saturated, joint_log,
+                      theta_log)
+        robot.start()  # the warm-up took time: the clock starts now
+        first_stamp = robot.read(q, dq)
+        estimator.reset(T, dq, first_sample=True)
+        est_rec, est_joints, estimate = estimator.kernel_data
+        valid = estimator.all_valid
+        e, S, ddq_des, a, theta = c.e, c.S, c.ddq_des, c.a, c.theta
+        status, message, interrupted = "completed", "", False
+        done = 0  # rows whose response was read
+        pacer.start()
+        wall0 = pacer.t0
+        next_report = wall0 + REPORT_EVERY
+        k = 0
+        try:
+            for k in range(cycles):
+                release[k] = pacer.wait(k)
+                stamp[k] = robot.read(q, dq)
+                read[k] = clock()
+                if k > 0:
+                    estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
+                    c.update(estimate, sent_tau)
+                    done = k
+                reference(k * T)
+                tau = c.command(q, dq, qN, dqN, ddqN)
+                if not all_finite(tau):
+                    status, message = "diverged", (f"the controller's torque is not finite at "
+                                                   f"t = {k * T:.6g} s: the robot was stopped")
+                    read[k] = np.nan
+                    break
+                if limit is not None:
+                    saturate(limit, tau, sent_tau, saturated)
+                else:
+                    np.copyto(sent_tau, tau)
+                robot.send(sent_tau)
+                sent[k] = clock()
+                log_cycle(k, q, dq, qN, dqN, ddqN, e, S, sent_tau, ddq_des, a, theta,
+                          estimate, joint_log, theta_log)
+                if progress is not None and sent[k] >= next_report:
+                    progress(RealtimeProgress(k * T, cycles * T, k + 1, sent[k] - wall0,
+                                              float(np.max(np.abs(e))), self._misses(
+                                                  sent, pacer, k)))
+                    next_report = clock() + REPORT_EVERY
+            else:
+                pacer.wait(cycles)
+                robot.read(q, dq)
+                estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
+                joint_log[cycles - 1, 2] = estimate
+                done = cycles
+        except KeyboardInterrupt:
+            status, message, interrupted = "interrupted", (
+                f"interrupted (Ctrl-C) after {done} of {cycles} cycles"), True
+        finally:
+            robot.stop()
+        if status == "diverged":
+            done = k
+        rows = done
+        sent, read = sent[:rows], read[:rows]
+        deadline = pacer.t0 + (np.arange(rows) + 1) * T
+        t = np.arange(rows) * T
+        arrays = {name: joint_log[:rows, i] for i, name in enumerate(LOGGED)}
+        result = SimulationResult(
+            t=t, **arrays, friction=np.zeros((rows, n)), theta_hat=theta_log[:rows],
+            joint_names=list(robot.joint_names), parameter_names=list(c.space.names),
+            metadata={"dt": T, "duration": cycles * T, "controller": c.name,
+                      "theta_true": theta_true, "realtime": True, **(metadata or {})},
+            status=status, message=message)
+        if theta_true is None:
+            del result.metadata["theta_true"]
+        if limit is not None:
+            result.metadata["saturation"] = {"saturated_cycles": saturated.tolist()}
+        if status == "completed":
+            lost = lost_tracking(result.t, result.e, result.qN, result.joint_names)
+            if lost:
+                result.status, result.message = LOST_TRACKING, lost
+        run = RealtimeRun(result, release[:rows], read, sent, stamp[:rows] - first_stamp,
+                          deadline, interrupted=interrupted)
+        result.metadata["timing"] = run.timing()
+        return run
+
+    @staticmethod
+    def _misses(sent: np.ndarray, pacer: Pacer, k: int) -> int:
+        deadlines = pacer.t0 + (np.arange(k + 1) + 1) * pacer.period
+        return int(np.count_nonzero(sent[:k + 1] > deadlines))
+
+    def _reference(self, qN, dqN, ddqN) -> Callable[[float], None]:
+        """``reference(t)``: the nominal motion at ``t`` into ``qN, dqN, ddqN``."""
+        trajectory = self.trajectory
+        if isinstance(trajectory, SumOfSines) and trajectory.n == self.n:
+            sines, offsets = trajectory.kernel_data
+
+            def compiled(t: float) -> None:
+                sum_of_sines(sines, offsets, t, qN, dqN, ddqN)
+
+            return compiled
+
+        def python(t: float) -> None:  # a trajectory of one's own allocates its arrays
+            for out, value in zip((qN, dqN, ddqN), trajectory(t), strict=True):
+                out[:] = value
+
+        return python
+
+    def _warm_up(self, q, dq, reference, qN, dqN, ddqN, sent_tau, saturated, joint_log,
+                 theta_log) -> None:
+        """:data:`WARM_UP` cycles of every call at the start state, so that loading the compiled
+        kernels is not the first cycle's latency; the controller then starts anew."""
+        c = self.controller
+        c.reset(self.period)
+        self.estimator.reset(self.period, dq, first_sample=True)
+        est_rec, est_joints, estimate = self.estimator.kernel_data
+        for k in range(WARM_UP):  # beyond a safeguard check (every 10 cycles by default)
+            reference(0.0)
+            tau = c.command(q, dq, qN, dqN, ddqN)
+            all_finite(tau)
+            if self.limit is not None:
+                saturate(self.limit, tau, sent_tau, saturated)
+            estimate_acceleration(est_rec, est_joints, estimate, dq, self.estimator.all_valid)
+            c.update(estimate, sent_tau)
+            log_cycle(min(k, 1), q, dq, qN, dqN, ddqN, c.e, c.S, sent_tau, c.ddq_des, c.a,
+                      c.theta, estimate, joint_log, theta_log)
+        saturated[:] = 0
+        sent_tau[:] = 0.0
+        c.reset(self.period)
+
+
+__all__ = ["LOGGED", "RealtimeLoop", "RealtimeProgress", "RealtimeRun", "percentiles_us"]
