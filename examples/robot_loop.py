@@ -1,63 +1,37 @@
 """Your own 1 kHz control loop: the controller drives a UR5 that MuJoCo simulates in
-place of the hardware.
+place of the hardware, at wall-clock pace.
 
     python examples/robot_loop.py          # 5 s
     python examples/robot_loop.py 1        # 1 s
 
-Every millisecond the loop reads the joint positions and velocities, asks the
-controller for the torque, sends it (clipped to the effort limits) and, once
-the robot has moved, gives the controller the response it measured: the
-acceleration estimated from the velocities (the backward difference through a
-200 Hz low-pass, :class:`~adaptive_rfpt.controllers.AccelerationEstimator`),
-since a real robot has no acceleration sensor. The controller's model is the
-UR5 with 1.5x masses and inertias; it never sees MuJoCo. At the end the loop
-prints the tracking error and the controller's latency per cycle (``step``,
-the estimate and ``update``).
+:class:`~adaptive_rfpt.realtime.RealtimeLoop` releases one cycle per
+millisecond (sleep, then a short spin): it reads the joint positions and
+velocities, gives the controller the response to the previous torque (the
+acceleration estimated from the velocities through a 200 Hz low-pass, since a
+real robot has no acceleration sensor), asks for the torque, clips it to the
+effort limits and sends it. The robot is anything with ``start``, ``read``,
+``send`` and ``stop`` (:class:`~adaptive_rfpt.realtime.RobotInterface`): here
+:class:`~adaptive_rfpt.realtime.mujoco_robot.MuJoCoRobot`, on hardware an
+adapter of :mod:`adaptive_rfpt.realtime.adapters`. The controller's model is
+the UR5 with 1.5x masses and inertias; it never sees MuJoCo. At the end the
+loop prints the tracking error, the latency per cycle (read -> send) and the
+deadline misses.
 """
 
 import sys
-import time
 
-import mujoco
 import numpy as np
 
-from adaptive_rfpt.controllers import (
-    AccelerationEstimator,
-    InertiaSafeguard,
-    modified_slotine_li_rfpt,
-)
+from adaptive_rfpt.controllers import InertiaSafeguard, modified_slotine_li_rfpt
 from adaptive_rfpt.dynamics import RigidBodyDynamics, make_parameter_space
-from adaptive_rfpt.dynamics.mujoco_dynamics import MuJoCoDynamics
+from adaptive_rfpt.realtime import RealtimeLoop
+from adaptive_rfpt.realtime.mujoco_robot import MuJoCoRobot
 from adaptive_rfpt.robots import load_robot
 from adaptive_rfpt.robots.perturbation import perturbed
 from adaptive_rfpt.simulation.plant import effort_limits
 from adaptive_rfpt.trajectories import robot_excitation_trajectory
 
 DT = 1e-3  # the control period [s]: 1 kHz
-
-
-class SimulatedArm:
-    """The "hardware": MuJoCo integrates the arm with 0.1 ms steps while the torque
-    sent is held for one control period."""
-
-    def __init__(self, robot, substeps: int = 10):
-        self.dynamics = MuJoCoDynamics(robot)
-        self.model, self.data = self.dynamics.mj_model, self.dynamics.data
-        self.model.opt.timestep = DT / substeps
-        self.substeps = substeps
-        self.dof = np.array([self.model.joint(name).dofadr[0] for name in robot.joint_names])
-
-    def start(self, q, dq) -> None:
-        self.data.qpos[self.dof], self.data.qvel[self.dof] = q, dq
-        mujoco.mj_forward(self.model, self.data)
-
-    def read(self) -> tuple[np.ndarray, np.ndarray]:
-        return self.data.qpos[self.dof].copy(), self.data.qvel[self.dof].copy()
-
-    def send(self, tau: np.ndarray) -> None:
-        self.data.qfrc_applied[self.dof] = tau
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
 
 
 def make_controller(robot, q_home):
@@ -76,39 +50,21 @@ def make_controller(robot, q_home):
 def main(duration: float = 5.0):
     robot = load_robot("ur5")
     trajectory = robot_excitation_trajectory(robot)
-    arm = SimulatedArm(robot)
     q, dq, _ = trajectory(0.0)
-    arm.start(q, dq)
-    controller = make_controller(robot, q)
-    controller.reset(DT)
-    estimator = AccelerationEstimator(cutoff=200.0)
-    limit = effort_limits(robot)
-    q, dq = arm.read()
-    estimator.reset(DT, dq, first_sample=True)  # the velocity read before the first cycle
-    cycles = int(round(duration / DT))
-    latency = np.empty(cycles)
-    errors = np.empty((cycles, robot.n))
-    clock = time.perf_counter
-    for k in range(cycles):
-        qN, dqN, ddqN = trajectory(k * DT)
-        errors[k] = qN - q
-        start = clock()
-        tau = controller.step(q, dq, qN, dqN, ddqN).tau
-        tau = np.clip(tau, -limit, limit)
-        stepped = clock()
-        arm.send(tau)  # the robot moves for one control period
-        q, dq = arm.read()
-        measured = clock()
-        controller.update(estimator.update(dq), tau)
-        latency[k] = (stepped - start) + (clock() - measured)
-    after = errors[int(round(min(1.0, duration / 2) / DT)):]
+    arm = MuJoCoRobot(robot, DT)  # the "hardware"
+    arm.reset(q, dq)
+    loop = RealtimeLoop(arm, make_controller(robot, q), trajectory, period=DT,
+                        torque_limit=effort_limits(robot))
+    run = loop.run(duration)
+    result, timing = run.result, run.timing()
+    after = np.max(np.abs(result.e[result.t >= min(1.0, duration / 2)]), axis=0)
     print(f"max |e| after {min(1.0, duration / 2):g} s [rad]: "
-          f"{np.array2string(np.max(np.abs(after), axis=0), precision=1)}")
-    us = 1e6 * latency[1:]  # the first call loads the compiled kernels
-    print(f"controller latency per cycle [us]: p50 {np.percentile(us, 50):.1f}, "
-          f"p99 {np.percentile(us, 99):.1f}, max {us.max():.1f} "
-          f"(first call {1e6 * latency[0]:.0f}); safeguard checks {controller.safeguard.checks}")
-    return errors, latency
+          + " ".join(f"{x:.1e}" for x in after))
+    lat = timing["latency_us"]
+    print(f"controller latency per cycle [us]: p50 {lat['p50']:.1f}, p99 {lat['p99']:.1f}, "
+          f"p99.9 {lat['p999']:.1f}, max {lat['max']:.1f}; deadline misses "
+          f"{timing['deadline_misses']} of {timing['cycles']} cycles")
+    return run
 
 
 if __name__ == "__main__":
