@@ -255,6 +255,19 @@ class MuJoCoDynamics(Dynamics):
             mj.mj_fullM(self.mj_model, self._M, self.data.qM)
         return self._M[np.ix_(self._index, self._index)].copy()
 
+    # -- stepping (a simulated robot, adaptive_rfpt.realtime.mujoco_robot) ---------------
+    def place(self, q: np.ndarray, dq: np.ndarray) -> None:
+        """Put ``data`` at ``q, dq`` (n,) with no force applied (``mj_forward``)."""
+        self._set(q, dq)
+        self._mj.mj_forward(self.mj_model, self.data)
+
+    def advance(self, steps: int) -> None:
+        """Integrate ``data`` by ``steps`` MuJoCo steps (``opt.timestep`` each) with
+        its ``qfrc_applied`` held."""
+        step, m, d = self._mj.mj_step, self.mj_model, self.data
+        for _ in range(steps):
+            step(m, d)
+
     # -- the interface ------------------------------------------------------------------
     def inertia(self, q: np.ndarray) -> np.ndarray:
         self._set(q, 0.0)

@@ -22,11 +22,6 @@ import numpy as np
 
 from ..dynamics.mujoco_dynamics import MuJoCoDynamics
 
-try:  # the optional dependency (MuJoCoDynamics names the fix when it is missing)
-    import mujoco
-except ImportError:  # pragma: no cover - exercised only without mujoco
-    mujoco = None
-
 
 class MuJoCoRobot:
     """``robot`` (a :class:`~adaptive_rfpt.robots.Robot`) simulated by MuJoCo with
@@ -34,7 +29,7 @@ class MuJoCoRobot:
     ``clock`` (default ``time.perf_counter``) [s].
 
     State: ``periods`` (control periods integrated since :meth:`start`), the
-    simulated ``time`` [s] and MuJoCo's ``data``.
+    simulated ``time`` [s] and MuJoCo's ``data`` (of ``dynamics``, which steps it).
     """
 
     def __init__(self, robot, period: float, *, substeps: int = 10,
@@ -43,7 +38,7 @@ class MuJoCoRobot:
             raise ValueError(f"period must be a positive number of seconds, got {period!r}")
         if int(substeps) < 1:
             raise ValueError(f"substeps must be >= 1, got {substeps!r}")
-        dynamics = MuJoCoDynamics(robot)
+        self.dynamics = dynamics = MuJoCoDynamics(robot)  # names the fix without mujoco
         self.joint_names = list(robot.joint_names)
         self.model, self.data = dynamics.mj_model, dynamics.data
         self.period = float(period)
@@ -68,10 +63,7 @@ class MuJoCoRobot:
 
     def reset(self, q: np.ndarray, dq: np.ndarray) -> None:
         """Put the robot at ``q, dq`` (n,) with no torque applied."""
-        self.data.qpos[self._dof] = q
-        self.data.qvel[self._dof] = dq
-        self.data.qfrc_applied[:] = 0.0
-        mujoco.mj_forward(self.model, self.data)
+        self.dynamics.place(q, dq)
 
     def start(self) -> None:
         self._t0 = self.clock()
@@ -101,8 +93,7 @@ class MuJoCoRobot:
 
     def _advance(self) -> None:
         """Integrate one control period with the torque held."""
-        for _ in range(self.substeps):
-            mujoco.mj_step(self.model, self.data)
+        self.dynamics.advance(self.substeps)
         self.periods += 1
 
 

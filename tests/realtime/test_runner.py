@@ -142,11 +142,12 @@ def test_ctrl_c_stops_the_robot_and_keeps_the_rows_so_far(ur5_built, virtual_clo
 
     robot = Wrapped(_robot(ur5_built, virtual_clock), at=52, fault=interrupt)
     run = _loop(ur5_built, robot, virtual_clock).run(0.2)
-    # Reads 1-2 are before the clock starts; read 52 is cycle 49's.
+    # Reads 1-2 are before the clock starts; read 52 is cycle 49's, which would have
+    # brought row 48's response: rows 0-47 are kept.
     assert run.interrupted and run.result.status == "interrupted"
-    assert len(run.result.t) == 49 and np.all(np.isfinite(run.result.ddq))
+    assert len(run.result.t) == 48 and np.all(np.isfinite(run.result.ddq))
     assert robot.stopped == 1
-    assert run.timing()["cycles"] == 49
+    assert run.timing()["cycles"] == 48
 
 
 def test_a_torque_that_is_not_finite_stops_the_robot(ur5_built, virtual_clock):
