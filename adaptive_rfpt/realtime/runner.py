@@ -2,7 +2,7 @@
 at a fixed rate, one deadline per period.
 
 One cycle ``k`` (release ``t0 + k T``, deadline ``t0 + (k + 1) T``, see
-:mod:`.pacing`), in this order:
+:mod:`.pacing`; docs/method.md §12, the paced loop), in this order:
 
 1. wait for the release (sleep, then a short spin);
 2. read ``q_k, dq_k`` from the robot (the latency clock starts when it returns);
@@ -34,6 +34,7 @@ from typing import Any
 
 import numpy as np
 
+from ..budget import check_run_budget
 from ..controllers import AccelerationEstimator, RobotController
 from ..controllers.acceleration_estimate import DEFAULT_CUTOFF, estimate_acceleration
 from ..kernels import kernel
@@ -183,10 +184,13 @@ class RealtimeLoop:
     def run(self, duration: float, *, progress: Callable[[RealtimeProgress], None] | None
             = None, metadata: dict | None = None, theta_true: np.ndarray | None = None
             ) -> RealtimeRun:
-        """Run ``round(duration / period)`` cycles (at least 2); see the module docs."""
+        """Run ``round(duration / period)`` cycles (at least 2); see the module docs.
+        A log of every cycle that would not fit in memory raises
+        :class:`~adaptive_rfpt.budget.RunBudgetError` before the robot starts."""
         cycles = max(int(round(duration / self.period)), 2)
         n, c, T = self.n, self.controller, self.period
         p = c.space.dim
+        check_run_budget(cycles * T, T, 1, n, p)  # the log of every cycle fits in memory
         q, dq = np.zeros(n), np.zeros(n)
         qN, dqN, ddqN = np.zeros(n), np.zeros(n), np.zeros(n)
         sent_tau, saturated = np.zeros(n), np.zeros(n, dtype=np.int64)
@@ -226,7 +230,6 @@ class RealtimeLoop:
                 if not all_finite(tau):
                     status, message = "diverged", (f"the controller's torque is not finite at "
                                                    f"t = {k * T:.6g} s: the robot was stopped")
-                    read[k] = np.nan
                     break
                 if limit is not None:
                     saturate(limit, tau, sent_tau, saturated)
@@ -247,13 +250,11 @@ class RealtimeLoop:
                 estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
                 joint_log[cycles - 1, 2] = estimate
                 done = cycles
-        except KeyboardInterrupt:
+        except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
             status, message, interrupted = "interrupted", (
-                f"interrupted (Ctrl-C) after {done} of {cycles} cycles"), True
+                f"{exc or 'interrupted (Ctrl-C)'} after {done} of {cycles} cycles"), True
         finally:
             robot.stop()
-        if status == "diverged":
-            done = k
         rows = done
         sent, read = sent[:rows], read[:rows]
         deadline = pacer.t0 + (np.arange(rows) + 1) * T

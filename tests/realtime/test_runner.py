@@ -200,3 +200,12 @@ def test_only_the_cli_imports_the_realtime_package():
             names = ([a.name for a in node.names] if isinstance(node, ast.Import)
                      else [node.module or ""] if isinstance(node, ast.ImportFrom) else [])
             assert not any("realtime" in name for name in names), path
+
+
+def test_a_log_too_large_is_refused_before_the_robot_starts(ur5_built, virtual_clock):
+    from adaptive_rfpt.budget import RunBudgetError
+
+    robot = Wrapped(_robot(ur5_built, virtual_clock))
+    with pytest.raises(RunBudgetError, match="cycles"):
+        _loop(ur5_built, robot, virtual_clock).run(1e9)
+    assert robot.reads == 0 and robot.stopped == 0
