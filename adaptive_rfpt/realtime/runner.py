@@ -16,16 +16,18 @@ One cycle ``k`` (release ``t0 + k T``, deadline ``t0 + (k + 1) T``, see
 5. send it (the latency clock stops: ``latency_k`` = read → send) and log the row.
 
 A cycle is a deadline miss when its torque was sent after its deadline. The
-cycle allocates nothing once warmed up (the controller's arrays, preallocated
-log rows written by a compiled kernel), so the garbage collector has nothing
-to do in it. After the last cycle the loop reads once more for the last
-response, then stops the robot. Ctrl-C (``KeyboardInterrupt``) stops the robot
-too and keeps the rows whose response was read (status ``interrupted``); a
-torque that is not finite stops it with status ``diverged``.
+cycle keeps no memory once warmed up (the controller's arrays, preallocated
+log rows written by a compiled kernel), so the garbage collector is switched
+off during the run: no collection pauses a cycle. After the last cycle the
+loop reads once more for the last response, then stops the robot. Ctrl-C
+(``KeyboardInterrupt``) stops the robot too and keeps the rows whose response
+was read (status ``interrupted``); a torque that is not finite stops it with
+status ``diverged``.
 """
 
 from __future__ import annotations
 
+import gc
 import math
 import time
 from collections.abc import Callable
@@ -216,6 +218,8 @@ class RealtimeLoop:
         wall0 = pacer.t0
         next_report = wall0 + REPORT_EVERY
         k = 0
+        collecting = gc.isenabled()
+        gc.disable()  # the cycle keeps nothing: no collection pause in it
         try:
             for k in range(cycles):
                 release[k] = pacer.wait(k)
@@ -255,6 +259,8 @@ class RealtimeLoop:
                 f"{exc or 'interrupted (Ctrl-C)'} after {done} of {cycles} cycles"), True
         finally:
             robot.stop()
+            if collecting:
+                gc.enable()
         rows = done
         sent, read = sent[:rows], read[:rows]
         deadline = pacer.t0 + (np.arange(rows) + 1) * T

@@ -2,6 +2,7 @@
 no deadline depends on the machine's load)."""
 
 import ast
+import gc
 import sys
 import tracemalloc
 from pathlib import Path
@@ -83,6 +84,7 @@ def test_a_run_logs_every_cycle_and_its_timing(ur5_built, virtual_clock):
     assert np.all(run.sent <= run.deadline)
     np.testing.assert_allclose(run.stamp, np.arange(200) * T, rtol=0, atol=1e-12)
     assert r.metadata["timing"] == timing
+    assert gc.isenabled()  # switched off during the run only
 
 
 def test_the_logged_acceleration_is_the_estimate_from_the_logged_velocities(ur5_built,
