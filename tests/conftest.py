@@ -182,52 +182,59 @@ def _inertial_text(given, default: dict) -> str:
     return urdf_inertial(**given) if isinstance(given, dict) else given
 
 
+def urdf_joint(name: str, kind: str, parent: str, child: str, *, axis="0 1 0", origin=None,
+               lower="-3", upper="3", effort="10", velocity="10") -> str:
+    """A ``<joint>`` element of ``kind`` (revolute, prismatic) from ``parent`` to ``child``."""
+    at = "" if origin is None else f'<origin xyz="{origin}"/>'
+    return (f'  <joint name="{name}" type="{kind}">\n'
+            f'    <parent link="{parent}"/><child link="{child}"/>{at}<axis xyz="{axis}"/>\n'
+            f'    <limit lower="{lower}" upper="{upper}" effort="{effort}" '
+            f'velocity="{velocity}"/>\n  </joint>\n')
+
+
+def urdf_robot(name: str, links: dict[str, str], joints: list[str]) -> str:
+    """URDF text of the robot ``name``: ``links`` (name -> its ``<inertial>`` text, empty
+    for none), then the ``joints`` (:func:`urdf_joint`)."""
+    body = "".join(f'  <link name="{link}">{inertial}</link>\n' for link, inertial in links.items())
+    return f'<?xml version="1.0"?>\n<robot name="{name}">\n{body}{"".join(joints)}</robot>\n'
+
+
 def two_link_urdf(axis="0 1 0", lower="-2", upper_inertial=None, tool_inertial=None) -> str:
     """A revolute joint ``shoulder`` (axis ``axis``, lower limit ``lower``) carrying the
     link ``upper`` and a prismatic joint ``slide`` carrying ``tool``; the links'
     ``<inertial>`` elements (text, or the arguments of :func:`urdf_inertial` as a
     dict) default to 1 kg and 0.5 kg."""
-    upper = _inertial_text(upper_inertial, {})
-    tool = _inertial_text(tool_inertial, {"mass": "0.5"})
-    return f"""<?xml version="1.0"?>
-<robot name="two">
-  <link name="base"/>
-  <joint name="shoulder" type="revolute">
-    <parent link="base"/><child link="upper"/><axis xyz="{axis}"/>
-    <limit lower="{lower}" upper="2" effort="10" velocity="10"/>
-  </joint>
-  <link name="upper">{upper}</link>
-  <joint name="slide" type="prismatic">
-    <parent link="upper"/><child link="tool"/><origin xyz="0 0 0.5"/><axis xyz="1 0 0"/>
-    <limit lower="-0.1" upper="0.1" effort="10" velocity="1"/>
-  </joint>
-  <link name="tool">{tool}</link>
-</robot>
-"""
+    links = {"base": "", "upper": _inertial_text(upper_inertial, {}),
+             "tool": _inertial_text(tool_inertial, {"mass": "0.5"})}
+    return urdf_robot("two", links, [
+        urdf_joint("shoulder", "revolute", "base", "upper", axis=axis, lower=lower, upper="2"),
+        urdf_joint("slide", "prismatic", "upper", "tool", axis="1 0 0", origin="0 0 0.5",
+                   lower="-0.1", upper="0.1", velocity="1"),
+    ])
 
 
 #: A one-joint pendulum: 1 kg at 0.5 m below the revolute joint ``swing`` (axis y).
-PENDULUM_URDF = """<?xml version="1.0"?>
-<robot name="pendulum">
-  <link name="base"/>
-  <joint name="swing" type="revolute">
-    <parent link="base"/><child link="bob"/><axis xyz="0 1 0"/>
-    <limit lower="-3" upper="3" effort="10" velocity="10"/>
-  </joint>
-  <link name="bob">
-    <inertial>
-      <origin xyz="0 0 0.5"/><mass value="1"/>
-      <inertia ixx="0.01" ixy="0" ixz="0" iyy="0.01" iyz="0" izz="0.01"/>
-    </inertial>
-  </link>
-</robot>
-"""
+PENDULUM_URDF = urdf_robot("pendulum", {"base": "", "bob": urdf_inertial(xyz="0 0 0.5")},
+                           [urdf_joint("swing", "revolute", "base", "bob")])
+#: Two revolute joints, the last one's link massless: the inertia matrix is singular.
+MASSLESS_TIP_URDF = urdf_robot(
+    "massless_tip",
+    {"base": "", "l1": urdf_inertial(ixx="0.1", iyy="0.1", izz="0.1", xyz="0 0 0.5"),
+     "l2": urdf_inertial(mass="0", ixx="0", iyy="0", izz="0", xyz="0 0 0")},
+    [urdf_joint("j1", "revolute", "base", "l1"),
+     urdf_joint("j2", "revolute", "l1", "l2", origin="0 0 1")])
 
 
 @pytest.fixture(scope="session")
 def pendulum_urdf() -> str:
     """:data:`PENDULUM_URDF`, the URDF text of a one-joint pendulum."""
     return PENDULUM_URDF
+
+
+@pytest.fixture(scope="session")
+def massless_tip_urdf() -> str:
+    """:data:`MASSLESS_TIP_URDF`: a two-joint chain whose inertia matrix is singular."""
+    return MASSLESS_TIP_URDF
 
 
 @pytest.fixture(scope="session")

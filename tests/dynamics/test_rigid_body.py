@@ -15,32 +15,6 @@ from adaptive_rfpt.robots import Robot, RobotLoadError, load_robot
 
 N_STATES = 10
 
-#: A two-link chain whose final link is massless: H has a zero row and column.
-MASSLESS_TIP = """<?xml version="1.0"?>
-<robot name="massless_tip">
-  <link name="base"/>
-  <joint name="j1" type="revolute">
-    <parent link="base"/><child link="l1"/><axis xyz="0 1 0"/>
-    <limit lower="-3" upper="3" effort="10" velocity="10"/>
-  </joint>
-  <link name="l1">
-    <inertial>
-      <origin xyz="0 0 0.5"/><mass value="1"/>
-      <inertia ixx="0.1" ixy="0" ixz="0" iyy="0.1" iyz="0" izz="0.1"/>
-    </inertial>
-  </link>
-  <joint name="j2" type="revolute">
-    <parent link="l1"/><child link="l2"/><origin xyz="0 0 1"/><axis xyz="0 1 0"/>
-    <limit lower="-3" upper="3" effort="10" velocity="10"/>
-  </joint>
-  <link name="l2">
-    <inertial>
-      <mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>
-    </inertial>
-  </link>
-</robot>
-"""
-
 
 def scale_of(dyn, q):
     return max(1.0, np.abs(dyn.inertia(q)).max())
@@ -222,11 +196,11 @@ def test_forward_dynamics_inverts_inverse_dynamics(any_dyn, draw_state):
         )
 
 
-def test_forward_dynamics_on_a_singular_model():
+def test_forward_dynamics_on_a_singular_model(massless_tip_urdf):
     # load_robot refuses this model (its tip joint moves nothing): build it directly.
     with pytest.raises(RobotLoadError, match="joint 'j2' moves nothing"):
-        load_robot(MASSLESS_TIP)
-    model = pin.buildModelFromXML(MASSLESS_TIP)
+        load_robot(massless_tip_urdf)
+    model = pin.buildModelFromXML(massless_tip_urdf)
     dyn = RigidBodyDynamics(Robot(name="massless_tip", model=model,
                                   visual_model=pin.GeometryModel()))
     q, dq, tau = np.array([0.3, -0.2]), np.array([0.1, 0.4]), np.array([0.5, 0.2])
