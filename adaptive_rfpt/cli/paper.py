@@ -56,7 +56,7 @@ def add_parser(subs):
 def paper_tasks(duration: float | None, long_duration: float) -> list:
     """The runs of ``adaptive-rfpt paper`` as sweep points (the long runs first: they
     take longest). A point's key names its run: the scenario, ``-<T>s`` for a long
-    one. The scenarios are built here, so a bad size fails before any process starts."""
+    one. The scenarios are checked here (sizes too), before any process starts."""
     from ..paper_report import EXTENSION_SCENARIO, LONG_SCENARIOS, PAPER_SCENARIOS
     from ..scenarios import get_scenario
     from ..sweeps.worker import PointTask
