@@ -25,8 +25,8 @@ import importlib
 _EXPORTS = {
     "main": "app",
     "build_parser": "app",
-    "ProgressBar": "progress",
-    "progress_wanted": "progress",
+    "ProgressBar": "run_progress",
+    "progress_wanted": "run_progress",
     "parse_friction": "overrides",
     "format_summary": "report",
     "reliability_lines": "report",

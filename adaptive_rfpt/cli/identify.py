@@ -17,7 +17,7 @@ from .common import (
     subparser,
 )
 from .overrides import parse_armature_joints, parse_joints
-from .progress import progress_wanted
+from .run_progress import progress_wanted
 
 
 def add_parser(subs) -> argparse.ArgumentParser:

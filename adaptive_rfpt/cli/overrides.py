@@ -62,7 +62,7 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
     ``viscous, coulomb, v_eps``).
     """
     from ..scenarios import DISTURBANCE_TYPES
-    from ..scenarios.values import suggest
+    from ..scenarios.value_checks import suggest
 
     text = text.strip()
     if text.lower() == "none":
@@ -161,7 +161,7 @@ def resolve_scenario(arg: str | None):
         return load_scenario(path), str(path)
     if arg in BUILTIN_SCENARIOS:
         return get_scenario(arg), f"built-in scenario {arg!r}"
-    from ..scenarios.values import suggest
+    from ..scenarios.value_checks import suggest
 
     close = suggest(arg, BUILTIN_SCENARIOS)
     hint = f" (did you mean {close!r}?)" if close else ""

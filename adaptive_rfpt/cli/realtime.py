@@ -26,8 +26,8 @@ from .common import (
 )
 from .outputs import RESULT, SUMMARY, RunFolder
 from .overrides import apply_command_line, parse_set, resolve_scenario
-from .progress import ProgressBar, progress_wanted
 from .report import format_summary, json_safe
+from .run_progress import ProgressBar, progress_wanted
 
 #: The scenario ``adaptive-rfpt realtime`` runs without an argument.
 DEFAULT_REALTIME_SCENARIO = "ur5"

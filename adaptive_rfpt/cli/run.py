@@ -42,8 +42,8 @@ from .overrides import (
     resolve_scenario,
     scenario_of_result,
 )
-from .progress import ProgressBar, progress_wanted
 from .report import format_summary, json_safe, reliability_lines
+from .run_progress import ProgressBar, progress_wanted
 
 #: Where runs go without ``--out``: ``runs/NAME``.
 RUNS = Path("runs")

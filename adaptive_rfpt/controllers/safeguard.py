@@ -48,7 +48,7 @@ import numpy as np
 from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import positive_scalar
-from .matrix_checks import model_inertia
+from .model_inertia import model_inertia
 
 #: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
 #: state (``cycle``: tuning steps seen, the counters and minima of

@@ -52,7 +52,7 @@ from .toml_io import (
     scenario_from_dict,
     scenario_to_toml,
 )
-from .values import ScenarioError, ScenarioFileError, Where
+from .value_checks import ScenarioError, ScenarioFileError, Where
 
 __all__ = [
     "ARM_GAINS",

@@ -43,7 +43,7 @@ from ..simulation.sensors import SensorModel
 from ..simulation.urdf_friction import urdf_joint_friction
 from ..trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 from . import specs as s
-from .values import ScenarioError, Where
+from .value_checks import ScenarioError, Where
 
 
 class FreeArmatureWarning(UserWarning):

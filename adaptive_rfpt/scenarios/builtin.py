@@ -11,7 +11,7 @@ from typing import Any
 
 from .scenario import DEFAULT_SAFEGUARD, PAPER_GAINS, Scenario, safe_name
 from .specs import REFERENCE_START
-from .values import ScenarioError
+from .value_checks import ScenarioError
 
 __all__ = ["ARM_GAINS", "BUILTIN_SCENARIOS", "DEFAULT_SAFEGUARD", "PAPER_FRICTION_SPACE",
            "PAPER_GAINS", "PAPER_INITIAL_STATE", "PAPER_LUGRE", "PAPER_MODEL", "UR5_LUGRE",
@@ -158,7 +158,7 @@ def get_scenario(name: str) -> Scenario:
     try:
         return BUILTIN_SCENARIOS[name].replace()
     except KeyError:
-        from .values import suggest
+        from .value_checks import suggest
 
         close = suggest(name, BUILTIN_SCENARIOS)
         hint = f" (did you mean {close!r}?)" if close else ""

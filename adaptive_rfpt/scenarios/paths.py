@@ -34,7 +34,7 @@ else:  # pragma: no cover - exercised on Python 3.10 only
 from ..errors import InputError
 from .scenario import FIELDS
 from .specs import MODEL_KINDS
-from .values import quoted, suggest
+from .value_checks import quoted, suggest
 
 #: Fields that do not change a run (they are left out of a point's key).
 COSMETIC_FIELDS = ("name", "description")

@@ -19,8 +19,8 @@ from ..budget import RunBudgetError, check_run_budget
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..simulation import INTEGRATORS
 from . import specs as s
-from . import values as v
-from .values import Where
+from . import value_checks as v
+from .value_checks import Where
 
 #: Parameter spaces chosen by ``parameter_space = "auto"``, by robot name ...
 AUTO_SPACE = {"cart_beam_hamper": "paper"}
@@ -184,7 +184,7 @@ class Scenario:
     ``rfpt_monitor`` (settings or ``False``) and ``initial_state``
     (``"reference"``: on the nominal motion, or ``{"q": ..., "dq": ...}``).
     ``None`` for a switch means off. An invalid value raises
-    :class:`~adaptive_rfpt.scenarios.values.ScenarioError` naming its key.
+    :class:`~adaptive_rfpt.scenarios.value_checks.ScenarioError` naming its key.
     """
 
     name: str

@@ -34,8 +34,8 @@ from ..robots.perturbation import PERTURBATION_KEYS
 from ..simulation.events import EVENT_TYPES
 from ..simulation.sensors import FAULT_TYPES
 from ..trajectories import excitation_trajectory
-from . import values as v
-from .values import Where
+from . import value_checks as v
+from .value_checks import Where
 
 #: The mutually exclusive kinds of the controller's model (``model``), besides ``theta``.
 MODEL_KINDS = ("parameters", "urdf", "mass_scale", "perturbation")

@@ -79,7 +79,7 @@ from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..declarations import shown_value
 from .scenario import Scenario, safe_name
 from .specs import GAIN_SETTINGS, MONITOR_KEYS
-from .values import ScenarioError, Where
+from .value_checks import ScenarioError, Where
 
 __all__ = ["MAX_DEPTH", "MAX_TOML_BYTES", "dumps_toml", "load_scenario", "loads_scenario",
            "parse_toml", "plain", "read_toml_text", "save_scenario", "scenario_from_dict",

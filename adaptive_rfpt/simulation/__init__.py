@@ -3,15 +3,15 @@
 from .closed_loop import DIVERGENCE_BOUND, ClosedLoop, CycleOutput, Diverged
 from .cycle_log import CycleLog
 from .integrators import INTEGRATORS, explicit_euler, get_integrator, rk4, semi_implicit_euler
-from .loop import (
+from .plant import Plant
+from .result import ARRAYS, JOINT_ARRAYS, STATUSES, ResultFileError, SimulationResult
+from .runner import (
     DivergenceError,
     Progress,
     SimulationError,
     SimulationInterrupted,
     simulate,
 )
-from .plant import Plant
-from .result import ARRAYS, JOINT_ARRAYS, STATUSES, ResultFileError, SimulationResult
 from .sensors import SensorModel
 from .tracking import LOST_TRACKING, lost_tracking
 

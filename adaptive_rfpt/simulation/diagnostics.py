@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers.matrix_checks import min_eig_model_inertia
+from ..controllers.model_inertia import min_eig_model_inertia
 from ..dynamics.parameter_spaces import ParameterSpace
 from ..dynamics.physical_space import (
     SINGULAR_TOLERANCE,
@@ -48,7 +48,7 @@ def diagnostic_rows(count: int, rows: int = DIAGNOSTIC_ROWS) -> np.ndarray:
 
 def min_eig_model_inertia_rows(space, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
     """``λ_min(sym H^(q_k))`` for rows ``q`` (rows, n) and ``theta`` (rows, dim)
-    (:func:`~adaptive_rfpt.controllers.matrix_checks.min_eig_model_inertia`)."""
+    (:func:`~adaptive_rfpt.controllers.model_inertia.min_eig_model_inertia`)."""
     return np.array([min_eig_model_inertia(space, qk, tk)
                      for qk, tk in zip(q, theta, strict=True)], dtype=float)
 

@@ -43,8 +43,8 @@ from ..atomic import FolderBusyError, folder_lock, write_atomic
 from ..checks import check_output_folder
 from ..errors import InputError
 from .backends import SweepError, make_backend
-from .progress import SweepProgress
 from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
+from .sweep_progress import SweepProgress
 from .table import (
     DONE_STATUSES,
     ResultsTable,

@@ -65,7 +65,7 @@ from typing import Any
 import numpy as np
 
 from ..scenarios import BUILTIN_SCENARIOS, Scenario, get_scenario
-from ..scenarios import values as v
+from ..scenarios import value_checks as v
 from ..scenarios.paths import (
     COSMETIC_FIELDS,
     FIELDS,
@@ -75,7 +75,7 @@ from ..scenarios.paths import (
     split_path,
 )
 from ..scenarios.toml_io import load_scenario, parse_toml, read_toml_text, scenario_from_dict
-from ..scenarios.values import ScenarioError, Where
+from ..scenarios.value_checks import ScenarioError, Where
 from .worker import METRICS, OBJECTIVES
 
 __all__ = [

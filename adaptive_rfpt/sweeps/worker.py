@@ -16,7 +16,7 @@ from typing import Any
 
 import numpy as np
 
-from ..controllers.matrix_checks import min_eig_model_inertia
+from ..controllers.model_inertia import min_eig_model_inertia
 from ..scenarios import Scenario
 from ..simulation import DivergenceError
 

@@ -18,8 +18,8 @@ from matplotlib.image import imread
 
 from adaptive_rfpt import __version__
 from adaptive_rfpt.cli import ProgressBar, main, parse_friction
-from adaptive_rfpt.cli import progress as cli_progress
 from adaptive_rfpt.cli import run as cli_run
+from adaptive_rfpt.cli import run_progress as cli_progress
 from adaptive_rfpt.plotting import COLUMN_WIDTH, DPI, PAIR_HEIGHT, SINGLE_HEIGHT
 from adaptive_rfpt.robots import bundled_urdf_path
 from adaptive_rfpt.scenarios import ARM_GAINS, BUILTIN_SCENARIOS, DEFAULT_SAFEGUARD, get_scenario

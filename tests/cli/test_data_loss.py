@@ -198,15 +198,15 @@ def test_a_third_signal_aborts_the_save(in_tmp, monkeypatch, capsys):
 @posix
 def test_a_signal_just_after_the_loop_keeps_the_complete_result(in_tmp, monkeypatch, capsys):
     """The loop had finished when SIGTERM came: the complete result is written."""
-    from adaptive_rfpt.simulation import loop
+    from adaptive_rfpt.simulation import runner
 
-    real = loop.lost_tracking
+    real = runner.lost_tracking
 
     def signalled(*args, **kwargs):
         _signal_self(signal.SIGTERM)
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(loop, "lost_tracking", signalled)
+    monkeypatch.setattr(runner, "lost_tracking", signalled)
     assert main(["run", "--duration", "0.03", "--out", "o", "--no-figures", "-q"]) == 143
     err = capsys.readouterr().err
     result = SimulationResult.load(in_tmp / "o" / "result.npz")

@@ -548,7 +548,7 @@ def test_scenario_files_and_replays_follow_the_umask(tmp_path, monkeypatch):
 def test_progress_lines_fit_the_terminal():
     from adaptive_rfpt.cli import ProgressBar
     from adaptive_rfpt.simulation import Progress
-    from adaptive_rfpt.sweeps.progress import SweepProgress
+    from adaptive_rfpt.sweeps.sweep_progress import SweepProgress
 
     class Terminal(io.StringIO):
         def isatty(self):

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from adaptive_rfpt.cli import main
-from adaptive_rfpt.controllers.matrix_checks import min_eig_model_inertia
+from adaptive_rfpt.controllers.model_inertia import min_eig_model_inertia
 from adaptive_rfpt.scenarios import Scenario
 from adaptive_rfpt.simulation import DivergenceError
 from adaptive_rfpt.simulation.result import SimulationResult

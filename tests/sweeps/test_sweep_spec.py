@@ -226,7 +226,7 @@ def test_the_example_sweep_file_is_valid():
 def test_progress_on_a_terminal_and_elsewhere():
     import io
 
-    from adaptive_rfpt.sweeps.progress import SweepProgress, format_duration
+    from adaptive_rfpt.sweeps.sweep_progress import SweepProgress, format_duration
 
     class Terminal(io.StringIO):
         def isatty(self):

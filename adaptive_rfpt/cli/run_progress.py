@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import sys
 
-from ..terminal import fit, terminal_width
+from ..terminal_lines import fit, terminal_width
 
 
 class ProgressBar:

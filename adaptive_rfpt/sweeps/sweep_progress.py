@@ -10,7 +10,7 @@ import sys
 import time
 from typing import TextIO
 
-from ..terminal import fit
+from ..terminal_lines import fit
 
 
 def format_duration(seconds: float) -> str:

@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from adaptive_rfpt.controllers.matrix_checks import min_eig_model_inertia, model_inertia
+from adaptive_rfpt.controllers.model_inertia import min_eig_model_inertia, model_inertia
 from adaptive_rfpt.dynamics import FullSpace
 
 
