@@ -91,7 +91,8 @@ def all_finite(x) -> bool:
 class RealtimeProgress:
     """Passed to a progress callback (the fields
     :class:`~adaptive_rfpt.cli.run_progress.ProgressBar` shows): time along the motion
-    [s], its end [s], cycles done, wall time [s], the current max |e| and the deadline misses so far."""
+    [s], its end [s], cycles done, wall time [s], the current max |e| and the
+    deadline misses so far."""
 
     t: float
     duration: float
