@@ -26,7 +26,6 @@ None).
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 
 from .errors import InputError
+from .value_words import describe_value, suggest
 
 #: Dtypes a setting may have.
 _KINDS = {np.float64: "number", np.int64: "whole number", np.bool_: "true or false"}
@@ -43,30 +43,6 @@ _KINDS = {np.float64: "number", np.int64: "whole number", np.bool_: "true or fal
 
 class SettingError(InputError):
     """A setting has a wrong value or an unknown name; the message names the key."""
-
-
-def _describe(value: Any) -> str:
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {value!r}"
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    if isinstance(value, (list, tuple)):
-        return "an array"
-    if isinstance(value, Mapping):
-        return "a table"
-    return type(value).__name__
-
-
-def closest(word: str, candidates: Iterable[str]) -> str | None:
-    """The candidate ``word`` was probably meant to be: a case-insensitive match, else
-    the closest by :func:`difflib.get_close_matches` (None: no close one)."""
-    lower = {str(c).lower(): str(c) for c in candidates}
-    if str(word).lower() in lower:
-        return lower[str(word).lower()]
-    close = difflib.get_close_matches(str(word).lower(), list(lower), n=1, cutoff=0.6)
-    return lower[close[0]] if close else None
 
 
 @dataclass(frozen=True)
@@ -102,20 +78,20 @@ class Setting:
             return None if self.off is not None else f"must be a {self.kind}, got None"
         if self.choices is not None:
             if not isinstance(value, str) or value not in self.choices:
-                close = closest(str(value), self.choices) if isinstance(value, str) else None
+                close = suggest(str(value), self.choices) if isinstance(value, str) else None
                 hint = f" (did you mean {close!r}?)" if close else ""
-                shown = repr(value) if isinstance(value, str) else _describe(value)
+                shown = repr(value) if isinstance(value, str) else describe_value(value)
                 return f"is {shown}{hint}: choose one of {', '.join(self.choices)}"
             return None
         if self.array and isinstance(value, (list, tuple, np.ndarray)):
             return None
         if self.dtype is np.bool_:
             return None if isinstance(value, (bool, np.bool_)) else \
-                f"must be true or false, got {_describe(value)}"
+                f"must be true or false, got {describe_value(value)}"
         whole = self.dtype is np.int64
         if isinstance(value, bool) or not isinstance(value, (int, float, np.integer,
                                                               np.floating)):
-            return f"must be a {self.kind}{self._unit()}, got {_describe(value)}"
+            return f"must be a {self.kind}{self._unit()}, got {describe_value(value)}"
         if whole and int(value) != value:
             return f"must be a whole number, got {value!r}"
         if not math.isfinite(float(value)):
@@ -247,7 +223,7 @@ class Component:
         """The problem of an unknown key (with a did-you-mean among ``keys``, default
         :attr:`keys`)."""
         keys = list(self.keys if keys is None else keys)
-        close = closest(key, keys)
+        close = suggest(key, keys)
         if close is not None:
             return f"unknown setting {key!r} (did you mean {close!r}?)"
         return f"unknown setting {key!r}; the settings are {', '.join(keys)}"
@@ -327,5 +303,5 @@ def settings_table(components: Iterable[Component]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["Component", "Setting", "SettingError", "StateField", "closest", "settings_table",
+__all__ = ["Component", "Setting", "SettingError", "StateField", "settings_table",
            "shown_value"]

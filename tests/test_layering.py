@@ -15,6 +15,7 @@ LAYERS = {
     "atomic": 0,
     "budget": 0,
     "declarations": 0,
+    "value_words": 0,
     "robots": 1,
     "_robot_files": 1,
     "dynamics": 2,

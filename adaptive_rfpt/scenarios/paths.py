@@ -32,9 +32,9 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from ..errors import InputError
+from ..value_words import quoted, suggest
 from .scenario import FIELDS
 from .specs import MODEL_KINDS
-from .value_checks import quoted, suggest
 
 #: Fields that do not change a run (they are left out of a point's key).
 COSMETIC_FIELDS = ("name", "description")

@@ -9,7 +9,6 @@ message ``SOURCE: PATH: PROBLEM``, e.g. ``my.toml: gains.K_D: must be > 0, got -
 
 from __future__ import annotations
 
-import difflib
 import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -17,6 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+# The words of the checks' messages (also used as v.describe_value, v.suggest, ...).
+from ..value_words import QUOTE_LIMIT, describe_value, quoted, suggest  # noqa: F401
 
 #: Numbers of a scenario beyond this magnitude are refused: the control law's
 #: products (Λ³ ξ, K_c h, a payload's inertia) would overflow or lose every digit.
@@ -63,45 +64,6 @@ class Where:
         parts = [p for p in (self.source, self.path) if p]
         kind = self.kind or ScenarioError
         return kind(": ".join([*parts, problem]), source=self.source, path=self.path)
-
-
-#: The most characters of a value a message quotes.
-QUOTE_LIMIT = 60
-
-
-def quoted(text: str, limit: int = QUOTE_LIMIT) -> str:
-    """``repr(text)``, its middle left out beyond ``limit`` characters."""
-    if len(text) <= limit:
-        return repr(text)
-    half = limit // 2
-    return f"{text[:half]!r}...{text[-half:]!r} ({len(text)} characters)"
-
-
-def describe_value(value: Any) -> str:
-    """How a value reads in a message: "the string 'x'", "a table", ..."""
-    if isinstance(value, bool):
-        return f"the boolean {str(value).lower()}"
-    if isinstance(value, str):
-        return f"the string {quoted(value)}"
-    if isinstance(value, int) and abs(value) > 10**30:
-        return f"the number {value:.3e}"
-    if isinstance(value, (int, float)):
-        return f"the number {value!r}"
-    if isinstance(value, (list, tuple)):
-        return "an array"
-    if isinstance(value, Mapping):
-        return "a table"
-    return type(value).__name__
-
-
-def suggest(word: str, candidates: Iterable[str]) -> str | None:
-    """The candidate ``word`` was probably meant to be: a case-insensitive match,
-    else the closest by :func:`difflib.get_close_matches` (None: no close one)."""
-    lower = {str(c).lower(): str(c) for c in candidates}
-    if str(word).lower() in lower:
-        return lower[str(word).lower()]
-    close = difflib.get_close_matches(str(word).lower(), list(lower), n=1, cutoff=0.6)
-    return lower[close[0]] if close else None
 
 
 def unknown_key(where: Where, key: str, allowed: Iterable[str]) -> ScenarioError:
