@@ -16,6 +16,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import InputError
+
 # The words of the checks' messages (also used as v.describe_value, v.suggest, ...).
 from ..value_words import QUOTE_LIMIT, describe_value, quoted, suggest  # noqa: F401
 
