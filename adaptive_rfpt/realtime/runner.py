@@ -210,7 +210,7 @@ class RealtimeLoop:
         robot.start()  # the warm-up took time: the clock starts now
         first_stamp = robot.read(q, dq)
         estimator.reset(T, dq, first_sample=True)
-        est_rec, est_joints, estimate = estimator.kernel_data
+        est_rec, est_joints, estimate = estimator.record, estimator.joints, estimator.estimate
         valid = estimator.all_valid
         e, S, ddq_des, a, theta = c.e, c.S, c.ddq_des, c.a, c.theta
         status, message, interrupted = "completed", "", False
@@ -315,7 +315,8 @@ class RealtimeLoop:
         c = self.controller
         c.reset(self.period)
         self.estimator.reset(self.period, dq, first_sample=True)
-        est_rec, est_joints, estimate = self.estimator.kernel_data
+        est = self.estimator
+        est_rec, est_joints, estimate = est.record, est.joints, est.estimate
         for k in range(WARM_UP):  # beyond a safeguard check (every 10 cycles by default)
             reference(0.0)
             tau = c.command(q, dq, qN, dqN, ddqN)
