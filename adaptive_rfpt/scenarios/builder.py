@@ -138,9 +138,21 @@ class JointFrictionWarning(UserWarning):
     """The robot's URDF gives joint damping or friction that the plant leaves out."""
 
 
+#: URDF friction left out is worth a warning at a joint where it reaches this fraction
+#: of the joint's effort limit (at its velocity limit, 1 rad/s or m/s where none is given).
+NOTABLE_FRICTION = 0.01
+
+
 def warn_urdf_friction_ignored(robot) -> None:
-    """Say that the URDF's joint damping and friction are not applied (if it has any)."""
-    given = (np.asarray(robot.joint_damping) > 0.0) | (np.asarray(robot.joint_friction) > 0.0)
+    """Say that the URDF's joint damping and friction are not applied, at the joints
+    where they matter: ``damping · v_max + friction`` at least :data:`NOTABLE_FRICTION`
+    of the effort limit (any amount where no effort limit is given). A panda's
+    0.003 N m s/rad against 87 N m is no warning; talos_arm's 1 N m against 1 N m is."""
+    damping, friction = np.asarray(robot.joint_damping), np.asarray(robot.joint_friction)
+    speed = np.where(robot.velocity_limits > 0.0, robot.velocity_limits, 1.0)
+    effort = np.asarray(robot.effort_limits)
+    torque = damping * speed + friction
+    given = (torque > 0.0) & ((effort <= 0.0) | (torque >= NOTABLE_FRICTION * effort))
     names = [robot.joint_names[j] for j in np.flatnonzero(given)]
     if not names:
         return

@@ -63,6 +63,23 @@ def test_without_urdf_friction_the_plant_leaves_them_out_and_says_so(outside_rob
     assert build.theta_true[names.index("J1.F_v")] == pytest.approx(0.0, abs=1e-9)
 
 
+@pytest.mark.parametrize(("name", "warned"), [("panda", False), ("talos_arm", True)])
+def test_urdf_friction_left_out_is_a_warning_only_where_it_matters(name, warned):
+    """panda's damping (0.003 N m s/rad against 87 N m) is below 1 % of its effort
+    limits; talos_arm's wrist friction (1 N m against 1 N m) is not."""
+    import warnings
+
+    from adaptive_rfpt.robots import load_robot
+    from adaptive_rfpt.scenarios.builder import warn_urdf_friction_ignored
+
+    robot = load_robot(name)
+    assert np.any(robot.joint_damping > 0.0) or np.any(robot.joint_friction > 0.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        warn_urdf_friction_ignored(robot)
+    assert any(issubclass(w.category, JointFrictionWarning) for w in caught) == warned
+
+
 def test_the_coulomb_smoothing_keeps_a_light_joint_stable():
     text = """<robot name="wrist"><link name="a"/>
       <joint name="roll" type="revolute"><parent link="a"/><child link="b"/><axis xyz="1 0 0"/>
