@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import warnings
 
 from .common import (
@@ -17,7 +16,7 @@ from .common import (
     subparser,
 )
 from .overrides import parse_armature_joints, parse_joints
-from .run_progress import progress_wanted
+from .run_progress import StageProgress, progress_wanted
 
 
 def add_parser(subs) -> argparse.ArgumentParser:
@@ -68,28 +67,6 @@ def add_parser(subs) -> argparse.ArgumentParser:
                    help="print nothing but warnings and errors")
     p.set_defaults(func=command)
     return p
-
-
-class StageProgress:
-    """One progress line, redrawn: the stage and its share done."""
-
-    def __init__(self, stream=None):
-        self.stream = stream if stream is not None else sys.stderr
-        self._length = 0
-
-    def __call__(self, stage: str, fraction: float) -> None:
-        width = 24
-        filled = int(min(max(fraction, 0.0), 1.0) * width + 0.5)
-        line = f"[{'#' * filled}{'.' * (width - filled)}] {100 * fraction:3.0f}%  {stage}"
-        self.stream.write("\r" + line + " " * max(self._length - len(line), 0))
-        self.stream.flush()
-        self._length = len(line)
-
-    def close(self) -> None:
-        if self._length:
-            self.stream.write("\n")
-            self.stream.flush()
-            self._length = 0
 
 
 def command(args) -> int:
