@@ -36,6 +36,7 @@ from ..dynamics.stacked_regressor import stacked_inverse_dynamics, stacked_regre
 from ..errors import InputError
 from ..robots import Robot
 from ..trajectories import (
+    VELOCITY_LOAD,
     SumOfSines,
     fourier_trajectory,
     home_position,
@@ -54,8 +55,9 @@ from .defaults import (
 
 #: ``format`` of a trajectory file written by :func:`write_excitation`.
 FORMAT = "adaptive_rfpt fourier trajectory 1"
-#: Share of the URDF's velocity and effort limits the motion may use.
-VELOCITY_SHARE = 0.8
+#: Share of the URDF's velocity limits the motion may use (the default excitation's,
+#: :data:`~adaptive_rfpt.trajectories.VELOCITY_LOAD`) and of its effort limits.
+VELOCITY_SHARE = VELOCITY_LOAD
 EFFORT_SHARE = 0.8
 #: Velocity limit [rad/s] where the URDF gives none.
 DEFAULT_VELOCITY = 2.0
@@ -135,7 +137,7 @@ def _limits(robot: Robot, settings: ExcitationSettings):
     lo = np.where(np.isfinite(lower), np.maximum(lower, home - np.pi), home - np.pi)
     hi = np.where(np.isfinite(upper), np.minimum(upper, home + np.pi), home + np.pi)
     reach = np.minimum(home - lo, hi - home) - joint_margins(lo, hi)
-    velocity = np.asarray(robot.model.velocityLimit, dtype=float)
+    velocity = np.asarray(robot.velocity_limits, dtype=float)
     velocity = VELOCITY_SHARE * np.where(np.isfinite(velocity) & (velocity > 0), velocity,
                                          DEFAULT_VELOCITY)
     acceleration = np.full(robot.n, float(settings.acceleration))
