@@ -131,10 +131,10 @@ def test_the_cycle_allocates_nothing_after_warm_up(ur5_built, virtual_clock):
         tracemalloc.stop()
     assert np.all(current > 0)
     growth = np.diff(current)  # bytes kept over 200 cycles each
-    # Fewer than 1 byte per cycle in every block: nothing is kept per cycle (a kept
-    # object of any size would add >= 16 bytes per cycle); the small one-off
-    # allocations of a first use (a few hundred bytes) may fall into one block.
-    assert np.all(growth < 200), growth
+    # A kept object of any size adds >= 16 bytes per cycle, >= 3200 bytes per block:
+    # every block stays under half of that. The one-off allocations of a first use
+    # (a few hundred bytes, seen up to 358 on a loaded machine) may fall into a block.
+    assert np.all(growth < 1600), growth
     assert np.min(np.abs(growth)) == 0, growth
 
 
