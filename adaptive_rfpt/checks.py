@@ -1,112 +1,13 @@
-"""Checks of a run's inputs that warn or fail before any simulation starts.
+"""The name ``adaptive-rfpt realtime`` (:mod:`adaptive_rfpt.cli.realtime`) still imports
+from here: :func:`~adaptive_rfpt.output_folder.check_output_folder`.
 
-- :func:`trajectory_limit_warnings`: a nominal motion that leaves the robot's
-  joint limits is allowed (the simulated plant has no joint stops) but
-  probably not meant: :class:`TrajectoryLimitWarning` says which joint, by
-  how much and when.
-- :func:`check_output_folder`: the folder a run writes into exists (or can be
-  created) and is writable, so a run never simulates for minutes and then
-  fails to save.
+What this module used to hold lives in :mod:`adaptive_rfpt.output_folder` and
+:mod:`adaptive_rfpt.trajectory_limits`; import from those. This module goes once
+the realtime command does.
 """
 
 from __future__ import annotations
 
-import os
-import tempfile
-import warnings
-from pathlib import Path
+from .output_folder import check_output_folder
 
-import numpy as np
-
-from .errors import InputError
-
-__all__ = [
-    "OutputFolderError",
-    "TrajectoryLimitWarning",
-    "check_output_folder",
-    "trajectory_limit_warnings",
-    "warn_trajectory_limits",
-]
-
-#: Samples of the trajectory per simulated second for the limit check (at
-#: least 1001, at most 20001 over the run).
-SAMPLES_PER_SECOND = 200
-#: Violations below this [rad or m] are rounding, not leaving the limits.
-LIMIT_TOLERANCE = 1e-9
-
-
-class TrajectoryLimitWarning(UserWarning):
-    """The nominal motion leaves a joint's position limits."""
-
-
-class OutputFolderError(InputError):
-    """The output folder cannot be created or written."""
-
-
-def trajectory_limit_warnings(trajectory, robot, duration: float) -> list[str]:
-    """Messages for the joints whose nominal position ``qN(t)``, ``0 <= t <= duration``,
-    leaves ``[lower, upper]`` of ``robot`` (joints whose limits are unset,
-    ``lower >= upper`` or not finite, are skipped)."""
-    lower = np.asarray(robot.lower_limits, dtype=float)
-    upper = np.asarray(robot.upper_limits, dtype=float)
-    limited = np.isfinite(lower) & np.isfinite(upper) & (lower < upper)
-    if not limited.any() or not (np.isfinite(duration) and duration > 0):
-        return []
-    samples = int(min(max(duration * SAMPLES_PER_SECOND, 1000), 20000)) + 1
-    times = np.linspace(0.0, duration, samples)
-    q = np.array([np.asarray(trajectory(float(t))[0], dtype=float) for t in times])
-    if q.ndim != 2 or q.shape[1] != lower.size:
-        return []
-    below = np.where(limited, lower - q, 0.0)
-    above = np.where(limited, q - upper, 0.0)
-    messages = []
-    for j, name in enumerate(robot.joint_names):
-        worst_below, worst_above = below[:, j].max(), above[:, j].max()
-        if max(worst_below, worst_above) <= LIMIT_TOLERANCE:
-            continue
-        side = below if worst_below >= worst_above else above
-        k = int(np.argmax(side[:, j]))
-        outside = (below[:, j] > LIMIT_TOLERANCE) | (above[:, j] > LIMIT_TOLERANCE)
-        first = float(times[int(np.argmax(outside))])
-        messages.append(
-            f"the trajectory leaves the limits of joint {name!r} [{lower[j]:.4g}, {upper[j]:.4g}]: "
-            f"qN reaches {q[k, j]:.4g} at t = {times[k]:.3g} s (first outside at t = "
-            f"{first:.3g} s); the plant has no joint stops, so the run goes on: shrink the "
-            "trajectory's amplitudes or move its offsets if that is not meant"
-        )
-    return messages
-
-
-def warn_trajectory_limits(trajectory, robot, duration: float) -> list[str]:
-    """:func:`trajectory_limit_warnings`, each issued as a :class:`TrajectoryLimitWarning`."""
-    messages = trajectory_limit_warnings(trajectory, robot, duration)
-    for message in messages:
-        warnings.warn(message, TrajectoryLimitWarning, stacklevel=3)
-    return messages
-
-
-def check_output_folder(path: str | os.PathLike) -> Path:
-    """Create ``path`` (and its parents) if needed and check that files can be
-    written into it; raises :class:`OutputFolderError` naming the problem and the fix."""
-    path = Path(path)
-    fix = "choose another folder with --out DIR"
-    for parent in (path, *path.parents):
-        if parent.exists() and not parent.is_dir():
-            raise OutputFolderError(
-                f"cannot use the output folder {path}: {parent} is a file, not a folder; {fix}"
-            )
-    try:
-        path.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise OutputFolderError(f"cannot create the output folder {path}: {reason}; {fix}") \
-            from None
-    try:
-        with tempfile.TemporaryFile(dir=path):
-            pass
-    except OSError as exc:
-        reason = exc.strerror or str(exc)
-        raise OutputFolderError(f"the output folder {path} is not writable: {reason}; {fix}") \
-            from None
-    return path
-
+__all__ = ["check_output_folder"]

@@ -12,9 +12,11 @@ example), one module each::
     adaptive-rfpt scenarios [--show NAME]           built-in scenarios, as TOML (.scenarios)
     adaptive-rfpt sweep FILE.toml --out DIR         a parameter sweep (.sweep)
 
-Exit codes and argument types are in :mod:`.common`; the entry point of the
-console script is :mod:`.entry`. This package imports its modules only when
-asked (the console script starts fast, and Ctrl-C during start-up is quiet).
+Exit codes are in :mod:`.exits`, the command line's errors in :mod:`.errors`, what
+it prints in :mod:`.messages`, argument types in :mod:`.arguments`, stop signals in
+:mod:`.signals`; the entry point of the console script is :mod:`.entry`. This
+package imports its modules only when asked (the console script starts fast, and
+Ctrl-C during start-up is quiet).
 """
 
 from __future__ import annotations
@@ -30,12 +32,12 @@ _EXPORTS = {
     "parse_friction": "overrides",
     "format_summary": "report",
     "reliability_lines": "report",
-    "EXIT_OK": "common",
-    "EXIT_FAILED": "common",
-    "EXIT_USAGE": "common",
-    "EXIT_LOST_TRACKING": "common",
-    "EXIT_INTERRUPTED": "common",
-    "CLIError": "common",
+    "EXIT_OK": "exits",
+    "EXIT_FAILED": "exits",
+    "EXIT_USAGE": "exits",
+    "EXIT_LOST_TRACKING": "exits",
+    "EXIT_INTERRUPTED": "exits",
+    "CLIError": "errors",
 }
 
 __all__ = sorted(_EXPORTS)

@@ -1,5 +1,5 @@
 """The parser of ``adaptive-rfpt`` and :func:`main`, which turns what a command
-raises into one line and an exit code (see :mod:`.common`)."""
+raises into one line and an exit code (see :mod:`.exits`)."""
 
 from __future__ import annotations
 
@@ -14,9 +14,11 @@ import traceback
 from .. import __version__
 from ..errors import InputError
 from . import (
-    common,
+    errors,
     excite,
+    exits,
     identify,
+    messages,
     paper,
     plot,
     realtime,
@@ -24,6 +26,7 @@ from . import (
     robots,
     run,
     scenarios,
+    signals,
     sweep,
 )
 
@@ -64,66 +67,66 @@ def main(argv: list[str] | None = None) -> int:
     try:
         os.getcwd()
     except OSError as exc:  # relative paths (and the parser's imports) need it
-        common.error(f"the working directory cannot be read ({exc.strerror}): was it "
+        messages.error(f"the working directory cannot be read ({exc.strerror}): was it "
                      "deleted? cd to a folder that exists")
-        return common.EXIT_USAGE
+        return exits.EXIT_USAGE
     try:  # the parser imports the layers its choices come from: Ctrl-C may land here
         parser = build_parser()
         args = parser.parse_args(argv)
     except SystemExit as exc:  # --help, --version, usage errors (2)
         return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else
-                                                           common.EXIT_USAGE)
+                                                           exits.EXIT_USAGE)
     except KeyboardInterrupt:
         print("adaptive-rfpt: interrupted", file=sys.stderr)
-        return common.EXIT_INTERRUPTED
+        return exits.EXIT_INTERRUPTED
     except OSError as exc:  # e.g. a deleted working directory
         return _os_error(exc)
     if args.command is None:
         parser.print_help(sys.stderr)
-        return common.EXIT_USAGE
+        return exits.EXIT_USAGE
     try:
-        with common.stop_signals_raise():
+        with signals.stop_signals_raise():
             return args.func(args)
     except InputError as exc:
-        common.error(str(exc))
-        return common.EXIT_USAGE
-    except common.OutputError as exc:  # a full disk: not the input's fault
-        if isinstance(exc, common.StdoutError):  # keep the interpreter's last flush quiet
+        messages.error(str(exc))
+        return exits.EXIT_USAGE
+    except errors.OutputError as exc:  # a full disk: not the input's fault
+        if isinstance(exc, errors.StdoutError):  # keep the interpreter's last flush quiet
             with contextlib.suppress(OSError):
                 os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        common.error(str(exc))
-        return common.EXIT_FAILED
+        messages.error(str(exc))
+        return exits.EXIT_FAILED
     except KeyboardInterrupt:
-        signum = common.stop_signal()
+        signum = signals.stop_signal()
         what = ("interrupted" if signum == signal.SIGINT
                 else f"stopped by {signal.Signals(signum).name}")
         print(f"adaptive-rfpt: {what}", file=sys.stderr)
-        return common.interrupted_code()
+        return signals.interrupted_code()
     except BrokenPipeError:  # e.g. `adaptive-rfpt scenarios --show X | head`
         # Point stdout at /dev/null so the interpreter's final flush stays quiet.
         with contextlib.suppress(OSError):
             os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
-        return common.EXIT_OK
+        return exits.EXIT_OK
     except OSError as exc:  # a full disk, a read-only folder, stdout that cannot be written
         return _os_error(exc)
     except pickle.UnpicklingError as exc:  # only numba's cache is unpickled here
         from ..kernels import kernel_cache_dir
 
-        common.error(f"the cache of compiled kernels is corrupt ({exc}): remove "
+        messages.error(f"the cache of compiled kernels is corrupt ({exc}): remove "
                      f"{kernel_cache_dir()} (it is rebuilt by the next run)")
-        return common.EXIT_USAGE
+        return exits.EXIT_USAGE
     except Exception as exc:  # noqa: BLE001 - a bug: one line, the traceback on request
         if getattr(args, "debug", False):
             traceback.print_exc()
-        common.error(f"internal error: {type(exc).__name__}: {exc}"
+        messages.error(f"internal error: {type(exc).__name__}: {exc}"
                      + ("" if getattr(args, "debug", False)
                         else " (rerun with --debug for the traceback)"))
-        return common.EXIT_FAILED
+        return exits.EXIT_FAILED
 
 
 def _os_error(exc: OSError) -> int:
     """One line for an ``OSError`` that reached the top: a failed write (a full disk)
     exits 1, a path that cannot be used (read-only, too long, ...) 2."""
-    code, message = common.os_error_report(exc)
-    common.error(message)
+    code, message = exits.os_error_report(exc)
+    messages.error(message)
     return code

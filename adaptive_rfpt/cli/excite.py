@@ -6,16 +6,10 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from .common import (
-    EXIT_OK,
-    CLIError,
-    positive_float,
-    print_warnings,
-    robot_argument,
-    say,
-    subparser,
-    whole_number,
-)
+from .arguments import positive_float, robot_argument, subparser, whole_number
+from .errors import CLIError
+from .exits import EXIT_OK
+from .messages import print_warnings, say
 from .overrides import parse_joints
 
 

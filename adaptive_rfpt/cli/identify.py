@@ -6,15 +6,10 @@ from __future__ import annotations
 import argparse
 import warnings
 
-from .common import (
-    EXIT_OK,
-    CLIError,
-    positive_float,
-    print_warnings,
-    robot_argument,
-    say,
-    subparser,
-)
+from .arguments import positive_float, robot_argument, subparser
+from .errors import CLIError
+from .exits import EXIT_OK
+from .messages import print_warnings, say
 from .overrides import parse_armature_joints, parse_joints
 from .run_progress import StageProgress, progress_wanted
 
@@ -70,9 +65,9 @@ def add_parser(subs) -> argparse.ArgumentParser:
 
 
 def command(args) -> int:
-    from ..checks import check_output_folder
     from ..identification import IdentifySettings, identify, read_log
     from ..identification.outputs import write_outputs
+    from ..output_folder import check_output_folder
     from ..robots import load_robot
 
     with warnings.catch_warnings(record=True) as caught:

@@ -18,7 +18,8 @@ from collections.abc import Callable
 from pathlib import Path
 
 from ..atomic import FolderBusyError, deferred_signals, folder_lock, umask_mode
-from .common import CLIError, OutputError, oserror_text
+from .errors import CLIError, OutputError
+from .messages import oserror_text
 
 #: Files a run writes (the figures: plotting.RESULT_FIGURES): what an earlier set may hold.
 RESULT = "result.npz"

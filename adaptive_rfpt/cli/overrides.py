@@ -17,7 +17,8 @@ from pathlib import Path
 from typing import Any
 
 from .. import __version__
-from .common import CLIError, robot_argument
+from .arguments import robot_argument
+from .errors import CLIError
 
 #: The scenario ``adaptive-rfpt run`` runs without an argument.
 DEFAULT_SCENARIO = "paper-nominal-rfpt"

@@ -12,17 +12,11 @@ from pathlib import Path
 from typing import Any
 
 from ..atomic import write_atomic
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    interrupted_code,
-    nonnegative_float,
-    positive_float,
-    say,
-    subparser,
-    whole_number,
-)
+from .arguments import nonnegative_float, positive_float, subparser, whole_number
+from .exits import EXIT_FAILED, EXIT_OK
+from .messages import say
 from .report import ascii_text
+from .signals import interrupted_code
 
 #: Log interval of the long runs (they only judge Θ^).
 LONG_LOG_EVERY = 10
@@ -75,7 +69,7 @@ def paper_tasks(duration: float | None, long_duration: float) -> list:
 
 
 def command(args) -> int:
-    from ..checks import check_output_folder
+    from ..output_folder import check_output_folder
     from ..paper_report import (
         EXTENSION_BASELINE,
         EXTENSION_SCENARIO,

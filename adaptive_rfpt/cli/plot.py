@@ -4,7 +4,10 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from .common import EXIT_OK, MAX_RESULT_ROWS, CLIError, OutputError, oserror_text, say, subparser
+from .arguments import MAX_RESULT_ROWS, subparser
+from .errors import CLIError, OutputError
+from .exits import EXIT_OK
+from .messages import oserror_text, say
 
 
 def add_parser(subs):
@@ -19,7 +22,7 @@ def add_parser(subs):
 
 
 def command(args) -> int:
-    from ..checks import check_output_folder
+    from ..output_folder import check_output_folder
     from ..plotting import write_result_figures
     from ..simulation import SimulationResult
 

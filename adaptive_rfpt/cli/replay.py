@@ -6,19 +6,10 @@ import argparse
 import warnings
 from pathlib import Path
 
-from .common import (
-    EXIT_OK,
-    MAX_RESULT_ROWS,
-    CLIError,
-    OutputError,
-    oserror_text,
-    port,
-    positive_float,
-    print_warnings,
-    robot_argument,
-    say,
-    subparser,
-)
+from .arguments import MAX_RESULT_ROWS, port, positive_float, robot_argument, subparser
+from .errors import CLIError, OutputError
+from .exits import EXIT_OK
+from .messages import oserror_text, print_warnings, say
 
 
 def add_parser(subs):

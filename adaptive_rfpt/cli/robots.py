@@ -4,7 +4,9 @@ from __future__ import annotations
 
 import sys
 
-from .common import EXIT_OK, show, subparser
+from .arguments import subparser
+from .exits import EXIT_OK
+from .messages import show
 
 
 def add_parser(subs):

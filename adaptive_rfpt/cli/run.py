@@ -12,25 +12,10 @@ import warnings
 from pathlib import Path
 
 from ..atomic import write_atomic
-from .common import (
-    EXIT_FAILED,
-    EXIT_LOST_TRACKING,
-    EXIT_OK,
-    CLIError,
-    error,
-    holding_signals,
-    interrupted_code,
-    note,
-    positive_float,
-    print_warnings,
-    raise_if_stopped,
-    say,
-    stop_requested,
-    stop_signal,
-    subparser,
-    warn,
-    whole_number,
-)
+from .arguments import positive_float, subparser, whole_number
+from .errors import CLIError
+from .exits import EXIT_FAILED, EXIT_LOST_TRACKING, EXIT_OK
+from .messages import error, note, print_warnings, say, warn
 from .outputs import PARTIAL, REPLAY, RESULT, SUMMARY, RunFolder
 from .overrides import (
     DEFAULT_SCENARIO,
@@ -44,6 +29,13 @@ from .overrides import (
 )
 from .report import format_summary, json_safe, reliability_lines
 from .run_progress import ProgressBar, progress_wanted
+from .signals import (
+    holding_signals,
+    interrupted_code,
+    raise_if_stopped,
+    stop_requested,
+    stop_signal,
+)
 
 #: Where runs go without ``--out``: ``runs/NAME``.
 RUNS = Path("runs")
@@ -163,7 +155,7 @@ def output_folder(scenario, args, rerun: bool) -> Path:
 
 
 def command(args) -> int:
-    from ..checks import check_output_folder
+    from ..output_folder import check_output_folder
 
     rerun = getattr(args, "from_result", None) is not None
     if rerun:

@@ -7,15 +7,10 @@ import math
 import sys
 from typing import Any
 
-from .common import (
-    EXIT_FAILED,
-    EXIT_OK,
-    interrupted_code,
-    say,
-    subparser,
-    warn,
-    whole_number,
-)
+from .arguments import subparser, whole_number
+from .exits import EXIT_FAILED, EXIT_OK
+from .messages import say, warn
+from .signals import interrupted_code
 
 #: Points a dry run lists (it counts them all).
 DRY_RUN_POINTS = 50

@@ -18,7 +18,6 @@ from typing import Any
 import numpy as np
 
 from ..budget import RunBudgetError, check_run_budget
-from ..checks import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
 from ..controllers import CONTROLLERS, make_controller
 from ..controllers.safeguard import InertiaSafeguard
 from ..controllers.tuning import NaturalTuning
@@ -42,6 +41,7 @@ from ..simulation.plant import effort_limits
 from ..simulation.sensors import SensorModel
 from ..simulation.urdf_friction import urdf_joint_friction
 from ..trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
+from ..trajectory_limits import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
 from . import specs as s
 from .value_checks import ScenarioError, Where
 
@@ -385,7 +385,7 @@ def _joint_vector(value, names: list[str], where: Where) -> np.ndarray:
 
 
 def warn_initial_limits(q0: np.ndarray, robot) -> list[str]:
-    """Warn (:class:`~adaptive_rfpt.checks.TrajectoryLimitWarning`) for the joints whose
+    """Warn (:class:`~adaptive_rfpt.trajectory_limits.TrajectoryLimitWarning`) for the joints whose
     ``q_0`` lies outside their position limits (the plant has no joint stops)."""
     lower = np.asarray(robot.lower_limits, dtype=float)
     upper = np.asarray(robot.upper_limits, dtype=float)

@@ -40,8 +40,8 @@ import numpy as np
 
 from .. import __version__
 from ..atomic import FolderBusyError, folder_lock, write_atomic
-from ..checks import check_output_folder
 from ..errors import InputError
+from ..output_folder import check_output_folder
 from .backends import SweepError, make_backend
 from .spec import SweepFileError, SweepSpec, load_sweep, sweep_from_dict
 from .sweep_progress import SweepProgress

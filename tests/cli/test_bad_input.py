@@ -207,7 +207,7 @@ def test_initial_state_outside_the_joint_limits_warns_but_runs(tmp_path, monkeyp
 
 
 def test_trajectory_limit_warning_from_python():
-    from adaptive_rfpt.checks import TrajectoryLimitWarning
+    from adaptive_rfpt.trajectory_limits import TrajectoryLimitWarning
 
     far = get_scenario("paper-nominal").replace(
         duration=1.0,

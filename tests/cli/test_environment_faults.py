@@ -99,7 +99,7 @@ def test_a_read_only_sweep_folder_is_refused_before_the_sweep(in_tmp, monkeypatc
 
 
 def test_os_errors_are_reported_by_their_cause():
-    from adaptive_rfpt.cli.common import os_error_report
+    from adaptive_rfpt.cli.exits import os_error_report
 
     assert os_error_report(OSError(errno.ENOSPC, "No space left on device", "a.csv")) == (
         1, "could not write a.csv: No space left on device")
