@@ -4,7 +4,9 @@ Layer 0 (imports only :mod:`adaptive_rfpt.errors`). :func:`run_budget` counts, f
 duration, the step, the log interval and the robot's size, the control
 cycles, the logged rows and the bytes of the log; :func:`check_run_budget`
 refuses a run beyond the limits with :class:`RunBudgetError`, whose message
-gives the number and the limit (callers add which setting to change).
+gives the number, the limit and the fix, and whose ``setting`` names the
+setting to change (``duration`` or ``log_every``: a scenario reports the error
+at that key).
 """
 
 from __future__ import annotations
@@ -28,11 +30,13 @@ BYTES = 8
 
 class RunBudgetError(InputError):
     """A run would need more cycles, rows or memory than the limit; ``quantity``
-    names what (``cycles``, ``rows``, ``memory``)."""
+    names what (``cycles``, ``rows``, ``memory``), ``setting`` the setting to
+    change (``duration``, ``log_every``)."""
 
-    def __init__(self, message: str, quantity: str):
+    def __init__(self, message: str, quantity: str, setting: str):
         super().__init__(message)
         self.quantity = quantity
+        self.setting = setting
 
 
 @dataclass(frozen=True)
@@ -87,18 +91,20 @@ def check_run_budget(duration: float, dt: float, log_every: int = 1,
     budget = run_budget(duration, dt, log_every, n_joints, n_parameters)
     if not budget.cycles <= max_cycles:
         raise RunBudgetError(f"{budget.cycles:.3g} control cycles (duration {duration:g} s / "
-                             f"dt {dt:g} s); the limit is {max_cycles:.3g}", "cycles")
+                             f"dt {dt:g} s); the limit is {max_cycles:.3g}: shorten the duration "
+                             "or raise dt", "cycles", "duration")
     if budget.cycles < 2:
         raise RunBudgetError(f"the run has {budget.cycles:.0f} control cycle (duration "
                              f"{duration:g} s / dt {dt:g} s); a result needs two logged rows: "
-                             "make the duration at least twice dt", "rows")
+                             "make the duration at least twice dt", "rows", "duration")
     if budget.rows < 2:
         raise RunBudgetError(
             f"log_every = {log_every} leaves {budget.rows:.0f} logged row of the run's "
             f"{budget.cycles:.0f} control cycles; a result needs two rows: log_every must be "
-            f"at most {max(int(budget.cycles) - 1, 1)}", "rows")
+            f"at most {max(int(budget.cycles) - 1, 1)}", "rows", "log_every")
     limit = memory_limit() if max_memory is None else max_memory
     if budget.memory > limit:
         raise RunBudgetError(f"{budget.rows:.3g} logged rows need {_bytes(budget.memory)} of "
-                             f"memory; the limit is {_bytes(limit)}", "memory")
+                             f"memory; the limit is {_bytes(limit)}: raise log_every or "
+                             "shorten the duration", "memory", "log_every")
     return budget

@@ -52,11 +52,14 @@ class Setting:
     ``"1/s"``; empty: dimensionless), ``doc`` (one line).
 
     Allowed values: a number within ``low``/``high`` (``strict``: the bounds
-    themselves excluded), ``nonzero``; ``choices`` (strings, stored as their
-    index); ``off``: None is allowed and stored as this number. ``array``: a
-    gain that may also be a vector or a matrix (kept in an array of its owner,
-    not in the settings record; the bounds apply to a scalar, the owner checks
-    an array's shape and definiteness).
+    themselves excluded; ``strict_high``, if given, says it for ``high`` alone),
+    ``nonzero``; ``choices`` (strings, stored as their index); ``off``: None is
+    allowed and stored as this number. ``array``: a gain that may also be a
+    vector or a matrix (kept in an array of its owner, not in the settings
+    record; the bounds apply to a scalar, the owner checks an array's shape and
+    definiteness). ``infinite``: ``inf`` is allowed too
+    (within the bounds). ``required``: there is no default (``default`` None):
+    the value must be given.
     """
 
     name: str
@@ -71,6 +74,9 @@ class Setting:
     choices: tuple[str, ...] | None = None
     off: float | None = None
     array: bool = False
+    infinite: bool = False
+    required: bool = False
+    strict_high: bool | None = None
 
     def problem(self, value: Any) -> str | None:
         """What is wrong with ``value`` (``"must be > 0, got -1"``), None if nothing."""
@@ -94,15 +100,15 @@ class Setting:
             return f"must be a {self.kind}{self._unit()}, got {describe_value(value)}"
         if whole and int(value) != value:
             return f"must be a whole number, got {value!r}"
-        if not math.isfinite(float(value)):
+        if math.isnan(float(value)) or not (self.infinite or math.isfinite(float(value))):
             return f"must be finite, got {value!r}"
         x = float(value)
         if self.low is not None and (x <= self.low if self.strict else x < self.low):
-            return f"must be {'>' if self.strict else '>='} {self.low:g}{self._unit()}, got " \
-                   f"{value!r}"
-        if self.high is not None and (x >= self.high if self.strict else x > self.high):
-            return f"must be {'<' if self.strict else '<='} {self.high:g}{self._unit()}, got " \
-                   f"{value!r}"
+            return f"must be {'>' if self.strict else '>='} {self._bound(self.low)}" \
+                   f"{self._unit()}, got {value!r}"
+        if self.high is not None and (x >= self.high if self._below else x > self.high):
+            return f"must be {'<' if self._below else '<='} {self._bound(self.high)}" \
+                   f"{self._unit()}, got {value!r}"
         if self.nonzero and x == 0.0:
             return f"must not be 0{self._unit()}"
         return None
@@ -112,8 +118,17 @@ class Setting:
         """What the value is, in words (``number``, ``whole number``, ...)."""
         return "choice" if self.choices is not None else _KINDS[self.dtype]
 
+    @property
+    def _below(self) -> bool:
+        """Whether ``high`` itself is excluded."""
+        return self.strict if self.strict_high is None else self.strict_high
+
     def _unit(self) -> str:
         return f" [{self.unit}]" if self.unit else ""
+
+    def _bound(self, x: float) -> str:
+        """A bound as written: a whole number in full for a whole-number setting."""
+        return str(int(x)) if self.dtype is np.int64 else f"{x:g}"
 
     def stored(self, value: Any) -> float | int | bool:
         """The record's number for a checked Python ``value``."""
@@ -137,9 +152,9 @@ class Setting:
             return ", ".join(self.choices)
         parts = []
         if self.low is not None:
-            parts.append(f"{'>' if self.strict else '>='} {self.low:g}")
+            parts.append(f"{'>' if self.strict else '>='} {self._bound(self.low)}")
         if self.high is not None:
-            parts.append(f"{'<' if self.strict else '<='} {self.high:g}")
+            parts.append(f"{'<' if self._below else '<='} {self._bound(self.high)}")
         if self.nonzero:
             parts.append("≠ 0")
         text = " and ".join(parts) or ("any" if self.dtype is not np.bool_ else "true, false")
@@ -147,6 +162,8 @@ class Setting:
             text = f"whole, {text}"
         if self.off is not None:
             text += "; none: off"
+        if self.infinite:
+            text += "; inf allowed"
         if self.array:
             text += " (a scalar; or per entry, or a matrix)"
         return text
@@ -185,6 +202,10 @@ class Component:
             raise ValueError(f"component {self.name!r} declares a setting twice")
         object.__setattr__(self, "_by_name", MappingProxyType(by_name))
         for s in self.settings:
+            if s.required:
+                if s.default is not None:
+                    raise ValueError(f"{self.name}.{s.name}: a required setting has no default")
+                continue
             if s.problem(s.default) is not None:
                 raise ValueError(f"{self.name}.{s.name}: the default {s.default!r} "
                                  f"{s.problem(s.default)}")
@@ -200,8 +221,13 @@ class Component:
 
     @property
     def defaults(self) -> Mapping[str, Any]:
-        """Every setting's default (Python values), read-only."""
-        return MappingProxyType({s.name: s.default for s in self.settings})
+        """Every setting's default (Python values; not the required ones), read-only."""
+        return MappingProxyType({s.name: s.default for s in self.settings if not s.required})
+
+    @property
+    def required(self) -> tuple[str, ...]:
+        """The settings that have no default, in declaration order."""
+        return tuple(s.name for s in self.settings if s.required)
 
     def default(self, name: str) -> Any:
         """The default of the setting ``name``."""
@@ -239,6 +265,10 @@ class Component:
             if problem is not None:
                 raise self.error(f"{self.name}.{key}: {problem}")
             out[key] = value
+        missing = [key for key in self.required if key not in out]
+        if missing:
+            raise self.error(f"{self.name}: {' and '.join(missing)} must be given "
+                             f"({'; '.join(self[k].doc for k in missing)})")
         return out
 
     # -- records ------------------------------------------------------------------------
@@ -269,8 +299,8 @@ class Component:
     # -- documentation ------------------------------------------------------------------
     def rows(self) -> list[tuple[str, str, str, str, str]]:
         """One row per setting: key, default, unit, allowed values, doc."""
-        return [(s.name, shown_value(s.default), s.unit or "–", s.allowed(), s.doc)
-                for s in self.settings]
+        return [(s.name, "required" if s.required else shown_value(s.default), s.unit or "–",
+                 s.allowed(), s.doc) for s in self.settings]
 
 
 def shown_value(value: Any) -> str:

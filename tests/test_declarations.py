@@ -127,3 +127,95 @@ def test_a_written_scenario_comments_its_settings_and_reads_back():
     assert f"K_c = -10000000.0  # {k_c.doc} [{k_c.unit}]; default -1e7" in text
     assert "window = 20  # the monitor's window" in text and "; default 15" in text
     assert loads_scenario(text) == scenario
+
+
+def test_required_infinite_and_half_open_settings():
+    c = Component("part", settings=(
+        Setting("at", np.float64, None, "when", unit="s", low=0.0, required=True),
+        Setting("cut", np.float64, 5.0, "a cut-off", low=0.0, strict=True, infinite=True),
+        Setting("share", np.float64, 0.5, "a share", low=0.0, high=1.0, strict_high=True),
+        Setting("big", np.int64, 1, "a count", low=1, high=10**9),
+    ))
+    assert c.required == ("at",) and "at" not in c.defaults
+    assert c.check({"at": 1.0, "cut": np.inf})["cut"] == np.inf
+    with pytest.raises(SettingError, match=r"part: at must be given \(when\)"):
+        c.check({})
+    with pytest.raises(SettingError, match=r"part\.cut: must be finite, got nan"):
+        c.check({"at": 0.0, "cut": np.nan})
+    assert c.check({"at": 0.0, "share": 0.0})["share"] == 0.0  # the low bound is allowed
+    with pytest.raises(SettingError, match=r"part\.share: must be < 1, got 1\.0"):
+        c.check({"at": 0.0, "share": 1.0})
+    with pytest.raises(SettingError, match=r"part\.big: must be <= 1000000000, got 1000000001"):
+        c.check({"at": 0.0, "big": 10**9 + 1})
+    rows = {row[0]: row for row in c.rows()}
+    assert rows["at"][1] == "required" and rows["cut"][3] == "> 0; inf allowed"
+    assert rows["share"][3] == ">= 0 and < 1" and rows["big"][3] == "whole, >= 1 and <= 1000000000"
+    with pytest.raises(ValueError, match="a required setting has no default"):
+        Component("bad", settings=(Setting("x", np.float64, 1.0, "x", required=True),))
+
+
+def test_the_plant_side_records_and_defaults_are_their_declarations():
+    from adaptive_rfpt.controllers.acceleration_estimate import DECLARATION as ESTIMATE
+    from adaptive_rfpt.controllers.acceleration_estimate import AccelerationEstimator
+    from adaptive_rfpt.controllers.safeguard import DECLARATION as SAFEGUARD
+    from adaptive_rfpt.controllers.safeguard import SAFEGUARD as SAFEGUARD_RECORD
+    from adaptive_rfpt.controllers.safeguard import InertiaSafeguard
+    from adaptive_rfpt.simulation import simulate
+    from adaptive_rfpt.simulation.loop_settings import LOG, LOOP
+    from adaptive_rfpt.simulation.sensors import DECLARATION as SENSOR
+    from adaptive_rfpt.simulation.sensors import SensorModel
+
+    # the safeguard's one record: its settings' fields, then its state's
+    assert SAFEGUARD_RECORD.names == SAFEGUARD.settings_dtype.names + SAFEGUARD.state_dtype.names
+    guard = InertiaSafeguard()
+    assert {k: getattr(guard, k) for k in SAFEGUARD.keys} == {
+        **SAFEGUARD.defaults, "mu": 0.0}  # mu: none, stored as 0 (off)
+    sensor = SensorModel()
+    assert {k: getattr(sensor, k) for k in SENSOR.keys} == dict(SENSOR.defaults)
+    assert sensor.cutoff == AccelerationEstimator().cutoff == ESTIMATE.default("cutoff")
+    scenario = Scenario(name="x")
+    for key in ("duration", "dt", "integrator"):
+        assert getattr(scenario, key) == LOOP.default(key), key
+    assert scenario.log_every == LOG.default("log_every")
+    assert scenario.safeguard == {k: SAFEGUARD.default(k) for k in ("relative", "every")}
+    signature = inspect.signature(simulate).parameters
+    for key in ("dt", "integrator", "divergence_bound"):
+        assert signature[key].default == LOOP.default(key), key
+    assert signature["log_every"].default == LOG.default("log_every")
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"safeguard": {"relative": 1.0}}, r"safeguard\.relative: must be < 1, got 1\.0"),
+    ({"safeguard": {"every": 0}}, r"safeguard\.every: must be >= 1, got 0"),
+    ({"sensor": {"cutoff": 0.0}}, r"sensor\.cutoff: must be > 0 \[Hz\], got 0\.0"),
+    ({"sensor": {"q_noise": -1.0}}, r"sensor\.q_noise: must be >= 0 \[rad or m\], got -1\.0"),
+    ({"sensor": {"faults": [{"type": "nan", "start": -1.0}]}},
+     r"sensor\.faults\[0\]\.start: must be >= 0 \[s\], got -1\.0"),
+    ({"sensor": {"faults": [{"type": "nan"}]}}, r"sensor\.faults\[0\]\.start: is missing"),
+    ({"events": [{"type": "payload", "time": -1.0, "mass": 1.0}]},
+     r"events\[0\]\.time: must be >= 0 \[s\], got -1\.0"),
+    ({"events": [{"type": "payload", "time": 1.0, "mass": 1.0, "inertia": [1.0, 2.0]}]},
+     r"events\[0\]\.inertia: must be 3 principal moments or a 3 x 3 matrix"),
+    ({"integrator": "rk5"}, r"integrator: is 'rk5' \(did you mean 'rk4'\?\)"),
+    ({"log_every": 0}, r"log_every: must be >= 1, got 0"),
+])
+def test_scenario_plant_keys_are_checked_by_the_declarations(data, match):
+    with pytest.raises(ScenarioError, match=match):
+        Scenario.from_dict({"name": "x", **data})
+
+
+def test_the_domain_objects_check_with_the_same_declarations():
+    from adaptive_rfpt.controllers.safeguard import InertiaSafeguard
+    from adaptive_rfpt.simulation.events import PayloadChange
+    from adaptive_rfpt.simulation.sensors import SensorModel
+
+    with pytest.raises(GainError, match=r"safeguard\.relative: must be < 1, got 1\.0"):
+        InertiaSafeguard(relative=1.0)
+    with pytest.raises(GainError, match="needs mu > 0 or relative > 0"):
+        InertiaSafeguard(relative=None)
+    with pytest.raises(SettingError, match=r"sensor\.delay: must be a whole number, got 1\.5"):
+        SensorModel(delay=1.5)
+    with pytest.raises(ValueError, match=r"sensor fault 0 needs start"):
+        SensorModel(faults=[{"type": "nan"}])
+    with pytest.raises(ValueError, match=r"payload event inertia must be 3 principal moments"):
+        PayloadChange(time=0.0, mass=1.0, inertia=[1.0, 2.0])

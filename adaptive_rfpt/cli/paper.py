@@ -105,11 +105,11 @@ def command(args) -> int:
                 status, result = outcome["status"], outcome.get("result")
                 wall = result.metadata.get("wall_time", float("nan")) if result else \
                     outcome.get("wall_time", float("nan"))
-                say(args, f"  {task.key}: {status} ({wall:.1f} s)")
-                if result is not None:
-                    finished[task.key] = result
+                if result is not None:  # recorded before it is reported: a stop after
+                    finished[task.key] = result  # the line keeps the run it names
                 if status not in FINISHED:
                     failed.append((task.key, outcome))
+                say(args, f"  {task.key}: {status} ({wall:.1f} s)")
     except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: keep the runs that finished
         kept = [result.save(out / "results" / f"{key}.npz" if result.status in FINISHED
                             else out / f"{key}.partial.npz")

@@ -24,10 +24,23 @@ import math
 
 import numpy as np
 
+from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 
+#: The estimate's setting (docs/settings.md).
+DECLARATION = Component(
+    "acceleration estimate",
+    settings=(
+        Setting("cutoff", np.float64, 200.0, "the cut-off of the low-pass of the backward "
+                "difference of dq (inf: no filter)", unit="Hz", low=0.0, strict=True,
+                infinite=True),
+    ),
+    doc="The estimate of ddq from the measured dq: a backward difference through a "
+        "first-order low-pass.",
+    section="§11",
+)
 #: Default cut-off [Hz] of the estimate's low-pass.
-DEFAULT_CUTOFF = 200.0
+DEFAULT_CUTOFF = DECLARATION.default("cutoff")
 
 #: Settings and state of an estimator: the control period ``dt`` [s], the filter
 #: gain ``beta`` and whether a first sample was seen (``started``).
@@ -81,10 +94,7 @@ class AccelerationEstimator:
     """
 
     def __init__(self, cutoff: float = DEFAULT_CUTOFF):
-        cutoff = float(cutoff)
-        if not cutoff > 0.0:
-            raise ValueError(f"cutoff must be > 0 Hz (inf: no filter), got {cutoff!r}")
-        self.cutoff = cutoff
+        self.cutoff = float(DECLARATION.check({"cutoff": cutoff})["cutoff"])
         self.record = record(ESTIMATOR)
         self._allocate(0)
 

@@ -45,21 +45,48 @@ from typing import Any
 
 import numpy as np
 
+from ..declarations import Component, Setting, StateField
 from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import as_array, kernel, named_struct, record, struct_values
-from .gains import positive_scalar
+from .gains import GainError
 from .model_inertia import model_inertia
 
+#: The safeguard's declaration: its settings and its state (docs/settings.md).
+DECLARATION = Component(
+    "safeguard",
+    doc="The inertia safeguard: it limits tuning steps so that H^(q) ⪰ μ I and/or "
+        "H^(q) ⪰ ρ H^_0(q) (at least one of mu, relative on).",
+    section="§9",
+    error=GainError,
+    settings=(
+        Setting("mu", np.float64, None, "the absolute bound μ on λ_min(H^) (none or 0: off)",
+                unit="kg m^2 or kg", low=0.0, off=0.0),
+        Setting("relative", np.float64, 0.1, "the relative bound ρ: H^ ⪰ ρ H^_0 (none or 0: off)",
+                low=0.0, high=1.0, strict_high=True, off=0.0),
+        Setting("every", np.int64, 10, "cycles between checks", unit="cycles", low=1,
+                high=10**6),
+        Setting("halvings", np.int64, 12, "halvings of a rejected step", low=0, high=10**6),
+        Setting("bisections", np.int64, 20, "bisections of the projection towards Θ^_0",
+                low=0, high=10**6),
+    ),
+    state=(
+        StateField("cycle", np.int64, "tuning steps seen"),
+        StateField("checks", np.int64, "checks made"),
+        StateField("interventions", np.int64, "checks that changed the step"),
+        StateField("backtracks", np.int64, "interventions that halved the step"),
+        StateField("projections", np.int64, "interventions that projected towards Θ^_0"),
+        StateField("failures", np.int64, "checks where not even Θ^_0 was admissible"),
+        StateField("min_lambda", np.float64, "the smallest λ_min(H^) checked", reset=math.inf),
+        StateField("min_bound", np.float64, "the smallest bound μ(q) checked", reset=math.inf),
+        StateField("min_margin", np.float64, "the smallest margin λ_min − μ(q)",
+                   reset=math.inf),
+    ),
+)
 #: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
 #: state (``cycle``: tuning steps seen, the counters and minima of
-#: :meth:`InertiaSafeguard.diagnostics`) of a safeguard.
-SAFEGUARD = np.dtype([
-    ("mu", np.float64), ("relative", np.float64), ("every", np.int64),
-    ("halvings", np.int64), ("bisections", np.int64),
-    ("cycle", np.int64), ("checks", np.int64), ("interventions", np.int64),
-    ("backtracks", np.int64), ("projections", np.int64), ("failures", np.int64),
-    ("min_lambda", np.float64), ("min_bound", np.float64), ("min_margin", np.float64),
-])
+#: :meth:`InertiaSafeguard.diagnostics`) of a safeguard: one record, the fields of
+#: :data:`DECLARATION`'s settings and then of its state.
+SAFEGUARD = np.dtype(DECLARATION.settings_dtype.descr + DECLARATION.state_dtype.descr)
 #: Per parameter: the ``anchor`` Θ^_0, the estimate ``checked`` at the last check,
 #: and the repair's work vectors.
 SAFEGUARD_PARAMETER = np.dtype([(k, np.float64) for k in (
@@ -203,27 +230,21 @@ class InertiaSafeguard:
     def __init__(
         self,
         *,
-        mu: float | None = None,
-        relative: float | None = 0.1,
-        every: int = 10,
-        halvings: int = 12,
-        bisections: int = 20,
+        mu: float | None = DECLARATION.default("mu"),
+        relative: float | None = DECLARATION.default("relative"),
+        every: int = DECLARATION.default("every"),
+        halvings: int = DECLARATION.default("halvings"),
+        bisections: int = DECLARATION.default("bisections"),
     ):
-        mu = 0.0 if mu is None else positive_scalar(mu, "safeguard mu", allow_zero=True)
-        relative = (
-            0.0 if relative is None else positive_scalar(relative, "safeguard relative",
-                                                         allow_zero=True)
-        )
-        if relative >= 1.0:
-            raise ValueError(f"safeguard relative must be < 1, got {relative!r}")
-        if mu == 0.0 and relative == 0.0:
-            raise ValueError("the safeguard needs mu > 0 or relative > 0")
-        if int(every) != every or every < 1:
-            raise ValueError(f"safeguard every must be a whole number >= 1, got {every!r}")
+        settings = DECLARATION.settings_record({"mu": mu, "relative": relative, "every": every,
+                                                "halvings": halvings,
+                                                "bisections": bisections})
+        if settings[0]["mu"] == 0.0 and settings[0]["relative"] == 0.0:
+            raise GainError("the safeguard needs mu > 0 or relative > 0")
         self.record = record(SAFEGUARD)
         s = self.record[0]
-        s["mu"], s["relative"], s["every"] = mu, relative, int(every)
-        s["halvings"], s["bisections"] = int(halvings), int(bisections)
+        for key in DECLARATION.keys:
+            s[key] = settings[0][key]
         self.space = None
         self.anchor: np.ndarray | None = None
         self._allocate(0, 0)

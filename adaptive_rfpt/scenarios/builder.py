@@ -17,7 +17,6 @@ from typing import Any
 
 import numpy as np
 
-from ..budget import RunBudgetError, check_run_budget
 from ..controllers import CONTROLLERS, make_controller
 from ..controllers.safeguard import InertiaSafeguard
 from ..controllers.tuning import NaturalTuning
@@ -43,7 +42,7 @@ from ..simulation.urdf_friction import urdf_joint_friction
 from ..trajectories import SumOfSines, paper_trajectory, robot_excitation_trajectory
 from ..trajectory_limits import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
 from . import specs as s
-from .value_checks import ScenarioError, Where
+from .value_checks import ScenarioError, Where, budget_at
 
 
 class FreeArmatureWarning(UserWarning):
@@ -108,11 +107,7 @@ def build(scenario) -> BuiltScenario:
             warn_urdf_friction_ignored(robot)
     # The plant's Θ: its inertias and armature, and its friction's parameters (§15).
     theta_true = space.parameters_of(plant_dynamics, friction_parameters(friction, names))
-    with reported_at(at("log_every")):
-        try:
-            check_run_budget(spec.duration, spec.dt, spec.log_every, robot.n, space.dim)
-        except RunBudgetError as exc:
-            raise ValueError(f"{exc}: raise log_every or shorten the duration") from None
+    budget_at(spec.where, spec.duration, spec.dt, spec.log_every, robot.n, space.dim)
     torque_limit = _torque_limit(spec, robot)
     # With saturation on, the default excitation respects the effort limits (§13).
     trajectory = _trajectory(spec, robot, plant_dynamics.n,

@@ -15,12 +15,15 @@ import re
 from dataclasses import InitVar, asdict, dataclass, field
 from typing import Any
 
-from ..budget import RunBudgetError, check_run_budget
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
-from ..simulation import INTEGRATORS
+from ..controllers.safeguard import DECLARATION as SAFEGUARD_DECLARATION
+from ..simulation.events import event_cycle
+from ..simulation.loop_settings import LOG, LOOP
+from ..simulation.run_length import end_problem, run_cycles, step_problem
+from ..simulation.sensors import fault_cycle
 from . import specs as s
 from . import value_checks as v
-from .value_checks import Where
+from .value_checks import Where, budget_at
 
 #: Parameter spaces chosen by ``parameter_space = "auto"``, by robot name ...
 AUTO_SPACE = {"cart_beam_hamper": "paper"}
@@ -28,7 +31,7 @@ AUTO_SPACE = {"cart_beam_hamper": "paper"}
 AUTO_SPACE_DEFAULT = "base"
 #: The safeguard of new scenarios (``Scenario.safeguard``; False: off), see
 #: :class:`~adaptive_rfpt.controllers.safeguard.InertiaSafeguard`.
-DEFAULT_SAFEGUARD = {"relative": 0.1, "every": 10}
+DEFAULT_SAFEGUARD = {key: SAFEGUARD_DECLARATION.default(key) for key in ("relative", "every")}
 #: Gains of the paper (docs/method.md §13; common to the paper scenarios). The RFPT's
 #: are its declaration's defaults (controllers/rfpt.py), which are the paper's.
 PAPER_GAINS = {"Lambda": 10.0, "alpha": 1.0, "K_D": 100.0,
@@ -90,11 +93,12 @@ class ScenarioSpec:
             trajectory=s.TrajectorySpec.parse(data["trajectory"], at("trajectory")),
             disturbances=s.list_of(s.DisturbanceSpec, data["disturbances"], at("disturbances"),
                                    "disturbances"),
-            integrator=v.choice(data["integrator"], at("integrator"), INTEGRATORS),
-            duration=v.number(data["duration"], at("duration"), positive=True, unit=" [s]",
-                              limit=math.inf),  # the run budget gives the limit
-            dt=v.number(data["dt"], at("dt"), positive=True, unit=" [s]"),
-            log_every=v.integer(data["log_every"], at("log_every"), 1),
+            integrator=s.declared(LOOP, "integrator", data["integrator"], at("integrator")),
+            duration=s.declared(LOOP, "duration", v.number(
+                data["duration"], at("duration"), positive=True, unit=" [s]",
+                limit=math.inf), at("duration")),  # the run budget gives the limit
+            dt=s.declared_number(LOOP, "dt", data["dt"], at("dt")),
+            log_every=s.declared_number(LOG, "log_every", data["log_every"], at("log_every")),
             plant_engine=v.choice(data["plant_engine"], at("plant_engine"), s.PLANT_ENGINES),
             safeguard=s.SafeguardSpec.parse(data["safeguard"], at("safeguard")),
             sensor=s.SensorSpec.parse(data["sensor"], at("sensor")),
@@ -110,24 +114,20 @@ class ScenarioSpec:
     def _check_together(self) -> None:
         """The rules that tie several keys together."""
         at = self.where.at
-        if self.dt > self.duration:
-            raise at("dt").error(f"{self.dt} s is longer than the duration {self.duration} s")
-        try:
-            budget = check_run_budget(self.duration, self.dt, self.log_every)
-        except RunBudgetError as exc:
-            if exc.quantity == "cycles":
-                raise at("duration").error(f"{exc}: shorten the duration or raise dt") from None
-            raise at("log_every").error(str(exc)) from None
+        problem = step_problem(self.dt, self.duration)
+        if problem is not None:
+            raise at("dt").error(problem)
+        budget = budget_at(self.where, self.duration, self.dt, self.log_every)
+        cycles = run_cycles(self.duration, self.dt)
         for i, event in enumerate(self.events):
-            if event.time >= self.duration:
-                raise at("events").at(i).at("time").error(
-                    f"{event.time} s is not before the end of the run (duration "
-                    f"{self.duration} s): the event would never happen")
+            problem = end_problem(event_cycle(event, self.dt), event.time, cycles, self.dt)
+            if problem is not None:
+                raise at("events").at(i).at("time").error(problem)
         for i, fault in enumerate(self.sensor.faults):
-            if fault.start >= self.duration:
-                raise at("sensor").at("faults").at(i).at("start").error(
-                    f"{fault.start} s is not before the end of the run (duration "
-                    f"{self.duration} s)")
+            problem = end_problem(fault_cycle(fault.start, self.dt), fault.start, cycles,
+                                  self.dt)
+            if problem is not None:
+                raise at("sensor").at("faults").at(i).at("start").error(problem)
         if self.sensor.delay > budget.cycles:
             raise at("sensor").at("delay").error(
                 f"{self.sensor.delay} cycles is longer than the run ({budget.cycles:.0f} "
@@ -196,10 +196,10 @@ class Scenario:
     parameter_space: str | dict[str, Any] = "auto"
     trajectory: dict[str, Any] = field(default_factory=lambda: {"type": "paper"})
     disturbances: list[dict[str, Any]] = field(default_factory=list)
-    integrator: str = "euler"
-    duration: float = 20.0
-    dt: float = 1e-4
-    log_every: int = 1
+    integrator: str = LOOP.default("integrator")
+    duration: float = LOOP.default("duration")
+    dt: float = LOOP.default("dt")
+    log_every: int = LOG.default("log_every")
     plant_engine: str = "pinocchio"
     safeguard: dict[str, Any] | bool = field(default_factory=lambda: dict(DEFAULT_SAFEGUARD))
     sensor: dict[str, Any] | bool = False

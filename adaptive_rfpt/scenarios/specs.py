@@ -19,20 +19,24 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from ..controllers import CONTROLLERS
+from ..controllers.acceleration_estimate import DECLARATION as ESTIMATE_DECLARATION
 from ..controllers.adaptive import DECLARATIONS as CONTROLLER_DECLARATIONS
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..controllers.rfpt import GAIN_SETTINGS as RFPT_GAIN_SETTINGS
 from ..controllers.rfpt import MONITOR_SETTINGS
-from ..controllers.safeguard import InertiaSafeguard
+from ..controllers.safeguard import DECLARATION as SAFEGUARD_DECLARATION
 from ..declarations import Component
 from ..disturbances import LuGreFriction, ViscousCoulombFriction
 from ..dynamics import JOINT_COLUMN_KINDS, SPACE_NAMES
 from ..robots import BUNDLED
 from ..robots.cart_beam_hamper import CartBeamHamperParameters
 from ..robots.perturbation import PERTURBATION_KEYS
-from ..simulation.events import EVENT_TYPES
-from ..simulation.sensors import FAULT_TYPES
+from ..simulation.events import EVENT_TYPES, PAYLOAD, PAYLOAD_KEYS, payload_problem
+from ..simulation.sensors import DECLARATION as SENSOR_DECLARATION
+from ..simulation.sensors import FAULT_DECLARATION, FAULT_KEYS, MAX_SEED
 from ..trajectories import excitation_trajectory
 from . import value_checks as v
 from .value_checks import Where
@@ -60,17 +64,12 @@ GAIN_NAMES = tuple(sorted(
 GAIN_SETTINGS = {key: c[key] for c in CONTROLLER_DECLARATIONS for key in c.keys
                  if key in GAIN_NAMES}
 #: Settings of the inertia safeguard (``safeguard``).
-SAFEGUARD_KEYS = tuple(inspect.signature(InertiaSafeguard).parameters)
-#: Settings of the sensor (``sensor``) and of one of its faults.
-SENSOR_KEYS = ("q_resolution", "dq_resolution", "q_noise", "dq_noise", "delay", "cutoff",
-               "seed", "faults")
-FAULT_KEYS = ("type", "start", "cycles", "joints")
-#: The longest sensor fault [cycles]: the longest run (adaptive_rfpt.budget).
-MAX_FAULT_CYCLES = 10**9
+SAFEGUARD_KEYS = SAFEGUARD_DECLARATION.keys
+#: Settings of the sensor (``sensor``: its own, the acceleration estimate's, its faults).
+SENSOR_KEYS = (*SENSOR_DECLARATION.keys, *ESTIMATE_DECLARATION.keys, "faults")
 #: The most plant events of a scenario (each holds a copy of the plant's dynamics).
 MAX_EVENTS = 100
-#: Keys of a payload event and of the RFPT monitor.
-PAYLOAD_KEYS = ("type", "time", "mass", "com", "inertia", "joint")
+#: Keys of the RFPT monitor.
 MONITOR_KEYS = MONITOR_SETTINGS
 #: Gains that are settings of the RFPT.
 RFPT_GAINS = RFPT_GAIN_SETTINGS
@@ -79,8 +78,6 @@ EXCITATION_KEYS = tuple(
     name for name, p in inspect.signature(excitation_trajectory).parameters.items()
     if p.kind is inspect.Parameter.KEYWORD_ONLY
 )
-#: Largest seed of a random generator (numpy takes any integer >= 0; TOML's are 64-bit).
-MAX_SEED = 2**63 - 1
 
 
 def declared(component: Component, key: str, value: Any, where: Where) -> Any:
@@ -92,6 +89,19 @@ def declared(component: Component, key: str, value: Any, where: Where) -> Any:
     if problem is not None:
         raise where.error(problem)
     return value
+
+
+def declared_number(component: Component, key: str, value: Any, where: Where) -> Any:
+    """``value`` of the numeric setting ``key`` of ``component``: a number of a
+    scenario's magnitude (:func:`.value_checks.number`, :func:`.value_checks.integer`),
+    then checked by its declaration."""
+    setting = component[key]
+    if setting.dtype is np.int64 and setting.choices is None:
+        low = -v.INTEGER_LIMIT if setting.low is None else int(setting.low)
+        v.integer(value, where, low, None if setting.high is None else int(setting.high))
+    elif setting.dtype is np.float64 and not (setting.infinite and value == math.inf):
+        v.number(value, where, unit=f" [{setting.unit}]" if setting.unit else "")
+    return declared(component, key, value, where)
 
 
 def _joint_list(value: Any, where: Where) -> list:
@@ -499,10 +509,7 @@ class SafeguardSpec(SwitchSpec):
     def parse(cls, value: Any, where: Where) -> SafeguardSpec:
         data = _switch(value, where, SAFEGUARD_KEYS, "true, false")
         for key, item in (data or {}).items():
-            if key in ("every", "halvings", "bisections"):
-                v.integer(item, where.at(key), 1 if key == "every" else 0, 10**6)
-            else:
-                v.number(item, where.at(key), nonnegative=True)
+            declared_number(SAFEGUARD_DECLARATION, key, item, where.at(key))
         return cls(data)
 
 
@@ -682,10 +689,14 @@ class FaultSpec:
     @classmethod
     def parse(cls, value: Any, where: Where) -> FaultSpec:
         data = v.table(value, where, FAULT_KEYS)
-        kind = v.required_choice(data, "type", where, FAULT_TYPES)
-        start = v.number(v.require(data, "start", where, "the time the fault begins [s]"),
-                         where.at("start"), nonnegative=True, unit=" [s]")
-        cycles = v.integer(data.get("cycles", 1), where.at("cycles"), 1, MAX_FAULT_CYCLES)
+        for key in FAULT_DECLARATION.required:
+            v.require(data, key, where, FAULT_DECLARATION[key].doc)
+        kind = declared(FAULT_DECLARATION, "type", data["type"], where.at("type"))
+        start = declared_number(FAULT_DECLARATION, "start", data["start"], where.at("start"))
+        cycles = declared_number(FAULT_DECLARATION, "cycles",
+                                 data.get("cycles", FAULT_DECLARATION.default("cycles")),
+                                 where.at("cycles"))
+        # joints by name or model index: the names become indices when the scenario is built
         joints = _joint_list(data["joints"], where.at("joints")) if "joints" in data else None
         return cls(kind, start, cycles, joints)
 
@@ -711,18 +722,11 @@ class SensorSpec:
             return cls(None)
         settings = {}
         for key, item in data.items():
-            here = where.at(key)
             if key == "faults":
                 continue
-            if key == "delay":
-                v.integer(item, here, 0)
-            elif key == "seed":
-                v.integer(item, here, 0, MAX_SEED)
-            elif key == "cutoff" and item == math.inf:
-                pass  # no filter
-            else:
-                v.number(item, here, positive=key == "cutoff", nonnegative=True)
-            settings[key] = item
+            owner = ESTIMATE_DECLARATION if key in ESTIMATE_DECLARATION.keys \
+                else SENSOR_DECLARATION
+            settings[key] = declared_number(owner, key, item, where.at(key))
         faults: tuple[FaultSpec, ...] = ()
         if "faults" in data:
             items = data["faults"]
@@ -758,22 +762,19 @@ class EventSpec:
     def parse(cls, value: Any, where: Where) -> EventSpec:
         data = v.table(value, where)
         v.required_choice(data, "type", where, EVENT_TYPES)
-        v.table(data, where, PAYLOAD_KEYS)
-        for key in ("time", "mass"):
-            v.require(data, key, where, "a payload event needs time [s] and mass [kg]")
-        v.number(data["time"], where.at("time"), nonnegative=True, unit=" [s]")
-        if v.number(data["mass"], where.at("mass"), unit=" [kg]") == 0:
-            raise where.at("mass").error("must not be 0 (a payload's mass [kg]; negative removes "
-                                         "mass)")
+        v.table(data, where, ("type", *PAYLOAD_KEYS))
+        for key in PAYLOAD.required:
+            v.require(data, key, where, PAYLOAD[key].doc)
+        for key in PAYLOAD.keys:
+            declared_number(PAYLOAD, key, data[key], where.at(key))
         if "com" in data:
-            v.vector(data["com"], where.at("com"), length=3)
+            v.vector(data["com"], where.at("com"))
         if "inertia" in data:
-            inertia = v.matrix(data["inertia"], where.at("inertia"))
-            if v.shape_of(inertia) not in ((3,), (3, 3)):
-                raise where.at("inertia").error("must be 3 principal moments or a 3 x 3 matrix "
-                                                "[kg m^2]")
-        if "joint" in data:
-            v.string(data["joint"], where.at("joint"))
+            v.matrix(data["inertia"], where.at("inertia"))
+        for key in ("com", "inertia", "joint"):  # the payload's own rules
+            problem = payload_problem(key, data[key]) if key in data else None
+            if problem is not None:
+                raise where.at(key).error(problem)
         return cls(data)
 
     @property

@@ -75,8 +75,14 @@ else:  # pragma: no cover - exercised on Python 3.10 only
     import tomli as tomllib
 
 from ..atomic import write_atomic
+from ..controllers.acceleration_estimate import DECLARATION as ESTIMATE_DECLARATION
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
+from ..controllers.safeguard import DECLARATION as SAFEGUARD_DECLARATION
 from ..declarations import shown_value
+from ..simulation.events import PAYLOAD
+from ..simulation.loop_settings import LOG, LOOP
+from ..simulation.sensors import DECLARATION as SENSOR_DECLARATION
+from ..simulation.sensors import FAULT_DECLARATION
 from .scenario import Scenario, safe_name
 from .specs import GAIN_SETTINGS, MONITOR_KEYS
 from .value_checks import ScenarioError, Where
@@ -216,23 +222,38 @@ def dumps_toml(data: Mapping[str, Any]) -> str:
     return tomli_w.dumps(plain(data))
 
 
+def _declared(*components) -> dict:
+    return {key: c[key] for c in components for key in c.keys}
+
+
+#: The declared settings of each table of a scenario file ("": the top level).
+SETTING_TABLES = {
+    "": _declared(LOOP, LOG),
+    "gains": GAIN_SETTINGS,
+    "rfpt_monitor": {k: RFPT_DECLARATION[k] for k in MONITOR_KEYS},
+    "safeguard": _declared(SAFEGUARD_DECLARATION),
+    "sensor": _declared(SENSOR_DECLARATION, ESTIMATE_DECLARATION),
+    "sensor.faults": _declared(FAULT_DECLARATION),
+    "events": _declared(PAYLOAD),
+}
+
+
 def setting_comments(text: str) -> str:
-    """``text`` (TOML of a scenario) with a comment after each declared setting of the
-    ``[gains]`` and ``[rfpt_monitor]`` tables: its meaning, unit and default, from the
-    component's declaration (docs/settings.md)."""
-    tables = {"gains": GAIN_SETTINGS, "rfpt_monitor": {k: RFPT_DECLARATION[k]
-                                                       for k in MONITOR_KEYS}}
-    settings: dict = {}
+    """``text`` (TOML of a scenario) with a comment after each declared setting
+    (:data:`SETTING_TABLES`): its meaning, unit and default, from the component's
+    declaration (docs/settings.md)."""
+    settings: dict = SETTING_TABLES[""]
     lines = text.split("\n")
     for i, line in enumerate(lines):
         if line.startswith("["):
-            settings = tables.get(line.strip("[] "), {})
+            settings = SETTING_TABLES.get(line.strip("[] "), {})
             continue
         key = line.split("=", 1)[0].strip()
         if "=" in line and key in settings:
             s = settings[key]
             unit = f" [{s.unit}]" if s.unit else ""
-            lines[i] = f"{line}  # {s.doc}{unit}; default {shown_value(s.default)}"
+            default = "required" if s.required else f"default {shown_value(s.default)}"
+            lines[i] = f"{line}  # {s.doc}{unit}; {default}"
     return "\n".join(lines)
 
 

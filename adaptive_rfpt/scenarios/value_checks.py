@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..budget import RunBudget, RunBudgetError, check_run_budget
 from ..errors import InputError
 
 # The words of the checks' messages (also used as v.describe_value, v.suggest, ...).
@@ -65,6 +66,16 @@ class Where:
         parts = [p for p in (self.source, self.path) if p]
         kind = self.kind or ScenarioError
         return kind(": ".join([*parts, problem]), source=self.source, path=self.path)
+
+
+def budget_at(where: Where, duration: float, dt: float, log_every: int,
+              n_joints: int | None = None, n_parameters: int | None = None) -> RunBudget:
+    """:func:`~adaptive_rfpt.budget.check_run_budget`, its error reported at the key
+    it names (``duration`` or ``log_every`` inside ``where``)."""
+    try:
+        return check_run_budget(duration, dt, log_every, n_joints, n_parameters)
+    except RunBudgetError as exc:
+        raise where.at(exc.setting).error(str(exc)) from None
 
 
 def unknown_key(where: Where, key: str, allowed: Iterable[str]) -> ScenarioError:

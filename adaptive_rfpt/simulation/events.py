@@ -22,12 +22,57 @@ from typing import Any
 
 import numpy as np
 
+from ..declarations import Component, Setting
 from ..dynamics import CartBeamHamperDynamics, RigidBodyDynamics
 from ..robots import CartBeamHamperParameters
 from ..robots.perturbation import with_payload
+from ..value_words import describe_value
+from .run_length import end_problem
 
 #: Event types of scenario files (``events = [{type = "payload", ...}]``).
 EVENT_TYPES = ("payload",)
+
+#: A payload event's settings (docs/settings.md); besides them a payload takes ``com``,
+#: ``inertia`` and ``joint`` (see :class:`PayloadChange`, :func:`payload_problem`).
+PAYLOAD = Component(
+    "payload event",
+    settings=(
+        Setting("time", np.float64, None, "when the payload appears (from the first cycle "
+                "k with k dt >= time)", unit="s", low=0.0, required=True),
+        Setting("mass", np.float64, None, "the payload's mass (negative removes mass)",
+                unit="kg", nonzero=True, required=True),
+    ),
+    doc="A rigid payload that appears on (or leaves) a link during the run; optional "
+        "`com` [m, joint frame], `inertia` [kg m^2: 3 moments or 3 x 3] and `joint` "
+        "(default: the end link).",
+    section="§10",
+)
+#: The keys of a payload event (scenario files: with ``type = "payload"``).
+PAYLOAD_KEYS = (*PAYLOAD.keys, "com", "inertia", "joint")
+
+
+def payload_problem(key: str, value: Any) -> str | None:
+    """What is wrong with the payload event's ``key`` = ``value`` (None: nothing;
+    ``value`` None: left out, allowed for the optional keys)."""
+    if key in PAYLOAD.keys:
+        return PAYLOAD[key].problem(value)
+    if value is None:
+        return None
+    if key == "joint":
+        return None if isinstance(value, str) and value else \
+            f"must be a joint name, got {describe_value(value)}"
+    try:
+        shape = np.shape(np.asarray(value, dtype=float))
+        finite = bool(np.all(np.isfinite(np.asarray(value, dtype=float))))
+    except (TypeError, ValueError):
+        shape, finite = None, False
+    if key == "com":
+        return None if shape == (3,) and finite else \
+            f"must be 3 finite numbers [m], got {describe_value(value)}"
+    if key == "inertia":
+        return None if shape in ((3,), (3, 3)) and finite else \
+            f"must be 3 principal moments or a 3 x 3 matrix [kg m^2], got {describe_value(value)}"
+    return f"is not a payload key: use {', '.join(PAYLOAD_KEYS)}"
 
 
 @dataclass
@@ -52,15 +97,11 @@ class PayloadChange:
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
-        if isinstance(self.time, bool) or not isinstance(self.time, (int, float)):
-            raise ValueError(f"payload event time must be a number [s], got {self.time!r}")
-        if not math.isfinite(self.time) or self.time < 0.0:
-            raise ValueError(f"payload event time must be finite and >= 0 [s], got {self.time!r}")
+        for key in PAYLOAD_KEYS:
+            problem = payload_problem(key, getattr(self, key))
+            if problem is not None:
+                raise ValueError(f"payload event {key} {problem}")
         self.time = float(self.time)
-        if isinstance(self.mass, bool) or not isinstance(self.mass, (int, float)):
-            raise ValueError(f"payload mass must be a number [kg], got {self.mass!r}")
-        if not math.isfinite(self.mass) or self.mass == 0.0:
-            raise ValueError(f"payload mass must be finite and non-zero [kg], got {self.mass!r}")
         self.mass = float(self.mass)
         if self.com is not None:
             self.com = np.asarray(self.com, dtype=float).tolist()
@@ -131,11 +172,10 @@ def event_from_dict(spec: dict[str, Any]) -> PayloadChange:
     kind = spec.pop("type", None)
     if kind != "payload":
         raise ValueError(f"unknown event type {kind!r}: choose one of {', '.join(EVENT_TYPES)}")
-    allowed = ("time", "mass", "com", "inertia", "joint")
-    unknown = sorted(set(spec) - set(allowed))
+    unknown = sorted(set(spec) - set(PAYLOAD_KEYS))
     if unknown:
-        raise ValueError(f"unknown payload event keys {unknown}: use {', '.join(allowed)}")
-    missing = [k for k in ("time", "mass") if k not in spec]
+        raise ValueError(f"unknown payload event keys {unknown}: use {', '.join(PAYLOAD_KEYS)}")
+    missing = [k for k in PAYLOAD.required if k not in spec]
     if missing:
         raise ValueError(f"a payload event needs {' and '.join(missing)}")
     return PayloadChange(**spec)
@@ -171,11 +211,9 @@ def event_schedule(events, plant, dt: float, cycles: int | None, *, space=None,
     dynamics = plant.dynamics
     for event in sorted(events, key=lambda e: e.time):
         k = event_cycle(event, dt)
-        if cycles is not None and k >= cycles:
-            raise ValueError(
-                f"the event at t = {event.time:g} s is not before the end of the run "
-                f"({cycles * dt:g} s): it would never happen"
-            )
+        problem = None if cycles is None else end_problem(k, event.time, cycles, dt)
+        if problem is not None:
+            raise ValueError(f"the event at t = {problem}")
         record = dict(event.to_dict(), applied_at=k * dt)
         after = getattr(event, "dynamics_after", None)
         if after is not None:
@@ -281,11 +319,14 @@ def payload_response(
 
 __all__ = [
     "EVENT_TYPES",
+    "PAYLOAD",
+    "PAYLOAD_KEYS",
     "PayloadChange",
     "checked_events",
     "event_cycle",
     "event_from_dict",
     "event_schedule",
     "fire_events",
+    "payload_problem",
     "payload_response",
 ]

@@ -14,11 +14,12 @@ import numpy as np
 from .. import __version__
 from ..budget import check_run_budget
 from ..kernels import NUMBA_ENABLED
-from .closed_loop import DIVERGENCE_BOUND, ClosedLoop, Diverged
+from .closed_loop import ClosedLoop, Diverged
 from .cycle_log import CycleLog
 from .events import checked_events, event_cycle
-from .integrators import get_integrator
+from .loop_settings import LOG, LOOP
 from .result import SimulationResult
+from .run_length import end_problem, run_cycles, step_problem
 from .stiffness import lugre_stiffness_hint
 from .tracking import LOST_TRACKING, lost_tracking
 
@@ -66,16 +67,16 @@ def simulate(
     trajectory: Callable[[float], tuple[np.ndarray, np.ndarray, np.ndarray]],
     *,
     duration: float,
-    dt: float = 1e-4,
-    integrator: str = "euler",
+    dt: float = LOOP.default("dt"),
+    integrator: str = LOOP.default("integrator"),
     q0: np.ndarray | None = None,
     dq0: np.ndarray | None = None,
-    log_every: int = 1,
+    log_every: int = LOG.default("log_every"),
     theta_true: np.ndarray | None = None,
     metadata: dict[str, Any] | None = None,
     progress: Callable[[Progress], None] | None = None,
     progress_every: float = 0.1,
-    divergence_bound: float = DIVERGENCE_BOUND,
+    divergence_bound: float = LOOP.default("divergence_bound"),
     sensor=None,
     events=(),
     fast: bool | None = None,
@@ -111,29 +112,24 @@ def simulate(
     ``metadata["compiled"]`` says which ran. ``fast`` is accepted for
     compatibility and ignored (there is one cycle).
     """
-    if not (isinstance(dt, (int, float)) and math.isfinite(dt) and dt > 0):
-        raise ValueError(f"dt must be a positive finite number of seconds, got {dt!r}")
-    if not (isinstance(duration, (int, float)) and math.isfinite(duration) and duration > 0):
-        raise ValueError(f"duration must be a positive finite number of seconds, got {duration!r}")
-    if dt > duration:
-        raise ValueError(f"dt = {dt} s is longer than the duration {duration} s")
-    if int(log_every) != log_every or log_every < 1:
-        raise ValueError(f"log_every must be a whole number >= 1, got {log_every!r}")
+    LOOP.check({"duration": duration, "dt": dt, "integrator": integrator,
+                "divergence_bound": divergence_bound})
+    LOG.check({"log_every": log_every})
+    problem = step_problem(dt, duration)
+    if problem is not None:
+        raise ValueError(f"dt = {problem}")
     log_every = int(log_every)
-    get_integrator(integrator)
     n = plant.n
     if controller.n != n:
         raise ValueError(f"the controller has {controller.n} joints but the plant has {n}")
     # What the run needs before anything is allocated (adaptive_rfpt.budget).
     check_run_budget(duration, dt, log_every, n, controller.theta.size)
-    cycles = int(round(duration / dt))
+    cycles = run_cycles(duration, dt)
     events = checked_events(events)
     for event in events:
-        if event_cycle(event, dt) >= cycles:
-            raise ValueError(
-                f"the event at t = {event.time:g} s is not before the end of the run "
-                f"({cycles * dt:g} s): it would never happen"
-            )
+        problem = end_problem(event_cycle(event, dt), event.time, cycles, dt)
+        if problem is not None:
+            raise ValueError(f"the event at t = {problem}")
     original_dynamics = plant.dynamics
     loop = ClosedLoop(plant, controller, trajectory, dt=dt, integrator=integrator, sensor=sensor,
                       events=events, divergence_bound=divergence_bound, theta_true=theta_true)

@@ -67,13 +67,78 @@ from ..controllers.acceleration_estimate import (
     AccelerationEstimator,
     estimate_acceleration,
 )
+from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, named_struct, record, struct_values
+from ..value_words import describe_value
 
 #: Fault types of :attr:`SensorModel.faults`.
 FAULT_TYPES = ("drop", "freeze", "nan")
 DROP, FREEZE, NAN = range(3)
+#: Largest seed of the noise's random generator (numpy takes any integer >= 0; TOML's
+#: are 64-bit).
+MAX_SEED = 2**63 - 1
+#: The longest sensor fault [cycles]: the longest run (adaptive_rfpt.budget).
+MAX_FAULT_CYCLES = 10**9
+
+#: The sensor's settings (docs/settings.md; the acceleration estimate's ``cutoff`` is
+#: declared by :mod:`~adaptive_rfpt.controllers.acceleration_estimate`).
+DECLARATION = Component(
+    "sensor",
+    settings=(
+        Setting("q_resolution", np.float64, 0.0, "the encoder step of q (0: exact)",
+                unit="rad or m", low=0.0),
+        Setting("dq_resolution", np.float64, 0.0, "the quantisation step of dq (0: exact)",
+                unit="rad/s or m/s", low=0.0),
+        Setting("q_noise", np.float64, 0.0, "the standard deviation of the noise on q",
+                unit="rad or m", low=0.0),
+        Setting("dq_noise", np.float64, 0.0, "the standard deviation of the noise on dq",
+                unit="rad/s or m/s", low=0.0),
+        Setting("delay", np.int64, 0, "the measured state is that of this many cycles ago",
+                unit="cycles", low=0),
+        Setting("seed", np.int64, 0, "the seed of the noise's random generator", low=0,
+                high=MAX_SEED),
+    ),
+    doc="What the controller measures instead of the true state: quantisation, noise, "
+        "a delay (and faults, below).",
+    section="§11",
+)
+#: One sensor fault's settings; besides them a fault takes ``joints`` (model indices;
+#: default all), see :func:`fault_problem`.
+FAULT_DECLARATION = Component(
+    "sensor fault",
+    settings=(
+        Setting("type", np.int64, None, "drop (missing), freeze (stuck) or nan",
+                choices=FAULT_TYPES, required=True),
+        Setting("start", np.float64, None, "when the fault begins (from the cycle "
+                "round(start / dt))", unit="s", low=0.0, required=True),
+        Setting("cycles", np.int64, 1, "how many cycles it lasts", unit="cycles", low=1,
+                high=MAX_FAULT_CYCLES),
+    ),
+    doc="A measurement fault injected into the sensor's samples; optional `joints` "
+        "(default: all).",
+    section="§11",
+)
 #: Keys of one fault.
-FAULT_KEYS = ("type", "start", "cycles", "joints")
+FAULT_KEYS = (*FAULT_DECLARATION.keys, "joints")
+
+
+def fault_problem(key: str, value: Any) -> str | None:
+    """What is wrong with the sensor fault's ``key`` = ``value`` (None: nothing; the
+    ``joints`` as model indices, None: all)."""
+    if key in FAULT_DECLARATION.keys:
+        return FAULT_DECLARATION[key].problem(value)
+    if key == "joints":
+        if value is None or (isinstance(value, (list, tuple)) and value and all(
+                isinstance(j, int) and not isinstance(j, bool) and j >= 0 for j in value)):
+            return None
+        return ("must be a non-empty list of joint indices (model order), got "
+                f"{describe_value(value)}")
+    return f"is not a key of a sensor fault: use {', '.join(FAULT_KEYS)}"
+
+
+def fault_cycle(start: float, dt: float) -> int:
+    """The first cycle of a fault that starts at ``start`` [s]: ``round(start / dt)``."""
+    return int(round(start / dt))
 #: What a faulty sample is replaced with (documented in the module docstring).
 FAULT_POLICY = "hold last valid value"
 #: Cycles of noise drawn at a time.
@@ -286,32 +351,22 @@ class SensorModel:
     ``joints['valid_q'], joints['valid_dq']``).
     """
 
-    q_resolution: float = 0.0
-    dq_resolution: float = 0.0
-    q_noise: float = 0.0
-    dq_noise: float = 0.0
-    delay: int = 0
+    q_resolution: float = DECLARATION.default("q_resolution")
+    dq_resolution: float = DECLARATION.default("dq_resolution")
+    q_noise: float = DECLARATION.default("q_noise")
+    dq_noise: float = DECLARATION.default("dq_noise")
+    delay: int = DECLARATION.default("delay")
     cutoff: float = DEFAULT_CUTOFF
-    seed: int = 0
+    seed: int = DECLARATION.default("seed")
     faults: list = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        for name in ("q_resolution", "dq_resolution", "q_noise", "dq_noise"):
-            value = float(getattr(self, name))
-            if not math.isfinite(value) or value < 0.0:
-                raise ValueError(f"sensor {name} must be finite and >= 0, got {value!r}")
-            setattr(self, name, value)
-        if int(self.delay) != self.delay or self.delay < 0:
-            raise ValueError(
-                f"sensor delay must be a whole number of cycles >= 0, got {self.delay!r}"
-            )
-        self.delay = int(self.delay)
-        self.cutoff = float(self.cutoff)
-        if not self.cutoff > 0.0:
-            raise ValueError(f"sensor cutoff must be > 0 Hz (inf: no filter), got {self.cutoff!r}")
-        self.seed = int(self.seed)
+        checked = DECLARATION.check({key: getattr(self, key) for key in DECLARATION.keys})
+        for key, value in checked.items():
+            setattr(self, key, DECLARATION[key].dtype(value).item())
         self.faults = [_checked_fault(f, i) for i, f in enumerate(self.faults or [])]
         self.estimator = AccelerationEstimator(self.cutoff)
+        self.cutoff = self.estimator.cutoff
         self.record = record(SENSOR)
         #: The arrays of the compiled measurement (a SensorArrays), built by reset().
         self.kernel_data = None
@@ -361,7 +416,7 @@ class SensorModel:
                 raise ValueError(f"sensor fault {i} names joint {max(joints)}, but the robot "
                                  f"has {n} joints (indices 0..{n - 1})")
             mask[i, joints] = True
-            first = int(round(f["start"] / self.dt))
+            first = fault_cycle(f["start"], self.dt)
             schedule[i] = (FAULT_TYPES.index(f["type"]), first, first + f["cycles"], False)
         return schedule, fault_joints
 
@@ -420,28 +475,20 @@ def _checked_fault(fault, index: int) -> dict[str, Any]:
     unknown = sorted(set(fault) - set(FAULT_KEYS))
     if unknown:
         raise ValueError(f"{where} has unknown keys {unknown}: use {', '.join(FAULT_KEYS)}")
-    kind = fault.get("type")
-    if kind not in FAULT_TYPES:
-        raise ValueError(f"{where} type is {kind!r}: choose one of {', '.join(FAULT_TYPES)}")
-    start = fault.get("start", 0.0)
-    if isinstance(start, bool) or not isinstance(start, (int, float)) or not (
-        math.isfinite(start) and start >= 0.0
-    ):
-        raise ValueError(f"{where} start must be a finite time >= 0 [s], got {start!r}")
-    cycles = fault.get("cycles", 1)
-    if isinstance(cycles, bool) or not isinstance(cycles, int) or cycles < 1:
-        raise ValueError(f"{where} cycles must be a whole number >= 1, got {cycles!r}")
-    joints = fault.get("joints")
-    if joints is not None:
-        if not isinstance(joints, (list, tuple)) or not joints or not all(
-            isinstance(j, int) and not isinstance(j, bool) and j >= 0 for j in joints
-        ):
-            raise ValueError(
-                f"{where} joints must be a non-empty list of joint indices (model order), "
-                f"got {joints!r}"
-            )
-        joints = [int(j) for j in joints]
-    return {"type": kind, "start": float(start), "cycles": int(cycles), "joints": joints}
+    missing = [key for key in FAULT_DECLARATION.required if key not in fault]
+    if missing:
+        raise ValueError(f"{where} needs {' and '.join(missing)} "
+                         f"({'; '.join(FAULT_DECLARATION[k].doc for k in missing)})")
+    out = {**FAULT_DECLARATION.defaults, "joints": None, **fault}
+    for key in FAULT_KEYS:
+        problem = fault_problem(key, out.get(key))
+        if problem is not None:
+            raise ValueError(f"{where} {key} {problem}")
+    joints = None if out["joints"] is None else [int(j) for j in out["joints"]]
+    return {"type": out["type"], "start": float(out["start"]), "cycles": int(out["cycles"]),
+            "joints": joints}
 
 
-__all__ = ["DEFAULT_CUTOFF", "FAULT_KEYS", "FAULT_POLICY", "FAULT_TYPES", "SensorModel"]
+__all__ = ["DECLARATION", "DEFAULT_CUTOFF", "FAULT_DECLARATION", "FAULT_KEYS", "FAULT_POLICY",
+           "FAULT_TYPES", "MAX_FAULT_CYCLES", "MAX_SEED", "SensorModel", "fault_cycle",
+           "fault_problem"]

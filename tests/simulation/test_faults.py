@@ -131,7 +131,7 @@ def test_payload_on_the_ur5_spikes_the_error_and_the_rfpt_limits_it(tmp_path):
 
 
 def test_payload_event_checks():
-    with pytest.raises(ValueError, match="non-zero"):
+    with pytest.raises(ValueError, match="mass must not be 0"):
         PayloadChange(time=1.0, mass=0.0)
     with pytest.raises(ValueError, match=">= 0"):
         PayloadChange(time=-1.0, mass=1.0)
