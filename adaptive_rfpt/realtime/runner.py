@@ -13,7 +13,9 @@ One cycle ``k`` (release ``t0 + k T``, deadline ``t0 + (k + 1) T``, see
 4. the nominal motion at ``t_k = k T`` and the controller's torque
    (:meth:`~adaptive_rfpt.controllers.RobotController.command`), clipped to the
    effort limits when given;
-5. send it (the latency clock stops: ``latency_k`` = read → send) and log the row.
+5. send it (the latency clock stops: ``latency_k`` = read → send) and log the row
+   (:func:`~adaptive_rfpt.simulation.cycle_log.log_row`, the simulation's law; its
+   ``ddq`` comes one cycle later, :func:`~adaptive_rfpt.simulation.cycle_log.log_response`).
 
 A cycle is a deadline miss when its torque was sent after its deadline. The
 cycle keeps no memory once warmed up (the controller's arrays, preallocated
@@ -40,6 +42,7 @@ from ..budget import check_run_budget
 from ..controllers import AccelerationEstimator, RobotController
 from ..controllers.acceleration_estimate import DEFAULT_CUTOFF, estimate_acceleration
 from ..kernels import kernel
+from ..simulation.cycle_log import CycleLog, log_response, log_row
 from ..simulation.plant import saturate
 from ..simulation.result import SimulationResult
 from ..simulation.tracking import LOST_TRACKING, lost_tracking
@@ -47,35 +50,10 @@ from ..trajectories import SumOfSines, sum_of_sines
 from .interface import RobotInterface
 from .pacing import SPIN, Pacer
 
-#: The per-joint rows of the loop's log, in this order (see :func:`log_cycle`).
-LOGGED = ("q", "dq", "ddq", "qN", "dqN", "ddqN", "e", "S", "tau", "ddq_des", "a")
 #: Cycles run at the start state before the clock starts (loads every compiled kernel).
 WARM_UP = 25
 #: How often [s of wall time] the progress callback is called.
 REPORT_EVERY = 0.1
-
-
-@kernel
-def log_cycle(k, q, dq, qN, dqN, ddqN, e, S, tau, ddq_des, a, theta, estimate, joint_log,
-              theta_log):
-    """Row ``k`` of the log ``joint_log`` (K, len(LOGGED), n) and ``theta_log`` (K, p);
-    ``estimate`` (n,) is the response of cycle ``k − 1`` (its ``ddq``)."""
-    n = q.shape[0]
-    for i in range(n):
-        joint_log[k, 0, i] = q[i]
-        joint_log[k, 1, i] = dq[i]
-        joint_log[k, 3, i] = qN[i]
-        joint_log[k, 4, i] = dqN[i]
-        joint_log[k, 5, i] = ddqN[i]
-        joint_log[k, 6, i] = e[i]
-        joint_log[k, 7, i] = S[i]
-        joint_log[k, 8, i] = tau[i]
-        joint_log[k, 9, i] = ddq_des[i]
-        joint_log[k, 10, i] = a[i]
-        if k > 0:
-            joint_log[k - 1, 2, i] = estimate[i]
-    for j in range(theta.shape[0]):
-        theta_log[k, j] = theta[j]
 
 
 @kernel
@@ -197,16 +175,16 @@ class RealtimeLoop:
         q, dq = np.zeros(n), np.zeros(n)
         qN, dqN, ddqN = np.zeros(n), np.zeros(n), np.zeros(n)
         sent_tau, saturated = np.zeros(n), np.zeros(n, dtype=np.int64)
-        joint_log = np.full((cycles, len(LOGGED), n), np.nan)
-        theta_log = np.full((cycles, p), np.nan)
+        # every row in one chunk: no flush (a copy) inside the paced cycles
+        log = CycleLog(cycles, 1, n, p, chunk=cycles, zero_fields=("friction",))
+        rows_log, no_friction, later = log.kernel_data, np.zeros(n), np.zeros(n)
         release, read, sent, stamp = (np.full(cycles, np.nan) for _ in range(4))
         reference = self._reference(qN, dqN, ddqN)
         limit = self.limit
         estimator, robot, pacer, clock = self.estimator, self.robot, self.pacer, self.clock
         robot.start()
         robot.read(q, dq)
-        self._warm_up(q, dq, reference, qN, dqN, ddqN, sent_tau, saturated, joint_log,
-                      theta_log)
+        self._warm_up(q, dq, reference, qN, dqN, ddqN, sent_tau, saturated, log)
         robot.start()  # the warm-up took time: the clock starts now
         first_stamp = robot.read(q, dq)
         estimator.reset(T, dq, first_sample=True)
@@ -229,6 +207,7 @@ class RealtimeLoop:
                 if k > 0:
                     estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
                     c.update(estimate, sent_tau)
+                    log_response(rows_log, estimate)
                     done = k
                 reference(k * T)
                 tau = c.command(q, dq, qN, dqN, ddqN)
@@ -242,8 +221,8 @@ class RealtimeLoop:
                     np.copyto(sent_tau, tau)
                 robot.send(sent_tau)
                 sent[k] = clock()
-                log_cycle(k, q, dq, qN, dqN, ddqN, e, S, sent_tau, ddq_des, a, theta,
-                          estimate, joint_log, theta_log)
+                log_row(rows_log, k * T, q, dq, later, qN, dqN, ddqN, S, sent_tau, ddq_des, a,
+                        no_friction, theta)
                 if progress is not None and sent[k] >= next_report:
                     progress(RealtimeProgress(k * T, cycles * T, k + 1, sent[k] - wall0,
                                               float(np.max(np.abs(e))), self._misses(
@@ -253,7 +232,7 @@ class RealtimeLoop:
                 pacer.wait(cycles)
                 robot.read(q, dq)
                 estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
-                joint_log[cycles - 1, 2] = estimate
+                log_response(rows_log, estimate)
                 done = cycles
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
             status, message, interrupted = "interrupted", (
@@ -265,10 +244,8 @@ class RealtimeLoop:
         rows = done
         sent, read = sent[:rows], read[:rows]
         deadline = pacer.t0 + (np.arange(rows) + 1) * T
-        t = np.arange(rows) * T
-        arrays = {name: joint_log[:rows, i] for i, name in enumerate(LOGGED)}
-        result = SimulationResult(
-            t=t, **arrays, friction=np.zeros((rows, n)), theta_hat=theta_log[:rows],
+        log.keep(rows)
+        result = log.result(
             joint_names=list(robot.joint_names), parameter_names=list(c.space.names),
             metadata={"dt": T, "duration": cycles * T, "controller": c.name,
                       "theta_true": theta_true, "realtime": True, **(metadata or {})},
@@ -308,8 +285,8 @@ class RealtimeLoop:
 
         return python
 
-    def _warm_up(self, q, dq, reference, qN, dqN, ddqN, sent_tau, saturated, joint_log,
-                 theta_log) -> None:
+    def _warm_up(self, q, dq, reference, qN, dqN, ddqN, sent_tau, saturated,
+                 log: CycleLog) -> None:
         """:data:`WARM_UP` cycles of every call at the start state, so that loading the compiled
         kernels is not the first cycle's latency; the controller then starts anew."""
         c = self.controller
@@ -317,7 +294,8 @@ class RealtimeLoop:
         self.estimator.reset(self.period, dq, first_sample=True)
         est = self.estimator
         est_rec, est_joints, estimate = est.record, est.joints, est.estimate
-        for k in range(WARM_UP):  # beyond a safeguard check (every 10 cycles by default)
+        no_friction = np.zeros(self.n)
+        for _ in range(WARM_UP):  # beyond a safeguard check (every 10 cycles by default)
             reference(0.0)
             tau = c.command(q, dq, qN, dqN, ddqN)
             all_finite(tau)
@@ -325,11 +303,13 @@ class RealtimeLoop:
                 saturate(self.limit, tau, sent_tau, saturated)
             estimate_acceleration(est_rec, est_joints, estimate, dq, self.estimator.all_valid)
             c.update(estimate, sent_tau)
-            log_cycle(min(k, 1), q, dq, qN, dqN, ddqN, c.e, c.S, sent_tau, c.ddq_des, c.a,
-                      c.theta, estimate, joint_log, theta_log)
+            log_row(log.kernel_data, 0.0, q, dq, estimate, qN, dqN, ddqN, c.S, sent_tau,
+                    c.ddq_des, c.a, no_friction, c.theta)
+            log_response(log.kernel_data, estimate)
+            log.keep(0)
         saturated[:] = 0
         sent_tau[:] = 0.0
         c.reset(self.period)
 
 
-__all__ = ["LOGGED", "RealtimeLoop", "RealtimeProgress", "RealtimeRun", "percentiles_us"]
+__all__ = ["RealtimeLoop", "RealtimeProgress", "RealtimeRun", "percentiles_us"]

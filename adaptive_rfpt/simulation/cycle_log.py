@@ -98,6 +98,18 @@ def log_row(log, t, q, dq, ddq, qN, dqN, ddqN, S, tau, ddq_des, a, friction, the
     return r + 1 == chunk.shape[0]
 
 
+@kernel
+def log_response(log, ddq):
+    """The response ``ddq`` (n,) of the row written last, for a loop that learns a
+    cycle's response one cycle later (the paced loop, docs/method.md §12): its
+    rows are written by :func:`log_row` with a placeholder ``ddq``."""
+    r = log.record[0]["row"]
+    if r > 0:
+        row = log.chunk[r - 1]
+        for i in range(ddq.shape[0]):
+            row[i]["ddq"] = ddq[i]
+
+
 class CycleLog:
     """Preallocated log rows for ``cycles`` cycles, one every ``every`` cycles, of a
     robot with ``n`` joints and ``p`` parameters; ``zero_fields``: names of
@@ -140,6 +152,20 @@ class CycleLog:
         return _new_arrays(*struct_values(LogArrays, {
             "record": self.record, "chunk": self.chunk, "times": self.times,
             "thetas": self.thetas}))
+
+    @property
+    def written(self) -> int:
+        """Rows written so far: flushed and in the chunk."""
+        return self.rows + int(self.record[0]["row"])
+
+    def keep(self, rows: int) -> None:
+        """Keep the first ``rows`` rows written and forget the rest of the chunk (the
+        paced loop drops a row whose response never came); flushed rows stay."""
+        if not self.rows <= rows <= self.written:
+            raise ValueError(f"can keep between {self.rows} and {self.written} rows, "
+                             f"not {rows}")
+        self.record[0]["row"] = rows - self.rows
+        self.record[0]["countdown"] = 0
 
     def flush(self) -> None:
         """Move the chunk's rows into the arrays (or the files)."""

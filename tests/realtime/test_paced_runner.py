@@ -112,7 +112,7 @@ def test_tracking_as_in_the_simulation(ur5_scenario, ur5_built, virtual_clock):
 
 
 def test_the_cycle_allocates_nothing_after_warm_up(ur5_built, virtual_clock):
-    marks = [100, 300, 500, 700]
+    marks = [100, 300, 500, 700, 900, 1100]
     current = np.zeros(len(marks), dtype=np.int64)  # kept outside the traced growth
 
     class Probe(Wrapped):
@@ -126,16 +126,18 @@ def test_the_cycle_allocates_nothing_after_warm_up(ur5_built, virtual_clock):
     loop = _loop(ur5_built, robot, virtual_clock)
     tracemalloc.start()
     try:
-        loop.run(0.8)
+        loop.run(1.2)
     finally:
         tracemalloc.stop()
     assert np.all(current > 0)
     growth = np.diff(current)  # bytes kept over 200 cycles each
     # A kept object of any size adds >= 16 bytes per cycle, >= 3200 bytes per block:
-    # every block stays under half of that. The one-off allocations of a first use
-    # (a few hundred bytes, seen up to 358 on a loaded machine) may fall into a block.
+    # every block stays under half of that. One kept every 10 cycles (a safeguard
+    # check) would add >= 320 bytes to every block: most blocks grow by exactly 0.
+    # The one-off allocations of a first use (a few hundred bytes, seen up to 358 on
+    # a loaded machine with a cold cache) may fall into one or two blocks.
     assert np.all(growth < 1600), growth
-    assert np.min(np.abs(growth)) == 0, growth
+    assert np.count_nonzero(growth) <= 2, growth
 
 
 def test_ctrl_c_stops_the_robot_and_keeps_the_rows_so_far(ur5_built, virtual_clock):
