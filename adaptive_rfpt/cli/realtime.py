@@ -4,14 +4,12 @@ summary with the loop's timing, the figures and the latency histogram."""
 
 from __future__ import annotations
 
-import json
 import os
 import platform
 import sys
 import warnings
 from pathlib import Path
 
-from ..atomic import write_atomic
 from .common import (
     EXIT_FAILED,
     EXIT_LOST_TRACKING,
@@ -21,12 +19,14 @@ from .common import (
     positive_float,
     print_warnings,
     say,
+    stop_signal,
     subparser,
     warn,
 )
-from .outputs import RESULT, SUMMARY, RunFolder
+from .output_set import Extra, result_figures, signal_name, write_output_set
+from .outputs import RESULT, RunFolder
 from .overrides import apply_command_line, parse_set, resolve_scenario
-from .report import format_summary, json_safe
+from .report import format_summary
 from .run_progress import ProgressBar, progress_wanted
 
 #: The scenario ``adaptive-rfpt realtime`` runs without an argument.
@@ -133,29 +133,36 @@ def machine() -> dict:
 
 
 def _write(args, scenario, run, folder: RunFolder) -> int:
-    from ..plotting import transient_time
+    """The output set of ``run`` (:func:`~.output_set.write_output_set`, as ``run``
+    writes it: the result and summary with stop signals held back), its report and
+    exit code."""
+    from ..plotting import save_figure, transient_time
 
     result = run.result
-    folder.write(RESULT, result.save, required=True)
     transient = transient_time(scenario.duration)
-    summary = result.summary(transient=transient) if len(result.t) else {
-        "status": result.status, "message": result.message}
-    summary.update(run.timing())
-    summary["rate_hz"] = args.rate
-    for key in ("scenario", "machine", "saturation"):
-        if key in result.metadata:
-            summary[key] = result.metadata[key]
+
+    def summary_of() -> dict:
+        summary = result.summary(transient=transient) if len(result.t) else {
+            "status": result.status, "message": result.message}
+        summary.update(run.timing())
+        summary["rate_hz"] = args.rate
+        for key in ("scenario", "machine", "saturation"):
+            if key in result.metadata:
+                summary[key] = result.metadata[key]
+        return summary
+
+    extras = []
     if not args.no_figures and len(result.t) >= 2:
-        from ..plotting import RESULT_FIGURES, save_figure, write_result_figures
         from ..realtime.figure import latency_figure
 
-        folder.write_many([f"{stem}.png" for stem in RESULT_FIGURES],
-                          lambda staging: write_result_figures(result, staging))
-        folder.write(LATENCY, lambda p: save_figure(latency_figure(run, scenario.name), p))
-    summary["files"] = [*folder.staged, SUMMARY]
-    folder.write(SUMMARY, lambda p: write_atomic(p, json.dumps(json_safe(summary), indent=2)
-                                                  + "\n"))
-    folder.commit(last=SUMMARY)
+        extras += [result_figures(result, folder), Extra((LATENCY,), lambda: folder.write(
+            LATENCY, lambda p: save_figure(latency_figure(run, scenario.name), p)))]
+    stopped = write_output_set(folder, result, summary_of, extras)
+    if stopped:
+        missing = ", ".join(folder.missing) or "none"
+        note(f"stopped by {signal_name(stop_signal())} while writing: the result and summary "
+             f"are in {folder.path}; not written: {missing}")
+        return interrupted_code()
     t = run.timing()
     lat = t["latency_us"]
     if len(result.t):

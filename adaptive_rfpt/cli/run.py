@@ -4,14 +4,11 @@ figures and replay (one set of files, see :mod:`.outputs`)."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import signal
 import sys
 import warnings
 from pathlib import Path
 
-from ..atomic import write_atomic
 from .common import (
     EXIT_FAILED,
     EXIT_LOST_TRACKING,
@@ -31,7 +28,8 @@ from .common import (
     warn,
     whole_number,
 )
-from .outputs import PARTIAL, REPLAY, RESULT, SUMMARY, RunFolder
+from .output_set import Extra, result_figures, signal_name, write_output_set
+from .outputs import PARTIAL, REPLAY, RunFolder
 from .overrides import (
     DEFAULT_SCENARIO,
     apply_command_line,
@@ -42,7 +40,7 @@ from .overrides import (
     resolve_scenario,
     scenario_of_result,
 )
-from .report import format_summary, json_safe, reliability_lines
+from .report import format_summary, reliability_lines
 from .run_progress import ProgressBar, progress_wanted
 
 #: Where runs go without ``--out``: ``runs/NAME``.
@@ -272,10 +270,6 @@ def _checking_stops(bar):
     return report
 
 
-def signal_name(signum: int) -> str:
-    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
-
-
 def _transient(scenario) -> float:
     from ..plotting import transient_time
 
@@ -283,52 +277,25 @@ def _transient(scenario) -> float:
 
 
 def _write_set(args, scenario, built, result, folder: RunFolder) -> bool:
-    """Stage the result first, then the figures and the replay, the summary last.
+    """The result, the figures and the replay, the summary last
+    (:func:`~.output_set.write_output_set`); returns whether a stop signal (or
+    Ctrl-C) came."""
 
-    The result and the summary are written with stop signals held back; a signal
-    while the figures or the replay are written skips the rest of them (listed
-    as missing), and the result and summary are still put in place. Returns
-    whether a stop signal (or Ctrl-C) came."""
-    with holding_signals():
-        folder.write(RESULT, result.save, required=True)
+    def summary_of() -> dict:
         summary = result.summary(transient=_transient(scenario))
         summary["scenario"] = scenario.to_dict()
         for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
                     "safeguard", "initial_state", "version"):
             if key in result.metadata:
                 summary[key] = result.metadata[key]
+        return summary
+
     extras = []
     if not args.no_figures and len(result.t) >= 2:
-        from ..plotting import RESULT_FIGURES, write_result_figures
-
-        names = [f"{stem}.png" for stem in RESULT_FIGURES]
-        extras.append((names, lambda: folder.write_many(
-            names, lambda staging: write_result_figures(result, staging))))
+        extras.append(result_figures(result, folder))
     if not args.no_replay:
-        extras.append(([REPLAY], lambda: _write_replay(result, built, folder)))
-    stopped = False
-    try:
-        for _, write in extras:
-            raise_if_stopped()
-            write()
-        raise_if_stopped()
-    except KeyboardInterrupt:
-        stopped = True  # what is not staged is missing
-    stopped = stopped or stop_requested()
-    if stopped:
-        reason = f"interrupted by {signal_name(stop_signal())}"
-        for names, _ in extras:
-            for name in names:
-                if name not in folder.staged:
-                    folder.missing.setdefault(name, reason)
-    with holding_signals():
-        summary["files"] = [*folder.staged, SUMMARY]
-        if folder.missing:
-            summary["missing"] = dict(folder.missing)
-        folder.write(SUMMARY, lambda p: write_atomic(
-            p, json.dumps(json_safe(summary), indent=2) + "\n"))
-        folder.commit(last=SUMMARY)
-    return stopped or stop_requested()
+        extras.append(Extra((REPLAY,), lambda: _write_replay(result, built, folder)))
+    return write_output_set(folder, result, summary_of, extras)
 
 
 def _write_replay(result, built, folder: RunFolder) -> None:

@@ -86,14 +86,16 @@ def test_two_sigterms_while_the_figures_are_written_keep_the_result(in_tmp, monk
         (Path(folder) / "tracking_error.png").write_bytes(b"\x89PNG half")
         _signal_self(signal.SIGTERM)
 
-    real_write = cli_run.write_atomic
+    from adaptive_rfpt.cli import output_set
+
+    real_write = output_set.write_atomic
 
     def second(path, data):
         _signal_self(signal.SIGTERM)
         return real_write(path, data)
 
     monkeypatch.setattr(plotting, "write_result_figures", signalled)
-    monkeypatch.setattr(cli_run, "write_atomic", second)
+    monkeypatch.setattr(output_set, "write_atomic", second)
     assert main(["run", "--duration", "0.02", "--out", "o", "-q"]) == 143
     err = capfd.readouterr().err
     assert sorted(p.name for p in (in_tmp / "o").iterdir()) == ["result.npz", "summary.json"]
@@ -102,6 +104,29 @@ def test_two_sigterms_while_the_figures_are_written_keep_the_result(in_tmp, monk
                                      + ["replay.html"])
     assert "saving the result first (a third signal aborts)" in err
     assert "not written: tracking_error.png" in err and "Traceback" not in err
+
+
+@posix
+def test_a_signal_while_realtime_writes_its_figures_keeps_the_result(in_tmp, monkeypatch,
+                                                                    capsys):
+    """``realtime`` writes its set as ``run`` does: a SIGTERM while the latency
+    histogram is drawn skips it and keeps the result and the summary."""
+    from adaptive_rfpt.realtime import figure
+
+    def signalled(run, name):
+        _signal_self(signal.SIGTERM)
+
+    monkeypatch.setattr(figure, "latency_figure", signalled)
+    assert main(["realtime", "--duration", "0.05", "--out", "o", "-q"]) == 143
+    err = capsys.readouterr().err
+    names = sorted(p.name for p in (in_tmp / "o").iterdir())
+    assert "result.npz" in names and "summary.json" in names and "latency.png" not in names
+    summary = json.loads((in_tmp / "o" / "summary.json").read_text())
+    assert summary["missing"] == {"latency.png": "interrupted by SIGTERM"}
+    assert summary["cycles"] == 50 and set(summary["latency_us"]) == {"p50", "p99", "p999",
+                                                                       "max"}
+    assert len(SimulationResult.load(in_tmp / "o" / "result.npz").t) == 50
+    assert "not written: latency.png" in err and "Traceback" not in err
 
 
 @posix
