@@ -80,7 +80,6 @@ def test_two_sigterms_while_the_figures_are_written_keep_the_result(in_tmp, monk
     """The first SIGTERM comes while the figures are written (half a file on disk),
     the second while the summary is: the result and the summary are kept."""
     from adaptive_rfpt import plotting
-    from adaptive_rfpt.cli import run as cli_run
 
     def signalled(result, folder):
         (Path(folder) / "tracking_error.png").write_bytes(b"\x89PNG half")
