@@ -6,9 +6,13 @@ is being saved (:func:`holding_signals`), and after the first signal, further
 signals are only recorded: saving the result survives them. The third signal
 aborts anyway (a command that hangs can always be stopped).
 
-A signal whose ``KeyboardInterrupt`` was swallowed (raised inside a C callback,
-e.g. while numba compiles) is still recorded: :func:`raise_if_stopped` raises it
-at the next check, and :func:`stop_requested` tells a command it came.
+A signal whose ``KeyboardInterrupt`` was swallowed (raised inside a C callback)
+is still recorded: :func:`raise_if_stopped` raises it at the next check, and
+:func:`stop_requested` tells a command it came. While numba compiles a kernel
+(in the main thread) the first signal is held back as well: an interrupt inside
+the compiler can leave numba unable to compile again, so the command stops at its
+next check after the compile (a run at its first progress report, with its
+partial result).
 """
 
 from __future__ import annotations
@@ -41,6 +45,7 @@ class _State:
     def __init__(self):
         self.received: list[int] = []
         self.holding = 0
+        self.compiling = 0
 
 
 _state = _State()
@@ -78,9 +83,12 @@ def _handler(signum, frame) -> None:
     count = len(_state.received)
     if count >= ABORT_AT or (count == 1 and not _state.holding):
         raise _interrupt(signum)
-    if count >= 2:
+    if count >= 2 or _state.compiling:
+        text = (b"adaptive-rfpt: stopping once the kernels are compiled (a third signal "
+                b"aborts)\n" if _state.compiling else
+                b"adaptive-rfpt: saving the result first (a third signal aborts)\n")
         with contextlib.suppress(OSError):  # os.write: print() is not safe in a handler
-            os.write(2, b"adaptive-rfpt: saving the result first (a third signal aborts)\n")
+            os.write(2, text)
 
 
 @contextlib.contextmanager
@@ -94,18 +102,53 @@ def holding_signals() -> Iterator[None]:
         _state.holding -= 1
 
 
+def _hold_while_compiling(event) -> None:
+    """Stop signals are held back while the main thread compiles (module docstring)."""
+    if threading.current_thread() is not threading.main_thread():
+        return
+    step = 1 if event.is_start else -1
+    _state.compiling += step
+    _state.holding += step
+
+
+def _compile_listener():
+    """``(numba's event module, a listener of its compile events)``, or None (numba
+    missing or without events)."""
+    try:
+        from numba.core import event
+    except ImportError:
+        return None
+    if not hasattr(event, "Listener"):
+        return None
+
+    class CompileHold(event.Listener):
+        def on_start(self, e) -> None:
+            _hold_while_compiling(e)
+
+        def on_end(self, e) -> None:
+            _hold_while_compiling(e)
+
+    return event, CompileHold()
+
+
 @contextlib.contextmanager
 def stop_signals_raise() -> Iterator[None]:
     """During the block Ctrl-C, SIGTERM and SIGHUP follow the rules of this module."""
     _state.received.clear()
     _state.holding = 0
+    _state.compiling = 0
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     old = {sig: signal.signal(sig, _handler) for sig in (signal.SIGINT, *STOP_SIGNALS)}
+    listening = _compile_listener()
+    if listening is not None:
+        listening[0].register("numba:compile", listening[1])
     try:
         yield
     finally:
+        if listening is not None:
+            listening[0].unregister("numba:compile", listening[1])
         for sig, previous in old.items():
             signal.signal(sig, previous)
 
