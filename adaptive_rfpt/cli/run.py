@@ -208,18 +208,21 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
     from ..simulation import LOST_TRACKING, DivergenceError, SimulationInterrupted
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
-    try:
-        # Held back, a stop signal ends the run at its next progress report (every
-        # 0.1 s): inside the loop, so the partial result is always made and saved;
-        # after the loop it leaves the finished result to be written.
-        with holding_signals():
-            result = built.run(progress=_checking_stops(bar))
-    except (DivergenceError, SimulationInterrupted) as exc:
-        if bar:
-            bar.close()
-        with holding_signals():  # a second Ctrl-C or SIGTERM must not lose the result
+    # Held back, a stop signal ends the run at its next progress report (every 0.1 s):
+    # inside the loop, so the partial result is always made and saved; after the loop
+    # it leaves the finished result to be written. A partial result is saved in the
+    # same hold: no signal can come between the run's end and the save.
+    with holding_signals():
+        try:
+            result, stopped_early = built.run(progress=_checking_stops(bar)), None
+        except (DivergenceError, SimulationInterrupted) as exc:
+            result, stopped_early = None, exc
+            if bar:
+                bar.close()
             folder.write(PARTIAL, exc.result.save, required=True)
             folder.commit()
+    if stopped_early is not None:
+        exc = stopped_early
         _report_replaced(folder)
         path = folder.path / PARTIAL
         if isinstance(exc, DivergenceError):
