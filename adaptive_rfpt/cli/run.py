@@ -4,19 +4,17 @@ figures and replay (one set of files, see :mod:`.outputs`)."""
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import signal
 import sys
 import warnings
 from pathlib import Path
 
-from ..atomic import write_atomic
 from .arguments import positive_float, subparser, whole_number
 from .errors import CLIError
 from .exits import EXIT_FAILED, EXIT_LOST_TRACKING, EXIT_OK
 from .messages import error, note, print_warnings, say, warn
-from .outputs import PARTIAL, REPLAY, RESULT, SUMMARY, RunFolder
+from .output_set import Extra, result_figures, signal_name, write_output_set
+from .outputs import PARTIAL, REPLAY, RunFolder
 from .overrides import (
     DEFAULT_SCENARIO,
     apply_command_line,
@@ -27,7 +25,7 @@ from .overrides import (
     resolve_scenario,
     scenario_of_result,
 )
-from .report import format_summary, json_safe, reliability_lines
+from .report import format_summary, reliability_lines
 from .run_progress import ProgressBar, progress_wanted
 from .signals import (
     holding_signals,
@@ -202,18 +200,21 @@ def _simulate_and_write(args, scenario, built, folder: RunFolder) -> int:
     from ..simulation import LOST_TRACKING, DivergenceError, SimulationInterrupted
 
     bar = ProgressBar(sys.stderr) if progress_wanted(args) else None
-    try:
-        # Held back, a stop signal ends the run at its next progress report (every
-        # 0.1 s): inside the loop, so the partial result is always made and saved;
-        # after the loop it leaves the finished result to be written.
-        with holding_signals():
-            result = built.run(progress=_checking_stops(bar))
-    except (DivergenceError, SimulationInterrupted) as exc:
-        if bar:
-            bar.close()
-        with holding_signals():  # a second Ctrl-C or SIGTERM must not lose the result
+    # Held back, a stop signal ends the run at its next progress report (every 0.1 s):
+    # inside the loop, so the partial result is always made and saved; after the loop
+    # it leaves the finished result to be written. A partial result is saved in the
+    # same hold: no signal can come between the run's end and the save.
+    with holding_signals():
+        try:
+            result, stopped_early = built.run(progress=_checking_stops(bar)), None
+        except (DivergenceError, SimulationInterrupted) as exc:
+            result, stopped_early = None, exc
+            if bar:
+                bar.close()
             folder.write(PARTIAL, exc.result.save, required=True)
             folder.commit()
+    if stopped_early is not None:
+        exc = stopped_early
         _report_replaced(folder)
         path = folder.path / PARTIAL
         if isinstance(exc, DivergenceError):
@@ -264,10 +265,6 @@ def _checking_stops(bar):
     return report
 
 
-def signal_name(signum: int) -> str:
-    return "Ctrl-C" if signum == signal.SIGINT else signal.Signals(signum).name
-
-
 def _transient(scenario) -> float:
     from ..plotting import transient_time
 
@@ -275,52 +272,25 @@ def _transient(scenario) -> float:
 
 
 def _write_set(args, scenario, built, result, folder: RunFolder) -> bool:
-    """Stage the result first, then the figures and the replay, the summary last.
+    """The result, the figures and the replay, the summary last
+    (:func:`~.output_set.write_output_set`); returns whether a stop signal (or
+    Ctrl-C) came."""
 
-    The result and the summary are written with stop signals held back; a signal
-    while the figures or the replay are written skips the rest of them (listed
-    as missing), and the result and summary are still put in place. Returns
-    whether a stop signal (or Ctrl-C) came."""
-    with holding_signals():
-        folder.write(RESULT, result.save, required=True)
+    def summary_of() -> dict:
         summary = result.summary(transient=_transient(scenario))
         summary["scenario"] = scenario.to_dict()
         for key in ("saturation", "sensor_faults", "events", "rfpt_monitor", "rfpt_warnings",
                     "safeguard", "initial_state", "version"):
             if key in result.metadata:
                 summary[key] = result.metadata[key]
+        return summary
+
     extras = []
     if not args.no_figures and len(result.t) >= 2:
-        from ..plotting import RESULT_FIGURES, write_result_figures
-
-        names = [f"{stem}.png" for stem in RESULT_FIGURES]
-        extras.append((names, lambda: folder.write_many(
-            names, lambda staging: write_result_figures(result, staging))))
+        extras.append(result_figures(result, folder))
     if not args.no_replay:
-        extras.append(([REPLAY], lambda: _write_replay(result, built, folder)))
-    stopped = False
-    try:
-        for _, write in extras:
-            raise_if_stopped()
-            write()
-        raise_if_stopped()
-    except KeyboardInterrupt:
-        stopped = True  # what is not staged is missing
-    stopped = stopped or stop_requested()
-    if stopped:
-        reason = f"interrupted by {signal_name(stop_signal())}"
-        for names, _ in extras:
-            for name in names:
-                if name not in folder.staged:
-                    folder.missing.setdefault(name, reason)
-    with holding_signals():
-        summary["files"] = [*folder.staged, SUMMARY]
-        if folder.missing:
-            summary["missing"] = dict(folder.missing)
-        folder.write(SUMMARY, lambda p: write_atomic(
-            p, json.dumps(json_safe(summary), indent=2) + "\n"))
-        folder.commit(last=SUMMARY)
-    return stopped or stop_requested()
+        extras.append(Extra((REPLAY,), lambda: _write_replay(result, built, folder)))
+    return write_output_set(folder, result, summary_of, extras)
 
 
 def _write_replay(result, built, folder: RunFolder) -> None:
