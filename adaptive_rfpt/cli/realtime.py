@@ -10,24 +10,15 @@ import sys
 import warnings
 from pathlib import Path
 
-from .common import (
-    EXIT_FAILED,
-    EXIT_LOST_TRACKING,
-    EXIT_OK,
-    interrupted_code,
-    note,
-    positive_float,
-    print_warnings,
-    say,
-    stop_signal,
-    subparser,
-    warn,
-)
+from .arguments import positive_float, subparser
+from .exits import EXIT_FAILED, EXIT_LOST_TRACKING, EXIT_OK
+from .messages import note, print_warnings, say, warn
 from .output_set import Extra, result_figures, signal_name, write_output_set
 from .outputs import RESULT, RunFolder
 from .overrides import apply_command_line, parse_set, resolve_scenario
 from .report import format_summary
 from .run_progress import ProgressBar, progress_wanted
+from .signals import interrupted_code, stop_signal
 
 #: The scenario ``adaptive-rfpt realtime`` runs without an argument.
 DEFAULT_REALTIME_SCENARIO = "ur5"
@@ -73,7 +64,7 @@ def add_parser(subs):
 
 
 def command(args) -> int:
-    from ..checks import check_output_folder
+    from ..output_folder import check_output_folder
 
     args.dt = 1.0 / args.rate
     scenario, where = resolve_scenario(args.scenario or DEFAULT_REALTIME_SCENARIO)
