@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -51,6 +51,47 @@ def sum_of_sines(sines, offsets, t, q, dq, ddq):
         ddq[i] = -sa
 
 
+#: Length [s] of the blend that brings a held motion to rest (:class:`SumOfSines`'s
+#: ``hold_after``): the excitation runs unchanged until ``hold_after``, slows down
+#: over this window and is still from ``hold_after + HOLD_BLEND`` on.
+HOLD_BLEND = 0.5
+
+
+@kernel
+def sines_motion(sines, offsets, hold, t, q, dq, ddq):
+    """The reference of :class:`SumOfSines` at time ``t`` [s] into ``q, dq, ddq`` (n,):
+    :func:`sum_of_sines`, held still after ``hold[0]`` [s] (``inf``: never) over a
+    blend of ``hold[1]`` [s] (docs/method.md §13).
+
+    The hold is a time warp ``qN(t) = x(σ(t))`` of the sum of sines ``x``:
+    ``σ' = 1 − h(u)``, ``h(u) = 3u² − 2u³``, ``u = (t − T) / w`` on the blend,
+    so ``σ'`` goes from 1 to 0 with ``σ'' = −6u(1 − u) / w`` zero at both
+    ends; ``dqN = x'(σ) σ'`` and ``ddqN = x''(σ) σ'² + x'(σ) σ''`` are
+    continuous (C2) and zero from ``T + w`` on, where ``σ = T + w / 2``.
+    Before ``T`` the values are those of :func:`sum_of_sines`, bit for bit.
+    """
+    T = hold[0]
+    if not t > T:
+        sum_of_sines(sines, offsets, t, q, dq, ddq)
+        return
+    w = hold[1]
+    u = (t - T) / w if w > 0.0 else 1.0
+    if u >= 1.0:
+        sum_of_sines(sines, offsets, T + 0.5 * w, q, dq, ddq)
+        for i in range(q.shape[0]):
+            dq[i] = 0.0
+            ddq[i] = 0.0
+        return
+    u2 = u * u
+    sigma = T + w * (u - u2 * u + 0.5 * u2 * u2)
+    rate = 1.0 - (3.0 - 2.0 * u) * u2
+    slowing = -6.0 * u * (1.0 - u) / w
+    sum_of_sines(sines, offsets, sigma, q, dq, ddq)
+    for i in range(q.shape[0]):
+        ddq[i] = ddq[i] * (rate * rate) + dq[i] * slowing
+        dq[i] = dq[i] * rate
+
+
 @dataclass
 class SumOfSines:
     """``qN_i(t) = offset_i + Σ_k A_ik sin(ω_ik t + φ_ik)`` with exact derivatives.
@@ -58,12 +99,16 @@ class SumOfSines:
     ``amplitudes``, ``frequencies`` [rad/s] and ``phases`` [rad] have shape
     (n, K) (pad with zero amplitudes); ``offsets`` shape (n,). They are kept in
     ``sines`` (n, K) of :data:`SINE` (the three attributes are its fields).
+    ``hold_after`` [s] (None: never) stops the motion smoothly at the pose it
+    reached, over a blend of ``hold_blend`` [s] (:func:`sines_motion`).
     """
 
     amplitudes: np.ndarray
     frequencies: np.ndarray
     phases: np.ndarray | None = None
     offsets: np.ndarray | None = None
+    hold_after: float | None = None
+    hold_blend: float = HOLD_BLEND
     n: int = field(init=False)
 
     def __post_init__(self) -> None:
@@ -94,26 +139,43 @@ class SumOfSines:
             self.sines[key] = getattr(self, name)
             setattr(self, name, self.sines[key])
         self.offsets = as_array(self.offsets)
+        for name, value in (("hold_after", self.hold_after), ("hold_blend", self.hold_blend)):
+            if value is not None and not (isinstance(value, (int, float))
+                                          and math.isfinite(value) and value >= 0.0):
+                raise ValueError(f"trajectory {name} must be a number of seconds >= 0, "
+                                 f"got {value!r}")
+        self.hold = as_array(np.array([math.inf if self.hold_after is None
+                                       else float(self.hold_after), float(self.hold_blend)]))
 
     def __call__(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         q, dq, ddq = np.empty(self.n), np.empty(self.n), np.empty(self.n)
-        sum_of_sines(*self.kernel_data, float(t), q, dq, ddq)
+        sines_motion(*self.kernel_data, float(t), q, dq, ddq)
         return q, dq, ddq
 
     @property
     def kernel_data(self) -> tuple:
-        """``(sines, offsets)``: the settings of :func:`sum_of_sines`."""
-        return (self.sines, self.offsets)
+        """``(sines, offsets, hold)``: the settings of :func:`sines_motion` (``hold``
+        (2,): ``hold_after`` [s] or ``inf``, ``hold_blend`` [s])."""
+        return (self.sines, self.offsets, self.hold)
+
+    def held(self, hold_after: float | None, hold_blend: float = HOLD_BLEND) -> SumOfSines:
+        """This motion held still after ``hold_after`` [s] (None: never)."""
+        return replace(self, hold_after=hold_after, hold_blend=hold_blend)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "sines"``)."""
-        return {
+        data = {
             "type": "sines",
             "amplitudes": self.amplitudes.tolist(),
             "frequencies": self.frequencies.tolist(),
             "phases": self.phases.tolist(),
             "offsets": self.offsets.tolist(),
         }
+        if self.hold_after is not None:
+            data["hold_after"] = float(self.hold_after)
+        if self.hold_blend != HOLD_BLEND:
+            data["hold_blend"] = float(self.hold_blend)
+        return data
 
 
 def fourier_trajectory(a, b, base_frequency: float, offsets) -> SumOfSines:
@@ -219,6 +281,7 @@ def excitation_trajectory(
     sines: int = EXCITATION_SINES,
     home=None,
     phase_seed: int | None = None,
+    hold_after: float | None = None,
 ) -> SumOfSines:
     """A sum-of-sines excitation around a home configuration, inside the limits.
 
@@ -233,7 +296,9 @@ def excitation_trajectory(
     over the middle half of its range). The peak of the motion therefore
     stays ``m_i`` inside the limits.
     ``home`` overrides :func:`home_position`; ``phase_seed`` draws random
-    phases (default: zero phases, the motion starts at home).
+    phases (default: zero phases, the motion starts at home); ``hold_after``
+    [s] excites until then and holds still at the pose reached
+    (:func:`sines_motion`: a C2 blend of :data:`HOLD_BLEND` s; None: never).
     Units follow the joints (rad for revolute, m for prismatic joints).
     """
     lower, upper = np.asarray(lower, dtype=float), np.asarray(upper, dtype=float)
@@ -275,7 +340,7 @@ def excitation_trajectory(
         if phase_seed is None
         else np.random.default_rng(phase_seed).uniform(0.0, 2.0 * np.pi, (n, sines))
     )
-    return SumOfSines(amplitudes, frequencies, phases, center)
+    return SumOfSines(amplitudes, frequencies, phases, center, hold_after=hold_after)
 
 
 #: With a robot's dynamics and effort limits, the default excitation keeps the
@@ -353,8 +418,13 @@ def peak_velocity(trajectory: SumOfSines) -> np.ndarray:
 
 
 def peak_acceleration(trajectory: SumOfSines) -> np.ndarray:
-    """An upper bound of ``|ddqN_i(t)|`` over all ``t``: ``Σ_k |A_ik| ω_ik²``, shape (n,)."""
-    return np.sum(np.abs(trajectory.amplitudes) * trajectory.frequencies ** 2, axis=1)
+    """An upper bound of ``|ddqN_i(t)|`` over all ``t``: ``Σ_k |A_ik| ω_ik²``, shape (n,),
+    plus ``1.5 / hold_blend`` times :func:`peak_velocity` for a held motion (the
+    blend's ``|σ''| ≤ 1.5 / w``, :func:`sines_motion`)."""
+    peak = np.sum(np.abs(trajectory.amplitudes) * trajectory.frequencies ** 2, axis=1)
+    if trajectory.hold_after is not None and trajectory.hold_blend > 0.0:
+        peak = peak + 1.5 / trajectory.hold_blend * peak_velocity(trajectory)
+    return peak
 
 
 def within_rate_limits(trajectory: SumOfSines, velocity_limits=None,
@@ -378,8 +448,7 @@ def within_rate_limits(trajectory: SumOfSines, velocity_limits=None,
         scale = np.minimum(scale, np.minimum(ratio, 1.0))
     if np.all(scale == 1.0):
         return trajectory
-    return SumOfSines(trajectory.amplitudes * scale[:, None], trajectory.frequencies,
-                      trajectory.phases, trajectory.offsets)
+    return replace(trajectory, amplitudes=trajectory.amplitudes * scale[:, None])
 
 
 def robot_excitation_trajectory(robot, dynamics=None, **options) -> SumOfSines:

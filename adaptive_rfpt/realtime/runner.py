@@ -43,7 +43,7 @@ from ..kernels import kernel
 from ..simulation.plant import saturate
 from ..simulation.result import SimulationResult
 from ..simulation.tracking import LOST_TRACKING, lost_tracking
-from ..trajectories import SumOfSines, sum_of_sines
+from ..trajectories import SumOfSines, sines_motion
 from .interface import RobotInterface
 from .pacing import SPIN, Pacer
 
@@ -295,10 +295,10 @@ class RealtimeLoop:
         """``reference(t)``: the nominal motion at ``t`` into ``qN, dqN, ddqN``."""
         trajectory = self.trajectory
         if isinstance(trajectory, SumOfSines) and trajectory.n == self.n:
-            sines, offsets = trajectory.kernel_data
+            sines, offsets, hold = trajectory.kernel_data
 
             def compiled(t: float) -> None:
-                sum_of_sines(sines, offsets, t, qN, dqN, ddqN)
+                sines_motion(sines, offsets, hold, t, qN, dqN, ddqN)
 
             return compiled
 

@@ -527,14 +527,15 @@ class RfptMonitorSpec(SwitchSpec):
 class TrajectorySpec:
     """The nominal motion: ``kind`` ``paper``, ``sines`` (amplitudes, frequencies
     [rad/s], phases [rad]: one row per joint, one shape; offsets: one per joint),
-    ``excitation`` (the robot's default excitation, with its options) or
+    ``excitation`` (the robot's default excitation, with its options; both
+    take ``hold_after`` [s]: still at the pose reached from then on) or
     ``fourier`` (``file``: a trajectory file of ``adaptive-rfpt excite``, resolved
     against the scenario file's folder)."""
 
     kind: str
     options: dict[str, Any] = field(default_factory=dict)
 
-    SINE_KEYS = ("type", "amplitudes", "frequencies", "phases", "offsets")
+    SINE_KEYS = ("type", "amplitudes", "frequencies", "phases", "offsets", "hold_after")
     KEYS = tuple(dict.fromkeys((*SINE_KEYS, *EXCITATION_KEYS)))
 
     @classmethod
@@ -578,6 +579,9 @@ class TrajectorySpec:
         if "offsets" in options:
             v.vector(options["offsets"], where.at("offsets"),
                      length=shape[0] if len(shape) == 2 else 1)
+        if "hold_after" in options:
+            v.number(options["hold_after"], where.at("hold_after"), nonnegative=True,
+                     unit=" [s]")
 
     @staticmethod
     def _excitation(options: dict[str, Any], where: Where) -> None:
@@ -593,6 +597,8 @@ class TrajectorySpec:
                     raise here.error(f"must be [low, high] with low < high [rad/s], got {band}")
             elif key == "home":
                 v.vector(item, here)
+            elif key == "hold_after":
+                v.number(item, here, nonnegative=True, unit=" [s]")
             else:
                 v.number(item, here, positive=key == "amplitude", nonnegative=True)
 

@@ -38,6 +38,7 @@ A scenario file maps 1:1 onto the fields of :class:`Scenario`::
     [trajectory]
     type = "excitation"                   # or "paper", or "sines" with amplitudes,
                                           # frequencies, phases, offsets (one row per joint)
+    # hold_after = 1.0                    # excite until 1 s, then hold still (C2 stop)
     [safeguard]                           # or safeguard = false
     relative = 0.1
 

@@ -54,7 +54,7 @@ from ..controllers.boundary import joint_vector
 from ..disturbances import friction_forces
 from ..dynamics import SingularInertiaError
 from ..kernels import kernel, record, specialise
-from ..trajectories import SumOfSines, sum_of_sines
+from ..trajectories import SumOfSines, sines_motion
 from .cycle_arrays import cycle_arrays
 from .cycle_log import CycleLog, log_row
 from .events import checked_events, event_schedule, fire_events
@@ -138,7 +138,7 @@ def cycle_start(b):
     j = b.loop_joints
     qN, dqN, ddqN = j["qN"], j["dqN"], j["ddqN"]
     if s["compiled_reference"]:
-        sum_of_sines(b.sines, b.offsets, s["cycle"] * s["dt"], qN, dqN, ddqN)
+        sines_motion(b.sines, b.offsets, b.hold, s["cycle"] * s["dt"], qN, dqN, ddqN)
     status = 0
     if s["has_sensor"]:
         sensor = b.sensor
@@ -441,11 +441,11 @@ class ClosedLoop:
                                                           rk4_state[2])
         sensor = self.sensor if self.sensor is not None else self._no_sensor
         acceleration = plan.ddq if self.sensor is None else sensor.estimator.estimate
-        sines, offsets = self._reference
+        sines, offsets, hold = self._reference
         self.arrays = b = cycle_arrays(
             loop_record=self.record, q=self.q, dq=self.dq, loop_joints=self.joints,
             applied=self.applied, friction=self.friction, table=self._table, sines=sines,
-            offsets=offsets, ddq=plan.ddq, acceleration=acceleration,
+            offsets=offsets, hold=hold, ddq=plan.ddq, acceleration=acceleration,
             rk4_joints=self._rk4_joints, rk4_k=self._rk4_k, rk4_z=self._rk4_z,
             rk4_ext=self._rk4_ext, rk4_ddq=self._stage_plan.ddq,
             controller=k,

@@ -18,10 +18,10 @@ from ..kernels import kernel, named_struct, struct_values
 #: The fields, grouped by owner (see each owner's documentation):
 FIELDS = (
     # the loop (ClosedLoop): record, the plant's state and input, its friction
-    # states and table, the reference's sines, the forward dynamics' output and
+    # states and table, the reference's sines and hold, the forward dynamics' output and
     # the acceleration the controller gets (ddq, or the sensor's estimate)
     "loop_record", "q", "dq", "loop_joints", "applied", "friction", "table", "sines",
-    "offsets", "ddq", "acceleration",
+    "offsets", "hold", "ddq", "acceleration",
     # the loop's RK4 stages (ClosedLoop): stage state and input, derivatives, external
     # force at the stage's time, the stage's forward dynamics' output
     "rk4_joints", "rk4_k", "rk4_z", "rk4_ext", "rk4_ddq",
