@@ -50,6 +50,8 @@ __all__ = [
     "RESULT_FIGURES",
     "SINGLE_HEIGHT",
     "draw_acceleration",
+    "draw_convergence",
+    "draw_parameter_ratio",
     "draw_parameters",
     "draw_phase",
     "draw_tracking",
@@ -57,11 +59,15 @@ __all__ = [
     "paper_figure",
     "parameter_error_to_current_plant",
     "plot_acceleration",
+    "plot_convergence",
+    "plot_convergence_comparison",
     "plot_event_response",
     "plot_friction_extension",
     "plot_pair",
+    "plot_parameter_ratio",
     "plot_parameters",
     "plot_phase",
+    "prediction_series",
     "plot_tracking",
     "plot_tracking_error",
     "save_figure",
@@ -542,6 +548,149 @@ def plot_friction_extension(without: SimulationResult, with_friction: Simulation
     return fig
 
 
+# -- convergence of the estimate ---------------------------------------------------
+
+#: The torque-prediction error of a result (``metadata["torque_prediction"]``, written
+#: by ``simulation/diagnostics.py``) and the floor of the log axes.
+PREDICTION_KEY = "torque_prediction"
+_LOG_FLOOR = 1e-16
+#: A parameter whose true value is at most this fraction of the largest ``|Θ_i|``
+#: has no meaningful ratio ``Θ^_i / Θ_i``: the heat-map greys it out.
+RATIO_NEGLIGIBLE = 1e-9
+#: The colour range of ``Θ^_i / Θ_i`` (centred on 1).
+RATIO_RANGE = (0.0, 2.0)
+
+
+def prediction_series(result: SimulationResult) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(t, error)`` of the result's torque-prediction error (relative, on seeded
+    random states), or None when the result does not carry it."""
+    data = result.metadata.get(PREDICTION_KEY)
+    if not data:
+        return None
+    t = np.asarray(data["t"], dtype=float)
+    error = np.array([np.nan if x is None else x for x in data["error"]], dtype=float)
+    return t, error
+
+
+def _positive(y: np.ndarray) -> np.ndarray:
+    return np.maximum(np.asarray(y, dtype=float), _LOG_FLOOR)
+
+
+def _log_style(ax, title: str | None = None) -> None:
+    _style(ax, title)
+    ax.tick_params(which="minor", labelsize=FONT_SIZE - 2, length=1.5)
+
+
+def draw_convergence(ax, result: SimulationResult, *, title: str | None = None,
+                     label: str | None = None, color=None) -> bool:
+    """The relative parameter error ``‖Θ^ − Θ‖ / ‖Θ‖`` (solid) and the
+    torque-prediction error (dashed, markers at the rows it was computed) on a log
+    axis; ``label`` prefixes the legend entries (a comparison's law). Returns
+    whether anything was known to draw (the true parameters)."""
+    _check(result)
+    perr = parameter_error_to_current_plant(result)
+    prediction = prediction_series(result)
+    color = color or _COLORS[0]
+    prefix = f"{label}: " if label else ""
+    if perr is not None:
+        ts, ps = _decimate(result.t, perr[:, None])
+        ax.semilogy(ts[:, 0], _positive(ps[:, 0]), color=color, linewidth=0.9,
+                    label=f"{prefix}parameters")
+    if prediction is not None:
+        ax.semilogy(prediction[0], _positive(prediction[1]), color=color, linestyle="--",
+                    marker=".", markersize=2.5, linewidth=0.8, label=f"{prefix}torque")
+    _time_axis(ax, result)
+    ax.set_ylabel("relative error")
+    _log_style(ax, title)
+    known = perr is not None or prediction is not None
+    if not known:
+        ax.text(0.5, 0.5, "true parameters unknown", transform=ax.transAxes, ha="center",
+                va="center", fontsize=FONT_SIZE)
+    return known
+
+
+def draw_parameter_ratio(ax, result: SimulationResult, *, title: str | None = None):
+    """``Θ^_i(t) / Θ_i`` per parameter as a heat-map (rows: parameters in the space's
+    order, columns: time), 1 (white) where the estimate is right, clipped to
+    :data:`RATIO_RANGE`; grey where ``Θ_i`` is negligible. Returns the image (or
+    None when the true parameters are unknown)."""
+    _check(result)
+    true = result.theta_true
+    p = result.theta_hat.shape[1]
+    if true is None or true.size != p:
+        ax.text(0.5, 0.5, "true parameters unknown", transform=ax.transAxes, ha="center",
+                va="center", fontsize=FONT_SIZE)
+        _style(ax, title)
+        return None
+    rows = _stride(len(result.t), 400)
+    t = result.t[rows]
+    negligible = np.abs(true) <= RATIO_NEGLIGIBLE * max(float(np.max(np.abs(true))), 1e-300)
+    ratio = result.theta_hat[rows] / np.where(negligible, 1.0, true)
+    ratio = np.ma.masked_array(ratio.T, np.broadcast_to(negligible[:, None], (p, len(t))))
+    import matplotlib as mpl
+
+    cmap = mpl.colormaps["RdBu_r"].with_extremes(bad="0.75")
+    image = ax.imshow(ratio, aspect="auto", interpolation="nearest", origin="lower",
+                      cmap=cmap, vmin=RATIO_RANGE[0], vmax=RATIO_RANGE[1],
+                      extent=(float(t[0]), float(t[-1]), 0.5, p + 0.5))
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(r"parameter $i$")
+    _style(ax, title)
+    ax.grid(False)
+    bar = ax.figure.colorbar(image, ax=ax, pad=0.01, fraction=0.05)
+    bar.set_label(r"$\hat\Theta_i / \Theta_i$", fontsize=FONT_SIZE)
+    bar.ax.tick_params(labelsize=FONT_SIZE - 1)
+    return image
+
+
+def plot_convergence(result: SimulationResult, *, title: str | None = None) -> Figure:
+    """One chart: :func:`draw_convergence`."""
+    fig = _new_figure()
+    draw_convergence(fig.add_subplot(), result, title=title)
+    _legend(fig.axes[0], ncol=1)
+    return fig
+
+
+def plot_parameter_ratio(result: SimulationResult, *, title: str | None = None) -> Figure:
+    """One chart: :func:`draw_parameter_ratio`."""
+    fig = _new_figure()
+    draw_parameter_ratio(fig.add_subplot(), result, title=title)
+    return fig
+
+
+def plot_convergence_comparison(results: Mapping[str, SimulationResult], *,
+                                title: str | None = None) -> Figure:
+    """Every run of a comparison on one chart each (label -> result): the relative
+    parameter error and the torque-prediction error (upper, log axis) and the
+    largest ``|e|`` over the joints (lower, log axis)."""
+    if not results:
+        raise ValueError("plot_convergence_comparison needs at least one result")
+    fig = Figure(figsize=(COLUMN_WIDTH * 1.6, PAIR_HEIGHT), dpi=DPI, layout="constrained")
+    FigureCanvasAgg(fig)
+    top, bottom = fig.subplots(2, 1, sharex=True)
+    for k, (label, result) in enumerate(results.items()):
+        color = _COLORS[k % len(_COLORS)]
+        draw_convergence(top, result, label=label, color=color)
+        ts, es = _decimate(result.t, np.abs(result.e).max(axis=1, keepdims=True))
+        bottom.semilogy(ts[:, 0], _positive(es[:, 0]), color=color, linewidth=0.7,
+                        label=label)
+    first = next(iter(results.values()))
+    if len(first.t) > 2:  # the start (e = 0 on the reference) would stretch the axis
+        later = np.abs(first.e[first.t > first.t[0] + 0.02 * first.duration]).max(axis=1)
+        if later.size and later.max() > 0:
+            bottom.set_ylim(bottom=0.5 * max(float(later[later > 0].min()), _LOG_FLOOR))
+    units = sorted(set(_joint_units(first)))
+    bottom.set_ylabel(f"max |e| [{' or '.join(units)}]")
+    _time_axis(bottom, first)
+    top.set_xlabel("")
+    _log_style(top, title)
+    _log_style(bottom)
+    top.legend(fontsize=FONT_SIZE - 1, ncol=2, loc="best", framealpha=0.8,
+               handlelength=2.6, borderpad=0.3, labelspacing=0.2)
+    _legend(bottom, ncol=1)
+    return fig
+
+
 # -- plant events ------------------------------------------------------------------
 
 
@@ -633,6 +782,8 @@ RESULT_FIGURES = {
     "phase": "phase trajectories q vs dq",
     "tracking": "realised q and nominal qN",
     "acceleration": "ddq of the last joint (paper q3): realised, desired, command",
+    "convergence": "parameter and torque-prediction error (log axis)",
+    "parameter_ratio": "Θ^_i(t) / Θ_i per parameter (heat-map)",
 }
 
 
@@ -654,6 +805,8 @@ def _write_figures(result: SimulationResult, out_dir) -> list[Path]:
         "phase": plot_phase,
         "tracking": plot_tracking,
         "acceleration": plot_acceleration,
+        "convergence": plot_convergence,
+        "parameter_ratio": plot_parameter_ratio,
     }
     paths = [out / f"{stem}.png" for stem in makers]
     with atomic_files(paths) as temporaries:

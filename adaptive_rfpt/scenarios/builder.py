@@ -36,7 +36,7 @@ from ..robots import CartBeamHamperParameters, load_robot
 from ..robots.joint_index import joint_index
 from ..robots.perturbation import perturbed_from_spec
 from ..simulation import Plant, simulate
-from ..simulation.diagnostics import physical_consistency
+from ..simulation.diagnostics import physical_consistency, torque_prediction_error
 from ..simulation.events import event_from_dict
 from ..simulation.plant import effort_limits
 from ..simulation.sensors import SensorModel
@@ -464,4 +464,8 @@ class BuiltScenario:
         # λ_min of H^ and of each link's J^ at up to 200 logged rows (docs/method.md §16).
         result.metadata["physical_consistency"] = physical_consistency(
             result, self.controller.space, self.controller)
+        # What Θ^ predicts on 200 seeded random states, at 41 logged rows.
+        prediction = torque_prediction_error(result, self.controller.space)
+        if prediction is not None:
+            result.metadata["torque_prediction"] = prediction
         return result

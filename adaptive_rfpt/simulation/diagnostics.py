@@ -15,6 +15,11 @@ true value is reported apart, not as inconsistent).
 Base, linear and paper spaces have no links: their per-link consistency is a
 feasibility question over the parameters they do not see (see
 ``benchmarks/physical_sweep.py``), not answered here.
+
+:func:`torque_prediction_error` measures what the estimate predicts: the
+relative error of ``Z(q, dq, ddq) Θ^_k`` against ``Z Θ`` (the plant's
+parameters in the space) on :data:`PREDICTION_STATES` seeded random states, at
+a few dozen logged rows.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from typing import Any
 import numpy as np
 
 from ..controllers.model_inertia import min_eig_model_inertia
-from ..dynamics.parameter_spaces import ParameterSpace
+from ..dynamics.parameter_spaces import ParameterSpace, random_states
 from ..dynamics.physical_space import (
     SINGULAR_TOLERANCE,
     has_physical_blocks,
@@ -106,5 +111,68 @@ def physical_consistency(result: SimulationResult, space: ParameterSpace, contro
     return report
 
 
-__all__ = ["DIAGNOSTIC_ROWS", "diagnostic_rows", "min_eig_model_inertia_rows",
-           "physical_consistency"]
+#: Seeded random states (q uniform in the limits, dq and ddq standard normal [rad/s,
+#: rad/s²]) and evenly spaced logged rows of :func:`torque_prediction_error`.
+PREDICTION_STATES = 200
+PREDICTION_SEED = 0
+PREDICTION_ROWS = 41
+
+
+def truth_at_rows(result: SimulationResult, index: np.ndarray) -> np.ndarray | None:
+    """The plant's parameters at the logged rows ``index`` (len(index), dim): the
+    result's ``theta_true``, after each plant event that event's; None when unknown."""
+    true = result.theta_true
+    if true is None or true.size != result.theta_hat.shape[1]:
+        return None
+    truth = np.tile(true, (len(index), 1))
+    t = result.t[index]
+    for event in result.metadata.get("events", []):
+        after = event.get("theta_true")
+        if after is None:
+            return None
+        truth[t >= float(event["applied_at"]) - 1e-12] = after
+    return truth
+
+
+def prediction_regressor(space: ParameterSpace, states: int = PREDICTION_STATES,
+                         seed: int = PREDICTION_SEED) -> np.ndarray:
+    """The regressors ``Z(q, dq, ddq)`` of ``states`` seeded random states, stacked:
+    shape (states · n, dim)."""
+    return np.vstack([space.regressor(q, dq, ddq)
+                      for q, dq, ddq in random_states(space.dynamics, states, seed=seed)])
+
+
+def torque_prediction_error(result: SimulationResult, space: ParameterSpace, *,
+                            times=None, rows: int = PREDICTION_ROWS,
+                            states: int = PREDICTION_STATES, seed: int = PREDICTION_SEED,
+                            regressor: np.ndarray | None = None) -> dict[str, Any] | None:
+    """``‖W (Θ^_k − Θ_k)‖ / ‖W Θ_k‖`` at logged rows ``k`` (JSON-able): ``W`` the
+    stacked regressor of ``states`` seeded random states
+    (:func:`prediction_regressor`, or ``regressor`` given), ``Θ_k`` the plant's
+    parameters in the space (:func:`truth_at_rows`). The rows: the logged rows
+    nearest ``times`` [s] when given, else ``rows`` evenly spaced ones (the last
+    included). Returns ``{"t": [...], "error": [...], "states", "seed"}``, or None
+    when the result does not know the true parameters."""
+    if times is None:
+        index = diagnostic_rows(len(result.t), rows)
+    else:
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        index = np.abs(result.t[None, :] - times[:, None]).argmin(axis=1) if len(result.t) \
+            else np.zeros(0, dtype=int)
+    truth = truth_at_rows(result, index)
+    if truth is None:
+        return None
+    W = prediction_regressor(space, states, seed) if regressor is None else regressor
+    true_torque = truth @ W.T
+    wrong = (result.theta_hat[index] - truth) @ W.T
+    scale = np.linalg.norm(true_torque, axis=1)
+    error = np.where(scale > 0.0, np.linalg.norm(wrong, axis=1) / np.where(scale > 0.0, scale,
+                                                                           1.0), np.nan)
+    return {"t": result.t[index].tolist(),
+            "error": [None if not np.isfinite(x) else float(x) for x in error],
+            "states": int(states), "seed": int(seed)}
+
+
+__all__ = ["DIAGNOSTIC_ROWS", "PREDICTION_ROWS", "PREDICTION_SEED", "PREDICTION_STATES",
+           "diagnostic_rows", "min_eig_model_inertia_rows", "physical_consistency",
+           "prediction_regressor", "torque_prediction_error", "truth_at_rows"]

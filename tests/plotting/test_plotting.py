@@ -183,7 +183,7 @@ def test_other_robots_use_model_order_and_joint_names(tmp_path):
     assert [line.get_label() for line in ax.get_lines()] == robot.joint_names
     assert ax.get_ylabel() == "tracking error e [rad]"
     paths = write_result_figures(result, tmp_path)
-    assert len(paths) == 5
+    assert len(paths) == len(plotting.RESULT_FIGURES)
 
 
 def test_decimation_keeps_extremes_and_bounds_points():
@@ -224,3 +224,61 @@ def test_no_pyplot_and_lower_layers_do_not_load_plotting():
     done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                           timeout=60)
     assert done.returncode == 0, done.stderr
+
+
+# -- convergence figures -------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def ur5_runs():
+    """0.1 s of the ur5 with and without RFPT."""
+    return {law: get_scenario("ur5").replace(controller=law, duration=0.1).run()
+            for law in ("modified-slotine-li-rfpt", "modified-slotine-li")}
+
+
+def test_convergence_figure_draws_both_errors_on_a_log_axis(ur5_runs, tmp_path):
+    result = ur5_runs["modified-slotine-li-rfpt"]
+    fig = plotting.plot_convergence(result)
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log"
+    lines = {line.get_label(): line for line in ax.get_lines()}
+    assert set(lines) == {"parameters", "torque"}
+    np.testing.assert_allclose(lines["parameters"].get_ydata()[0], 0.5, rtol=1e-12)
+    prediction = result.metadata["torque_prediction"]
+    np.testing.assert_allclose(lines["torque"].get_ydata(), prediction["error"], rtol=1e-12)
+    _check_png(save_figure(fig, tmp_path / "c.png"), SINGLE_PX)
+
+
+def test_parameter_ratio_heat_map_shows_the_ratio_and_greys_zero_parameters(ur5_runs,
+                                                                            tmp_path):
+    result = ur5_runs["modified-slotine-li-rfpt"]
+    fig = plotting.plot_parameter_ratio(result)
+    image = fig.axes[0].get_images()[0]
+    data = image.get_array()
+    true = result.theta_true
+    assert data.shape[0] == true.size  # one row per parameter
+    zero = np.abs(true) <= plotting.RATIO_NEGLIGIBLE * np.abs(true).max()
+    assert zero.any() and np.all(data.mask[zero]) and not np.any(data.mask[~zero])
+    # the model error 1.5 at the start, on every parameter it scales
+    np.testing.assert_allclose(data[~zero, 0], 1.5, rtol=1e-9)
+    _check_png(save_figure(fig, tmp_path / "r.png"), SINGLE_PX)
+
+
+def test_figures_of_a_result_without_true_parameters_say_so(ur5_runs):
+    result = dataclasses.replace(ur5_runs["modified-slotine-li"], metadata={})
+    for make in (plotting.plot_convergence, plotting.plot_parameter_ratio):
+        texts = [t.get_text() for t in make(result).axes[0].texts]
+        assert texts == ["true parameters unknown"]
+
+
+def test_comparison_puts_every_law_on_one_chart(ur5_runs, tmp_path):
+    fig = plotting.plot_convergence_comparison(ur5_runs)
+    top, bottom = fig.axes[:2]
+    labels = [line.get_label() for line in top.get_lines()]
+    for law in ur5_runs:
+        assert f"{law}: parameters" in labels and f"{law}: torque" in labels
+    assert [line.get_label() for line in bottom.get_lines()] == list(ur5_runs)
+    assert top.get_yscale() == bottom.get_yscale() == "log"
+    save_figure(fig, tmp_path / "cmp.png")
+    with pytest.raises(ValueError, match="at least one"):
+        plotting.plot_convergence_comparison({})
