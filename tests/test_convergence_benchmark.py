@@ -1,0 +1,41 @@
+"""benchmarks/convergence.py --quick runs, prints its tables and writes its figure."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+from pathlib import Path
+
+import pytest
+from matplotlib.image import imread
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "convergence.py"
+
+
+def _benchmark():
+    spec = importlib.util.spec_from_file_location("convergence_benchmark", SCRIPT)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.mark.slow
+def test_quick_mode_prints_the_tables_and_writes_the_figure(tmp_path, capsys):
+    bench = _benchmark()
+    code = bench.main(["--quick", "--controllers", "no-such-law", "modified-slotine-li-rfpt",
+                       "--figure-dir", str(tmp_path), "--json", str(tmp_path / "rows.json")])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "the controller registry has no 'no-such-law': skipped" in out
+    for title in ("### Targets", "### Interval excitation: hold_after = 0.1 s",
+                  "### Medians over 2 seeded model errors"):
+        assert title in out
+    rows = json.loads((tmp_path / "rows.json").read_text())
+    assert [r["status"] for r in rows] == ["completed"] * 4
+    first = rows[0]
+    # the 1.5x model starts 50 % off and learns a little in 0.3 s
+    assert 0.3 < first["parameter_error"][-1] < first["parameter_error"][0] < 0.5
+    assert 0.2 < first["torque_error"][0] < 0.5
+    assert 0 < first["max_abs_error"] < 1e-3
+    assert {r["seed"] for r in rows} == {None, 0, 1}
+    assert imread(tmp_path / "convergence_ur5.png").shape[0] > 500
