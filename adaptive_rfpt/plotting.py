@@ -660,9 +660,10 @@ def plot_parameter_ratio(result: SimulationResult, *, title: str | None = None) 
 
 def plot_convergence_comparison(results: Mapping[str, SimulationResult], *,
                                 title: str | None = None) -> Figure:
-    """Every run of a comparison on one chart each (label -> result): the relative
-    parameter error and the torque-prediction error (upper, log axis) and the
-    largest ``|e|`` over the joints (lower, log axis)."""
+    """Every run of a comparison on one chart each (label -> result, one colour per
+    run): the relative parameter error (solid) and the torque-prediction error
+    (dashed) on the upper chart, the largest ``|e|`` over the joints on the lower
+    one (its legend names the runs), both on a log axis."""
     if not results:
         raise ValueError("plot_convergence_comparison needs at least one result")
     fig = Figure(figsize=(COLUMN_WIDTH * 1.6, PAIR_HEIGHT), dpi=DPI, layout="constrained")
@@ -685,7 +686,13 @@ def plot_convergence_comparison(results: Mapping[str, SimulationResult], *,
     top.set_xlabel("")
     _log_style(top, title)
     _log_style(bottom)
-    top.legend(fontsize=FONT_SIZE - 1, ncol=2, loc="best", framealpha=0.8,
+    # The line styles on the upper chart, the laws (colours) on the lower one.
+    from matplotlib.lines import Line2D
+
+    key = [Line2D([], [], color="0.2", linewidth=0.9, label="parameter error"),
+           Line2D([], [], color="0.2", linestyle="--", marker=".", markersize=2.5,
+                  linewidth=0.8, label="torque-prediction error")]
+    top.legend(handles=key, fontsize=FONT_SIZE - 1, loc="upper right", framealpha=0.8,
                handlelength=2.6, borderpad=0.3, labelspacing=0.2)
     _legend(bottom, ncol=1)
     return fig

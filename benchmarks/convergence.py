@@ -218,8 +218,8 @@ def main(argv=None) -> int:
                        torque_times=[args.hold_duration])
                   for r in args.robots for c in controllers]
     seed_times = [t for t in args.times if t <= args.seed_duration] or [args.seed_duration]
-    seed_torque = [t for t in args.torque_times if t <= args.seed_duration] or \
-        [args.seed_duration]
+    seed_torque = sorted({t for t in args.torque_times if t <= args.seed_duration}
+                         | {args.seed_duration})
     tasks += [dict(base, robot=r, controller=c, duration=args.seed_duration, seed=s,
                    times=seed_times, torque_times=seed_torque)
               for r in args.robots for c in controllers for s in range(args.seeds)]

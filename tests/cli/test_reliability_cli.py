@@ -17,6 +17,7 @@ import pytest
 from adaptive_rfpt import __version__
 from adaptive_rfpt.atomic import write_atomic
 from adaptive_rfpt.cli import main
+from adaptive_rfpt.plotting import RESULT_FIGURES
 from adaptive_rfpt.simulation import ARRAYS, SimulationResult
 
 QUICK = ["--no-figures", "--no-replay", "-q"]
@@ -179,8 +180,9 @@ def test_a_full_disk_keeps_the_result_and_names_what_is_missing(in_tmp, monkeypa
     assert sorted(p.name for p in (in_tmp / "o").iterdir()) == ["result.npz", "summary.json"]
     summary = json.loads((in_tmp / "o" / "summary.json").read_text())
     assert summary["files"] == ["result.npz", "summary.json"]
-    assert sorted(summary["missing"]) == sorted(f"{stem}.png" for stem in (
-        "tracking_error", "parameters", "phase", "tracking", "acceleration"))
+    assert sorted(summary["missing"]) == sorted(f"{stem}.png" for stem in RESULT_FIGURES)
+    assert {"tracking_error", "parameters", "convergence", "parameter_ratio"} <= set(
+        RESULT_FIGURES)
 
 
 def test_write_atomic_keeps_the_old_file_when_the_write_fails(tmp_path, monkeypatch):
