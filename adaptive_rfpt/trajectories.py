@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -75,7 +76,7 @@ def sines_motion(sines, offsets, hold, t, q, dq, ddq):
         sum_of_sines(sines, offsets, t, q, dq, ddq)
         return
     w = hold[1]
-    u = (t - T) / w if w > 0.0 else 1.0
+    u = (t - T) / w
     if u >= 1.0:
         sum_of_sines(sines, offsets, T + 0.5 * w, q, dq, ddq)
         for i in range(q.shape[0]):
@@ -99,8 +100,8 @@ class SumOfSines:
     ``amplitudes``, ``frequencies`` [rad/s] and ``phases`` [rad] have shape
     (n, K) (pad with zero amplitudes); ``offsets`` shape (n,). They are kept in
     ``sines`` (n, K) of :data:`SINE` (the three attributes are its fields).
-    ``hold_after`` [s] (None: never) stops the motion smoothly at the pose it
-    reached, over a blend of ``hold_blend`` [s] (:func:`sines_motion`).
+    ``hold_after`` [s] (>= 0; None: never) stops the motion smoothly at the pose
+    it reached, over a blend of ``hold_blend`` [s] (> 0; :func:`sines_motion`).
     """
 
     amplitudes: np.ndarray
@@ -139,10 +140,14 @@ class SumOfSines:
             self.sines[key] = getattr(self, name)
             setattr(self, name, self.sines[key])
         self.offsets = as_array(self.offsets)
-        for name, value in (("hold_after", self.hold_after), ("hold_blend", self.hold_blend)):
-            if value is not None and not (isinstance(value, (int, float))
-                                          and math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"trajectory {name} must be a number of seconds >= 0, "
+        for name, value, least in (("hold_after", self.hold_after, ">= 0"),
+                                   ("hold_blend", self.hold_blend, "> 0")):
+            if value is None and name == "hold_after":
+                continue
+            number = isinstance(value, numbers.Real) and not isinstance(value, bool)
+            if not (number and math.isfinite(value)
+                    and (value >= 0.0 if least == ">= 0" else value > 0.0)):
+                raise ValueError(f"trajectory {name} must be a number of seconds {least}, "
                                  f"got {value!r}")
         self.hold = as_array(np.array([math.inf if self.hold_after is None
                                        else float(self.hold_after), float(self.hold_blend)]))
@@ -157,10 +162,6 @@ class SumOfSines:
         """``(sines, offsets, hold)``: the settings of :func:`sines_motion` (``hold``
         (2,): ``hold_after`` [s] or ``inf``, ``hold_blend`` [s])."""
         return (self.sines, self.offsets, self.hold)
-
-    def held(self, hold_after: float | None, hold_blend: float = HOLD_BLEND) -> SumOfSines:
-        """This motion held still after ``hold_after`` [s] (None: never)."""
-        return replace(self, hold_after=hold_after, hold_blend=hold_blend)
 
     def to_dict(self) -> dict:
         """JSON/TOML-able description (``type = "sines"``)."""

@@ -103,10 +103,16 @@ def test_held_motion_stays_inside_its_acceleration_bound(rng):
     assert np.all(np.abs(ddq).max(axis=0) <= peak_acceleration(held) + 1e-12)
 
 
-@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), "soon"])
+@pytest.mark.parametrize("bad", [-1.0, float("nan"), float("inf"), "soon", True])
 def test_bad_hold_after_rejected(bad):
-    with pytest.raises(ValueError, match="hold_after"):
+    with pytest.raises(ValueError, match="hold_after must be a number of seconds >= 0"):
         SumOfSines(np.ones((2, 1)), np.ones((2, 1)), hold_after=bad)
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, None])
+def test_a_blend_must_take_time(bad):
+    with pytest.raises(ValueError, match="hold_blend must be a number of seconds > 0"):
+        SumOfSines(np.ones((2, 1)), np.ones((2, 1)), hold_after=1.0, hold_blend=bad)
 
 
 def test_held_motion_round_trips_through_to_dict(rng):
