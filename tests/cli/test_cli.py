@@ -9,7 +9,6 @@ import re
 import shutil
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -412,16 +411,28 @@ def test_plot_writes_figures(saved_result, in_tmp, capsys):
         _png(path, PAIR_PX if stem == "acceleration" else SINGLE_PX)
 
 
-def test_robots_lists_bundled_and_arms_quickly(capsys):
-    start = time.perf_counter()
+def test_robots_loads_only_the_bundled_robots_and_the_arms(capsys, monkeypatch):
+    """Quick because it loads only its table's robots: the others are listed by name."""
+    from adaptive_rfpt import robots as robots_package
+    from adaptive_rfpt.robots import BUNDLED, STANDARD_ARMS
+
+    loaded = []
+    real = robots_package.load_robot
+
+    def counting(name, **options):
+        loaded.append(name)
+        return real(name, **options)
+
+    monkeypatch.setattr(robots_package, "load_robot", counting)
     assert main(["robots"]) == 0
-    elapsed = time.perf_counter() - start
     out = capsys.readouterr().out
     rows = {line.split()[0]: line.split() for line in out.splitlines() if line.strip()}
     assert rows["cart_beam_hamper"][1:3] == ["3", "yes"]
     assert rows["ur5"][1:3] == ["6", "yes"] and rows["panda"][1:3] == ["7", "yes"]
     assert "ur10," in out and "solo12" in out  # the others, by name
-    assert elapsed < 10.0
+    assert "ur5" in loaded and set(loaded) <= {*BUNDLED, *STANDARD_ARMS}
+    assert "solo12" not in loaded
+    assert len(loaded) == len(set(loaded))  # each loaded once
 
 
 def test_replay_writes_html(saved_result, in_tmp, capsys):
