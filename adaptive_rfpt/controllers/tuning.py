@@ -17,6 +17,7 @@ import numpy as np
 from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import GainError, diagonal_or_none, gain_matrix
+from .row_projections import orthogonalise_rows
 
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
 GEOMETRIC_DECLARATION = Component(
@@ -100,22 +101,8 @@ def gram_schmidt_projection(Z, b, epsilon, norms2, out):
     ``Z`` (n, p) becomes the rows ``z~``, ``b`` (n,) the weights
     ``b~_i / (‖z~_i‖² + ε)``; ``norms2`` (n,) work, ``out`` (p,).
     """
-    n, p = Z.shape
-    for i in range(n):
-        for j in range(i):
-            nj = norms2[j]
-            if nj > epsilon:
-                d = 0.0
-                for k in range(p):
-                    d += Z[i, k] * Z[j, k]
-                c = d / nj
-                for k in range(p):
-                    Z[i, k] -= c * Z[j, k]
-                b[i] -= c * b[j]
-        d = 0.0
-        for k in range(p):
-            d += Z[i, k] * Z[i, k]
-        norms2[i] = d
+    n = Z.shape[0]
+    orthogonalise_rows(Z, b, epsilon, norms2)  # four rows at a time, the same numbers
     for i in range(n):
         b[i] = b[i] / (norms2[i] + epsilon)
     transposed_times(Z, b, out)
