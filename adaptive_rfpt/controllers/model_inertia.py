@@ -14,26 +14,18 @@ import math
 
 import numpy as np
 
+from ..dynamics.inertia_basis import sparse_model_inertia
 from ..dynamics.symmetric_matrices import smallest_eigenvalue
 from ..kernels import as_array, kernel
 
 
 @kernel(inline=False)
 def model_inertia(B, theta, H):
-    """``H = sym(B @ Θ)``: the model's inertia matrix from the inertia basis ``B``
-    (n, n, dim), symmetrised ``½(A + Aᵀ)``; ``H`` (n, n)."""
-    n, _, p = B.shape
-    for i in range(n):
-        for j in range(n):
-            acc = 0.0
-            for k in range(p):
-                acc += B[i, j, k] * theta[k]
-            H[i, j] = acc
-    for i in range(n):
-        for j in range(i):
-            s = 0.5 * (H[i, j] + H[j, i])
-            H[i, j] = s
-            H[j, i] = s
+    """``H = sym(B Θ)``: the model's inertia matrix from the inertia basis ``B`` (the
+    :data:`~adaptive_rfpt.dynamics.inertia_basis.InertiaBasisArrays` of a space's
+    :class:`~adaptive_rfpt.dynamics.inertia_basis.InertiaBasis`), symmetrised
+    ``½(A + Aᵀ)``; ``H`` (n, n)."""
+    sparse_model_inertia(B, theta, H)
 
 
 def min_eig_model_inertia(space, q: np.ndarray, theta: np.ndarray) -> float:
@@ -44,10 +36,10 @@ def min_eig_model_inertia(space, q: np.ndarray, theta: np.ndarray) -> float:
     q, theta = as_array(q), as_array(theta)
     if not (np.all(np.isfinite(q)) and np.all(np.isfinite(theta))):
         return math.nan
-    B = space.inertia_basis(q)
-    n = B.shape[0]
+    basis = space.inertia_basis_at(q)
+    n = basis.n
     H = np.empty((n, n))
-    model_inertia(B, theta, H)
+    model_inertia(basis.kernel_data, theta, H)
     if not np.all(np.isfinite(H)):
         return math.nan
     return float(smallest_eigenvalue(H, np.empty((n, n))))

@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from ..dynamics.inertia_basis import InertiaBasis
 from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import positive_scalar
@@ -145,8 +146,10 @@ def _repair(rec, B, anchor, start, candidate, out, H0, H, D, L, step, trial):
 
 
 #: The safeguard's arrays its law takes, by name: ``q_next`` (n,), ``parameters``
-#: (dim,) :data:`SAFEGUARD_PARAMETER`, the inertia ``basis`` (n, n, dim) at ``q_next``,
-#: ``matrices`` (n, n) :data:`SAFEGUARD_MATRIX`.
+#: (dim,) :data:`SAFEGUARD_PARAMETER`, the inertia ``basis`` at ``q_next`` (the
+#: :data:`~adaptive_rfpt.dynamics.inertia_basis.InertiaBasisArrays` of the space's
+#: :class:`~adaptive_rfpt.dynamics.inertia_basis.InertiaBasis`), ``matrices`` (n, n)
+#: :data:`SAFEGUARD_MATRIX`.
 SafeguardArrays = named_struct("SafeguardArrays", ("q_next", "parameters", "basis",
                                                    "matrices"), __name__)
 
@@ -248,7 +251,8 @@ class InertiaSafeguard:
         self.q_next = np.zeros(n)
         self.parameters = np.zeros(dim, dtype=SAFEGUARD_PARAMETER)
         self.checked = self.parameters["checked"]
-        self.basis = np.zeros((n, n, dim))
+        self.basis = InertiaBasis([[]] * dim, n) if self.space is None else \
+            self.space.new_inertia_basis()
         self.matrices = np.zeros((n, n), dtype=SAFEGUARD_MATRIX)
 
     def reset(self, space, theta0: np.ndarray) -> None:
@@ -276,24 +280,27 @@ class InertiaSafeguard:
         :func:`safeguard_limit` (``basis`` filled at ``q_next``, where the tuning step
         says the next check looks)."""
         return _new_arrays(*struct_values(SafeguardArrays, {
-            "q_next": self.q_next, "parameters": self.parameters, "basis": self.basis,
-            "matrices": self.matrices}))
+            "q_next": self.q_next, "parameters": self.parameters,
+            "basis": self.basis.kernel_data, "matrices": self.matrices}))
 
     # -- the model's inertia matrix ----------------------------------------------------
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
         """``B`` of shape (n, n, dim) with ``H^(q) = B @ Θ^`` (the space's inertia basis)."""
         return self.space.inertia_basis(as_array(q))
 
+    def _basis_at(self, q: np.ndarray):
+        return self.space.inertia_basis_at(as_array(q)).kernel_data
+
     def model_inertia(self, q: np.ndarray, theta: np.ndarray) -> np.ndarray:
         """``H^(q)`` of the estimate ``theta`` (symmetrised), shape (n, n)."""
         H = np.empty((self.n, self.n))
-        model_inertia(self.inertia_basis(q), as_array(theta), H)
+        model_inertia(self._basis_at(q), as_array(theta), H)
         return H
 
     def bound(self, q: np.ndarray) -> float:
         """``μ(q)``: the lower bound on ``λ_min(H^(q))`` the conditions imply."""
         H0, L = self.matrices["H0"], self.matrices["L"]
-        model_inertia(self.inertia_basis(q), self.anchor, H0)
+        model_inertia(self._basis_at(q), self.anchor, H0)
         return float(inertia_bound(self.record, H0, L))
 
     # -- the hook ----------------------------------------------------------------------

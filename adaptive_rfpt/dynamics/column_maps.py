@@ -195,23 +195,6 @@ def assemble_regressor(nonzeros, extras, PT, GT, dq, ddq, out):
     assemble_columns(nonzeros, extras, PT, PT, GT, False, out)
 
 
-@kernel
-def assemble_inertia_basis(nonzeros, extras, rawT, GT_zero, out):
-    """``out[:, j, :] = Z(q, 0, e_j) − Z(q, 0, 0)``, so that ``H^(q) = out @ Θ``.
-
-    ``rawT[j]`` (r_width, n): the R-block of column j of the inertia matrix,
-    transposed; the G-block contributes nothing (``GT_zero``: zeros of shape
-    (g_width, n)), of the X-block only the armature of joint j (value 1 in
-    its row).
-    """
-    n = rawT.shape[0]
-    for j in range(n):
-        for m in range(extras.shape[0]):
-            x = extras[m]
-            x["value"] = 1.0 if x["kind"] == ARMATURE and x["joint"] == j else 0.0
-        assemble_columns(nonzeros, extras, rawT[j], rawT[j], GT_zero, False, out[:, j, :])
-
-
 __all__ = [
     "ARMATURE",
     "COULOMB",
@@ -223,7 +206,6 @@ __all__ = [
     "VISCOUS",
     "ColumnMap",
     "assemble_columns",
-    "assemble_inertia_basis",
     "assemble_regressor",
     "assemble_slotine_li",
     "extra_values",

@@ -29,11 +29,11 @@ from ..robots.cart_beam_hamper import JOINT_NAMES as CART_BEAM_HAMPER_JOINTS
 from .closed_form import PAPER_PARAMETER_NAMES, CartBeamHamperDynamics
 from .column_maps import (
     ColumnMap,
-    assemble_inertia_basis,
     assemble_regressor,
     assemble_slotine_li,
     polarization_velocities,
 )
+from .inertia_basis import InertiaBasis
 from .interface import Dynamics
 from .joint_columns import SUFFIXES as JOINT_SUFFIX_OF_KIND
 from .joint_columns import (
@@ -167,17 +167,26 @@ class ParameterSpace(ABC):
 
     def inertia_basis(self, q: np.ndarray) -> np.ndarray:
         """``B(q)`` of shape (n, n, dim) with ``H(q) = B(q) @ Θ`` (the model's inertia
-        matrix is linear in Θ: ``B[:, j] = Z(q, 0, e_j) − Z(q, 0, 0)``)."""
-        n = self.dynamics.n
-        out = np.empty((n, n, self.dim))
-        self.inertia_basis_into(q, out)
-        return out
+        matrix is linear in Θ: ``B[:, j] = Z(q, 0, e_j) − Z(q, 0, 0)``), dense."""
+        return self.inertia_basis_at(q).dense()
 
-    def inertia_basis_into(self, q, out: np.ndarray) -> None:
-        """:meth:`inertia_basis` into ``out`` (n, n, dim)."""
-        t = self._own_terms()
-        t.inertia_blocks(q, t.inertia_rawT)
-        assemble_inertia_basis(t.column_map.nonzeros, t.extras, t.inertia_rawT, t.GT_zero, out)
+    def inertia_basis_at(self, q: np.ndarray) -> InertiaBasis:
+        """The inertia basis at ``q`` in an :class:`~.inertia_basis.InertiaBasis` this
+        space owns (valid until the next call)."""
+        basis = self.__dict__.get("_inertia_basis")
+        if basis is None:
+            basis = self.__dict__["_inertia_basis"] = self.new_inertia_basis()
+        self.inertia_basis_into(q, basis)
+        return basis
+
+    def new_inertia_basis(self) -> InertiaBasis:
+        """An :class:`~.inertia_basis.InertiaBasis` for this space: ``B`` by its non-zero
+        blocks (fill it with :meth:`inertia_basis_into`)."""
+        return self._own_terms().new_inertia_basis()
+
+    def inertia_basis_into(self, q, basis: InertiaBasis) -> None:
+        """The inertia basis at ``q`` into ``basis`` (from :meth:`new_inertia_basis`)."""
+        self._own_terms().inertia_basis_into(q, basis)
 
     def true_parameters(self) -> np.ndarray:
         """Θ of the space's own dynamics, shape (dim,)."""

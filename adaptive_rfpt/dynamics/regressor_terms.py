@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 
 from .column_maps import ColumnMap
+from .inertia_basis import InertiaBasis, column_starts, inertia_basis_column
 
 
 class RegressorTerms:
@@ -48,10 +49,9 @@ class RegressorTerms:
         cmap = self.column_map
         self.PT, self.MT, self.GT = self.P.T, self.M.T, self.G.T
         self.extras = cmap.extras.copy()
-        self.GT_zero = np.zeros((cmap.g_width, cmap.n))
         self.plus = np.zeros(cmap.n)
         self.minus = np.zeros(cmap.n)
-        self.inertia_rawT = np.zeros((cmap.n, cmap.r_width, cmap.n))
+        self.column_start = column_starts(cmap)
 
     @property
     def arrays(self) -> tuple:
@@ -68,10 +68,24 @@ class RegressorTerms:
         previous call (the caller guarantees it was at the same ``q``)."""
         raise NotImplementedError
 
-    def inertia_blocks(self, q, rawT) -> None:
-        """``rawT[j]`` (r_width, n): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``,
-        transposed."""
+    def raw_rows(self) -> list[np.ndarray]:
+        """Per raw R-block column, the rows (joints) where it can be non-zero."""
         raise NotImplementedError
+
+    def new_inertia_basis(self) -> InertiaBasis:
+        """An :class:`~.inertia_basis.InertiaBasis` laid out for this map (values zero)."""
+        if self.__dict__.get("_raw_rows") is None:
+            self._raw_rows = self.raw_rows()
+        return InertiaBasis.for_map(self.column_map, self._raw_rows)
+
+    def inertia_basis_into(self, q, basis: InertiaBasis) -> None:
+        """The inertia basis at ``q`` into ``basis`` (from :meth:`new_inertia_basis`)."""
+        raise NotImplementedError
+
+    def _inertia_column(self, basis: InertiaBasis, rawT, j: int) -> None:
+        cmap = self.column_map
+        inertia_basis_column(basis.kernel_data, cmap.nonzeros, self.column_start, cmap.extras,
+                             cmap.r_width, cmap.g_width, rawT, j)
 
     # Bound forms for a loop that calls them every cycle with the same arrays.
     def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
@@ -149,13 +163,22 @@ class PinocchioTerms(RegressorTerms):
             g()
         return call
 
-    def inertia_blocks(self, q, rawT) -> None:
+    def raw_rows(self) -> list[np.ndarray]:
+        # Column c belongs to the link of joint c // 10 + 1: non-zero in the rows of
+        # the joints that carry it (its support), as Pinocchio's regressor fills them.
+        model = self.model
+        dofs = [np.arange(j.idx_v, j.idx_v + j.nv) for j in model.joints]
+        per_joint = [np.concatenate([dofs[a] for a in model.supports[joint] if a > 0])
+                     for joint in range(1, model.njoints)]
+        return [per_joint[c // 10] for c in range(self.column_map.r_width)]
+
+    def inertia_basis_into(self, q, basis: InertiaBasis) -> None:
         # R0(q, 0, e_j) is the inertial part exactly (no gravity to subtract).
         regressor = pin.computeJointTorqueRegressor
-        (model, data), zero, block = self._i, self._zero, self._inertia.T
+        (model, data), zero, rawT = self._i, self._zero, self._inertia.T
         for j, unit in enumerate(self._unit):
             regressor(model, data, q, zero, unit)
-            rawT[j] = block
+            self._inertia_column(basis, rawT, j)
 
 
 def _regressor_buffer(data, n: int) -> np.ndarray:
@@ -189,11 +212,16 @@ class DirectTerms(RegressorTerms):
     def response_blocks(self, q, dq, ddq, *, gravity: bool = True) -> None:
         self.P[:] = self.space.regressor(q, dq, ddq)
 
-    def inertia_blocks(self, q, rawT) -> None:
+    def raw_rows(self) -> list[np.ndarray]:
+        rows = np.arange(self.column_map.n)  # a closed form: no structure known
+        return [rows] * self.column_map.r_width
+
+    def inertia_basis_into(self, q, basis: InertiaBasis) -> None:
         space, zero = self.space, self._zero
         z0 = space.regressor(q, zero, zero)
         for j in range(self.column_map.n):
-            rawT[j] = (space.regressor(q, zero, self._unit[j]) - z0).T
+            rawT = np.ascontiguousarray((space.regressor(q, zero, self._unit[j]) - z0).T)
+            self._inertia_column(basis, rawT, j)
 
 
 __all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]

@@ -5,13 +5,17 @@ import pytest
 
 from adaptive_rfpt.controllers.model_inertia import min_eig_model_inertia, model_inertia
 from adaptive_rfpt.dynamics import FullSpace
+from adaptive_rfpt.dynamics.inertia_basis import InertiaBasis
 
 
 def test_model_inertia_is_the_symmetrised_product(rng):
     B = rng.standard_normal((4, 4, 9))
     theta = rng.standard_normal(9)
+    basis = InertiaBasis([range(4)] * 9, 4)  # every block the whole matrix
+    basis.values[:] = np.moveaxis(B, 2, 0).ravel()
+    np.testing.assert_array_equal(basis.dense(), B)
     H = np.empty((4, 4))
-    model_inertia(B, theta, H)
+    model_inertia(basis.kernel_data, theta, H)
     A = B @ theta
     np.testing.assert_allclose(H, 0.5 * (A + A.T), rtol=1e-13, atol=1e-14)
     np.testing.assert_array_equal(H, H.T)

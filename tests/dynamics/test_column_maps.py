@@ -30,7 +30,6 @@ from adaptive_rfpt.dynamics import (
     paper_space,
 )
 from adaptive_rfpt.dynamics.column_maps import (
-    assemble_inertia_basis,
     assemble_regressor,
     assemble_slotine_li,
     polarization_velocities,
@@ -57,9 +56,10 @@ def test_into_methods_equal_the_allocating_ones(cbh_dyn, ur5_dyn, rng):
         space.slotine_li_regressor_into(q, dq, v, a, out)
         np.testing.assert_array_equal(out, space.slotine_li_regressor(q, dq, v, a),
                                       err_msg=name)
-        basis = np.full((n, n, space.dim), np.nan)
+        basis = space.new_inertia_basis()
+        basis.values[:] = np.nan
         space.inertia_basis_into(q, basis)
-        np.testing.assert_array_equal(basis, space.inertia_basis(q), err_msg=name)
+        np.testing.assert_array_equal(basis.dense(), space.inertia_basis(q), err_msg=name)
 
 
 def test_regressors_equal_the_pinocchio_compositions_bit_for_bit(cbh_dyn, ur5_dyn, rng):
@@ -139,10 +139,9 @@ def test_extra_columns_on_a_hand_made_map(ur5_dyn, rng):
     np.testing.assert_allclose(Z[:, 10 * n:], _extra_columns(n, extras, scales, dq, a, dq),
                                rtol=1e-15, atol=0)
     # inertia basis: only the armature column, 1 in (joint, joint) times its scale
-    rawT = np.empty((n, 10 * n, n))
-    terms.inertia_blocks(q, rawT)
-    B = np.empty((n, n, cmap.dim))
-    assemble_inertia_basis(nz, ex, rawT, terms.GT_zero, B)
+    basis = terms.new_inertia_basis()
+    terms.inertia_basis_into(q, basis)
+    B = basis.dense()
     np.testing.assert_allclose(B[:, :, :10 * n] @ ur5_dyn.inertial_parameters(),
                                ur5_dyn.inertia(q), rtol=1e-12, atol=1e-12)
     expected = np.zeros((n, n, 4))
