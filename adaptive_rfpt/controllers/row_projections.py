@@ -10,7 +10,8 @@ independent sums, which the processor runs side by side instead of waiting
 for each addition of one sum. Each row's dot product is still summed over
 ``k = 0 .. p−1`` in order, and each row still sees its projections in the
 order ``j = 0, 1, ..``: the numbers are bit for bit those of one row at a
-time (:func:`project_row`).
+time (:func:`project_row`). :func:`rows_times` (``A x``) runs four rows' sums side
+by side the same way.
 """
 
 from __future__ import annotations
@@ -92,4 +93,34 @@ def orthogonalise_rows(Z, b, epsilon, norms2):
             norms2[i] = d
 
 
-__all__ = ["orthogonalise_rows", "project_four_rows", "project_row"]
+@kernel
+def rows_times(A, x, out):
+    """``out = A x`` for ``A`` (n, p), ``x`` (p,): each ``out[i]`` summed over ``k`` in
+    order from 0, four rows in one pass over ``x`` (four independent sums side by
+    side; the numbers of one row at a time)."""
+    n, p = A.shape
+    i = 0
+    while i + 4 <= n:
+        a0, a1, a2, a3 = A[i], A[i + 1], A[i + 2], A[i + 3]
+        d0 = 0.0
+        d1 = 0.0
+        d2 = 0.0
+        d3 = 0.0
+        for k in range(p):
+            xk = x[k]
+            d0 += a0[k] * xk
+            d1 += a1[k] * xk
+            d2 += a2[k] * xk
+            d3 += a3[k] * xk
+        out[i], out[i + 1], out[i + 2], out[i + 3] = d0, d1, d2, d3
+        i += 4
+    while i < n:
+        ai = A[i]
+        d = 0.0
+        for k in range(p):
+            d += ai[k] * x[k]
+        out[i] = d
+        i += 1
+
+
+__all__ = ["orthogonalise_rows", "project_four_rows", "project_row", "rows_times"]

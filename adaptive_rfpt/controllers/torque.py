@@ -9,6 +9,7 @@ import numpy as np
 from ..declarations import Component, Setting
 from ..kernels import kernel
 from .gains import GainError
+from .row_projections import rows_times
 
 #: The Slotine-Li torque's declaration: its damping gain (a scenario's ``gains.K_D``;
 #: also ``{relative = κ}``, κ [1/s] times the model's inertia matrix at the start).
@@ -33,12 +34,11 @@ def control_torque(slotine_li, diagonal_gain, Y, theta, K_D, S, tau):
     diagonal only (the same numbers when it is diagonal). Returns whether
     every entry of ``tau`` is finite.
     """
-    n, p = Y.shape
+    n = Y.shape[0]
     finite = True
+    rows_times(Y, theta, tau)  # Y Θ^, each row summed in order
     for i in range(n):
-        acc = 0.0
-        for k in range(p):
-            acc += Y[i, k] * theta[k]
+        acc = tau[i]
         if slotine_li:
             if diagonal_gain:
                 damping = K_D[i, i] * S[i]

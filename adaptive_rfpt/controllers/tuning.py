@@ -17,7 +17,7 @@ import numpy as np
 from ..declarations import Component, Setting
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import GainError, diagonal_or_none, gain_matrix
-from .row_projections import orthogonalise_rows
+from .row_projections import orthogonalise_rows, rows_times
 
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
 GEOMETRIC_DECLARATION = Component(
@@ -86,10 +86,11 @@ def transposed_times(A, x, out):
     """``out = Aᵀ x`` for ``A`` (n, p), ``x`` (n,), summed over the rows in order."""
     n, p = A.shape
     for k in range(p):
-        acc = 0.0
-        for i in range(n):
-            acc += A[i, k] * x[i]
-        out[k] = acc
+        out[k] = 0.0
+    for i in range(n):  # row by row (contiguous), each out[k] still summed over i in order
+        xi = x[i]
+        for k in range(p):
+            out[k] += A[i, k] * xi
 
 
 @kernel
@@ -112,12 +113,9 @@ def gram_schmidt_projection(Z, b, epsilon, norms2, out):
 def response_residual(Z, tau, theta, b):
     """``b = Q − Z(q, dq, ddq_n) Θ^_n`` (n,): what the geometric law projects
     (docs/method.md §8); ``Z`` (n, p) in the coordinates of ``theta``."""
-    n, p = Z.shape
-    for i in range(n):
-        acc = 0.0
-        for k in range(p):
-            acc += Z[i, k] * theta[k]
-        b[i] = tau[i] - acc
+    rows_times(Z, theta, b)  # Z Θ^, each row summed in order
+    for i in range(Z.shape[0]):
+        b[i] = tau[i] - b[i]
 
 
 @kernel

@@ -1,4 +1,4 @@
-"""Gram-Schmidt four rows at a time gives the numbers of one row at a time, bit for bit."""
+"""Four rows at a time (Gram-Schmidt, products): the numbers of one row at a time, bit for bit."""
 
 from __future__ import annotations
 
@@ -6,7 +6,8 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from adaptive_rfpt.controllers.tuning import gram_schmidt_projection
+from adaptive_rfpt.controllers.row_projections import rows_times
+from adaptive_rfpt.controllers.tuning import gram_schmidt_projection, transposed_times
 from adaptive_rfpt.robots import load_robot
 
 
@@ -72,3 +73,28 @@ def test_a_big_robots_regressor_gives_the_same_numbers():
     out = np.zeros(Z.shape[1])
     gram_schmidt_projection(Z.copy(), b.copy(), 1e-6, np.zeros(Z.shape[0]), out)
     np.testing.assert_array_equal(out, want)
+
+
+@pytest.mark.parametrize("n", [1, 3, 4, 7, 8])
+def test_products_four_rows_at_a_time_are_row_by_row(n):
+    rng = np.random.default_rng(10 + n)
+    A = rng.standard_normal((n, 37)) * rng.uniform(0.01, 100.0, size=(1, 37))
+    x = rng.standard_normal(37)
+    out = np.zeros(n)
+    rows_times(A, x, out)
+    want = np.zeros(n)
+    for i in range(n):
+        acc = 0.0
+        for k in range(37):
+            acc += A[i, k] * x[k]
+        want[i] = acc
+    np.testing.assert_array_equal(out, want)
+    back = np.zeros(37)
+    transposed_times(A, out, back)
+    want_back = np.zeros(37)
+    for k in range(37):
+        acc = 0.0
+        for i in range(n):
+            acc += A[i, k] * out[i]
+        want_back[k] = acc
+    np.testing.assert_array_equal(back, want_back)
