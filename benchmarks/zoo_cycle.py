@@ -1,6 +1,6 @@
 """The control cycle of every zoo robot next to its floor, and how it scales with n and p.
 
-Run:  python benchmarks/zoo_cycle.py [--repeats 5] [--duration 0.05]
+Run:  python benchmarks/zoo_cycle.py [--repeats 5] [--duration S]
       [--robots ur5 tiago ...] [--plot docs/zoo_cycle.png] [--json zoo_cycle.json]
 
 For each robot of ``robots.fixed_base_robots()`` (31 with example-robot-data
@@ -8,11 +8,12 @@ For each robot of ``robots.fixed_base_robots()`` (31 with example-robot-data
 (:func:`adaptive_rfpt.scenarios.robot_scenario`: modified Slotine-Li + RFPT,
 the base space, the inertia safeguard every 10 cycles, the default
 excitation, its logging) and, ``--repeats`` times, runs it for
-``--duration`` simulated seconds (the simulation's wall time per cycle, from
-the result) and times its *floor* right after (the raw Pinocchio calls that
-configuration makes per cycle, timed alone at a fixed state:
-:func:`cycle.floor_calls`, :func:`cycle.floor_per_cycle`), so that both share
-the machine's load of the moment. It prints a Markdown table (robot, n, base
+``--duration`` simulated seconds (default: 1 s up to 10 joints, 0.2 s up to
+40, else 0.05 s; the simulation's wall time per cycle, from the result) and
+times its *floor* right after (the raw Pinocchio calls that configuration
+makes per cycle, timed alone at a fixed state: :func:`cycle.floor_calls`,
+:func:`cycle.floor_per_cycle`), so that both share the machine's load of the
+moment. It prints a Markdown table (robot, n, base
 dimension p, µs per cycle, floor µs, ratio: medians over the repeats, the
 best repeat in brackets) and writes a log-log plot of µs per cycle (and the
 floor) against n and against p.
@@ -63,6 +64,15 @@ def measure(name: str, repeats: int, duration: float) -> dict:
     return row
 
 
+def default_duration(name: str) -> float:
+    """Simulated seconds per repeat: enough cycles that the run's one-off costs (the
+    first safeguard check loads its kernel) do not show in the µs per cycle."""
+    from adaptive_rfpt.robots import load_robot
+
+    n = load_robot(name).model.nv
+    return 1.0 if n <= 10 else 0.2 if n <= 40 else 0.05
+
+
 def table(rows: list[dict]) -> str:
     lines = ["| robot | n | p | µs per cycle (best) | floor µs (best) | ratio (best) |",
              "|---|---:|---:|---:|---:|---:|"]
@@ -110,7 +120,8 @@ def main(argv=None) -> None:
 
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--repeats", type=int, default=5)
-    parser.add_argument("--duration", type=float, default=0.05, help="simulated s per repeat")
+    parser.add_argument("--duration", type=float, help="simulated s per repeat (default: "
+                        "1 s up to 10 joints, 0.2 s up to 40, else 0.05 s)")
     parser.add_argument("--robots", nargs="*", help="these robots only")
     parser.add_argument("--plot", default="docs/zoo_cycle.png", help="the PNG to write")
     parser.add_argument("--json", help="also write the rows to this JSON file")
@@ -120,13 +131,13 @@ def main(argv=None) -> None:
     start = time.perf_counter()
     rows = []
     for name in names:
-        rows.append(measure(name, args.repeats, args.duration))
+        rows.append(measure(name, args.repeats, args.duration or default_duration(name)))
         r = rows[-1]
         print(f"  {name:26s} n={r['n']:3d} p={r['dim']:4d} {r['loop']:8.0f} µs "
               f"floor {r['floor']:7.0f} ({r['ratio']:.2f}×)", file=sys.stderr)
     rows.sort(key=lambda r: (r["n"], r["dim"], r["robot"]))
     print(f"# The zoo's control cycle, {time.strftime('%Y-%m-%d')}\n\nMachine: {machine()}; "
-          f"{len(rows)} robots, {args.repeats} repeats of {args.duration:g} s each, "
+          f"{len(rows)} robots, {args.repeats} repeats each, "
           f"{time.perf_counter() - start:.0f} s\n")
     print(table(rows))
     worst = max(rows, key=lambda r: r["ratio"])
