@@ -47,6 +47,7 @@ def measure(name: str, repeats: int, duration: float) -> dict:
     ctrl = built.controller
     row = {"robot": name, "n": built.plant.n, "dim": ctrl.space.dim, "status": "completed"}
     loops, floors = [], []
+    floor_cycles = 3000 if row["n"] <= 10 else 1000 if row["n"] <= 40 else 300
     for _ in range(repeats):
         try:
             result = built.run()
@@ -55,7 +56,7 @@ def measure(name: str, repeats: int, duration: float) -> dict:
             row["status"] = result.status
         cycles = int(round(result.t[-1] / result.dt)) + 1 if len(result.t) else 0
         loops.append(1e6 * result.metadata["wall_time"] / max(cycles, 1))
-        floors.append(floor_per_cycle(built.plant.dynamics, floor_calls(ctrl), 300))
+        floors.append(floor_per_cycle(built.plant.dynamics, floor_calls(ctrl), floor_cycles))
     row.update(loop=statistics.median(loops), loop_best=min(loops),
                floor=statistics.median(floors), floor_best=min(floors),
                calls=floor_calls(ctrl))
@@ -100,10 +101,10 @@ def plot(rows: list[dict], path: Path) -> None:
         ax.loglog(x, loop, "o", label="µs per cycle (adaptive-rfpt run defaults)")
         ax.loglog(x, floor, "x", color="gray", label="floor (its Pinocchio calls)")
         ax.loglog(x, 2.0 * floor, "_", color="red", markersize=10, label="2 × floor")
-        for r, xi, yi in zip(rows, x, loop, strict=True):
-            if r["n"] >= 20:
-                ax.annotate(r["robot"], (xi, yi), fontsize=7, xytext=(3, 3),
-                            textcoords="offset points")
+        big = [(r, xi, yi) for r, xi, yi in zip(rows, x, loop, strict=True) if r["n"] >= 30]
+        for m, (r, xi, yi) in enumerate(big):
+            ax.annotate(r["robot"], (xi, yi), fontsize=7, textcoords="offset points",
+                        xytext=(-60, 6) if m % 2 else (4, -10))
         ax.set_xlabel(label)
         ax.grid(True, which="both", alpha=0.3)
     axes[0].set_ylabel("µs per control cycle")
