@@ -218,9 +218,11 @@ def _run(spec, out, backend, keep_results, max_points, progress, figure, overwri
                     relative = f"{POINTS_DIR}/{point.key}.npz"
                     simulation.save(out / relative)
                     row["result_file"] = relative
-                store.append(row)
+                # kept before it is appended: the table rewritten after a Ctrl-C that
+                # comes between the two still holds the row the file already showed
                 rows[point.key] = row
                 run += 1
+                store.append(row)
                 if reporter is not None:
                     reporter.update(row["status"])
     except KeyboardInterrupt:
