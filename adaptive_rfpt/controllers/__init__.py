@@ -6,6 +6,8 @@ from .adaptive import (
     ControllerArrays,
     ControlOutput,
     RobotController,
+    composite_slotine_li,
+    composite_slotine_li_rfpt,
     computed_torque,
     fixed_model_rfpt,
     make_controller,
@@ -20,11 +22,19 @@ from .gains import GainError
 from .parametrization import Parametrization
 from .rfpt import RFPTDeformation, sigmoid
 from .safeguard import InertiaSafeguard
-from .tuning import GeometricTuning, LyapunovTuning, NaturalTuning, TuningLaw, gram_schmidt_step
+from .tuning import (
+    CompositeTuning,
+    GeometricTuning,
+    LyapunovTuning,
+    NaturalTuning,
+    TuningLaw,
+    gram_schmidt_step,
+)
 
 __all__ = [
     "CONTROLLERS",
     "DEFAULT_CUTOFF",
+    "CompositeTuning",
     "AccelerationEstimator",
     "ControlOutput",
     "ControllerArrays",
@@ -39,6 +49,8 @@ __all__ = [
     "RFPTDeformation",
     "RobotController",
     "TuningLaw",
+    "composite_slotine_li",
+    "composite_slotine_li_rfpt",
     "computed_torque",
     "fixed_model_rfpt",
     "gram_schmidt_step",

@@ -52,6 +52,8 @@ from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
 from .torque import DECLARATION as TORQUE_DECLARATION
 from .torque import control_torque
 from .tuning import (
+    COMPOSITE,
+    COMPOSITE_DECLARATION,
     GEOMETRIC,
     GEOMETRIC_DECLARATION,
     LYAPUNOV,
@@ -60,10 +62,12 @@ from .tuning import (
     NATURAL_DECLARATION,
     NO_TUNING,
     TUNING,
+    CompositeTuning,
     GeometricTuning,
     LyapunovTuning,
     NaturalTuning,
     TuningLaw,
+    composite_rate,
     no_tuning,
     tuning_law_rate,
     tuning_rate,
@@ -235,7 +239,11 @@ def controller_tune(c, acceleration, tau_used):
     settings = rec["tuning"]
     tuning = c.tuning
     param = c.param
-    if param.record[0]["kind"] == LOG_CHOLESKY:
+    if s["tuning_kind"] == COMPOSITE:
+        # The prediction's blocks are this cycle's (docs/method.md §17).
+        composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
+                       R, joints["S"], s["dt"])
+    elif param.record[0]["kind"] == LOG_CHOLESKY:
         # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
         tuning_residual(settings, tuning, R, tau_used, theta)
         parametrized_regressor(param, R, theta)
@@ -397,16 +405,21 @@ class RobotController:
                 raise TypeError(f"rfpt must be an RFPTDeformation, got {type(rfpt).__name__}")
             rfpt.reset(n)
         if tuning is not None:
-            if not (isinstance(tuning, TuningLaw) and tuning.kind in (GEOMETRIC, LYAPUNOV,
-                                                                      NATURAL)
-                    and type(tuning).step is TuningLaw.step):
+            if not ((isinstance(tuning, TuningLaw) and tuning.kind in (GEOMETRIC, LYAPUNOV,
+                                                                       NATURAL)
+                     and type(tuning).step is TuningLaw.step)
+                    or type(tuning) is CompositeTuning):
                 raise TypeError(
-                    f"tuning must be a GeometricTuning, a LyapunovTuning or a NaturalTuning "
-                    f"(the cycle runs their compiled laws), got {type(tuning).__name__}"
+                    f"tuning must be a GeometricTuning, a LyapunovTuning, a NaturalTuning or "
+                    f"a CompositeTuning (the cycle runs their compiled laws), got "
+                    f"{type(tuning).__name__}"
                 )
         start, coordinates = self._reset_parametrization(n, tuning, safeguard)
         self.parameters["theta"] = start
         self.parameters["theta_next"] = start
+        if isinstance(tuning, CompositeTuning):
+            terms = self.terms
+            tuning.attach((*terms.prediction_arrays(), terms.GT_zero))
         if tuning is not None:
             tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
@@ -466,6 +479,11 @@ class RobotController:
             if not physical:
                 raise ValueError(natural_space_message(self.space))
             kind = NATURAL_STEP
+        elif isinstance(tuning, CompositeTuning) and physical:
+            raise ValueError(
+                f"controller {self.name!r}: the composite law does not run in the "
+                "log-cholesky coordinates yet: use parameter_space = 'base' (or 'full', "
+                "'physical')")
         elif tuning is not None and physical:
             kind = LOG_CHOLESKY
         else:
@@ -515,6 +533,19 @@ class RobotController:
         ``acceleration`` (None: the tuning needs none)."""
         mode = self.record[0]["tuning_regressor"]
         terms = self.terms
+        if isinstance(self.tuning, CompositeTuning):
+            # Y(q, dq, v, dv) when the torque's regressor is not it, and the prediction's
+            # blocks at q, the previous q and dq (docs/method.md §17).
+            predict = terms.prediction_call(self.q, self.tuning.composite["q_prev"], self.dq)
+            if mode != TUNE_SLOTINE_LI:
+                return predict
+            slotine_li = terms.slotine_li_call(self.q, self.dq, self.v, self.dv, self.plus,
+                                               self.minus)
+
+            def call():
+                slotine_li()
+                predict()
+            return call
         if mode == TUNE_RESPONSE:
             # The torque's blocks computed R(q, 0, 0) at this q already.
             return terms.response_call(self.q, self.dq, acceleration, gravity=False)
@@ -597,6 +628,8 @@ def _default_name(structure, rfpt, tuning) -> str:
         return "slotine-li"
     if isinstance(tuning, GeometricTuning):
         return "modified-slotine-li-rfpt" if rfpt is not None else "modified-slotine-li"
+    if isinstance(tuning, CompositeTuning):
+        return "composite-slotine-li-rfpt" if rfpt is not None else "composite-slotine-li"
     return "slotine-li-fixed"
 
 
@@ -604,7 +637,8 @@ def _default_name(structure, rfpt, tuning) -> str:
 
 #: The declarations of a controller's parts (error metric, torque, RFPT, tuning laws).
 DECLARATIONS = (METRIC_DECLARATION, TORQUE_DECLARATION, RFPT_DECLARATION,
-                GEOMETRIC_DECLARATION, LYAPUNOV_DECLARATION, NATURAL_DECLARATION)
+                GEOMETRIC_DECLARATION, LYAPUNOV_DECLARATION, NATURAL_DECLARATION,
+                COMPOSITE_DECLARATION)
 #: The factories' default gains, from the declarations (Gamma: the Lyapunov law's and
 #: the natural law's free columns' share their default).
 _D = {key: c.default(key) for c in DECLARATIONS for key in c.keys if key != "h_min"}
@@ -709,6 +743,40 @@ def natural_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"]
                            tuning=NaturalTuning(gamma=gamma, Gamma=Gamma))
 
 
+def composite_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
+                         bandwidth=_D["bandwidth"], forgetting=_D["forgetting"],
+                         gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
+                         gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
+                         history=_D["history"], select_every=_D["select_every"],
+                         tracking=_D["tracking"]) -> RobotController:
+    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the composite law (docs/method.md §17):
+    ``dΘ^/dt = P (tracking · Yᵀ S + Wᵀ(τ_f − W Θ^) + Σ_j W_jᵀ(τ_f,j − W_j Θ^))``, the
+    least-squares gain ``P`` with bounded-gain forgetting and the memory of
+    ``history`` samples (0: off)."""
+    return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=CompositeTuning(
+        bandwidth=bandwidth, forgetting=forgetting, gain_start=gain_start,
+        gain_bound=gain_bound, gain_floor=gain_floor, gain_check=gain_check, history=history,
+        select_every=select_every, tracking=tracking))
+
+
+def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
+                              bandwidth=_D["bandwidth"], forgetting=_D["forgetting"],
+                              gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
+                              gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
+                              history=_D["history"], select_every=_D["select_every"],
+                              tracking=_D["tracking"], K_c=_D["K_c"], B_c=_D["B_c"],
+                              A_c=_D["A_c"]) -> RobotController:
+    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the composite law (:func:`composite_slotine_li`,
+    its tracking term from ``Y(q, dq, v, dv)``) and the RFPT command ``r``."""
+    return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
+                           rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
+                           tuning=CompositeTuning(
+                               bandwidth=bandwidth, forgetting=forgetting,
+                               gain_start=gain_start, gain_bound=gain_bound,
+                               gain_floor=gain_floor, gain_check=gain_check, history=history,
+                               select_every=select_every, tracking=tracking))
+
+
 def _require_link_blocks(space) -> None:
     if not has_physical_blocks(space):
         raise ValueError(natural_space_message(space))
@@ -723,6 +791,8 @@ CONTROLLERS = {
     "modified-slotine-li-rfpt": modified_slotine_li_rfpt,
     "natural-slotine-li": natural_slotine_li,
     "natural-slotine-li-rfpt": natural_slotine_li_rfpt,
+    "composite-slotine-li": composite_slotine_li,
+    "composite-slotine-li-rfpt": composite_slotine_li_rfpt,
 }
 
 

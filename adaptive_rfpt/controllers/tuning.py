@@ -1,8 +1,11 @@
 """Parameter tuning laws of the adaptive controllers (docs/method.md §8, §16).
 
 The laws are :func:`gram_schmidt_projection` (with
-:func:`geometric_rate_of_residual`), :func:`lyapunov_rate` and the natural
-law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`);
+:func:`geometric_rate_of_residual`), :func:`lyapunov_rate`, the natural
+law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
+composite law :func:`composite_rate` (docs/method.md §17: the prediction of
+:mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
+:mod:`.data_stack`);
 :func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
@@ -12,11 +15,16 @@ log-Cholesky space). :class:`GeometricTuning`, :class:`LyapunovTuning` and
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
-from ..declarations import Component, Setting
+from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
+from .data_stack import stack_offer, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
+from .least_squares_gain import gain_floor, gain_norm, gain_update
+from .prediction import prediction_sample
 
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
 GEOMETRIC_DECLARATION = Component(
@@ -54,16 +62,77 @@ NATURAL_DECLARATION = Component(
                 "(one per free column, diagonal)", low=0.0, strict=True, array=True),
     ),
 )
+COMPOSITE_DECLARATION = Component(
+    "composite tuning",
+    doc="The composite law: dΘ^/dt = P (Yᵀ S + Wᵀ(τ_f − W Θ^) + stack), least-squares gain "
+        "P with bounded-gain forgetting, a memory of data.",
+    section="§17",
+    error=GainError,
+    settings=(
+        Setting("bandwidth", np.float64, 20.0, "λ of the prediction's filter λ/(s + λ)",
+                unit="1/s", low=0.0, strict=True),
+        Setting("forgetting", np.float64, 1.0, "β0 of the bounded-gain forgetting "
+                "β = β0 (1 − ‖P‖/k0), ‖P‖ = tr P / dim", unit="1/s", low=0.0),
+        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s: "
+                "the prior's weight 1/gain_start against the data's [choice]", low=0.0,
+                strict=True),
+        Setting("gain_bound", np.float64, 1e8, "k0: the bound of ‖P‖ = tr P / dim "
+                "(≥ gain_start)", low=0.0, strict=True),
+        Setting("gain_floor", np.float64, 1e-9, "the floor of λ_min(P), lifted to every "
+                "gain_check cycles (< gain_start)", low=0.0, strict=True),
+        Setting("gain_check", np.int64, 100, "cycles between two checks of λ_min(P)",
+                low=1.0, high=1e6),
+        Setting("history", np.int64, 16, "samples (W_j, τ_f,j) of the memory of data "
+                "(0: off)", low=0.0, high=4096.0),
+        Setting("select_every", np.int64, 50, "cycles between two offers of the current "
+                "sample to the memory (its step's period)", low=1.0, high=1e6),
+        Setting("tracking", np.float64, 0.0, "the weight of the tracking term Yᵀ S "
+                "(with P up to gain_bound, 1 would be a gain of 1e7 on it) [choice]", low=0.0),
+    ),
+    state=(
+        StateField("started", np.bool_, "the prediction's filters have started"),
+        StateField("cycle", np.int64, "cycles done"),
+        StateField("count", np.int64, "samples in the memory"),
+        StateField("stack_min", np.float64, "λ_min(Σ W_jᵀ W_j) of the memory (0: not of "
+                   "full rank)"),
+        StateField("stack_kept", np.int64, "offered samples the memory kept"),
+        StateField("gain_min", np.float64, "λ_min(P) at the last check"),
+        StateField("floor_lifts", np.int64, "checks that lifted P to its floor"),
+        StateField("gain_failures", np.int64, "steps of P refused (a non-finite sample)"),
+        StateField("step_failures", np.int64, "memory steps refused (P not positive "
+                   "definite)"),
+    ),
+)
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = GEOMETRIC_DECLARATION.default("epsilon")
-#: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16).
-NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL = range(4)
+#: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16, COMPOSITE: §17).
+NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL, COMPOSITE = range(5)
 
 #: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
-#: :data:`LYAPUNOV`, :data:`NATURAL`) and the geometric law's settings (the
-#: record of :data:`GEOMETRIC_DECLARATION`: ``alpha`` [1/s], ``epsilon``,
-#: ``scaling``); the other laws' gains are arrays.
-TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.descr])
+#: :data:`LYAPUNOV`, :data:`NATURAL`, :data:`COMPOSITE`), the geometric law's
+#: settings (the record of :data:`GEOMETRIC_DECLARATION`: ``alpha`` [1/s],
+#: ``epsilon``, ``scaling``) and the composite law's (:data:`COMPOSITE_DECLARATION`);
+#: the other laws' gains are arrays.
+TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.descr,
+                   *COMPOSITE_DECLARATION.settings_dtype.descr])
+#: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
+COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
+#: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
+#: laws): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (dim, dim); the
+#: prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,),
+#: the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
+#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
+#: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
+#: memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A`` (dim, dim), ``b``
+#: (dim,); work ``K`` (dim, n), ``M``, ``Ln`` (n, n), ``X`` (n, dim), ``residual``
+#: (n,), ``g``, ``x``, ``r``, ``delta`` (dim,), ``trial``, ``L``, ``T``, ``U``
+#: (dim, dim).
+CompositeArrays = named_struct("CompositeArrays", (
+    "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
+    "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
+    "SW", "Stau", "A", "b",
+    "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "L", "T", "U",
+), __name__)
 #: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
 #: vector and the ``rate`` ``dΘ^/dt`` it computes.
 TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate", np.float64)])
@@ -71,13 +140,48 @@ TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate
 TUNING_JOINT = np.dtype([("b", np.float64), ("norms2", np.float64)])
 #: A law's arrays, by name (:attr:`TuningLaw.kernel_data`): ``parameters`` (dim,)
 #: :data:`TUNING_PARAMETER`, ``joints`` (n,) :data:`TUNING_JOINT`, ``Gamma_inv``
-#: (dim, dim) (the Lyapunov law's Γ⁻¹; empty for the others).
-TuningArrays = named_struct("TuningArrays", ("parameters", "joints", "Gamma_inv"), __name__)
+#: (dim, dim) (the Lyapunov law's Γ⁻¹; empty for the others), ``composite`` (the
+#: composite law's :data:`CompositeArrays`).
+TuningArrays = named_struct("TuningArrays", ("parameters", "joints", "Gamma_inv",
+                                             "composite"), __name__)
 
 
 @kernel(inline=False)
 def _new_arrays(*values):
     return TuningArrays(*values)
+
+
+@kernel(inline=False)
+def _new_composite(*values):
+    return CompositeArrays(*values)
+
+
+def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
+                     gain_start: float = 1.0) -> dict[str, np.ndarray]:
+    """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
+    parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
+    the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
+    stand-ins). :func:`composite_struct` makes the struct."""
+    if blocks is None:
+        empty = np.zeros((0, n))
+        blocks = (empty, empty, empty, np.zeros((0, n)))
+    state = COMPOSITE_DECLARATION.state_record()
+    nd = lambda: np.zeros((n, dim))  # noqa: E731
+    dd = lambda: np.zeros((dim, dim))  # noqa: E731
+    values = dict(
+        state=state, P=gain_start * np.eye(dim), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
+        E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
+        MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
+        SW=np.zeros((history, n, dim)), Stau=np.zeros((history, n)), A=dd(), b=np.zeros(dim),
+        K=np.zeros((dim, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=nd(),
+        residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(dim), r=np.zeros(dim),
+        delta=np.zeros(dim), trial=dd(), L=dd(), T=dd(), U=dd())
+    return values
+
+
+def composite_struct(values: dict[str, np.ndarray]) -> CompositeArrays:
+    """The :data:`CompositeArrays` of the arrays ``values`` (:func:`composite_arrays`)."""
+    return _new_composite(*struct_values(CompositeArrays, values))
 
 
 @kernel
@@ -172,6 +276,77 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 
 @kernel
+def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y, S, dt):
+    """``dΘ^/dt`` of the composite law (docs/method.md §17) into ``parameters['rate']``:
+
+        P ← the gain's step with this cycle's sample W (:func:`gain_update`),
+        rate = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^)) + Δ / δt,
+
+    ``Δ`` the memory's implicit step (every ``select_every`` cycles, once it holds a
+    sample). ``Y`` (n, dim) the Slotine-Li regressor ``Y(q, dq, v, dv)``; ``q, dq``
+    (n,) the measured state, ``tau`` the torque the plant received in this cycle; the
+    space's prediction blocks hold this cycle's (after the tuning blocks).
+    ``nonzeros, extras, GT``: the space's column map and G-block."""
+    s = settings[0]
+    comp = tuning.composite
+    st = comp.state[0]
+    started = st["started"]
+    prediction_sample(comp, nonzeros, extras, GT, dq, tau, math.exp(-s["bandwidth"] * dt),
+                      dt, started)
+    st["started"] = True
+    n = q.shape[0]
+    for i in range(n):
+        comp.q_prev[i] = q[i]
+    P, W, tau_f, residual, g = comp.P, comp.W, comp.tau_f, comp.residual, comp.g
+    dim = theta.shape[0]
+    cycle = st["cycle"]
+    st["cycle"] = cycle + 1
+    if started:
+        if not gain_update(P, W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
+                           comp.Ln, comp.X):
+            st["gain_failures"] += 1
+    if cycle % s["gain_check"] == 0:
+        lam = gain_floor(P, s["gain_floor"], comp.L, comp.x)
+        st["gain_min"] = lam
+        if lam < s["gain_floor"]:
+            st["floor_lifts"] += 1
+    for i in range(n):
+        acc = tau_f[i]
+        for k in range(dim):
+            acc -= W[i, k] * theta[k]
+        residual[i] = acc
+    tracking = s["tracking"]
+    for k in range(dim):
+        acc = 0.0
+        for i in range(n):
+            acc += W[i, k] * residual[i] + tracking * (Y[i, k] * S[i])
+        g[k] = acc
+    rate = tuning.parameters["rate"]
+    for k in range(dim):
+        acc = 0.0
+        for j in range(dim):
+            acc += P[k, j] * g[j]
+        rate[k] = acc
+    every = s["select_every"]
+    if comp.SW.shape[0] > 0 and started and cycle % every == 0:
+        count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b, W,
+                                       tau_f, comp.trial, comp.L, comp.x, st["stack_min"])
+        st["count"] = count
+        st["stack_min"] = lam
+        if kept:
+            st["stack_kept"] += 1
+        delta = comp.delta
+        for k in range(dim):
+            delta[k] = 0.0
+        if stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
+                      comp.r, delta):
+            for k in range(dim):
+                rate[k] += delta[k] / dt
+        else:
+            st["step_failures"] += 1
+
+
+@kernel
 def tuning_residual(settings, tuning, R, tau, theta):
     """The geometric law's residual ``b = Q − Z Θ^`` into the law's ``joints['b']``
     (nothing for the other laws); ``R`` the regressor in the coordinates of ``theta``."""
@@ -242,13 +417,16 @@ class TuningLaw:
         self.parameters["scale"] = 1.0
         self.joints = np.zeros(n, dtype=TUNING_JOINT)
         self.Gamma_inv = np.zeros((0, 0))
+        #: The composite law's arrays by name (empty for the other laws).
+        self.composite = composite_arrays(n, 0, 0)
 
     @property
     def kernel_data(self) -> TuningArrays:
         """A :data:`TuningArrays` of the current arrays: the ``tuning`` of
         :func:`tuning_rate`."""
         return _new_arrays(*struct_values(TuningArrays, {
-            "parameters": self.parameters, "joints": self.joints, "Gamma_inv": self.Gamma_inv}))
+            "parameters": self.parameters, "joints": self.joints, "Gamma_inv": self.Gamma_inv,
+            "composite": composite_struct(self.composite)}))
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         """The law's rate for this cycle, shape (dim,): ``dΘ^/dt`` of the geometric
@@ -408,3 +586,66 @@ class NaturalTuning(TuningLaw):
                 "diagonal matrix: its free columns (armature, friction) step one by one, "
                 "Θ_k += δt g_k / Γ_k; give the diagonal")
         return 1.0 / d
+
+
+class CompositeTuning(TuningLaw):
+    """The composite law (Slotine and Li 1989, with the memory of data of Chowdhary and
+    Johnson 2011; docs/method.md §17):
+
+        dΘ^/dt = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^) + Σ_j W_jᵀ (τ_f,j − W_j Θ^)),
+        dP/dt = β P − P Wᵀ W P,  β = β0 (1 − ‖P‖ / k0),
+
+    ``W, τ_f`` the filtered prediction sample of :mod:`.prediction` (no acceleration),
+    ``(W_j, τ_f,j)`` the memory of :mod:`.data_stack`. Settings: those of
+    :data:`COMPOSITE_DECLARATION` as keywords. It runs inside a
+    :class:`~.adaptive.RobotController` (the prediction needs the space's blocks,
+    which the controller hands over with :meth:`attach`).
+    """
+
+    kind = COMPOSITE
+
+    def __init__(self, **settings):
+        values = COMPOSITE_DECLARATION.check(settings)
+        if values["gain_bound"] < values["gain_start"]:
+            raise GainError(f"composite tuning: gain_bound (k0 = {values['gain_bound']:g}) "
+                            f"must be >= gain_start ({values['gain_start']:g}): P(0) would "
+                            "start beyond its bound")
+        if values["gain_floor"] >= values["gain_start"]:
+            raise GainError(f"composite tuning: gain_floor ({values['gain_floor']:g}) must "
+                            f"be < gain_start ({values['gain_start']:g})")
+        self.values = values
+        self._blocks = None
+        super().__init__()
+        s = self.settings[0]
+        for key in COMPOSITE_DECLARATION.keys:
+            s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
+
+    def attach(self, blocks: tuple) -> None:
+        """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
+        GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
+        for the next :meth:`reset`."""
+        self._blocks = blocks
+
+    def _allocate(self, n: int, dim: int) -> None:
+        super()._allocate(n, dim)
+        if dim:
+            self.composite = composite_arrays(n, dim, int(self.values["history"]),
+                                              self._blocks, float(self.values["gain_start"]))
+
+    def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
+        raise TypeError("the composite law needs the space's prediction blocks of every "
+                        "cycle: run it in a RobotController (composite-slotine-li), not "
+                        "through TuningLaw.step")
+
+    def summary(self) -> dict:
+        """What the run did to the gain and the memory (for the result's metadata):
+        the state record's values, ``gain_norm`` (‖P‖ = tr P / dim), ``history``, and
+        ``stack_full_rank`` (False: the memory never reached full rank)."""
+        state = self.composite["state"][0]
+        out = {f.name: state[f.name].item() for f in COMPOSITE_DECLARATION.state}
+        P = self.composite["P"]
+        out["gain_norm"] = float(gain_norm(P)) if P.size else 0.0
+        out["gain_finite"] = bool(np.all(np.isfinite(P)))
+        out["history"] = int(self.values["history"])
+        out["stack_full_rank"] = bool(out["stack_min"] > 0.0)
+        return out

@@ -14,6 +14,11 @@ float64 arrays, so one compilation of the assembly serves every space.
   has its own ``pinocchio.Data``, so no other call overwrites it.
 - :class:`DirectTerms`: a space with a closed-form regressor; the R-block is
   that regressor (``M`` the identity, the ``M`` block zero).
+
+The composite law's momentum prediction (docs/method.md §17) has blocks of its
+own (:meth:`RegressorTerms.prediction_blocks`): the gravity-free R-blocks of
+``H(q) dq`` at the cycle's ``q`` and at the previous cycle's, and the R-block of
+``Z(q, dq, 0)``.
 """
 
 from __future__ import annotations
@@ -53,6 +58,14 @@ class RegressorTerms:
         self.minus = np.zeros(cmap.n)
         self.inertia_rawT = np.zeros((cmap.n, cmap.r_width, cmap.n))
 
+    def prediction_arrays(self) -> tuple:
+        """``(MomentumT, MomentumPrevT, VelocityT)`` (r_width, n): the transposed
+        prediction blocks the composite law assembles (allocated by the first call)."""
+        if not hasattr(self, "Momentum"):
+            self.prediction_call(np.zeros(self.column_map.n), np.zeros(self.column_map.n),
+                                 np.zeros(self.column_map.n))
+        return (self.MomentumT, self.MomentumPrevT, self.VelocityT)
+
     @property
     def arrays(self) -> tuple:
         """``(nonzeros, extras, PT, MT, GT)``: what the assembly laws take."""
@@ -72,6 +85,28 @@ class RegressorTerms:
         """``rawT[j]`` (r_width, n): the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)``,
         transposed."""
         raise NotImplementedError
+
+    def _allocate_prediction(self) -> None:
+        """The prediction blocks (n, r_width) and their transposes ``MomentumT``
+        (``R0(q, 0, dq)``), ``MomentumPrevT`` (``R0(q_prev, 0, dq)``), ``VelocityT``
+        (the R-block of ``Z(q, dq, 0)``; its G-block is the torque's ``G``)."""
+        n, width = self.column_map.n, self.column_map.r_width
+        self.Momentum = np.zeros((n, width), order="F")
+        self.MomentumPrev = np.zeros((n, width), order="F")
+        self.Velocity = np.zeros((n, width), order="F")
+        self.MomentumT, self.MomentumPrevT = self.Momentum.T, self.MomentumPrev.T
+        self.VelocityT = self.Velocity.T
+
+    def prediction_blocks(self, q, q_prev, dq) -> None:
+        """Fill the prediction blocks (docs/method.md §17): the R-blocks of the momentum
+        ``H(q) dq`` and ``H(q_prev) dq`` (gravity-free ``R0(·, 0, dq)``) and of
+        ``Z(q, dq, 0)`` (for a split-gravity map without gravity: its G-block is the
+        torque's ``G`` at the same ``q``)."""
+        raise NotImplementedError
+
+    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
+        """:meth:`prediction_blocks` bound to these arrays (read at each call)."""
+        return partial(self.prediction_blocks, q, q_prev, dq)
 
     # Bound forms for a loop that calls them every cycle with the same arrays.
     def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
@@ -107,6 +142,40 @@ class PinocchioTerms(RegressorTerms):
         self._zero = np.zeros(n)
         self._unit = np.eye(n)
         self._allocate_work()
+        self._prediction = None  # the Data of the prediction blocks, made when first used
+
+    def _prediction_data(self) -> tuple:
+        if self._prediction is None:
+            p_model = self.model_no_gravity if self.split else self.model
+            parts = ((self.model_no_gravity, self.model_no_gravity.createData()),
+                     (self.model_no_gravity, self.model_no_gravity.createData()),
+                     (p_model, p_model.createData()))
+            self._prediction = parts
+            n = self.column_map.n
+            # The blocks are views of each Data's regressor buffer.
+            self.Momentum = _regressor_buffer(parts[0][1], n)
+            self.MomentumPrev = _regressor_buffer(parts[1][1], n)
+            self.Velocity = _regressor_buffer(parts[2][1], n)
+            self.MomentumT, self.MomentumPrevT = self.Momentum.T, self.MomentumPrev.T
+            self.VelocityT = self.Velocity.T
+        return self._prediction
+
+    def prediction_blocks(self, q, q_prev, dq) -> None:
+        self.prediction_call(q, q_prev, dq)()
+
+    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
+        R = pin.computeJointTorqueRegressor
+        now, before, velocity = self._prediction_data()
+        zero = self._zero
+        m = partial(R, *now, q, zero, dq)
+        b = partial(R, *before, q_prev, zero, dq)
+        e = partial(R, *velocity, q, dq, zero)
+
+        def call():
+            m()
+            b()
+            e()
+        return call
 
     def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
         regressor = pin.computeJointTorqueRegressor
@@ -194,6 +263,20 @@ class DirectTerms(RegressorTerms):
         z0 = space.regressor(q, zero, zero)
         for j in range(self.column_map.n):
             rawT[j] = (space.regressor(q, zero, self._unit[j]) - z0).T
+
+    def prediction_blocks(self, q, q_prev, dq) -> None:
+        if not hasattr(self, "Momentum"):
+            self._allocate_prediction()
+        space, zero = self.space, self._zero
+        self.Momentum[:] = space.regressor(q, zero, dq) - space.regressor(q, zero, zero)
+        self.MomentumPrev[:] = (space.regressor(q_prev, zero, dq)
+                                - space.regressor(q_prev, zero, zero))
+        self.Velocity[:] = space.regressor(q, dq, zero)
+
+    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
+        if not hasattr(self, "Momentum"):
+            self._allocate_prediction()
+        return partial(self.prediction_blocks, q, q_prev, dq)
 
 
 __all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]

@@ -19,7 +19,7 @@ import numpy as np
 
 from ..budget import RunBudgetError, check_run_budget
 from ..checks import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_limits
-from ..controllers import CONTROLLERS, make_controller
+from ..controllers import CONTROLLERS, CompositeTuning, make_controller
 from ..controllers.safeguard import InertiaSafeguard
 from ..controllers.tuning import NaturalTuning
 from ..disturbances import LuGreFriction
@@ -251,9 +251,12 @@ def _controller(spec, space, theta0, q_start):
     with reported_at(where):
         controller = make_controller(spec.controller.name, space, theta0, **gains)
     # The log-cholesky space and the natural law keep every link physical, so H^ ≻ 0
-    # by itself: no safeguard for them (docs/method.md §16).
+    # by itself: no safeguard for them (docs/method.md §16). The composite law's
+    # least-squares step is no gradient step: a backtracked step leaves Θ^ off what P
+    # has learnt and the next steps undo it with P's large gains (docs/method.md §17).
     if spec.safeguard.settings is not None and getattr(controller, "tuning", None) is not None \
-            and not physical_adaptation(space, controller):
+            and not physical_adaptation(space, controller) \
+            and not isinstance(controller.tuning, CompositeTuning):
         with reported_at(spec.where.at("safeguard")):
             controller.safeguard = InertiaSafeguard(**spec.safeguard.settings)
     if getattr(controller, "rfpt", None) is not None:
@@ -461,6 +464,9 @@ class BuiltScenario:
         safeguard = getattr(self.controller, "safeguard", None)
         if safeguard is not None:
             result.metadata["safeguard"] = safeguard.diagnostics()
+        tuning = getattr(self.controller, "tuning", None)
+        if hasattr(tuning, "summary"):  # the composite law: its gain and memory (§17)
+            result.metadata["composite"] = tuning.summary()
         # λ_min of H^ and of each link's J^ at up to 200 logged rows (docs/method.md §16).
         result.metadata["physical_consistency"] = physical_consistency(
             result, self.controller.space, self.controller)
