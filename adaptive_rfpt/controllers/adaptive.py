@@ -240,7 +240,7 @@ def controller_tune(c, acceleration, tau_used):
     tuning = c.tuning
     param = c.param
     if s["tuning_kind"] == COMPOSITE:
-        # The prediction's blocks are this cycle's (docs/method.md §17).
+        # The prediction's blocks are this cycle's (docs/method.md §18).
         composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
                        R, joints["S"], s["dt"])
     elif param.record[0]["kind"] == LOG_CHOLESKY:
@@ -535,7 +535,7 @@ class RobotController:
         terms = self.terms
         if isinstance(self.tuning, CompositeTuning):
             # Y(q, dq, v, dv) when the torque's regressor is not it, and the prediction's
-            # blocks at q, the previous q and dq (docs/method.md §17).
+            # blocks at q, the previous q and dq (docs/method.md §18).
             predict = terms.prediction_call(self.q, self.tuning.composite["q_prev"], self.dq)
             if mode != TUNE_SLOTINE_LI:
                 return predict
@@ -749,7 +749,7 @@ def composite_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
                          gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
                          history=_D["history"], select_every=_D["select_every"],
                          tracking=_D["tracking"]) -> RobotController:
-    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the composite law (docs/method.md §17):
+    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the composite law (docs/method.md §18):
     ``dΘ^/dt = P (tracking · Yᵀ S + Wᵀ(τ_f − W Θ^) + Σ_j W_jᵀ(τ_f,j − W_j Θ^))``, the
     least-squares gain ``P`` with bounded-gain forgetting and the memory of
     ``history`` samples (0: off)."""

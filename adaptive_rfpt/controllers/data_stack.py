@@ -1,4 +1,4 @@
-"""The memory of data of the composite law: concurrent learning (docs/method.md §17).
+"""The memory of data of the composite law: concurrent learning (docs/method.md §18).
 
 A stack of ``history`` filtered samples ``(W_j, τ_f,j)`` (each (n, dim), (n,))
 with their sums ``A = Σ W_jᵀ W_j`` and ``b = Σ W_jᵀ τ_f,j``. Every

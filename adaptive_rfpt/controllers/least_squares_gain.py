@@ -1,4 +1,4 @@
-"""The least-squares gain ``P`` of the composite law (docs/method.md §17).
+"""The least-squares gain ``P`` of the composite law (docs/method.md §18).
 
 ``Ṗ = β(t) P − P Wᵀ W P`` with bounded-gain forgetting
 ``β = β0 max(0, 1 − ‖P‖ / k0)``, ``‖P‖ = tr(P) / dim`` (the mean eigenvalue),
@@ -100,7 +100,7 @@ def gain_norm(P):
 
 @kernel
 def gain_update(P, W, dt, forgetting, bound, K, M, L, X):
-    """One step of the least-squares gain (docs/method.md §17): with
+    """One step of the least-squares gain (docs/method.md §18): with
     ``β = forgetting · max(0, 1 − ‖P‖ / bound)`` and ``Q = P / (1 − β δt)``,
 
         P ← Q − Q Wᵀ (1/δt + W Q Wᵀ)⁻¹ W Q    (= ((1 − β δt) P⁻¹ + δt WᵀW)⁻¹),

@@ -1,4 +1,4 @@
-"""The composite law's torque prediction without acceleration (docs/method.md §17).
+"""The composite law's torque prediction without acceleration (docs/method.md §18).
 
 The discrete momentum form: with ``p_k = H(q_k) dq_k = Y_H(q_k, dq_k) Θ`` and
 ``N_k = Z(q_k, dq_k, 0)`` (Coriolis, gravity and the joint columns), the torque

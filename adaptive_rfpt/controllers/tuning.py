@@ -3,7 +3,7 @@
 The laws are :func:`gram_schmidt_projection` (with
 :func:`geometric_rate_of_residual`), :func:`lyapunov_rate`, the natural
 law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
-composite law :func:`composite_rate` (docs/method.md §17: the prediction of
+composite law :func:`composite_rate` (docs/method.md §18: the prediction of
 :mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
 :mod:`.data_stack`);
 :func:`tuning_rate` applies the one a tuning
@@ -64,9 +64,9 @@ NATURAL_DECLARATION = Component(
 )
 COMPOSITE_DECLARATION = Component(
     "composite tuning",
-    doc="The composite law: dΘ^/dt = P (Yᵀ S + Wᵀ(τ_f − W Θ^) + stack), least-squares gain "
-        "P with bounded-gain forgetting, a memory of data.",
-    section="§17",
+    doc="The composite law: dΘ^/dt = P (w_t Yᵀ S + Wᵀ(τ_f − W Θ^) + Σ_j W_jᵀ(τ_f,j − W_j Θ^)), "
+        "a least-squares gain P with bounded-gain forgetting and a memory of data.",
+    section="§18",
     error=GainError,
     settings=(
         Setting("bandwidth", np.float64, 20.0, "λ of the prediction's filter λ/(s + λ)",
@@ -105,7 +105,7 @@ COMPOSITE_DECLARATION = Component(
 )
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = GEOMETRIC_DECLARATION.default("epsilon")
-#: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16, COMPOSITE: §17).
+#: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16, COMPOSITE: §18).
 NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL, COMPOSITE = range(5)
 
 #: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
@@ -277,7 +277,7 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 @kernel
 def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y, S, dt):
-    """``dΘ^/dt`` of the composite law (docs/method.md §17) into ``parameters['rate']``:
+    """``dΘ^/dt`` of the composite law (docs/method.md §18) into ``parameters['rate']``:
 
         P ← the gain's step with this cycle's sample W (:func:`gain_update`),
         rate = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^)) + Δ / δt,
@@ -590,7 +590,7 @@ class NaturalTuning(TuningLaw):
 
 class CompositeTuning(TuningLaw):
     """The composite law (Slotine and Li 1989, with the memory of data of Chowdhary and
-    Johnson 2011; docs/method.md §17):
+    Johnson 2011; docs/method.md §18):
 
         dΘ^/dt = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^) + Σ_j W_jᵀ (τ_f,j − W_j Θ^)),
         dP/dt = β P − P Wᵀ W P,  β = β0 (1 − ‖P‖ / k0),

@@ -15,7 +15,7 @@ float64 arrays, so one compilation of the assembly serves every space.
 - :class:`DirectTerms`: a space with a closed-form regressor; the R-block is
   that regressor (``M`` the identity, the ``M`` block zero).
 
-The composite law's momentum prediction (docs/method.md §17) has blocks of its
+The composite law's momentum prediction (docs/method.md §18) has blocks of its
 own (:meth:`RegressorTerms.prediction_blocks`): the gravity-free R-blocks of
 ``H(q) dq`` at the cycle's ``q`` and at the previous cycle's, and the R-block of
 ``Z(q, dq, 0)``.
@@ -98,7 +98,7 @@ class RegressorTerms:
         self.VelocityT = self.Velocity.T
 
     def prediction_blocks(self, q, q_prev, dq) -> None:
-        """Fill the prediction blocks (docs/method.md §17): the R-blocks of the momentum
+        """Fill the prediction blocks (docs/method.md §18): the R-blocks of the momentum
         ``H(q) dq`` and ``H(q_prev) dq`` (gravity-free ``R0(·, 0, dq)``) and of
         ``Z(q, dq, 0)`` (for a split-gravity map without gravity: its G-block is the
         torque's ``G`` at the same ``q``)."""

@@ -253,7 +253,7 @@ def _controller(spec, space, theta0, q_start):
     # The log-cholesky space and the natural law keep every link physical, so H^ ≻ 0
     # by itself: no safeguard for them (docs/method.md §16). The composite law's
     # least-squares step is no gradient step: a backtracked step leaves Θ^ off what P
-    # has learnt and the next steps undo it with P's large gains (docs/method.md §17).
+    # has learnt and the next steps undo it with P's large gains (docs/method.md §18).
     if spec.safeguard.settings is not None and getattr(controller, "tuning", None) is not None \
             and not physical_adaptation(space, controller) \
             and not isinstance(controller.tuning, CompositeTuning):
@@ -465,7 +465,7 @@ class BuiltScenario:
         if safeguard is not None:
             result.metadata["safeguard"] = safeguard.diagnostics()
         tuning = getattr(self.controller, "tuning", None)
-        if hasattr(tuning, "summary"):  # the composite law: its gain and memory (§17)
+        if hasattr(tuning, "summary"):  # the composite law: its gain and memory (§18)
             result.metadata["composite"] = tuning.summary()
         # λ_min of H^ and of each link's J^ at up to 200 logged rows (docs/method.md §16).
         result.metadata["physical_consistency"] = physical_consistency(

@@ -1,0 +1,248 @@
+"""The composite law (docs/method.md §18): the prediction's identity, the gain, the memory
+of data, convergence, and its settings."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from adaptive_rfpt.controllers import CompositeTuning, GainError, make_controller
+from adaptive_rfpt.controllers.data_stack import stack_offer, stack_step
+from adaptive_rfpt.controllers.least_squares_gain import (
+    gain_floor,
+    gain_update,
+    smallest_eigenvalue,
+)
+from adaptive_rfpt.dynamics import make_parameter_space
+from adaptive_rfpt.scenarios import Scenario, ScenarioError, get_scenario
+from adaptive_rfpt.simulation import ClosedLoop, CycleLog
+
+COMPOSITE = "composite-slotine-li-rfpt"
+
+
+def _scenario(name: str, controller: str = COMPOSITE, **gains):
+    sc = get_scenario(name)
+    return sc.replace(controller=controller, gains={**sc.gains, **gains})
+
+
+def _loop(built, trajectory=None, integrator=None):
+    sc = built.scenario
+    loop = ClosedLoop(built.plant, built.controller, trajectory or built.trajectory, dt=sc.dt,
+                      integrator=integrator or sc.integrator, theta_true=built.theta_true)
+    loop.reset(built.q0, built.dq0)
+    return loop
+
+
+@pytest.mark.parametrize("name, integrator", [("ur5", "euler"),
+                                              ("ur5", "semi-implicit-euler"),
+                                              ("paper-nominal", "euler")])
+def test_the_filtered_torque_is_the_prediction_of_the_true_parameters(name, integrator):
+    """τ_f = W Θ on the true plant (no friction), from the first sample on, to rounding:
+    the discrete momentum form is exact for a plant whose velocity steps by δt ddq."""
+    built = _scenario(name).replace(duration=0.05).build()
+    loop = _loop(built, integrator=integrator)
+    arrays = built.controller.tuning.composite
+    theta = built.theta_true
+    worst, largest = 0.0, 0.0
+    for _ in range(300):
+        loop.step()
+        tau_f, W = arrays["tau_f"], arrays["W"]
+        worst = max(worst, float(np.abs(tau_f - W @ theta).max()))
+        largest = max(largest, float(np.abs(tau_f).max()))
+    assert largest > 1e-3  # the filter has seen the torque
+    assert worst <= 1e-9 * largest
+
+
+def test_the_gain_step_is_the_information_form_and_stays_symmetric_positive_definite():
+    rng = np.random.default_rng(3)
+    dim, n, dt = 9, 3, 1e-3
+    A = rng.normal(size=(dim, dim))
+    P = A @ A.T + 0.1 * np.eye(dim)
+    K, M, L, X = np.zeros((dim, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, dim))
+    forgetting, bound = 2.0, 50.0
+    for _ in range(200):
+        W = rng.normal(size=(n, dim)) * 5.0
+        beta = forgetting * max(0.0, 1.0 - np.trace(P) / dim / bound)
+        expected = np.linalg.inv((1.0 - beta * dt) * np.linalg.inv(P) + dt * W.T @ W)
+        assert gain_update(P, W, dt, forgetting, bound, K, M, L, X)
+        np.testing.assert_allclose(P, expected, rtol=1e-7, atol=1e-9 * np.abs(P).max())
+        np.testing.assert_array_equal(P, P.T)
+        assert np.linalg.eigvalsh(P).min() > 0.0
+    W[0, 0] = np.nan
+    before = P.copy()
+    assert not gain_update(P, W, dt, forgetting, bound, K, M, L, X)
+    np.testing.assert_array_equal(P, before)
+
+
+def test_the_floor_lifts_the_smallest_eigenvalue():
+    rng = np.random.default_rng(4)
+    Q, _ = np.linalg.qr(rng.normal(size=(6, 6)))
+    P = Q @ np.diag([1e-6, 1e-3, 0.1, 1.0, 2.0, 5.0]) @ Q.T
+    lam = smallest_eigenvalue(P, np.zeros((6, 6)), np.zeros(6))
+    np.testing.assert_allclose(lam, 1e-6, rtol=1e-6)
+    assert smallest_eigenvalue(np.diag([1.0, 0.0, 2.0]), np.zeros((3, 3)), np.zeros(3)) == 0.0
+    gain_floor(P, 1e-2, np.zeros((6, 6)), np.zeros(6))
+    np.testing.assert_allclose(np.linalg.eigvalsh(P), [1e-2, 1e-2 + 1e-3 - 1e-6,
+                                                      0.1 + 1e-2 - 1e-6, 1.0 + 1e-2 - 1e-6,
+                                                      2.0 + 1e-2 - 1e-6, 5.0 + 1e-2 - 1e-6],
+                               rtol=1e-6)
+
+
+def test_the_memory_keeps_the_samples_that_raise_its_smallest_eigenvalue():
+    rng = np.random.default_rng(5)
+    h, n, dim = 3, 2, 4
+    SW, Stau = np.zeros((h, n, dim)), np.zeros((h, n))
+    A, b = np.zeros((dim, dim)), np.zeros(dim)
+    work = (np.zeros((dim, dim)), np.zeros((dim, dim)), np.zeros(dim))
+    count, lam = 0, 0.0
+    theta = rng.normal(size=dim)
+    for _ in range(3):
+        W = rng.normal(size=(n, dim))
+        count, lam, kept = stack_offer(SW, Stau, count, A, b, W, W @ theta, *work, lam)
+        assert kept
+    assert count == 3 and lam > 0.0
+    np.testing.assert_allclose(A, sum(w.T @ w for w in SW), rtol=1e-12)
+    np.testing.assert_allclose(b, sum(w.T @ t for w, t in zip(SW, Stau, strict=True)),
+                               rtol=1e-12)
+    np.testing.assert_allclose(lam, np.linalg.eigvalsh(A).min(), rtol=1e-6)
+    # A sample of one direction only cannot raise λ_min when replacing a rich one...
+    weak = np.zeros((n, dim))
+    weak[0, 0] = 1e-3
+    count, lam2, kept = stack_offer(SW, Stau, count, A, b, weak, weak @ theta, *work, lam)
+    assert not kept and lam2 == lam
+    # ...a strong one does, and the sums follow the replacement.
+    strong = 10.0 * rng.normal(size=(n, dim))
+    count, lam3, kept = stack_offer(SW, Stau, count, A, b, strong, strong @ theta, *work, lam)
+    assert kept and lam3 > lam
+    np.testing.assert_allclose(A, sum(w.T @ w for w in SW), rtol=1e-10)
+    # The implicit step: (1 + h P A) Δ = h P (b − A Θ^), towards Θ (b = A Θ).
+    P = np.diag([1e3, 2.0, 0.5, 1e-2])
+    guess = np.zeros(dim)
+    out = np.zeros(dim)
+    assert stack_step(P, A, b, guess, 0.1, *(np.zeros((dim, dim)) for _ in range(3)),
+                      np.zeros(dim), out)
+    expected = np.linalg.solve(np.eye(dim) + 0.1 * P @ A, 0.1 * P @ (b - A @ guess))
+    np.testing.assert_allclose(out, expected, rtol=1e-9)
+
+
+def test_the_gain_stays_within_its_bounds_in_a_run():
+    built = _scenario("ur5", gain_start=1e3, gain_bound=2e3, gain_floor=1e-3,
+                      gain_check=1, forgetting=5.0).replace(duration=0.3).build()
+    loop = _loop(built)
+    arrays = built.controller.tuning.composite
+    dim = built.controller.space.dim
+    for k in range(3000):
+        loop.step()
+        if k % 100 == 0:
+            P = arrays["P"]
+            eig = np.linalg.eigvalsh(P)
+            np.testing.assert_array_equal(P, P.T)
+            assert eig.min() >= 0.99e-3  # the floor of an inverse-iteration estimate
+            assert np.trace(P) / dim <= 2e3 * (1 + 1e-9)
+    summary = built.controller.tuning.summary()
+    assert summary["gain_failures"] == 0 and summary["gain_finite"]
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["ur5", "panda"])
+def test_the_arms_learn_their_base_parameters(robot):
+    """The built-ins with composite-slotine-li-rfpt: ≤ 1 % at 2 s (measured: ur5 8e-8,
+    panda 1e-4), tracking no worse than the modified law (ur5: 4.95e-4 rad)."""
+    result = _scenario(robot).replace(duration=2.0).build().run()
+    assert result.status == "completed"
+    error = result.parameter_error()
+    assert error[np.searchsorted(result.t, 2.0 - 1e-9) - 1] <= 1e-2
+    assert np.abs(result.e[result.t >= 1.0]).max() <= 4.95e-4
+    composite = result.metadata["composite"]
+    assert composite["stack_full_rank"] and composite["gain_failures"] == 0
+
+
+class _ExciteThenHold:
+    """``q_i = q0_i + Σ_m a sin³(k_im π t / T)`` until ``T``, then ``q0`` held: position,
+    velocity and acceleration continuous (``sin³`` and its two derivatives vanish at
+    the multiples of π)."""
+
+    def __init__(self, q0, T, amplitude=0.15):
+        self.q0, self.T, self.a = np.asarray(q0, dtype=float), T, amplitude
+        n = self.q0.size
+        self.k = np.array([[1 + i, 3 + 2 * i] for i in range(n)], dtype=float)
+        self.n = n
+
+    def __call__(self, t):
+        if t >= self.T:
+            return self.q0.copy(), np.zeros(self.n), np.zeros(self.n)
+        w = self.k * np.pi / self.T
+        s, c = np.sin(w * t), np.cos(w * t)
+        q = self.q0 + self.a * (s ** 3).sum(axis=1)
+        dq = self.a * (3 * s ** 2 * c * w).sum(axis=1)
+        ddq = self.a * (3 * w ** 2 * (2 * s * c ** 2 - s ** 3)).sum(axis=1)
+        return q, dq, ddq
+
+
+@pytest.mark.slow
+def test_the_memory_keeps_learning_when_the_motion_stops():
+    """Excite for 0.4 s, then hold still: with the memory Θ^ keeps converging (the
+    stack has full rank), without it Θ^ stays where the excitation left it."""
+    errors = {}
+    for history in (16, 0):
+        built = _scenario("ur5", history=history, select_every=20).replace(
+            duration=1.5).build()
+        q0 = built.trajectory(0.0)[0]
+        trajectory = _ExciteThenHold(q0, 0.4)
+        loop = _loop(built, trajectory)
+        theta = built.theta_true
+        log = CycleLog(15000, 100, 6, theta.size)
+        loop.run(4000, log)
+        at_stop = np.linalg.norm(built.controller.theta - theta) / np.linalg.norm(theta)
+        loop.run(11000, log)
+        at_end = np.linalg.norm(built.controller.theta - theta) / np.linalg.norm(theta)
+        errors[history] = (at_stop, at_end, built.controller.tuning.summary())
+    at_stop, at_end, summary = errors[16]
+    assert summary["stack_full_rank"]
+    assert at_stop > 1e-2  # the excitation alone has not done it...
+    assert at_end <= 1e-3 * at_stop  # ...the memory has
+    at_stop0, at_end0, summary0 = errors[0]
+    assert not summary0["stack_full_rank"]
+    assert at_end0 >= 0.5 * at_stop0
+
+
+@pytest.mark.parametrize("settings, match", [
+    ({"history": -1}, r"composite tuning\.history: must be >= 0"),
+    ({"forgetting": -1.0}, r"composite tuning\.forgetting: must be >= 0"),
+    ({"bandwidth": 0.0}, r"composite tuning\.bandwidth: must be > 0"),
+    ({"gain_bound": 1.0, "gain_start": 10.0}, r"gain_bound .* must be >= gain_start"),
+    ({"gain_floor": 10.0, "gain_start": 1.0}, r"gain_floor .* must be < gain_start"),
+    ({"select_every": 0}, r"composite tuning\.select_every: must be >= 1"),
+])
+def test_bad_settings_are_refused(settings, match, ur5_dyn):
+    space = make_parameter_space("base", ur5_dyn)
+    with pytest.raises(GainError, match=match):
+        make_controller("composite-slotine-li", space, space.true_parameters(), **settings)
+    with pytest.raises(GainError, match=match):
+        CompositeTuning(**settings)
+
+
+@pytest.mark.parametrize("gains, match", [
+    ({"history": -2}, r"gains\.history: must be >= 0, got -2"),
+    ({"forgetting": -0.5}, r"gains\.forgetting: must be >= 0 \[1/s\]"),
+    ({"gain_bound": 0.0}, r"gains\.gain_bound: must be > 0"),
+])
+def test_scenario_keys_are_checked(gains, match):
+    with pytest.raises(ScenarioError, match=match):
+        Scenario.from_dict({"name": "x", "controller": COMPOSITE, "gains": gains})
+
+
+def test_without_memory_the_summary_says_it_never_had_full_rank():
+    built = _scenario("ur5", history=0).replace(duration=0.01).build()
+    result = built.run()
+    composite = result.metadata["composite"]
+    assert composite["history"] == 0 and not composite["stack_full_rank"]
+    assert composite["cycle"] == 100
+    assert np.all(np.isfinite(result.theta_hat))
+
+
+def test_the_log_cholesky_space_is_refused_with_the_fix(ur5_dyn):
+    space = make_parameter_space("log-cholesky", ur5_dyn)
+    controller = make_controller("composite-slotine-li", space, space.true_parameters())
+    with pytest.raises(ValueError, match="parameter_space = 'base'"):
+        controller.reset(1e-3)
