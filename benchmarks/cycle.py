@@ -28,6 +28,10 @@ Prints, as Markdown tables:
    modified Slotine-Li with and without RFPT, the natural law with and without)
    next to the same law unguarded in the base space (for the natural law: the
    Lyapunov law it preconditions), alternating in the same repeats.
+8. (docs/method.md §18) The composite law + RFPT next to the modified Slotine-Li
+   + RFPT, alternating in the same repeats, base space: ur5, panda and
+   (``--composite-robots``) bigger robots such as tiago (dim 310), with its
+   default memory and without (``history = 0``).
 
 Times are medians over ``--repeats`` repeats of ``--cycles`` cycles (each
 repeat a fresh start), best repeat in brackets; each repeat times the loop
@@ -55,6 +59,7 @@ import pinocchio as pin
 
 from adaptive_rfpt.controllers import (
     CONTROLLERS,
+    CompositeTuning,
     InertiaSafeguard,
     RFPTDeformation,
     make_controller,
@@ -172,7 +177,9 @@ def floor_calls(ctrl) -> dict[str, float]:
     computed torque ``Z(q, dq, a)`` one; the geometric tuning adds
     ``Z(q, dq, ddq)`` (one R'), the Lyapunov law reuses Y or (with the RFPT)
     needs its own; R' is R, or R0 for split gravity. The safeguard's inertia
-    basis is n R0 calls every ``every`` cycles.
+    basis is n R0 calls every ``every`` cycles. The composite law's prediction
+    (docs/method.md §18) adds two R0 (the momentum at ``q`` and at the previous
+    ``q``) and one R' (``Z(q, dq, 0)``).
     """
     split = ctrl.terms.column_map.g_width > 0
     prime = "R0" if split else "R"
@@ -188,6 +195,9 @@ def floor_calls(ctrl) -> dict[str, float]:
     elif mode == TUNE_SLOTINE_LI:
         calls[prime] += 1
         calls["R0"] += 1
+    if isinstance(ctrl.tuning, CompositeTuning):
+        calls["R0"] += 2
+        calls[prime] += 1
     if split:
         calls["Rg"] = 1.0
     guard = ctrl.safeguard
@@ -325,6 +335,29 @@ PHYSICAL_PAIRS = (
     ("slotine-li", "natural-slotine-li"),
     ("slotine-li + rfpt", "natural-slotine-li-rfpt"),
 )
+
+
+def composite_table(repeats, cycles, robots) -> list[dict]:
+    """The composite law + RFPT (with its default memory, and without) against the
+    modified Slotine-Li + RFPT, base space, alternating in the same repeats."""
+    rows = []
+    for robot in robots:
+        base = arm_setup(robot, PAPER_CONTROLLER)
+        for history in (None, 0):
+            setup = arm_setup(robot, "composite-slotine-li-rfpt")
+            if history is not None:
+                tuning = CompositeTuning(history=history)
+                setup[1].tuning = tuning
+            composite_us, modified_us, ratio, worst = paired_times(setup, base, repeats,
+                                                                   cycles)
+            tuning = setup[1].tuning
+            rows.append({"robot": robot, "n": base[0].n, "dim": base[1].space.dim,
+                         "history": int(tuning.values["history"]),
+                         "modified": modified_us, "composite": composite_us, "ratio": ratio,
+                         "ratio_worst": worst})
+            print(f"  {robot:17s} history {rows[-1]['history']:3d} {composite_us:8.1f} µs vs "
+                  f"{modified_us:8.1f} µs ({ratio:.2f}×)", file=sys.stderr)
+    return rows
 
 
 def _physical_setup(robot: str, controller: str, space_name: str):
@@ -506,10 +539,13 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--cycles", type=int, default=3000)
     parser.add_argument("--long", action="store_true", help="also the 600 s memory run")
-    for part in ("controllers", "features", "physical", "cli", "memory", "scaling", "compile"):
+    for part in ("controllers", "features", "physical", "composite", "cli", "memory",
+                 "scaling", "compile"):
         parser.add_argument(f"--skip-{part}", action="store_true")
     parser.add_argument("--robots", default=",".join(SCALING_ROBOTS))
     parser.add_argument("--table-robots", default="cart_beam_hamper,ur5,panda")
+    parser.add_argument("--composite-robots", default="ur5,panda",
+                        help="robots of the composite law's table (e.g. ur5,panda,tiago)")
     parser.add_argument("--json", help="also write all numbers to this file")
     args = parser.parse_args(argv)
 
@@ -538,6 +574,17 @@ def main(argv=None) -> None:
         for r in rows:
             print(f"| {r['robot']} | {r['physical']} vs {r['base']} | {r['base_us']:.1f} "
                   f"({r['base_dim']}) | {r['physical_us']:.1f} ({r['dim']}) | {r['ratio']:.2f} "
+                  f"| {r['ratio_worst']:.2f} |")
+        print()
+    if not args.skip_composite:
+        robots = [r for r in args.composite_robots.split(",") if r]
+        report["composite"] = rows = composite_table(args.repeats, args.cycles, robots)
+        print("| robot (n, base dim) | memory (history) | modified Slotine-Li + RFPT µs "
+              "| composite + RFPT µs | ratio (paired median) | worst repeat |\n"
+              "|---|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['robot']} ({r['n']}, {r['dim']}) | {r['history']} "
+                  f"| {r['modified']:.1f} | {r['composite']:.1f} | {r['ratio']:.2f} "
                   f"| {r['ratio_worst']:.2f} |")
         print()
     if not args.skip_cli:

@@ -14,6 +14,7 @@ from adaptive_rfpt.controllers.least_squares_gain import (
     smallest_eigenvalue,
 )
 from adaptive_rfpt.dynamics import make_parameter_space
+from adaptive_rfpt.kernels import NUMBA_ENABLED
 from adaptive_rfpt.scenarios import Scenario, ScenarioError, get_scenario
 from adaptive_rfpt.simulation import ClosedLoop, CycleLog
 
@@ -181,15 +182,16 @@ class _ExciteThenHold:
 
 @pytest.mark.slow
 def test_the_memory_keeps_learning_when_the_motion_stops():
-    """Excite for 0.4 s, then hold still: with the memory Θ^ keeps converging (the
-    stack has full rank), without it Θ^ stays where the excitation left it."""
+    """A gentle excitation for 0.4 s, then 1.1 s still, with a cautious gain (P(0) = 1e3,
+    the prior still weighs at the stop): with the memory Θ^ keeps converging (measured
+    0.12 at the stop, 1e-8 at 1.5 s); without it Θ^ stays where the excitation left it
+    (measured 0.158 and 0.155)."""
     errors = {}
     for history in (16, 0):
-        built = _scenario("ur5", history=history, select_every=20).replace(
-            duration=1.5).build()
+        built = _scenario("ur5", history=history, select_every=20, gain_start=1e3,
+                          gain_bound=1e6, forgetting=5.0).replace(duration=1.5).build()
         q0 = built.trajectory(0.0)[0]
-        trajectory = _ExciteThenHold(q0, 0.4)
-        loop = _loop(built, trajectory)
+        loop = _loop(built, _ExciteThenHold(q0, 0.4, amplitude=0.02))
         theta = built.theta_true
         log = CycleLog(15000, 100, 6, theta.size)
         loop.run(4000, log)
@@ -200,10 +202,10 @@ def test_the_memory_keeps_learning_when_the_motion_stops():
     at_stop, at_end, summary = errors[16]
     assert summary["stack_full_rank"]
     assert at_stop > 1e-2  # the excitation alone has not done it...
-    assert at_end <= 1e-3 * at_stop  # ...the memory has
+    assert at_end <= 1e-6  # ...the memory has, while the robot held still
     at_stop0, at_end0, summary0 = errors[0]
     assert not summary0["stack_full_rank"]
-    assert at_end0 >= 0.5 * at_stop0
+    assert at_stop0 > 1e-2 and at_end0 >= 0.5 * at_stop0
 
 
 @pytest.mark.parametrize("settings, match", [
@@ -246,3 +248,44 @@ def test_the_log_cholesky_space_is_refused_with_the_fix(ur5_dyn):
     controller = make_controller("composite-slotine-li", space, space.true_parameters())
     with pytest.raises(ValueError, match="parameter_space = 'base'"):
         controller.reset(1e-3)
+
+
+_PLAIN_SCRIPT = """
+import sys
+import numpy as np
+from adaptive_rfpt import kernels
+from adaptive_rfpt.scenarios import get_scenario
+sc = get_scenario("ur5")
+sc = sc.replace(controller="composite-slotine-li-rfpt", duration=0.006,
+                gains={**sc.gains, "select_every": 5, "gain_check": 7})
+result = sc.build().run()
+np.savez(sys.argv[1], theta=result.theta_hat, tau=result.tau,
+         numba=np.array([kernels.NUMBA_ENABLED]))
+"""
+
+
+@pytest.mark.skipif(not NUMBA_ENABLED, reason="numba is not installed or switched off")
+def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path):
+    """The one implementation: the compiled cycle and the plain-Python run of the same
+    kernels (the memory offered every 5 cycles, the floor checked every 7)."""
+    import os
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    from adaptive_rfpt.kernels import NO_NUMBA_ENV
+
+    root = Path(__file__).resolve().parents[2]
+    script = tmp_path / "composite_script.py"
+    script.write_text(_PLAIN_SCRIPT)
+    runs = {}
+    for label, extra in (("plain", {NO_NUMBA_ENV: "1"}), ("compiled", {})):
+        env = dict(os.environ, **extra)
+        env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
+        subprocess.run([sys.executable, str(script), str(tmp_path / f"{label}.npz")],
+                       env=env, check=True, capture_output=True, text=True)
+        runs[label] = dict(np.load(tmp_path / f"{label}.npz"))
+    assert runs["compiled"]["numba"][0] and not runs["plain"]["numba"][0]
+    assert np.ptp(runs["compiled"]["theta"], axis=0).max() > 0.0  # the estimate moved
+    for key in ("theta", "tau"):
+        np.testing.assert_array_equal(runs["compiled"][key], runs["plain"][key], err_msg=key)

@@ -106,7 +106,8 @@ def test_only_compiled_tuning_laws(cbh_dyn):
 
     space = paper_space(cbh_dyn)
     ctrl = RobotController(space, space.true_parameters(), tuning=MyLaw())
-    with pytest.raises(TypeError, match="GeometricTuning, a LyapunovTuning or a NaturalTuning"):
+    with pytest.raises(TypeError, match="GeometricTuning, a LyapunovTuning, a NaturalTuning or a "
+                                        "CompositeTuning"):
         ctrl.reset(1e-3)
 
 

@@ -215,6 +215,10 @@ def test_every_controller_runs_a_one_joint_robot(name, space_name, pendulum_urdf
             with pytest.raises(ValueError, match="log-cholesky"):
                 make_controller(name, space, theta, **_gains(name))
             continue
+        if name.startswith("composite") and space_name == "log-cholesky":
+            with pytest.raises(ValueError, match="parameter_space = 'base'"):
+                make_controller(name, space, theta, **_gains(name)).reset(1e-3)
+            continue
         controller = make_controller(name, space, theta * 1.2, **_gains(name))
         traj = SumOfSines([[0.2, 0.05]], [[1.0, 3.0]])
         result = simulate(Plant(dyn), controller, traj, duration=0.5, log_every=10)
