@@ -192,7 +192,8 @@ def floor_calls(ctrl) -> dict[str, float]:
         calls[prime] += 1
     if mode == TUNE_RESPONSE:
         calls[prime] += 1
-    elif mode == TUNE_SLOTINE_LI:
+    elif mode == TUNE_SLOTINE_LI and not (isinstance(ctrl.tuning, CompositeTuning)
+                                          and ctrl.tuning.values["tracking"] == 0.0):
         calls[prime] += 1
         calls["R0"] += 1
     if isinstance(ctrl.tuning, CompositeTuning):

@@ -534,10 +534,11 @@ class RobotController:
         mode = self.record[0]["tuning_regressor"]
         terms = self.terms
         if isinstance(self.tuning, CompositeTuning):
-            # Y(q, dq, v, dv) when the torque's regressor is not it, and the prediction's
-            # blocks at q, the previous q and dq (docs/method.md §18).
+            # Y(q, dq, v, dv) when the torque's regressor is not it and its term counts
+            # (tracking > 0: with 0 the term is 0 · Y, whatever Y holds), and the
+            # prediction's blocks at q, the previous q and dq (docs/method.md §18).
             predict = terms.prediction_call(self.q, self.tuning.composite["q_prev"], self.dq)
-            if mode != TUNE_SLOTINE_LI:
+            if mode != TUNE_SLOTINE_LI or self.tuning.values["tracking"] == 0.0:
                 return predict
             slotine_li = terms.slotine_li_call(self.q, self.dq, self.v, self.dv, self.plus,
                                                self.minus)
