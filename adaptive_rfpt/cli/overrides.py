@@ -59,9 +59,9 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
     ``viscous`` takes the values ``b`` [N s/m or N m s/rad], then the Coulomb
     level and its smoothing velocity in order; ``KEY=VALUE`` sets any parameter
     of the friction model (``sigma0, sigma1, sigma2, Fc, Fs, vs`` for LuGre;
-    ``viscous, coulomb, v_eps``).
+    ``viscous, coulomb, v_eps``) and LuGre's ``bristle=explicit`` (or ``exact``).
     """
-    from ..scenarios import DISTURBANCE_TYPES
+    from ..scenarios.specs import disturbance_keys
     from ..scenarios.value_checks import suggest
 
     text = text.strip()
@@ -82,7 +82,7 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
             raise argparse.ArgumentTypeError(f"empty joint name in {text!r}")
         joints.append(int(j) if j.isdigit() else j)
     spec: dict[str, Any] = {"type": kind, "joints": joints}
-    allowed = [f for f in DISTURBANCE_TYPES[kind].__dataclass_fields__ if f != "joints"]
+    allowed = disturbance_keys(kind) + (["bristle"] if kind == "lugre" else [])
     positional = list(_FRICTION_POSITIONAL[kind])
     for chunk in parts[2:]:
         for item in chunk.split(","):
@@ -102,6 +102,9 @@ def parse_friction(text: str) -> list[dict[str, Any]]:
                     raise argparse.ArgumentTypeError(
                         f"too many values in {text!r}: use KEY=VALUE with {', '.join(allowed)}")
                 key, value = positional.pop(0), item
+            if key == "bristle":
+                spec[key] = value  # exact or explicit, checked with the scenario
+                continue
             try:
                 number = float(value)
             except ValueError:

@@ -52,9 +52,11 @@ FRICTION_HELP = """\
 friction at some joints, replacing the scenario's disturbances (repeatable):
 TYPE:JOINTS[:VALUES][:KEY=VALUE,...] with TYPE lugre or viscous and JOINTS
 comma-separated names or model indices. Examples: lugre:cart (the paper's
-LuGre values), lugre:0:Fc=20,Fs=30, viscous:beam:2.5 (b = 2.5 N m s/rad),
+LuGre values; on another robot values scaled to each joint's effort limit and
+inertia), lugre:0:Fc=20,Fs=30, viscous:beam:2.5 (b = 2.5 N m s/rad),
 viscous:0,1:1.0:coulomb=0.5; 'none' removes all disturbances. LuGre keys:
-sigma0 sigma1 sigma2 Fc Fs vs; viscous keys: viscous coulomb v_eps"""
+sigma0 sigma1 sigma2 Fc Fs vs, bristle=explicit (default exact over dt);
+viscous keys: viscous coulomb v_eps"""
 
 SET_HELP = """\
 set any scenario setting (repeatable, applied after the other options):

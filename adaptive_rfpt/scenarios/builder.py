@@ -22,7 +22,7 @@ from ..checks import LIMIT_TOLERANCE, TrajectoryLimitWarning, warn_trajectory_li
 from ..controllers import CONTROLLERS, make_controller
 from ..controllers.safeguard import InertiaSafeguard
 from ..controllers.tuning import NaturalTuning
-from ..disturbances import LuGreFriction
+from ..disturbances import LuGreFriction, scaled_lugre
 from ..dynamics import (
     CartBeamHamperDynamics,
     ParameterSpace,
@@ -98,7 +98,10 @@ def build(scenario) -> BuiltScenario:
         here = at("disturbances").at(i)
         joints = [_joint_index(j, names, here.at("joints")) for j in d.joints]
         with reported_at(here):
-            friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
+            if d.kind == "lugre":
+                friction += lugre_models(joints, d.parameters, spec, robot, plant_dynamics)
+            else:
+                friction.append(s.DISTURBANCE_TYPES[d.kind](joints, **d.parameters))
     # The URDF's joint damping and friction, in the plant if asked for (§10).
     if spec.plant_engine != "closed-form":
         if spec.robot.urdf_friction:
@@ -162,6 +165,27 @@ def warn_urdf_friction_ignored(robot) -> None:
         f"({shown}); the plant leaves them out: set robot.urdf_friction = true (--set "
         "robot.urdf_friction=true) to apply them as viscous and Coulomb friction",
         JointFrictionWarning, stacklevel=3)
+
+
+def lugre_models(joints: list[int], parameters: dict[str, Any], spec, robot,
+                 dynamics) -> list[LuGreFriction]:
+    """The plant's LuGre friction of one scenario entry (docs/method.md §10).
+
+    The bristle update is exact over the run's ``dt`` unless the entry says
+    ``bristle = "explicit"`` (the paper's scenarios). On the paper's plant the
+    values not given are the paper's; on another robot they are scaled to each
+    joint (:func:`~adaptive_rfpt.disturbances.scaled_lugre`: its effort limit,
+    its ``(H⁻¹)_jj`` at the neutral configuration, ``dt``), one model per joint.
+    """
+    values = dict(parameters)
+    step = 0.0 if values.pop("bristle", s.BRISTLE_EXACT) == s.BRISTLE_EXPLICIT else spec.dt
+    if spec.robot.name == "cart_beam_hamper":
+        return [LuGreFriction(joints, step=step, **values)]
+    mobility = np.diag(np.linalg.inv(np.asarray(dynamics.inertia(robot.neutral()),
+                                                dtype=float)))
+    effort = np.asarray(robot.effort_limits, dtype=float)
+    return [scaled_lugre(j, float(effort[j]), float(mobility[j]), spec.dt, values, step)
+            for j in joints]
 
 
 def friction_parameters(models, joint_names: list[str]) -> dict[str, float]:

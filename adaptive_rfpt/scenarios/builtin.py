@@ -19,8 +19,9 @@ __all__ = ["ARM_GAINS", "BUILTIN_SCENARIOS", "DEFAULT_SAFEGUARD", "PAPER_FRICTIO
 
 #: The paper's approximate model (docs/method.md §2).
 PAPER_MODEL = {"parameters": {"M": 60.0, "m": 20.0, "theta": 50.0, "L": 2.5, "g": 8.0}}
-#: LuGre at the cart (model joint 0, paper axle 3) with the values of docs/method.md §10.
-PAPER_LUGRE = {"type": "lugre", "joints": ["cart"]}
+#: LuGre at the cart (model joint 0, paper axle 3) with the values of docs/method.md §10
+#: and the paper's explicit bristle update.
+PAPER_LUGRE = {"type": "lugre", "joints": ["cart"], "bristle": "explicit"}
 #: The paper space plus viscous and Coulomb friction columns at the cart, after
 #: Θ1..Θ5 (docs/method.md §15; their estimates start at zero).
 PAPER_FRICTION_SPACE = {"kind": "paper", "viscous": ["cart"], "coulomb": ["cart"]}

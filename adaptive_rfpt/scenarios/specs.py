@@ -644,6 +644,19 @@ class InitialStateSpec:
 # -- the plant -----------------------------------------------------------------------
 
 
+#: A LuGre entry's ``bristle`` update (docs/method.md §10): exact over the run's
+#: step (default), or the paper's explicit Euler step.
+BRISTLE_EXACT, BRISTLE_EXPLICIT = "exact", "explicit"
+BRISTLE_UPDATES = (BRISTLE_EXACT, BRISTLE_EXPLICIT)
+
+
+def disturbance_keys(kind: str) -> list[str]:
+    """The numeric scenario keys of a friction ``kind`` (its model's fields but
+    ``joints`` and the run's ``step``)."""
+    return [f.name for f in dataclasses.fields(DISTURBANCE_TYPES[kind])
+            if f.name not in ("joints", "step")]
+
+
 @dataclass(frozen=True)
 class DisturbanceSpec:
     """Friction at some joints: ``kind`` of :data:`DISTURBANCE_TYPES`, ``joints``
@@ -657,12 +670,16 @@ class DisturbanceSpec:
     def parse(cls, value: Any, where: Where) -> DisturbanceSpec:
         data = v.table(value, where)
         kind = v.required_choice(data, "type", where, DISTURBANCE_TYPES)
-        names = [f.name for f in dataclasses.fields(DISTURBANCE_TYPES[kind]) if f.name != "joints"]
-        v.table(data, where, ("type", "joints", *names))
+        names = disturbance_keys(kind)
+        choices = ("bristle",) if kind == "lugre" else ()
+        v.table(data, where, ("type", "joints", *names, *choices))
         joints = _joint_list(v.require(data, "joints", where, "the joints it acts at (names or "
                                        "model indices)"), where.at("joints"))
-        parameters = {k: v.number(data[k], where.at(k), nonnegative=True)
-                      for k in names if k in data}
+        parameters: dict[str, Any] = {k: v.number(data[k], where.at(k), nonnegative=True)
+                                      for k in names if k in data}
+        if "bristle" in data:
+            parameters["bristle"] = v.choice(data["bristle"], where.at("bristle"),
+                                             BRISTLE_UPDATES)
         return cls(kind, joints, parameters)
 
     def to_data(self) -> dict[str, Any]:

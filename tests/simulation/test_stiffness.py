@@ -16,21 +16,26 @@ LIGHT = """<robot name="light"><link name="base"/>
 </robot>"""
 
 
-def light_run(sigma0: float, sigma1: float) -> Scenario:
+def light_run(sigma0: float, sigma1: float, bristle: str = "exact") -> Scenario:
     return Scenario(name="light", robot={"name": LIGHT}, trajectory={"type": "excitation"},
                     duration=0.02, parameter_space="base",
                     disturbances=[{"type": "lugre", "joints": ["lift"], "sigma0": sigma0,
-                                   "sigma1": sigma1, "Fc": 0.1, "Fs": 0.15}])
+                                   "sigma1": sigma1, "Fc": 0.1, "Fs": 0.15,
+                                   "bristle": bristle}])
 
 
 def test_a_divergence_under_stiff_lugre_names_it_with_its_numbers():
     with pytest.raises(DivergenceError) as info:
-        light_run(1e5, 1e5 ** 0.5).run()
+        light_run(1e5, 1e5 ** 0.5, bristle="explicit").run()
     message = str(info.value)
     assert "likely cause: the LuGre friction at 'lift'" in message
     # dt (sigma1 + sigma2) m = 1e-4 * (316.2 + 0.4) * 476.2 = 15.1
     assert "dt (sigma1 + sigma2) m = 15.1" in message
     assert "lower dt, or scale sigma0 and sigma1 down to the joint" in message
+
+
+def test_the_exact_bristle_update_survives_what_the_explicit_step_does_not():
+    assert light_run(1e5, 1e5 ** 0.5).run().status == "completed"
 
 
 def test_lugre_scaled_to_the_joint_runs():
