@@ -6,12 +6,20 @@ import sys
 
 from .common import EXIT_OK, show, subparser
 
+#: A floating-base robot's reason for refusal is cut to this many characters.
+REASON_WIDTH = 160
+
 
 def add_parser(subs):
     robots = subparser(subs, "robots", "list the robots: bundled and example-robot-data",
                        "example:\n  adaptive-rfpt robots")
     robots.add_argument("--all", action="store_true",
                         help="load every example-robot-data robot to show its DoF (slow)")
+    robots.add_argument("--floating", action="store_true",
+                        help="only the floating-base robots, with --fix-base: DoF and the "
+                             "gravity load at the neutral pose (slow)")
+    robots.add_argument("--markdown", action="store_true",
+                        help="print the list as a Markdown table (as in the README)")
     robots.set_defaults(func=command)
     return robots
 
@@ -38,7 +46,10 @@ def _fixed_base_row(name: str) -> tuple[str, str, str]:
     try:
         robot = load_robot(name, fix_base=True)
     except RobotLoadError as exc:
-        return "-", "no", f"with --fix-base: {str(exc).splitlines()[0]}"
+        reason = str(exc).splitlines()[0]
+        if len(reason) > REASON_WIDTH:
+            reason = reason[:REASON_WIDTH - 3] + "..."
+        return "-", "no", f"with --fix-base: {reason}"
     return str(robot.n), "--fix-base", gravity_load_text(robot)
 
 
@@ -62,9 +73,27 @@ def gravity_load_text(robot) -> str:
     return f"gravity beyond the effort limit of {shown} (lock them)"
 
 
+def _markdown(rows) -> None:
+    show("| robot | DoF | usable | joints / reason / load |")
+    show("|---|---:|---|---|")
+    for name, dof, usable, detail in rows:
+        show(f"| {name} | {dof} | {usable} | {detail} |")
+
+
 def command(args) -> int:
     from ..robots import BUNDLED, STANDARD_ARMS
-    from ..robots.loader import example_robot_data_names
+    from ..robots.loader import example_robot_data_names, floating_base_robots
+
+    if args.floating:
+        rows = [(name, *_fixed_base_row(name)) for name in floating_base_robots()]
+        if args.markdown:
+            _markdown(rows)
+            return EXIT_OK
+        width = max(len(r[0]) for r in rows)
+        show(f"{'name':<{width}}  DoF  usable             load with --fix-base / reason")
+        for name, dof, usable, detail in rows:
+            show(f"{name:<{width}}  {dof:>3}  {usable:<17}  {detail}")
+        return EXIT_OK
 
     try:
         others = [n for n in example_robot_data_names() if n not in BUNDLED]
@@ -75,6 +104,9 @@ def command(args) -> int:
     if args.all:
         checked += [n for n in others if n not in checked]
     rows = [(name, *_robot_row(name)) for name in checked]
+    if args.markdown:
+        _markdown(rows)
+        return EXIT_OK
     width = max(len(r[0]) for r in rows)
     show(f"{'name':<{width}}  DoF  fixed-base usable  joints (model order) / reason / load")
     for name, dof, usable, detail in rows:

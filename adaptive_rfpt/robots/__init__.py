@@ -18,6 +18,7 @@ from .loader import (
     available_robots,
     bundled_urdf_path,
     fixed_base_robots,
+    floating_base_robots,
     load_robot,
 )
 from .meshes import MissingMeshWarning
@@ -43,5 +44,6 @@ __all__ = [
     "bundled_urdf_path",
     "cart_beam_hamper_urdf",
     "fixed_base_robots",
+    "floating_base_robots",
     "load_robot",
 ]

@@ -192,6 +192,16 @@ def fixed_base_robots() -> list[str]:
                   if not getattr(loader, "free_flyer", True))
 
 
+def floating_base_robots() -> list[str]:
+    """The floating-base example-robot-data robots, sorted (41 with
+    example-robot-data 5.0): those whose loader adds a free flyer. Each needs
+    ``load_robot(name, fix_base=True)`` (``--fix-base``)."""
+    from example_robot_data.robots_loader import ROBOTS
+
+    return sorted(name for name, loader in ROBOTS.items()
+                  if getattr(loader, "free_flyer", True))
+
+
 def available_robots() -> list[str]:
     """Bundled names first, then the example-robot-data names."""
     return list(BUNDLED) + [n for n in example_robot_data_names() if n not in BUNDLED]
@@ -628,6 +638,7 @@ def _reduced_model(model, ids: list[int], q0: np.ndarray):
     b1_z1): Pinocchio's reduction looks some frames up by name alone and fails
     there, so such frames (other than joints' own) are renamed for the reduction
     and get their names back after it."""
+    model = _ordered_limits(model)
     counts: dict[str, int] = {}
     for frame in model.frames:
         counts[str(frame.name)] = counts.get(str(frame.name), 0) + 1
@@ -646,6 +657,25 @@ def _reduced_model(model, ids: list[int], q0: np.ndarray):
             frame.name = str(frame.name).split(_CLASH_MARK)[0]
             reduced.frames[k] = frame
     return reduced
+
+
+def _ordered_limits(model):
+    """``model``, or a copy whose lower velocity and effort limits that exceed the
+    upper ones are minus the upper ones. example-robot-data's talos_legs has every
+    lower velocity limit at +1.8e308, and Pinocchio refuses to reduce such a model
+    ("Some components of min_velocity are greater than max_velocity")."""
+    pairs = [(lower, upper) for lower, upper in (("lowerVelocityLimit", "upperVelocityLimit"),
+                                                 ("lowerEffortLimit", "upperEffortLimit"))
+             if hasattr(model, lower) and hasattr(model, upper)]
+    bad = [(lo, up) for lo, up in pairs
+           if np.any(np.asarray(getattr(model, lo)) > np.asarray(getattr(model, up)))]
+    if not bad:
+        return model
+    model = pin.Model(model)
+    for lo, up in bad:
+        lower, upper = np.array(getattr(model, lo)), np.array(getattr(model, up))
+        setattr(model, lo, np.where(lower > upper, -upper, lower))
+    return model
 
 
 def reduced_geometry(model, reduced, geometry):
