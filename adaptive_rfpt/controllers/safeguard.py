@@ -11,8 +11,13 @@ contraction and the tracking error grows to the size of the motion.
 
     H^(q) ⪰ μ I            (``mu``, absolute, [kg m² or kg])   and/or
     H^(q) ⪰ ρ H^_0(q)      (``relative`` ρ, unit-free; H^_0: the initial model)
+    H^(q) ⪯ κ H^_0(q)      (``upper`` κ > 1, unit-free; 0: off)
 
-at the configuration where the new estimate is used. The second form implies
+at the configuration where the new estimate is used. The upper bound keeps
+the RFPT's ``H⁻¹ H^`` below κ times its start (the iteration contracts only
+for eigenvalues below ``2 / (B_c A_c |K_c|)`` = 20, docs/method.md §7): a
+tuning step that is small for the heavy links can multiply the inertia of a
+light wrist (docs/method.md §9). The second form implies
 ``λ_min(H^(q)) ≥ ρ λ_min(H^_0(q))`` and needs no units, so it is the default
 (ρ = 0.1). Both conditions are linear matrix inequalities in Θ^, because
 ``H^(q) = B(q) @ Θ^`` with the parameter space's inertia basis ``B``
@@ -50,11 +55,14 @@ from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .gains import positive_scalar
 from .model_inertia import model_inertia
 
-#: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
+#: The default upper bound κ of ``H^ ⪯ κ H^_0`` (docs/method.md §9 [choice]): with the
+#: arms' 1.5× model it keeps ``H⁻¹ H^`` below 15, inside the RFPT's region (< 20).
+UPPER = 10.0
+#: Settings (``mu``, ``relative``, ``upper``, ``every``, ``halvings``, ``bisections``) and
 #: state (``cycle``: tuning steps seen, the counters and minima of
 #: :meth:`InertiaSafeguard.diagnostics`) of a safeguard.
 SAFEGUARD = np.dtype([
-    ("mu", np.float64), ("relative", np.float64), ("every", np.int64),
+    ("mu", np.float64), ("relative", np.float64), ("upper", np.float64), ("every", np.int64),
     ("halvings", np.int64), ("bisections", np.int64),
     ("cycle", np.int64), ("checks", np.int64), ("interventions", np.int64),
     ("backtracks", np.int64), ("projections", np.int64), ("failures", np.int64),
@@ -78,8 +86,8 @@ def _copy(src, dst):
 
 @kernel(inline=False)
 def admissible(rec, B, theta, H0, H, D, L):
-    """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones);
-    ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
+    """Whether ``H^(Θ) ⪰ μ I``, ``H^(Θ) ⪰ ρ H^_0`` and ``H^(Θ) ⪯ κ H^_0`` hold strictly
+    (the enabled ones); ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
     s = rec[0]
     model_inertia(B, theta, H)
     if s["mu"] > 0.0 and not cholesky(H, s["mu"], L):
@@ -90,6 +98,14 @@ def admissible(rec, B, theta, H0, H, D, L):
         for i in range(n):
             for j in range(n):
                 D[i, j] = H[i, j] - rho * H0[i, j]
+        if not cholesky(D, 0.0, L):
+            return False
+    kappa = s["upper"]
+    if kappa > 0.0:
+        n = H.shape[0]
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = kappa * H0[i, j] - H[i, j]
         if not cholesky(D, 0.0, L):
             return False
     return True
@@ -186,10 +202,12 @@ def safeguard_limit(rec, guard, theta_next):
 
 
 class InertiaSafeguard:
-    """Limit tuning steps so that ``H^(q) ⪰ μ I`` and ``H^(q) ⪰ ρ H^_0(q)``.
+    """Limit tuning steps so that ``H^(q) ⪰ μ I``, ``H^(q) ⪰ ρ H^_0(q)`` and
+    ``H^(q) ⪯ κ H^_0(q)``.
 
     ``mu`` [kg m² / kg] absolute bound (None or 0: off), ``relative`` ρ in
-    [0, 1) (None or 0: off; at least one must be on), ``every`` cycles
+    [0, 1) (None or 0: off; at least one of the two must be on), ``upper`` κ > 1
+    (default :data:`UPPER`; None or 0: off), ``every`` cycles
     between checks, ``halvings`` of a rejected step, ``bisections`` of the
     projection towards Θ^_0.
 
@@ -205,6 +223,7 @@ class InertiaSafeguard:
         *,
         mu: float | None = None,
         relative: float | None = 0.1,
+        upper: float | None = None,
         every: int = 10,
         halvings: int = 12,
         bisections: int = 20,
@@ -218,11 +237,15 @@ class InertiaSafeguard:
             raise ValueError(f"safeguard relative must be < 1, got {relative!r}")
         if mu == 0.0 and relative == 0.0:
             raise ValueError("the safeguard needs mu > 0 or relative > 0")
+        upper = UPPER if upper is None else positive_scalar(upper, "safeguard upper",
+                                                            allow_zero=True)
+        if 0.0 < upper <= 1.0:
+            raise ValueError(f"safeguard upper must be > 1 (0: off), got {upper!r}")
         if int(every) != every or every < 1:
             raise ValueError(f"safeguard every must be a whole number >= 1, got {every!r}")
         self.record = record(SAFEGUARD)
         s = self.record[0]
-        s["mu"], s["relative"], s["every"] = mu, relative, int(every)
+        s["mu"], s["relative"], s["upper"], s["every"] = mu, relative, upper, int(every)
         s["halvings"], s["bisections"] = int(halvings), int(bisections)
         self.space = None
         self.anchor: np.ndarray | None = None
@@ -231,6 +254,7 @@ class InertiaSafeguard:
 
     mu = property(lambda self: float(self.record[0]["mu"]))
     relative = property(lambda self: float(self.record[0]["relative"]))
+    upper = property(lambda self: float(self.record[0]["upper"]))
     every = property(lambda self: int(self.record[0]["every"]))
     halvings = property(lambda self: int(self.record[0]["halvings"]))
     bisections = property(lambda self: int(self.record[0]["bisections"]))
@@ -318,6 +342,7 @@ class InertiaSafeguard:
         return {
             "mu": self.mu,
             "relative": self.relative,
+            "upper": self.upper,
             "every": self.every,
             "checks": self.checks,
             "interventions": self.interventions,
@@ -334,6 +359,7 @@ class InertiaSafeguard:
         return {
             "mu": self.mu,
             "relative": self.relative,
+            "upper": self.upper,
             "every": self.every,
             "halvings": self.halvings,
             "bisections": self.bisections,
@@ -344,4 +370,5 @@ def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-__all__ = ["SAFEGUARD", "InertiaSafeguard", "admissible", "inertia_bound", "safeguard_limit"]
+__all__ = ["SAFEGUARD", "UPPER", "InertiaSafeguard", "admissible", "inertia_bound",
+           "safeguard_limit"]
