@@ -111,9 +111,10 @@ def command(args) -> int:
                 status, result = outcome["status"], outcome.get("result")
                 wall = result.metadata.get("wall_time", float("nan")) if result else \
                     outcome.get("wall_time", float("nan"))
-                say(args, f"  {task.key}: {status} ({wall:.1f} s)")
+                # Kept before it is announced: a signal that follows the line keeps it.
                 if result is not None:
                     finished[task.key] = result
+                say(args, f"  {task.key}: {status} ({wall:.1f} s)")
                 if status not in FINISHED:
                     failed.append((task.key, outcome))
     except KeyboardInterrupt:  # Ctrl-C, SIGTERM, SIGHUP: keep the runs that finished
