@@ -58,11 +58,11 @@ def friction_forces(table, dq, z, force, dz):
             G = f["Fc"] + (f["Fs"] - f["Fc"]) * math.exp(-(x * x))
             k = f["state"]
             zk = z[k]
-            a = f["sigma0"] * abs(v) / G
-            d = v - a * zk
-            x = a * f["step"]
-            if x > 0.0:
-                d = d * (-math.expm1(-x) / x)
+            d = v - f["sigma0"] * abs(v) * zk / G  # the paper's slope, rounded as it was
+            if f["step"] > 0.0:
+                x = f["sigma0"] * abs(v) / G * f["step"]
+                if x > 0.0:
+                    d = d * (-math.expm1(-x) / x)
             dz[k] = d
             force[j] += f["sigma0"] * zk + f["sigma1"] * d + f["sigma2"] * v
         else:
