@@ -11,8 +11,13 @@ contraction and the tracking error grows to the size of the motion.
 
     H^(q) ⪰ μ I            (``mu``, absolute, [kg m² or kg])   and/or
     H^(q) ⪰ ρ H^_0(q)      (``relative`` ρ, unit-free; H^_0: the initial model)
+    H^(q) ⪯ κ H^_0(q)      (``upper`` κ > 1, unit-free; 0: off)
 
-at the configuration where the new estimate is used. The second form implies
+at the configuration where the new estimate is used. The upper bound keeps
+the RFPT's ``H⁻¹ H^`` below κ times its start (the iteration contracts only
+for eigenvalues below ``2 / (B_c A_c |K_c|)`` = 20, docs/method.md §7): a
+tuning step that is small for the heavy links can multiply the inertia of a
+light wrist (docs/method.md §9). The second form implies
 ``λ_min(H^(q)) ≥ ρ λ_min(H^_0(q))`` and needs no units, so it is the default
 (ρ = 0.1). Both conditions are linear matrix inequalities in Θ^, because
 ``H^(q) = B(q) @ Θ^`` with the parameter space's inertia basis ``B``
@@ -64,6 +69,9 @@ DECLARATION = Component(
                 unit="kg m^2 or kg", low=0.0, off=0.0),
         Setting("relative", np.float64, 0.1, "the relative bound ρ: H^ ⪰ ρ H^_0 (none or 0: off)",
                 low=0.0, high=1.0, strict_high=True, off=0.0),
+        Setting("upper", np.float64, 10.0, "the upper bound κ: H^ ⪯ κ H^_0, which keeps the "
+                "RFPT in its region on a light wrist (none or 0: off; else > 1) [choice]",
+                low=0.0, off=0.0),
         Setting("every", np.int64, 10, "cycles between checks", unit="cycles", low=1,
                 high=10**6),
         Setting("halvings", np.int64, 12, "halvings of a rejected step", low=0, high=10**6),
@@ -83,7 +91,10 @@ DECLARATION = Component(
                    reset=math.inf),
     ),
 )
-#: Settings (``mu``, ``relative``, ``every``, ``halvings``, ``bisections``) and
+#: The default upper bound κ of ``H^ ⪯ κ H^_0`` (docs/method.md §9 [choice]): with the
+#: arms' 1.5× model it keeps ``H⁻¹ H^`` below 15, inside the RFPT's region (< 20).
+UPPER = DECLARATION.default("upper")
+#: Settings (``mu``, ``relative``, ``upper``, ``every``, ``halvings``, ``bisections``) and
 #: state (``cycle``: tuning steps seen, the counters and minima of
 #: :meth:`InertiaSafeguard.diagnostics`) of a safeguard: one record, the fields of
 #: :data:`DECLARATION`'s settings and then of its state.
@@ -106,8 +117,8 @@ def _copy(src, dst):
 
 @kernel(inline=False)
 def admissible(rec, B, theta, H0, H, D, L):
-    """Whether ``H^(Θ) ⪰ μ I`` and ``H^(Θ) ⪰ ρ H^_0`` hold strictly (the enabled ones);
-    ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
+    """Whether ``H^(Θ) ⪰ μ I``, ``H^(Θ) ⪰ ρ H^_0`` and ``H^(Θ) ⪯ κ H^_0`` hold strictly
+    (the enabled ones); ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
     s = rec[0]
     model_inertia(B, theta, H)
     if s["mu"] > 0.0 and not cholesky(H, s["mu"], L):
@@ -118,6 +129,14 @@ def admissible(rec, B, theta, H0, H, D, L):
         for i in range(n):
             for j in range(n):
                 D[i, j] = H[i, j] - rho * H0[i, j]
+        if not cholesky(D, 0.0, L):
+            return False
+    kappa = s["upper"]
+    if kappa > 0.0:
+        n = H.shape[0]
+        for i in range(n):
+            for j in range(n):
+                D[i, j] = kappa * H0[i, j] - H[i, j]
         if not cholesky(D, 0.0, L):
             return False
     return True
@@ -216,10 +235,12 @@ def safeguard_limit(rec, guard, theta_next):
 
 
 class InertiaSafeguard:
-    """Limit tuning steps so that ``H^(q) ⪰ μ I`` and ``H^(q) ⪰ ρ H^_0(q)``.
+    """Limit tuning steps so that ``H^(q) ⪰ μ I``, ``H^(q) ⪰ ρ H^_0(q)`` and
+    ``H^(q) ⪯ κ H^_0(q)``.
 
     ``mu`` [kg m² / kg] absolute bound (None or 0: off), ``relative`` ρ in
-    [0, 1) (None or 0: off; at least one must be on), ``every`` cycles
+    [0, 1) (None or 0: off; at least one of the two must be on), ``upper`` κ > 1
+    (default :data:`UPPER`; None or 0: off), ``every`` cycles
     between checks, ``halvings`` of a rejected step, ``bisections`` of the
     projection towards Θ^_0.
 
@@ -235,15 +256,19 @@ class InertiaSafeguard:
         *,
         mu: float | None = DECLARATION.default("mu"),
         relative: float | None = DECLARATION.default("relative"),
+        upper: float | None = DECLARATION.default("upper"),
         every: int = DECLARATION.default("every"),
         halvings: int = DECLARATION.default("halvings"),
         bisections: int = DECLARATION.default("bisections"),
     ):
-        settings = DECLARATION.settings_record({"mu": mu, "relative": relative, "every": every,
+        settings = DECLARATION.settings_record({"mu": mu, "relative": relative, "upper": upper,
+                                                "every": every,
                                                 "halvings": halvings,
                                                 "bisections": bisections})
         if settings[0]["mu"] == 0.0 and settings[0]["relative"] == 0.0:
             raise GainError("the safeguard needs mu > 0 or relative > 0")
+        if 0.0 < settings[0]["upper"] <= 1.0:
+            raise GainError(f"safeguard upper must be > 1 (0 or none: off), got {upper!r}")
         self.record = record(SAFEGUARD)
         s = self.record[0]
         for key in DECLARATION.keys:
@@ -255,6 +280,7 @@ class InertiaSafeguard:
 
     mu = property(lambda self: float(self.record[0]["mu"]))
     relative = property(lambda self: float(self.record[0]["relative"]))
+    upper = property(lambda self: float(self.record[0]["upper"]))
     every = property(lambda self: int(self.record[0]["every"]))
     halvings = property(lambda self: int(self.record[0]["halvings"]))
     bisections = property(lambda self: int(self.record[0]["bisections"]))
@@ -346,6 +372,7 @@ class InertiaSafeguard:
         return {
             "mu": self.mu,
             "relative": self.relative,
+            "upper": self.upper,
             "every": self.every,
             "checks": self.checks,
             "interventions": self.interventions,
@@ -362,6 +389,7 @@ class InertiaSafeguard:
         return {
             "mu": self.mu,
             "relative": self.relative,
+            "upper": self.upper,
             "every": self.every,
             "halvings": self.halvings,
             "bisections": self.bisections,
@@ -372,4 +400,5 @@ def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-__all__ = ["SAFEGUARD", "InertiaSafeguard", "admissible", "inertia_bound", "safeguard_limit"]
+__all__ = ["SAFEGUARD", "UPPER", "InertiaSafeguard", "admissible", "inertia_bound",
+           "safeguard_limit"]
