@@ -54,6 +54,7 @@ class RegressorTerms:
         cmap = self.column_map
         self.PT, self.MT, self.GT = self.P.T, self.M.T, self.G.T
         self.extras = cmap.extras.copy()
+        self.GT_zero = np.zeros((cmap.g_width, cmap.n))  # a G-block of zeros (§18)
         self.plus = np.zeros(cmap.n)
         self.minus = np.zeros(cmap.n)
         self.column_start = column_starts(cmap)
