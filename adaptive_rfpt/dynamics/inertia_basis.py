@@ -105,14 +105,14 @@ class InertiaBasis:
 
 
 @kernel
-def inertia_basis_column(basis, nonzeros, column_start, extras, r_width, g_width, rawT, j):
+def inertia_basis_column(rows_start, rows, values_start, values, position, nonzeros,
+                         column_start, extras, r_width, g_width, rawT, j):
     """Column ``j`` of every block: ``B[i, j, k]`` for ``i`` in ``U_k`` from ``rawT``
     (r_width, n), the R-block of ``Z(q, 0, e_j) − Z(q, 0, 0)`` transposed; the
     G-block adds nothing, the X-block the armature of joint ``j`` (1 in its row).
-    ``column_start`` (dim + 1,): where each column's non-zeros of the map begin."""
-    rows_start, rows, values_start, values = (basis.rows_start, basis.rows,
-                                              basis.values_start, basis.values)
-    position = basis.position
+    The basis comes as the arrays of :data:`InertiaBasisArrays` (plain arrays: a
+    call from Python keeps nothing); ``column_start`` (dim + 1,): where each
+    column's non-zeros of the map begin."""
     g_end = r_width + g_width
     for k in range(position.shape[0]):
         b = position[k, j]

@@ -24,6 +24,7 @@ from functools import partial
 import numpy as np
 import pinocchio as pin
 
+from ..kernels import specialise
 from .column_maps import ColumnMap
 from .inertia_basis import InertiaBasis, column_starts, inertia_basis_column
 
@@ -74,9 +75,16 @@ class RegressorTerms:
 
     def new_inertia_basis(self) -> InertiaBasis:
         """An :class:`~.inertia_basis.InertiaBasis` laid out for this map (values zero)."""
+        cmap = self.column_map
         if self.__dict__.get("_raw_rows") is None:
             self._raw_rows = self.raw_rows()
-        return InertiaBasis.for_map(self.column_map, self._raw_rows)
+        basis = InertiaBasis.for_map(cmap, self._raw_rows)
+        if self.__dict__.get("_column_kernel") is None:  # compiled once, before any loop
+            self._column_kernel = specialise(inertia_basis_column, (
+                basis.rows_start, basis.rows, basis.values_start, basis.values, basis.position,
+                cmap.nonzeros, self.column_start, cmap.extras, cmap.r_width, cmap.g_width,
+                np.zeros((cmap.r_width, cmap.n)), 0))
+        return basis
 
     def inertia_basis_into(self, q, basis: InertiaBasis) -> None:
         """The inertia basis at ``q`` into ``basis`` (from :meth:`new_inertia_basis`)."""
@@ -84,8 +92,9 @@ class RegressorTerms:
 
     def _inertia_column(self, basis: InertiaBasis, rawT, j: int) -> None:
         cmap = self.column_map
-        inertia_basis_column(basis.kernel_data, cmap.nonzeros, self.column_start, cmap.extras,
-                             cmap.r_width, cmap.g_width, rawT, j)
+        self._column_kernel(basis.rows_start, basis.rows, basis.values_start, basis.values,
+                            basis.position, cmap.nonzeros, self.column_start, cmap.extras,
+                            cmap.r_width, cmap.g_width, rawT, j)
 
     # Bound forms for a loop that calls them every cycle with the same arrays.
     def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
