@@ -17,7 +17,7 @@ from typing import Any
 
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..controllers.safeguard import DECLARATION as SAFEGUARD_DECLARATION
-from ..simulation.events import event_cycle
+from ..simulation.events import MAX_EVENTS, event_cycle
 from ..simulation.loop_settings import LOG, LOOP
 from ..simulation.run_length import end_problem, run_cycles, step_problem
 from ..simulation.sensors import fault_cycle
@@ -104,7 +104,7 @@ class ScenarioSpec:
             sensor=s.SensorSpec.parse(data["sensor"], at("sensor")),
             saturation=s.saturation(data["saturation"], at("saturation")),
             events=s.list_of(s.EventSpec, data["events"], at("events"), "events",
-                             limit=s.MAX_EVENTS),
+                             limit=MAX_EVENTS),
             rfpt_monitor=s.RfptMonitorSpec.parse(data["rfpt_monitor"], at("rfpt_monitor")),
             initial_state=s.InitialStateSpec.parse(data["initial_state"], at("initial_state")),
         )

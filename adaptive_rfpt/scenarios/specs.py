@@ -34,7 +34,12 @@ from ..dynamics import JOINT_COLUMN_KINDS, SPACE_NAMES
 from ..robots import BUNDLED
 from ..robots.cart_beam_hamper import CartBeamHamperParameters
 from ..robots.perturbation import PERTURBATION_KEYS
-from ..simulation.events import EVENT_TYPES, PAYLOAD, PAYLOAD_KEYS, payload_problem
+from ..simulation.events import (
+    EVENT_TYPES,
+    PAYLOAD,
+    PAYLOAD_KEYS,
+    payload_problem,
+)
 from ..simulation.sensors import DECLARATION as SENSOR_DECLARATION
 from ..simulation.sensors import FAULT_DECLARATION, FAULT_KEYS, MAX_SEED
 from ..trajectories import excitation_trajectory
@@ -67,8 +72,6 @@ GAIN_SETTINGS = {key: c[key] for c in CONTROLLER_DECLARATIONS for key in c.keys
 SAFEGUARD_KEYS = SAFEGUARD_DECLARATION.keys
 #: Settings of the sensor (``sensor``: its own, the acceleration estimate's, its faults).
 SENSOR_KEYS = (*SENSOR_DECLARATION.keys, *ESTIMATE_DECLARATION.keys, "faults")
-#: The most plant events of a scenario (each holds a copy of the plant's dynamics).
-MAX_EVENTS = 100
 #: Keys of the RFPT monitor.
 MONITOR_KEYS = MONITOR_SETTINGS
 #: Gains that are settings of the RFPT.

@@ -181,13 +181,22 @@ def event_from_dict(spec: dict[str, Any]) -> PayloadChange:
     return PayloadChange(**spec)
 
 
+#: The most plant events of a run (each holds a copy of the plant's dynamics).
+MAX_EVENTS = 100
+
+
 def checked_events(events) -> list[PayloadChange]:
-    """``events`` as a list, each a plant event; ``TypeError`` naming the first that is not."""
+    """``events`` as a list, each a plant event; ``TypeError`` naming the first that is
+    not, ``ValueError`` for more than :data:`MAX_EVENTS`."""
     try:
         events = list(events)
     except TypeError:
         raise TypeError(f"events must be a list of plant events, got "
                         f"{type(events).__name__}") from None
+    if len(events) > MAX_EVENTS:
+        raise ValueError(f"{len(events)} plant events: a run takes at most {MAX_EVENTS} (each "
+                         "holds a copy of the plant's dynamics); merge the changes or split "
+                         "the run")
     for k, event in enumerate(events):
         if not isinstance(event, PayloadChange):
             raise TypeError(f"events[{k}] is a {type(event).__name__}, not a plant event: "
