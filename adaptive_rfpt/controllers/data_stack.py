@@ -13,8 +13,9 @@ selection period ``h`` of ``dΘ^/dt = P (b − A Θ^)``: with ``P = L Lᵀ``,
 
 from __future__ import annotations
 
+from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import kernel
-from .least_squares_gain import cholesky, cholesky_solve, smallest_eigenvalue
+from .least_squares_gain import cholesky_solve
 
 
 @kernel
@@ -51,7 +52,7 @@ def stack_offer(SW, Stau, count, A, b, W, tau, trial, L, x, lam):
             for a in range(dim):
                 SW[count, i, a] = W[i, a]
         _add_outer(A, b, W, tau, 1.0)
-        return count + 1, smallest_eigenvalue(A, L, x), True
+        return count + 1, smallest_eigenvalue(A, L), True
     best, best_lam = -1, lam
     for j in range(h):
         for a in range(dim):
@@ -61,7 +62,7 @@ def stack_offer(SW, Stau, count, A, b, W, tau, trial, L, x, lam):
             x[a] = 0.0
         _add_outer(trial, x, SW[j], Stau[j], -1.0)
         _add_outer(trial, x, W, tau, 1.0)
-        value = smallest_eigenvalue(trial, L, x)
+        value = smallest_eigenvalue(trial, L)
         if value > best_lam:
             best, best_lam = j, value
     if best < 0:
@@ -82,7 +83,7 @@ def stack_step(P, A, b, theta, h, L, T, M, r, out):
     (dim, dim), ``r`` (dim,). Returns False (nothing added) when ``P`` is not
     positive definite."""
     dim = P.shape[0]
-    if not cholesky(P, L):
+    if not cholesky(P, 0.0, L):
         return False
     for a in range(dim):  # r = b − A Θ^
         acc = b[a]
@@ -110,7 +111,7 @@ def stack_step(P, A, b, theta, h, L, T, M, r, out):
         T[a, 0] = h * acc
     for a in range(dim):
         r[a] = T[a, 0]
-    if not cholesky(M, T):
+    if not cholesky(M, 0.0, T):
         return False
     cholesky_solve(T, r)
     for a in range(dim):  # out += L y

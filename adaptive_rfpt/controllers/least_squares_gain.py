@@ -5,42 +5,15 @@
 discretised in the information form ``P⁻¹_{k+1} = (1 − β δt) P⁻¹_k + δt WᵀW``
 and applied with the matrix-inversion lemma (:func:`gain_update`); every
 ``gain_check`` cycles :func:`gain_floor` lifts the spectrum to the floor.
-The small dense laws (:func:`cholesky`, :func:`cholesky_solve`,
-:func:`smallest_eigenvalue`) are written out, so that the compiled and the
-plain-Python cycle give the same numbers.
+The Cholesky factor and the smallest eigenvalue are the package's one
+implementation (:mod:`adaptive_rfpt.dynamics.symmetric_matrices`, plain numpy
+kernels); :func:`cholesky_solve` solves with that factor.
 """
 
 from __future__ import annotations
 
-import math
-
+from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import kernel
-
-#: Inverse-iteration steps of :func:`smallest_eigenvalue`.
-INVERSE_ITERATIONS = 30
-
-
-@kernel
-def cholesky(A, L):
-    """``A = L Lᵀ`` (lower ``L``, (m, m)); returns False (``L`` partial) unless ``A`` is
-    positive definite. Only the lower triangle of ``A`` is read."""
-    m = A.shape[0]
-    for j in range(m):
-        d = A[j, j]
-        for k in range(j):
-            d -= L[j, k] * L[j, k]
-        if not (d > 0.0) or not math.isfinite(d):
-            return False
-        d = math.sqrt(d)
-        L[j, j] = d
-        for i in range(j + 1, m):
-            x = A[i, j]
-            for k in range(j):
-                x -= L[i, k] * L[j, k]
-            L[i, j] = x / d
-        for i in range(j):
-            L[i, j] = 0.0
-    return True
 
 
 @kernel
@@ -57,35 +30,6 @@ def cholesky_solve(L, x):
         for k in range(i + 1, m):
             acc -= L[k, i] * x[k]
         x[i] = acc / L[i, i]
-
-
-@kernel
-def smallest_eigenvalue(A, L, x):
-    """An estimate of ``λ_min(A)`` of a symmetric ``A`` (m, m): inverse iteration with
-    its Cholesky factor into ``L`` (work), ``x`` (m,) work. 0 when ``A`` is not
-    positive definite (a rank-deficient stack)."""
-    m = A.shape[0]
-    if m == 0:
-        return 0.0
-    if not cholesky(A, L):
-        return 0.0
-    for i in range(m):
-        x[i] = 1.0 + 0.01 * i  # not orthogonal to any eigenvector in practice
-    lam = 0.0
-    for _ in range(INVERSE_ITERATIONS):
-        norm = 0.0
-        for i in range(m):
-            norm += x[i] * x[i]
-        norm = math.sqrt(norm)
-        for i in range(m):
-            x[i] = x[i] / norm
-        cholesky_solve(L, x)
-        # Rayleigh quotient of A⁻¹ at the normalised previous x: xᵀ A⁻¹ x.
-        lam = 0.0
-        for i in range(m):
-            lam += x[i] * x[i]
-        lam = math.sqrt(lam)
-    return 1.0 / lam if lam > 0.0 else 0.0
 
 
 @kernel
@@ -126,7 +70,7 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X):
             M[i, j] = acc
             M[j, i] = acc
         M[i, i] += 1.0 / dt
-    if not cholesky(M, L):
+    if not cholesky(M, 0.0, L):
         return False
     for b in range(dim):  # X = M⁻¹ Kᵀ, column by column
         for i in range(n):
@@ -157,14 +101,13 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X):
 @kernel
 def gain_floor(P, floor, L, x):
     """Lift the spectrum of ``P`` to ``floor``: ``P += (floor − λ_min) I`` when
-    ``λ_min(P) < floor`` (the eigenvectors stay). Returns ``λ_min`` before (0 when
-    ``P`` is not positive definite); ``L`` (dim, dim), ``x`` (dim,) work."""
-    lam = smallest_eigenvalue(P, L, x)
+    ``λ_min(P) < floor`` (the eigenvectors stay). Returns ``λ_min`` before (below 0
+    when ``P`` is not positive definite); ``L`` (dim, dim) work, ``x`` unused."""
+    lam = smallest_eigenvalue(P, L)
     if lam < floor:
         for i in range(P.shape[0]):
             P[i, i] += floor - lam
     return lam
 
 
-__all__ = ["cholesky", "cholesky_solve", "gain_floor", "gain_norm", "gain_update",
-           "smallest_eigenvalue"]
+__all__ = ["cholesky_solve", "gain_floor", "gain_norm", "gain_update"]

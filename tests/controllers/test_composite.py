@@ -8,12 +8,9 @@ import pytest
 
 from adaptive_rfpt.controllers import CompositeTuning, GainError, make_controller
 from adaptive_rfpt.controllers.data_stack import stack_offer, stack_step
-from adaptive_rfpt.controllers.least_squares_gain import (
-    gain_floor,
-    gain_update,
-    smallest_eigenvalue,
-)
+from adaptive_rfpt.controllers.least_squares_gain import gain_floor, gain_update
 from adaptive_rfpt.dynamics import make_parameter_space
+from adaptive_rfpt.dynamics.symmetric_matrices import smallest_eigenvalue
 from adaptive_rfpt.kernels import NUMBA_ENABLED
 from adaptive_rfpt.scenarios import Scenario, ScenarioError, get_scenario
 from adaptive_rfpt.simulation import ClosedLoop, CycleLog
@@ -79,9 +76,10 @@ def test_the_floor_lifts_the_smallest_eigenvalue():
     rng = np.random.default_rng(4)
     Q, _ = np.linalg.qr(rng.normal(size=(6, 6)))
     P = Q @ np.diag([1e-6, 1e-3, 0.1, 1.0, 2.0, 5.0]) @ Q.T
-    lam = smallest_eigenvalue(P, np.zeros((6, 6)), np.zeros(6))
+    lam = smallest_eigenvalue(P, np.zeros((6, 6)))
     np.testing.assert_allclose(lam, 1e-6, rtol=1e-6)
-    assert smallest_eigenvalue(np.diag([1.0, 0.0, 2.0]), np.zeros((3, 3)), np.zeros(3)) == 0.0
+    np.testing.assert_allclose(smallest_eigenvalue(np.diag([1.0, 0.0, 2.0]), np.zeros((3, 3))),
+                               0.0, atol=1e-13)
     gain_floor(P, 1e-2, np.zeros((6, 6)), np.zeros(6))
     np.testing.assert_allclose(np.linalg.eigvalsh(P), [1e-2, 1e-2 + 1e-3 - 1e-6,
                                                       0.1 + 1e-2 - 1e-6, 1.0 + 1e-2 - 1e-6,

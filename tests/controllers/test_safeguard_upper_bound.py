@@ -9,17 +9,18 @@ import numpy as np
 import pytest
 
 from adaptive_rfpt.controllers.safeguard import UPPER, InertiaSafeguard, admissible
+from adaptive_rfpt.dynamics.inertia_basis import InertiaBasis
 from adaptive_rfpt.scenarios import get_scenario, robot_scenario
 
 LIGHT_WRIST = Path(__file__).resolve().parents[1] / "data" / "light_wrist_arm.urdf"
 
 
 def _admissible(guard: InertiaSafeguard, theta, theta0) -> bool:
-    B = np.zeros((2, 2, 2))
-    B[0, 0, 0] = B[1, 1, 1] = 1.0  # H^(Θ) = diag(Θ)
+    B = InertiaBasis([[0], [1]], 2)  # column k on joint k alone: H^(Θ) = diag(Θ)
+    B.values[:] = 1.0
     H0, H, D, L = (np.zeros((2, 2)) for _ in range(4))
     H0[:] = np.diag(theta0)
-    return bool(admissible(guard.record, B, np.asarray(theta, float), H0, H, D, L))
+    return bool(admissible(guard.record, B.kernel_data, np.asarray(theta, float), H0, H, D, L))
 
 
 def test_the_upper_bound_rejects_an_inertia_beyond_kappa_times_the_start():
