@@ -85,7 +85,7 @@ COMPOSITE_DECLARATION = Component(
                 low=1.0, high=1e6),
         Setting("history", np.int64, 16, "samples (W_j, τ_f,j) of the memory of data "
                 "(0: off)", low=0.0, high=4096.0),
-        Setting("select_every", np.int64, 50, "cycles between two offers of the current "
+        Setting("select_every", np.int64, 200, "cycles between two offers of the current "
                 "sample to the memory (its step's period)", low=1.0, high=1e6),
         Setting("tracking", np.float64, 0.0, "the weight of the tracking term Yᵀ S "
                 "(with P up to gain_bound, 1 would be a gain of 1e7 on it) [choice]", low=0.0),
