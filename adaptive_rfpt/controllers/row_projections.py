@@ -35,21 +35,29 @@ def project_row(Z, b, i, j, nj):
 
 
 @kernel
+def four_dots(a0, a1, a2, a3, x):
+    """``(a0 · x, a1 · x, a2 · x, a3 · x)``, each summed over ``k`` in order from 0,
+    the four sums side by side in one pass over ``x`` (all of length ``x.size``)."""
+    d0 = 0.0
+    d1 = 0.0
+    d2 = 0.0
+    d3 = 0.0
+    for k in range(x.shape[0]):
+        xk = x[k]
+        d0 += a0[k] * xk
+        d1 += a1[k] * xk
+        d2 += a2[k] * xk
+        d3 += a3[k] * xk
+    return d0, d1, d2, d3
+
+
+@kernel
 def project_four_rows(Z, b, i, j, nj):
     """:func:`project_row` of rows ``i .. i+3`` on row ``j`` (not among them), in one
     pass over the columns: the same numbers as four calls."""
     p = Z.shape[1]
     z0, z1, z2, z3, zj = Z[i], Z[i + 1], Z[i + 2], Z[i + 3], Z[j]
-    d0 = 0.0
-    d1 = 0.0
-    d2 = 0.0
-    d3 = 0.0
-    for k in range(p):
-        x = zj[k]
-        d0 += z0[k] * x
-        d1 += z1[k] * x
-        d2 += z2[k] * x
-        d3 += z3[k] * x
+    d0, d1, d2, d3 = four_dots(z0, z1, z2, z3, zj)
     c0, c1, c2, c3 = d0 / nj, d1 / nj, d2 / nj, d3 / nj
     for k in range(p):
         x = zj[k]
@@ -101,18 +109,8 @@ def rows_times(A, x, out):
     n, p = A.shape
     i = 0
     while i + 4 <= n:
-        a0, a1, a2, a3 = A[i], A[i + 1], A[i + 2], A[i + 3]
-        d0 = 0.0
-        d1 = 0.0
-        d2 = 0.0
-        d3 = 0.0
-        for k in range(p):
-            xk = x[k]
-            d0 += a0[k] * xk
-            d1 += a1[k] * xk
-            d2 += a2[k] * xk
-            d3 += a3[k] * xk
-        out[i], out[i + 1], out[i + 2], out[i + 3] = d0, d1, d2, d3
+        out[i], out[i + 1], out[i + 2], out[i + 3] = four_dots(A[i], A[i + 1], A[i + 2],
+                                                             A[i + 3], x)
         i += 4
     while i < n:
         ai = A[i]
@@ -123,4 +121,4 @@ def rows_times(A, x, out):
         i += 1
 
 
-__all__ = ["orthogonalise_rows", "project_four_rows", "project_row", "rows_times"]
+__all__ = ["four_dots", "orthogonalise_rows", "project_four_rows", "project_row", "rows_times"]
