@@ -144,6 +144,18 @@ CASES = {
                                             'duration = 0.05\n[[disturbances]]\n'
                                             'type = "lugre"\njoints = [7]\n',
                                             "joint index 7 is out of range"),
+    # -- the other commands that read a file or a value --
+    "scenarios: unknown name": (["scenarios", "--show", "nope"], None,
+                                "unknown scenario 'nope': give a .toml file or one of"),
+    "sweep: file not found": (["sweep", "{tmp}/no-sweep.toml", "--out", "sw"], None,
+                              "sweep file not found"),
+    "identify: log not found": (["identify", "{tmp}/no-log.csv", "--robot", "ur5", "--out",
+                                 "id"], None, "log not found"),
+    "excite: unknown robot": (["excite", "--robot", "nosuchbot", "--out", "e.toml"], None,
+                              "unknown robot 'nosuchbot': give a URDF path or one of"),
+    "realtime: rate zero": (["realtime", "--rate", "0"], None,
+                            "argument --rate: must be a positive finite number"),
+    "robots: unknown option": (["robots", "--frob"], None, "unrecognized arguments: --frob"),
 }
 
 
@@ -165,9 +177,11 @@ def files(tmp_path_factory):
 
 
 def test_the_table_covers_every_command_that_reads_input():
-    """Cases for every command that reads a file or a value, none repeated."""
-    assert len(CASES) >= 25
-    assert {argv[0] for argv, _, _ in CASES.values()} >= {"run", "plot", "replay", "paper"}
+    """Cases for every command of the command line, none repeated."""
+    from adaptive_rfpt.cli.app import COMMANDS
+
+    commands = {module.__name__.rsplit(".", 1)[1] for module in COMMANDS}
+    assert {argv[0] for argv, _, _ in CASES.values()} == commands
     inputs = [(tuple(argv), toml) for argv, toml, _ in CASES.values()]
     assert len(set(inputs)) == len(inputs)
 
