@@ -521,9 +521,11 @@ def test_paper_writes_seven_figures_and_the_claims_report(in_tmp, capsys):
 
 @pytest.mark.skipif(_script() is None, reason="the adaptive-rfpt script is not installed")
 def test_installed_script_runs(tmp_path):
+    # The timeout only guards against a hang: with a cold kernel cache the script
+    # compiles the whole cycle first (about 3 minutes on a loaded 2-core machine).
     done = subprocess.run([str(_script()), "run", "--duration", "0.05", "--out", "o",
                            "--no-figures", "--no-replay"], cwd=tmp_path, capture_output=True,
-                          text=True, timeout=120)
+                          text=True, timeout=600)
     assert done.returncode == 0, done.stderr
     assert "q1 beam" in done.stdout and (tmp_path / "o" / "result.npz").is_file()
     assert "\r" not in done.stderr  # no progress bar when stderr is not a terminal
