@@ -115,6 +115,17 @@ def _copy(src, dst):
         dst[k] = src[k]
 
 
+@kernel
+def _positive_difference(a, A, b, B, D, L):
+    """Whether ``D = a A − b B`` (n, n) is positive definite (``L`` its Cholesky work);
+    ``a = 1`` or ``b = 1`` gives the plain difference bit for bit (``1 · x == x``)."""
+    n = A.shape[0]
+    for i in range(n):
+        for j in range(n):
+            D[i, j] = a * A[i, j] - b * B[i, j]
+    return cholesky(D, 0.0, L)
+
+
 @kernel(inline=False)
 def admissible(rec, B, theta, H0, H, D, L):
     """Whether ``H^(Θ) ⪰ μ I``, ``H^(Θ) ⪰ ρ H^_0`` and ``H^(Θ) ⪯ κ H^_0`` hold strictly
@@ -124,21 +135,11 @@ def admissible(rec, B, theta, H0, H, D, L):
     if s["mu"] > 0.0 and not cholesky(H, s["mu"], L):
         return False
     rho = s["relative"]
-    if rho > 0.0:
-        n = H.shape[0]
-        for i in range(n):
-            for j in range(n):
-                D[i, j] = H[i, j] - rho * H0[i, j]
-        if not cholesky(D, 0.0, L):
-            return False
+    if rho > 0.0 and not _positive_difference(1.0, H, rho, H0, D, L):  # H^ − ρ H^_0 ≻ 0
+        return False
     kappa = s["upper"]
-    if kappa > 0.0:
-        n = H.shape[0]
-        for i in range(n):
-            for j in range(n):
-                D[i, j] = kappa * H0[i, j] - H[i, j]
-        if not cholesky(D, 0.0, L):
-            return False
+    if kappa > 0.0 and not _positive_difference(kappa, H0, 1.0, H, D, L):  # κ H^_0 − H^ ≻ 0
+        return False
     return True
 
 
