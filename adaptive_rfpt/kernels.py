@@ -17,7 +17,11 @@ The cache lives in a directory named after a digest of every source file of
 the package that defines a kernel (:func:`kernel_cache_dir`): numba itself
 notices a change of a function's own file only, not of the laws compiled
 into it, so an edited law would otherwise leave stale machine code in the
-cache of its callers.
+cache of its callers. Inside it, a module's kernels are found by the module's
+path within the package, not by its absolute path as numba's own locators do
+(:class:`PackageCacheLocator`): an installed copy and a checkout of the same
+sources (the test suite and the ``adaptive-rfpt`` script it starts) share one
+cache, and compile once.
 
 Scalar settings and state live in *records*: NumPy structured arrays of shape
 (1,) with a fixed dtype (:func:`record`), read and written as ``rec[0]['name']``
@@ -82,8 +86,41 @@ if any(os.environ.get(name, "") not in ("", "0") for name in (NO_NUMBA_ENV, NUMB
     _CACHE_DIR = ""
 else:
     import numba as _numba
+    from numba.core import caching as _caching
 
     _CACHE_DIR = str(kernel_cache_dir())
+
+    class PackageCacheLocator(_caching._SourceFileBackedLocatorMixin, _caching._CacheLocator):
+        """numba's cache locator for the kernels of this package: the directory of a
+        module's cache is named after the module's folder *within the package*
+        (``controllers``, ``dynamics``, ``.`` for the top level), under
+        :func:`kernel_cache_dir`. numba's own locators name it after a hash of the
+        absolute path, so that two copies of the same sources compile twice.
+
+        numba still checks each file's contents (a SHA-256 of the source) before it
+        uses a cached entry, so a copy that differs is compiled anew."""
+
+        def __init__(self, py_func, py_file):
+            self._py_file = py_file
+            self._lineno = py_func.__code__.co_firstlineno
+            self._cache_path = os.path.join(_CACHE_DIR, self.get_suitable_cache_subpath(py_file))
+
+        def get_cache_path(self) -> str:
+            return self._cache_path
+
+        @classmethod
+        def from_function(cls, py_func, py_file):
+            if Path(py_file).resolve().is_relative_to(PACKAGE_DIR):
+                return super().from_function(py_func, py_file)
+            return None  # not ours: numba's own locators
+
+        @classmethod
+        def get_suitable_cache_subpath(cls, py_file) -> str:
+            folder = Path(py_file).resolve().parent.relative_to(PACKAGE_DIR)
+            return "_".join(folder.parts) or "."
+
+    if PackageCacheLocator not in _caching.CacheImpl._locator_classes:
+        _caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
 
 #: Whether kernels are compiled (numba imported and not switched off).
 NUMBA_ENABLED = _numba is not None
@@ -97,12 +134,7 @@ def kernel(func=None, *, inline: bool = True):
         return lambda f: kernel(f, inline=inline)
     if _numba is None:
         return func
-    config = _numba.config
-    previous, config.CACHE_DIR = config.CACHE_DIR, _CACHE_DIR  # read when the cache is made
-    try:
-        return _numba.njit(cache=True, inline="always" if inline else "never")(func)
-    finally:
-        config.CACHE_DIR = previous
+    return _numba.njit(cache=True, inline="always" if inline else "never")(func)
 
 
 def record(dtype: np.dtype) -> np.ndarray:

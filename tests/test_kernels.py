@@ -36,6 +36,33 @@ def test_the_package_cache_digest_covers_its_kernel_modules():
             "dynamics/column_maps.py", "trajectories.py", "disturbances.py"} <= with_kernels
 
 
+@pytest.mark.skipif(not kernels.NUMBA_ENABLED, reason="needs numba: its on-disk cache")
+def test_a_copy_of_the_package_uses_the_checkouts_compiled_kernels(tmp_path):
+    """An installed copy (here: a copied tree) of the same sources finds the kernels
+    this process compiled in the shared cache: a cache hit, no second compile."""
+    import shutil
+    import subprocess
+    import sys
+
+    from adaptive_rfpt.dynamics.symmetric_matrices import smallest_eigenvalue
+
+    A, W = np.diag([3.0, 1.0, 2.0]), np.zeros((3, 3))
+    assert smallest_eigenvalue(A, W) == pytest.approx(1.0)  # compiled or loaded here
+    shutil.copytree(Path(kernels.__file__).parent, tmp_path / "adaptive_rfpt",
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    code = ("import numpy as np, adaptive_rfpt\n"
+            "from adaptive_rfpt.dynamics.symmetric_matrices import smallest_eigenvalue as f\n"
+            "print(f(np.diag([3.0, 1.0, 2.0]), np.zeros((3, 3))))\n"
+            "print(adaptive_rfpt.__file__)\n"
+            "print(sum(f.stats.cache_hits.values()), sum(f.stats.cache_misses.values()))\n")
+    env = {**os.environ, "PYTHONPATH": str(tmp_path)}
+    out = subprocess.run([sys.executable, "-c", code], cwd=tmp_path, env=env, text=True,
+                         capture_output=True, timeout=600, check=True).stdout.split("\n")
+    assert float(out[0]) == pytest.approx(1.0)
+    assert out[1].startswith(str(tmp_path))  # the copy ran, not the checkout
+    assert out[2] == "1 0", out  # loaded from the cache, not compiled
+
+
 def test_specialise_calls_the_same_law():
     @kernels.kernel
     def add(rec, x):

@@ -135,9 +135,11 @@ def test_the_cycle_allocates_nothing_after_warm_up(ur5_built, virtual_clock):
     # every block stays under half of that. One kept every 10 cycles (a safeguard
     # check) would add >= 320 bytes to every block: most blocks grow by exactly 0.
     # The one-off allocations of a first use (a few hundred bytes, seen up to 358 on
-    # a loaded machine with a cold cache) may fall into one or two blocks.
+    # a loaded machine with a cold cache) may fall into one or two blocks; below one
+    # object's 16 bytes, tracemalloc's own bookkeeping jitters by a few bytes either
+    # way (seen: [128, 0, 0, 4, -4]).
     assert np.all(growth < 1600), growth
-    assert np.count_nonzero(growth) <= 2, growth
+    assert np.count_nonzero(np.abs(growth) >= 16) <= 2, growth
 
 
 def test_ctrl_c_stops_the_robot_and_keeps_the_rows_so_far(ur5_built, virtual_clock):
