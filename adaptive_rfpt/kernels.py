@@ -2,13 +2,14 @@
 
 Every law of the control cycle is written once, as a function over explicit
 arrays and scalar records in the subset of Python that numba compiles.
-:func:`kernel` compiles such a function with ``numba.njit(cache=True,
-inline="always")``: a law called from another kernel is compiled into it
-(a call between separately compiled functions costs about 0.02 µs per array
-argument), and the machine code goes to numba's on-disk cache, so only the
-first run of an installation pays for compiling. ``kernel(inline=False)`` is
-for laws that run rarely and would make their callers long to compile (the
-inertia safeguard's searches). With the environment
+:func:`kernel` compiles such a function with ``numba.njit(cache=True)``: each
+law is typed and compiled once for the types it is called with, and a law
+called from another kernel is linked into it, where LLVM inlines the small
+ones. (numba's own inlining, ``inline="always"``, types a law anew inside each
+caller: it made the first compile of the cycle about 2.5 times longer, 188 s
+against 73 s for ``adaptive-rfpt run ur5``, for no gain per cycle that
+benchmarks/cycle.py could measure.) The machine code goes to numba's on-disk
+cache, so only the first run of an installation pays for compiling. With the environment
 variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` (or numba's ``NUMBA_DISABLE_JIT=1``) numba
 is not imported and the same functions run as plain Python: slow, for
 debugging, and bit for bit the same numbers.
@@ -126,15 +127,12 @@ else:
 NUMBA_ENABLED = _numba is not None
 
 
-def kernel(func=None, *, inline: bool = True):
-    """``numba.njit(cache=True, inline="always")(func)`` (``inline=False``: called, not
-    compiled into its callers), or ``func`` itself without numba. Use as
-    ``@kernel`` or ``@kernel(inline=False)``."""
-    if func is None:
-        return lambda f: kernel(f, inline=inline)
+def kernel(func: Callable) -> Callable:
+    """``numba.njit(cache=True)(func)``, or ``func`` itself without numba. Use as
+    ``@kernel``."""
     if _numba is None:
         return func
-    return _numba.njit(cache=True, inline="always" if inline else "never")(func)
+    return _numba.njit(cache=True)(func)
 
 
 def record(dtype: np.dtype) -> np.ndarray:

@@ -17,11 +17,11 @@ def test_cache_directory_changes_with_any_kernel_source(tmp_path, monkeypatch):
     (tmp_path / "other.py").write_text("def helper():\n    return 1\n")
     sub = tmp_path / "sub"
     sub.mkdir()
-    (sub / "more.py").write_text("@kernel(inline=False)\ndef more(x):\n    return x\n")
+    (sub / "more.py").write_text("@kernel\ndef more(x):\n    return x\n")
     first = kernel_sources_digest(tmp_path)
     (tmp_path / "other.py").write_text("def helper():\n    return 2\n")  # no kernel: same
     assert kernel_sources_digest(tmp_path) == first
-    (sub / "more.py").write_text("@kernel(inline=False)\ndef more(x):\n    return 2 * x\n")
+    (sub / "more.py").write_text("@kernel\ndef more(x):\n    return 2 * x\n")
     assert kernel_sources_digest(tmp_path) != first
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
     assert kernel_cache_dir(tmp_path).parent == tmp_path / "cache"

@@ -77,7 +77,7 @@ def estimate_acceleration(rec, joints, estimate, dq, valid):
 EstimatorArrays = named_struct("EstimatorArrays", ("record", "joints", "estimate"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return EstimatorArrays(*values)
 

@@ -145,7 +145,7 @@ ControllerArrays = named_struct("ControllerArrays", (
 ), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_controller_arrays(*values):
     return ControllerArrays(*values)
 

@@ -19,7 +19,7 @@ from ..dynamics.symmetric_matrices import smallest_eigenvalue
 from ..kernels import as_array, kernel
 
 
-@kernel(inline=False)
+@kernel
 def model_inertia(B, theta, H):
     """``H = sym(B Θ)``: the model's inertia matrix from the inertia basis ``B`` (the
     :data:`~adaptive_rfpt.dynamics.inertia_basis.InertiaBasisArrays` of a space's

@@ -68,7 +68,7 @@ ParametrizationArrays = named_struct(
                               "phi_next", "Rc", "link_gain", "free_gain", "work"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return ParametrizationArrays(*values)
 

@@ -126,7 +126,7 @@ def _positive_difference(a, A, b, B, D, L):
     return cholesky(D, 0.0, L)
 
 
-@kernel(inline=False)
+@kernel
 def admissible(rec, B, theta, H0, H, D, L):
     """Whether ``H^(Θ) ⪰ μ I``, ``H^(Θ) ⪰ ρ H^_0`` and ``H^(Θ) ⪯ κ H^_0`` hold strictly
     (the enabled ones); ``H`` holds ``H^(Θ) = sym(B @ Θ)`` afterwards, ``H0`` is ``H^_0``."""
@@ -143,7 +143,7 @@ def admissible(rec, B, theta, H0, H, D, L):
     return True
 
 
-@kernel(inline=False)
+@kernel
 def inertia_bound(rec, H0, L):
     """``μ(q)``: the lower bound on ``λ_min(H^(q))`` that the conditions imply
     (``H0`` = H^_0(q))."""
@@ -154,7 +154,7 @@ def inertia_bound(rec, H0, L):
     return b
 
 
-@kernel(inline=False)
+@kernel
 def _repair(rec, B, anchor, start, candidate, out, H0, H, D, L, step, trial):
     """Steps 2 and 3 of the module docstring: the admissible estimate into ``out``."""
     s = rec[0]
@@ -201,12 +201,12 @@ SafeguardArrays = named_struct("SafeguardArrays", ("q_next", "parameters", "basi
                                                    "matrices"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return SafeguardArrays(*values)
 
 
-@kernel(inline=False)
+@kernel
 def safeguard_limit(rec, guard, theta_next):
     """Replace the tuning's candidate ``theta_next`` (dim,) by the admissible estimate.
 

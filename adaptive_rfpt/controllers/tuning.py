@@ -147,12 +147,12 @@ TuningArrays = named_struct("TuningArrays", ("parameters", "joints", "Gamma_inv"
                                              "composite"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return TuningArrays(*values)
 
 
-@kernel(inline=False)
+@kernel
 def _new_composite(*values):
     return CompositeArrays(*values)
 

@@ -40,7 +40,7 @@ InertiaBasisArrays = named_struct("InertiaBasisArrays", (
     "rows_start", "rows", "values_start", "values", "position"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return InertiaBasisArrays(*values)
 

@@ -95,7 +95,7 @@ def symmetric_eigen(A, w, V):
     return sweeps
 
 
-@kernel(inline=False)
+@kernel
 def smallest_eigenvalue(A, W):
     """The smallest eigenvalue of the symmetric ``A`` (n, n), ``W`` (n, n) work.
 

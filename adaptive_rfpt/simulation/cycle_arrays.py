@@ -38,7 +38,7 @@ FIELDS = (
 CycleArrays = named_struct("CycleArrays", FIELDS, __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _make(*fields):
     return CycleArrays(*fields)
 

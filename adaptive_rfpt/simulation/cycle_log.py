@@ -57,7 +57,7 @@ LOG = np.dtype([("every", np.int64), ("countdown", np.int64), ("row", np.int64)]
 LogArrays = named_struct("LogArrays", ("record", "chunk", "times", "thetas"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return LogArrays(*values)
 

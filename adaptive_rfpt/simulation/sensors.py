@@ -259,7 +259,7 @@ SensorArrays = named_struct("SensorArrays", ("record", "delayed", "noise", "sche
                                              "faults", "joints"), __name__)
 
 
-@kernel(inline=False)
+@kernel
 def _new_arrays(*values):
     return SensorArrays(*values)
 
