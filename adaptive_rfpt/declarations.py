@@ -53,7 +53,8 @@ class Setting:
 
     Allowed values: a number within ``low``/``high`` (``strict``: the bounds
     themselves excluded; ``strict_high``, if given, says it for ``high`` alone),
-    ``nonzero``; ``choices`` (strings, stored as their index); ``off``: None is
+    ``nonzero``; ``choices`` (strings or booleans, e.g. ``(True, False, "auto")``;
+    stored as their index); ``off``: None is
     allowed and stored as this number. ``array``: a gain that may also be a
     vector or a matrix (kept in an array of its owner, not in the settings
     record; the bounds apply to a scalar, the owner checks an array's shape and
@@ -71,7 +72,7 @@ class Setting:
     high: float | None = None
     strict: bool = False
     nonzero: bool = False
-    choices: tuple[str, ...] | None = None
+    choices: tuple[str | bool, ...] | None = None
     off: float | None = None
     array: bool = False
     infinite: bool = False
@@ -83,11 +84,12 @@ class Setting:
         if value is None:
             return None if self.off is not None else f"must be a {self.kind}, got None"
         if self.choices is not None:
-            if not isinstance(value, str) or value not in self.choices:
-                close = suggest(str(value), self.choices) if isinstance(value, str) else None
+            if self._choice_index(value) is None:
+                words = [c for c in self.choices if isinstance(c, str)]
+                close = suggest(value, words) if isinstance(value, str) else None
                 hint = f" (did you mean {close!r}?)" if close else ""
                 shown = repr(value) if isinstance(value, str) else describe_value(value)
-                return f"is {shown}{hint}: choose one of {', '.join(self.choices)}"
+                return f"is {shown}{hint}: choose one of {self.allowed()}"
             return None
         if self.array and isinstance(value, (list, tuple, np.ndarray)):
             return None
@@ -113,6 +115,15 @@ class Setting:
             return f"must not be 0{self._unit()}"
         return None
 
+    def _choice_index(self, value: Any) -> int | None:
+        """The index of ``value`` among the choices (a bool matches a bool only: 1 is
+        not true), None if it is none of them."""
+        for i, choice in enumerate(self.choices or ()):
+            if isinstance(value, (bool, np.bool_)) == isinstance(choice, bool) \
+                    and isinstance(value, (str, bool, np.bool_)) and value == choice:
+                return i
+        return None
+
     @property
     def kind(self) -> str:
         """What the value is, in words (``number``, ``whole number``, ...)."""
@@ -135,7 +146,7 @@ class Setting:
         if value is None:
             return self.off  # type: ignore[return-value]
         if self.choices is not None:
-            return self.choices.index(value)
+            return self._choice_index(value)
         return self.dtype(value).item()
 
     def python(self, stored: Any) -> Any:
@@ -149,7 +160,9 @@ class Setting:
     def allowed(self) -> str:
         """The allowed values in words (the generated table's column)."""
         if self.choices is not None:
-            return ", ".join(self.choices)
+            if all(isinstance(c, str) for c in self.choices):
+                return ", ".join(self.choices)
+            return ", ".join(shown_value(c) for c in self.choices)  # "auto" beside true
         parts = []
         if self.low is not None:
             parts.append(f"{'>' if self.strict else '>='} {self._bound(self.low)}")

@@ -17,6 +17,7 @@ from .declarations import Component, settings_table
 from .scenarios.specs import GAIN_NAMES, MONITOR_KEYS
 from .simulation.events import PAYLOAD
 from .simulation.loop_settings import LOG, LOOP
+from .simulation.plant import SATURATION
 from .simulation.sensors import DECLARATION as SENSOR
 from .simulation.sensors import FAULT_DECLARATION as FAULT
 
@@ -24,13 +25,13 @@ from .simulation.sensors import FAULT_DECLARATION as FAULT
 PAGE = Path("docs") / "settings.md"
 #: The components on the page, in its order.
 COMPONENTS: tuple[Component, ...] = (*DECLARATIONS, SAFEGUARD, SENSOR, ESTIMATE, FAULT,
-                                     PAYLOAD, LOOP, LOG)
+                                     PAYLOAD, SATURATION, LOOP, LOG)
 #: Where the settings of a component sit in a scenario file, by component name
 #: (the table; empty: at the top level). The controllers' are in ``gains`` and
 #: ``rfpt_monitor`` (:func:`scenario_key`).
 TABLES = {SAFEGUARD.name: "safeguard", SENSOR.name: "sensor", ESTIMATE.name: "sensor",
-          FAULT.name: "sensor.faults[i]", PAYLOAD.name: "events[i]", LOOP.name: "",
-          LOG.name: ""}
+          FAULT.name: "sensor.faults[i]", PAYLOAD.name: "events[i]", SATURATION.name: "",
+          LOOP.name: "", LOG.name: ""}
 #: Settings with no scenario key (the Python API's only).
 NO_KEY = {(LOOP.name, "divergence_bound")}
 

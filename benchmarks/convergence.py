@@ -3,6 +3,7 @@
 Run:  nice python benchmarks/convergence.py [--controllers A B ...] [--robots ur5 panda]
       [--duration 20] [--times 1 2 5 20] [--torque-times 2 10] [--hold-after 1.0]
       [--seeds 20] [--workers 1] [--figure-dir docs] [--json out.json] [--quick]
+      [--set PATH=VALUE ...]
 
 For each robot's built-in scenario (ur5, panda: the controller's model has 1.5x
 every mass and inertia, base parameters, the default excitation, RFPT gains of
@@ -22,6 +23,13 @@ note), it prints Markdown tables:
   (``robots/perturbation.py``: every link's mass and second moments also off by
   ``1 + N(0, 0.1)``, each centre of mass shifted by ``N(0, (1 cm)²)``), each run
   ``--seed-duration`` s (default 5).
+
+``--set PATH=VALUE`` (repeatable; the command line's ``--set``) changes every run's
+scenario, e.g. the sensor model (``--set sensor.q_resolution=1e-5 --set
+sensor.dq_noise=1e-3``: the controller sees quantised, noisy measurements and an
+estimated acceleration) or friction columns (``--robots ur5-lugre --set
+'parameter_space={kind="base", viscous=["elbow_joint"], coulomb=["elbow_joint"]}'``);
+the tables then also give the estimates of the friction columns at the end.
 
 It writes the comparison figure of each robot (every controller, and the
 held variants, on one chart: ``plotting.plot_convergence_comparison``) to
@@ -60,7 +68,16 @@ def run_one(task: dict) -> dict:
         changes["trajectory"] = dict(scenario.trajectory, hold_after=task["hold_after"])
     if task.get("seed") is not None:
         changes["model"] = {"perturbation": dict(SEED_PERTURBATION, seed=task["seed"])}
-    built = scenario.replace(**changes).build()
+    scenario = scenario.replace(**changes)
+    if task.get("settings"):
+        from adaptive_rfpt.scenarios import scenario_from_dict
+        from adaptive_rfpt.scenarios.paths import set_path
+
+        data = scenario.to_dict()
+        for path, value in task["settings"]:
+            set_path(data, path, value)
+        scenario = scenario_from_dict(data, source="--set")
+    built = scenario.build()
     t0 = time.perf_counter()
     try:
         result = built.run()
@@ -86,6 +103,10 @@ def run_one(task: dict) -> dict:
     row["torque_error"] = [errors.get(t) for t in task["torque_times"]]
     after = result.t >= task.get("tracking_after", TRACKING_AFTER)
     row["max_abs_error"] = float(np.abs(result.e[after]).max()) if after.any() else None
+    names = built.controller.space.names
+    friction = [i for i, name in enumerate(names) if ".F_v" in name or ".F_c" in name]
+    row["friction_estimates"] = {names[i]: float(result.theta_hat[-1, i]) for i in friction} \
+        if friction and len(result.t) else None
     if task.get("keep"):
         row["result"] = result
     return row
@@ -191,6 +212,8 @@ def main(argv=None) -> int:
     parser.add_argument("--workers", type=int, default=1)
     parser.add_argument("--figure-dir", type=Path, default=Path("docs"))
     parser.add_argument("--json", type=Path, default=None, help="write the rows as JSON")
+    parser.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                        help="a scenario setting for every run (as the command line's)")
     parser.add_argument("--quick", action="store_true",
                         help="0.3 s of the ur5, two seeds (a smoke test)")
     args = parser.parse_args(argv)
@@ -206,8 +229,11 @@ def main(argv=None) -> int:
         print("no known controller to run")
         return 2
 
+    from adaptive_rfpt.scenarios.paths import parse_setting
+
+    settings = [parse_setting(text) for text in args.set]
     base = {"times": args.times, "torque_times": args.torque_times,
-            "tracking_after": args.tracking_after}
+            "tracking_after": args.tracking_after, "settings": settings}
     tasks = [dict(base, robot=r, controller=c, duration=args.duration, keep=True)
              for r in args.robots for c in controllers]
     if args.hold_after is not None:
@@ -225,7 +251,8 @@ def main(argv=None) -> int:
               for r in args.robots for c in controllers for s in range(args.seeds)]
 
     print(f"# convergence: {platform.node()}, {time.strftime('%Y-%m-%d %H:%M')}, "
-          f"{len(tasks)} runs, {args.workers} worker(s)\n")
+          f"{len(tasks)} runs, {args.workers} worker(s)"
+          + "".join(f", --set {text}" for text in args.set) + "\n")
     t0 = time.perf_counter()
     if args.workers > 1:
         with ProcessPoolExecutor(max_workers=args.workers) as pool:
@@ -250,6 +277,10 @@ def main(argv=None) -> int:
         print(seeds_table([r for r, t in zip(rows, tasks, strict=True)
                            if t.get("seed") is not None], seed_times, seed_torque, args.seeds,
                           args.tracking_after))
+    for r in rows:
+        if r.get("friction_estimates") and r.get("seed") is None:
+            shown = ", ".join(f"{k} = {v:.4g}" for k, v in r["friction_estimates"].items())
+            print(f"\nfriction columns at the end, {r['robot']} {r['controller']}: {shown}")
     paths = write_figures(rows, args.figure_dir)
     print(f"\nfigures: {', '.join(str(p) for p in paths)}")
     print(f"total wall time {time.perf_counter() - t0:.0f} s")

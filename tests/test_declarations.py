@@ -71,8 +71,11 @@ def test_the_rfpt_records_are_its_declarations():
     assert {k: rfpt.setting(k) for k in RFPT_DECLARATION.keys} == dict(
         RFPT_DECLARATION.defaults)
     with pytest.raises(GainError, match=r"rfpt\.growth: must be > 1"):
-        rfpt.monitor(growth=1.0)
-    assert rfpt.growth == RFPT_DECLARATION.default("growth")  # unchanged by a refused call
+        rfpt.with_monitor(growth=1.0)
+    other = rfpt.with_monitor(window=None, growth=50.0)
+    assert (other.window, other.growth, other.K_c) == (None, 50.0, rfpt.K_c)
+    assert rfpt.growth == RFPT_DECLARATION.default("growth")  # frozen: a new one is made
+    assert rfpt.window == RFPT_DECLARATION.default("window")
 
 
 def test_every_factory_default_is_its_declarations():
@@ -174,6 +177,23 @@ def test_the_plant_side_records_and_defaults_are_their_declarations():
     sensor = SensorModel()
     assert {k: getattr(sensor, k) for k in SENSOR.keys} == dict(SENSOR.defaults)
     assert sensor.cutoff == AccelerationEstimator().cutoff == ESTIMATE.default("cutoff")
+    # the sensor's and the estimate's settings records (the declared settings, then a
+    # run's dt...) apart from their declared state, which reset sets back
+    sensor = SensorModel(q_noise=1e-3, delay=2, faults=[{"type": "nan", "start": 0.0}])
+    estimator = sensor.estimator
+    for part, declaration, run_keys in ((sensor, SENSOR, ("dt", "has_faults")),
+                                        (estimator, ESTIMATE, ("dt", "beta"))):
+        assert part.settings.dtype.names == declaration.settings_dtype.names + run_keys
+        assert part.state.dtype == declaration.state_dtype
+        assert not set(part.settings.dtype.names) & set(part.state.dtype.names)
+    sensor.reset(1e-3, np.zeros(2), np.zeros(2))
+    for _ in range(3):
+        sensor.measure(np.ones(2), np.ones(2))
+    assert sensor.state[0]["cycle"] == 3 and sensor.state[0]["first"] == 0
+    assert sensor.settings[0]["q_noise"] == 1e-3 and sensor.settings[0]["delay"] == 2
+    sensor.reset(1e-3, np.zeros(2), np.zeros(2))
+    assert sensor.state[0]["cycle"] == 0 and sensor.state[0]["first"] == -1
+    assert estimator.state[0]["started"] == False  # noqa: E712 (a NumPy bool)
     scenario = Scenario(name="x")
     for key in ("duration", "dt", "integrator"):
         assert getattr(scenario, key) == LOOP.default(key), key

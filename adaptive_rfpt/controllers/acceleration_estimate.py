@@ -24,7 +24,7 @@ import math
 
 import numpy as np
 
-from ..declarations import Component, Setting
+from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 
 #: The estimate's setting (docs/settings.md).
@@ -35,6 +35,7 @@ DECLARATION = Component(
                 "difference of dq (inf: no filter)", unit="Hz", low=0.0, strict=True,
                 infinite=True),
     ),
+    state=(StateField("started", np.bool_, "whether a first velocity sample was seen"),),
     doc="The estimate of ddq from the measured dq: a backward difference through a "
         "first-order low-pass.",
     section="§11",
@@ -42,21 +43,25 @@ DECLARATION = Component(
 #: Default cut-off [Hz] of the estimate's low-pass.
 DEFAULT_CUTOFF = DECLARATION.default("cutoff")
 
-#: Settings and state of an estimator: the control period ``dt`` [s], the filter
-#: gain ``beta`` and whether a first sample was seen (``started``).
-ESTIMATOR = np.dtype([("dt", np.float64), ("beta", np.float64), ("started", np.bool_)])
+#: Settings of an estimator: the declared ``cutoff`` [Hz], and those of a run, the
+#: control period ``dt`` [s] and the filter gain ``beta``.
+ESTIMATOR = np.dtype(DECLARATION.settings_dtype.descr + [("dt", np.float64),
+                                                         ("beta", np.float64)])
+#: State of an estimator (the declaration's: ``started``).
+ESTIMATOR_STATE = DECLARATION.state_dtype
 #: Per joint: the ``last`` valid velocity sample and the cycles since it (``gap``).
 ESTIMATOR_JOINT = np.dtype([("last", np.float64), ("gap", np.int64)])
 
 
 @kernel
-def estimate_acceleration(rec, joints, estimate, dq, valid):
+def estimate_acceleration(settings, state, joints, estimate, dq, valid):
     """One cycle of the estimate (module docstring) into ``estimate`` (n,).
 
-    ``joints`` (n,) :data:`ESTIMATOR_JOINT` is updated; ``valid`` (n, bool)
-    marks this cycle's usable samples of ``dq``.
+    ``settings`` (:data:`ESTIMATOR`), ``state`` (:data:`ESTIMATOR_STATE`) and
+    ``joints`` (n,) :data:`ESTIMATOR_JOINT` (updated); ``valid`` (n, bool) marks
+    this cycle's usable samples of ``dq``.
     """
-    s = rec[0]
+    p, s = settings[0], state[0]
     started = s["started"]
     last = joints["last"]
     gap = joints["gap"]
@@ -64,8 +69,8 @@ def estimate_acceleration(rec, joints, estimate, dq, valid):
         g = gap[i] + 1
         if valid[i]:
             if started:
-                raw = (dq[i] - last[i]) / (g * s["dt"])
-                estimate[i] = estimate[i] + s["beta"] * (raw - estimate[i])
+                raw = (dq[i] - last[i]) / (g * p["dt"])
+                estimate[i] = estimate[i] + p["beta"] * (raw - estimate[i])
             last[i] = dq[i]
             gap[i] = 0
         else:
@@ -74,7 +79,8 @@ def estimate_acceleration(rec, joints, estimate, dq, valid):
 
 
 #: An estimator's state arrays by name (:attr:`AccelerationEstimator.kernel_data`).
-EstimatorArrays = named_struct("EstimatorArrays", ("record", "joints", "estimate"), __name__)
+EstimatorArrays = named_struct("EstimatorArrays", ("settings", "state", "joints", "estimate"),
+                               __name__)
 
 
 @kernel
@@ -89,13 +95,16 @@ class AccelerationEstimator:
     period and the velocity at the start, then :meth:`update` once per cycle
     with the measured velocity; its result (and :attr:`estimate`) is the
     acceleration of the cycle that just ended, what a controller's
-    ``update`` takes. State: ``record`` (:data:`ESTIMATOR`), ``joints`` (n,)
-    :data:`ESTIMATOR_JOINT` and ``estimate`` (n,).
+    ``update`` takes. Settings: ``settings`` (:data:`ESTIMATOR`); state: ``state``
+    (:data:`ESTIMATOR_STATE`), ``joints`` (n,) :data:`ESTIMATOR_JOINT` and
+    ``estimate`` (n,).
     """
 
     def __init__(self, cutoff: float = DEFAULT_CUTOFF):
         self.cutoff = float(DECLARATION.check({"cutoff": cutoff})["cutoff"])
-        self.record = record(ESTIMATOR)
+        self.settings = record(ESTIMATOR)
+        self.settings[0]["cutoff"] = self.cutoff
+        self.state = DECLARATION.state_record()
         self._allocate(0)
 
     def _allocate(self, n: int) -> None:
@@ -118,21 +127,25 @@ class AccelerationEstimator:
         self._allocate(dq0.size)
         self.joints["last"] = dq0
         tau = 0.0 if math.isinf(self.cutoff) else 1.0 / (2.0 * math.pi * self.cutoff)
-        s = self.record[0]
-        s["dt"], s["beta"], s["started"] = dt, dt / (tau + dt), bool(first_sample)
+        p = self.settings[0]
+        p["dt"], p["beta"] = dt, dt / (tau + dt)
+        DECLARATION.reset(self.state)
+        self.state[0]["started"] = bool(first_sample)
 
     @property
     def kernel_data(self) -> EstimatorArrays:
-        """An :data:`EstimatorArrays` of ``record``, ``joints`` and ``estimate``: the
-        state arguments of :func:`estimate_acceleration`, by name."""
+        """An :data:`EstimatorArrays` of ``settings``, ``state``, ``joints`` and
+        ``estimate``: the arguments of :func:`estimate_acceleration` by name."""
         return _new_arrays(*struct_values(EstimatorArrays, {
-            "record": self.record, "joints": self.joints, "estimate": self.estimate}))
+            "settings": self.settings, "state": self.state, "joints": self.joints,
+            "estimate": self.estimate}))
 
     def update(self, dq: np.ndarray, valid: np.ndarray | None = None) -> np.ndarray:
         """Take this cycle's measured velocity (``valid``: per joint, default all);
         returns the estimate (a copy), shape (n,)."""
-        if self.record[0]["dt"] == 0.0:
+        if self.settings[0]["dt"] == 0.0:
             raise RuntimeError("AccelerationEstimator.update() needs reset(dt, dq0) first")
         mask = self.all_valid if valid is None else np.asarray(valid, dtype=np.bool_)
-        estimate_acceleration(self.record, self.joints, self.estimate, as_array(dq), mask)
+        estimate_acceleration(self.settings, self.state, self.joints, self.estimate,
+                              as_array(dq), mask)
         return self.estimate.copy()

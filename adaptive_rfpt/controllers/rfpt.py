@@ -235,14 +235,15 @@ class RFPTDeformation:
     growth = property(lambda self: self.setting("growth"))
     fallback = property(lambda self: self.setting("fallback"))
 
-    def monitor(self, *, window: int | None = MONITOR_WINDOW, growth: float = MONITOR_GROWTH,
-                fallback: str = DECLARATION.defaults["fallback"]) -> None:
-        """Set the convergence monitor: ``window`` cycles (>= 2; None: off),
-        ``growth`` factor (> 1), ``fallback`` one of :data:`FALLBACKS` (the other
-        settings are kept)."""
-        values = DECLARATION.values(self.settings)
-        values.update(window=window, growth=growth, fallback=fallback)
-        self.settings[0] = DECLARATION.settings_record(values)[0]
+    def with_monitor(self, *, window: int | None = MONITOR_WINDOW,
+                     growth: float = MONITOR_GROWTH,
+                     fallback: str = DECLARATION.defaults["fallback"]) -> RFPTDeformation:
+        """A new deformation with these gains and another convergence monitor:
+        ``window`` cycles (>= 2; None: off), ``growth`` factor (> 1), ``fallback``
+        one of :data:`FALLBACKS`. (Settings are frozen once built: this one is
+        left as it is.)"""
+        return RFPTDeformation(self.K_c, self.B_c, self.A_c, self.h_min, window=window,
+                               growth=growth, fallback=fallback)
 
     # -- state -------------------------------------------------------------------------
     def reset(self, n: int | None = None) -> None:

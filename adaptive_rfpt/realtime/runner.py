@@ -188,7 +188,8 @@ class RealtimeLoop:
         robot.start()  # the warm-up took time: the clock starts now
         first_stamp = robot.read(q, dq)
         estimator.reset(T, dq, first_sample=True)
-        est_rec, est_joints, estimate = estimator.record, estimator.joints, estimator.estimate
+        est_settings, est_state = estimator.settings, estimator.state
+        est_joints, estimate = estimator.joints, estimator.estimate
         valid = estimator.all_valid
         e, S, ddq_des, a, theta = c.e, c.S, c.ddq_des, c.a, c.theta
         status, message, interrupted = "completed", "", False
@@ -205,7 +206,7 @@ class RealtimeLoop:
                 stamp[k] = robot.read(q, dq)
                 read[k] = clock()
                 if k > 0:
-                    estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
+                    estimate_acceleration(est_settings, est_state, est_joints, estimate, dq, valid)
                     c.update(estimate, sent_tau)
                     log_response(rows_log, estimate)
                     done = k
@@ -231,7 +232,7 @@ class RealtimeLoop:
             else:
                 pacer.wait(cycles)
                 robot.read(q, dq)
-                estimate_acceleration(est_rec, est_joints, estimate, dq, valid)
+                estimate_acceleration(est_settings, est_state, est_joints, estimate, dq, valid)
                 log_response(rows_log, estimate)
                 done = cycles
         except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM/SIGHUP raised as one
@@ -293,7 +294,8 @@ class RealtimeLoop:
         c.reset(self.period)
         self.estimator.reset(self.period, dq, first_sample=True)
         est = self.estimator
-        est_rec, est_joints, estimate = est.record, est.joints, est.estimate
+        est_settings, est_state, est_joints, estimate = (est.settings, est.state, est.joints,
+                                                         est.estimate)
         no_friction = np.zeros(self.n)
         for _ in range(WARM_UP):  # beyond a safeguard check (every 10 cycles by default)
             reference(0.0)
@@ -301,7 +303,8 @@ class RealtimeLoop:
             all_finite(tau)
             if self.limit is not None:
                 saturate(self.limit, tau, sent_tau, saturated)
-            estimate_acceleration(est_rec, est_joints, estimate, dq, self.estimator.all_valid)
+            estimate_acceleration(est_settings, est_state, est_joints, estimate, dq,
+                                  est.all_valid)
             c.update(estimate, sent_tau)
             log_row(log.kernel_data, 0.0, q, dq, estimate, qN, dqN, ddqN, c.S, sent_tau,
                     c.ddq_des, c.a, no_friction, c.theta)

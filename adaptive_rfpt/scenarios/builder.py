@@ -280,10 +280,9 @@ def _controller(spec, space, theta0, q_start):
             controller.safeguard = InertiaSafeguard(**spec.safeguard.settings)
     if getattr(controller, "rfpt", None) is not None:
         with reported_at(spec.where.at("rfpt_monitor")):
-            if spec.rfpt_monitor.settings is None:
-                controller.rfpt.monitor(window=None)
-            else:
-                controller.rfpt.monitor(**spec.rfpt_monitor.settings)
+            monitor = spec.rfpt_monitor.settings
+            controller.rfpt = controller.rfpt.with_monitor(
+                **(monitor if monitor is not None else {"window": None}))
     return controller
 
 

@@ -19,6 +19,7 @@ from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..controllers.safeguard import DECLARATION as SAFEGUARD_DECLARATION
 from ..simulation.events import MAX_EVENTS, event_cycle
 from ..simulation.loop_settings import LOG, LOOP
+from ..simulation.plant import SATURATION
 from ..simulation.run_length import end_problem, run_cycles, step_problem
 from ..simulation.sensors import fault_cycle
 from . import specs as s
@@ -102,7 +103,8 @@ class ScenarioSpec:
             plant_engine=v.choice(data["plant_engine"], at("plant_engine"), s.PLANT_ENGINES),
             safeguard=s.SafeguardSpec.parse(data["safeguard"], at("safeguard")),
             sensor=s.SensorSpec.parse(data["sensor"], at("sensor")),
-            saturation=s.saturation(data["saturation"], at("saturation")),
+            saturation=s.declared(SATURATION, "saturation", data["saturation"],
+                                  at("saturation")),
             events=s.list_of(s.EventSpec, data["events"], at("events"), "events",
                              limit=MAX_EVENTS),
             rfpt_monitor=s.RfptMonitorSpec.parse(data["rfpt_monitor"], at("rfpt_monitor")),
@@ -203,7 +205,7 @@ class Scenario:
     plant_engine: str = "pinocchio"
     safeguard: dict[str, Any] | bool = field(default_factory=lambda: dict(DEFAULT_SAFEGUARD))
     sensor: dict[str, Any] | bool = False
-    saturation: bool | str = "auto"
+    saturation: bool | str = SATURATION.default("saturation")
     events: list[dict[str, Any]] = field(default_factory=list)
     rfpt_monitor: dict[str, Any] | bool = field(default_factory=dict)
     initial_state: dict[str, Any] | str = s.REFERENCE_START

@@ -811,15 +811,6 @@ class EventSpec:
         return dict(self.data)
 
 
-def saturation(value: Any, where: Where) -> bool | str:
-    """``true``, ``false`` or ``"auto"`` (the URDF's effort limits; auto: on except for
-    the bundled cart_beam_hamper)."""
-    if isinstance(value, bool) or value == "auto":
-        return value
-    raise where.error('must be true, false or "auto" (the URDF\'s effort limits; auto: on '
-                      f"except for cart_beam_hamper), got {v.describe_value(value)}")
-
-
 def list_of(spec, value: Any, where: Where, table_name: str, limit: int | None = None
             ) -> tuple:
     """An array of tables (at most ``limit``, counted before any is read), each read

@@ -66,12 +66,14 @@ from .integrators import (
     semi_implicit_euler_update,
     within_bound,
 )
+from .loop_settings import LOOP
 from .plant import Plant, saturate
 from .result import JOINT_ARRAYS
 from .sensors import NEEDS_NOISE, SensorModel, sensor_measure
 
-#: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence.
-DIVERGENCE_BOUND = 1e4
+#: A state component beyond this magnitude (rad, m, rad/s, m/s) counts as divergence
+#: (the default of :data:`~.loop_settings.LOOP`'s ``divergence_bound``).
+DIVERGENCE_BOUND = LOOP.default("divergence_bound")
 #: Integrator codes of the :data:`LOOP` record (the order of ``INTEGRATORS``).
 EULER, SEMI_IMPLICIT_EULER, RK4 = range(3)
 

@@ -15,11 +15,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..declarations import Component, Setting
-from .closed_loop import DIVERGENCE_BOUND
 from .integrators import INTEGRATORS
 
-#: The loop (docs/method.md §12). ``divergence_bound``'s default is
-#: :data:`~.closed_loop.DIVERGENCE_BOUND` (the compiled loop's constant).
+#: The loop (docs/method.md §12).
 LOOP = Component(
     "loop",
     settings=(
@@ -29,7 +27,7 @@ LOOP = Component(
                 low=0.0, strict=True),
         Setting("integrator", np.int64, "euler", "how the plant's state is advanced over dt "
                 "(euler is the paper's)", choices=tuple(INTEGRATORS)),
-        Setting("divergence_bound", np.float64, DIVERGENCE_BOUND, "a |q| or |dq| beyond this "
+        Setting("divergence_bound", np.float64, 1e4, "a |q| or |dq| beyond this "
                 "ends the run as diverged", unit="rad, m, rad/s, m/s", low=0.0, strict=True,
                 infinite=True),
     ),

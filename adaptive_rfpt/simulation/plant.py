@@ -6,8 +6,22 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from ..declarations import Component, Setting
 from ..disturbances import ExternalForce, friction_forces, friction_table
 from ..kernels import as_array, kernel
+
+#: The plant's torque saturation (docs/method.md §10): whether the loop clips the
+#: controller's torque to the URDF's effort limits.
+SATURATION = Component(
+    "saturation",
+    settings=(
+        Setting("saturation", np.int64, "auto", "clip the torque to the URDF's effort "
+                "limits (auto: on, but for the bundled cart_beam_hamper, the paper's "
+                "plant without limits)", choices=(True, False, "auto")),
+    ),
+    doc="Torque saturation at the actuators' effort limits.",
+    section="§10",
+)
 
 
 @kernel

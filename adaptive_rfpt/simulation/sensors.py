@@ -67,7 +67,7 @@ from ..controllers.acceleration_estimate import (
     AccelerationEstimator,
     estimate_acceleration,
 )
-from ..declarations import Component, Setting
+from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from ..value_words import describe_value
 
@@ -97,6 +97,21 @@ DECLARATION = Component(
                 unit="cycles", low=0),
         Setting("seed", np.int64, 0, "the seed of the noise's random generator", low=0,
                 high=MAX_SEED),
+    ),
+    state=(
+        StateField("ring_index", np.int64, "the delay line's next slot"),
+        StateField("noise_row", np.int64, "the next row of the noise block"),
+        StateField("cycle", np.int64, "measurements made"),
+        StateField("started", np.bool_, "whether a first sample was delivered"),
+        *(StateField(f"injected_{kind}", np.int64, f"joint-samples a {kind} fault hit")
+          for kind in FAULT_TYPES),
+        *(StateField(f"detected_{kind}", np.int64, f"joint-samples detected as {kind}")
+          for kind in FAULT_TYPES),
+        StateField("undetected", np.int64, "injected faulty joint-samples that passed"),
+        StateField("first", np.int64, "the first cycle with a faulty sample (-1: none)",
+                   reset=-1),
+        StateField("last", np.int64, "the last cycle with a faulty sample (-1: none)",
+                   reset=-1),
     ),
     doc="What the controller measures instead of the true state: quantisation, noise, "
         "a delay (and faults, below).",
@@ -146,19 +161,14 @@ NOISE_BLOCK = 1024
 #: :func:`sensor_measure` status: the noise block is used up (draw the next).
 NEEDS_NOISE = 1
 
-#: Settings (the resolutions, noise deviations, delay, ``dt``, whether there are
-#: faults) and state of a sensor: the delay line's ``ring_index``, the noise
-#: block's ``noise_row``, the fault counters (``injected_*``, ``detected_*``,
-#: ``undetected``) and the ``first``/``last`` faulty cycle (-1: none).
-SENSOR = np.dtype([
-    ("q_resolution", np.float64), ("dq_resolution", np.float64), ("q_noise", np.float64),
-    ("dq_noise", np.float64), ("delay", np.int64), ("dt", np.float64),
-    ("has_faults", np.bool_), ("ring_index", np.int64), ("noise_row", np.int64),
-    ("cycle", np.int64), ("started", np.bool_),
-    ("injected_drop", np.int64), ("injected_freeze", np.int64), ("injected_nan", np.int64),
-    ("detected_drop", np.int64), ("detected_freeze", np.int64), ("detected_nan", np.int64),
-    ("undetected", np.int64), ("first", np.int64), ("last", np.int64),
-])
+#: Settings of a sensor: the declared ones (the resolutions, noise deviations,
+#: delay, seed) and those of a run, ``dt`` [s] and whether there are faults.
+SENSOR = np.dtype(DECLARATION.settings_dtype.descr + [("dt", np.float64),
+                                                      ("has_faults", np.bool_)])
+#: State of a sensor (the declaration's): the delay line's ``ring_index``, the
+#: noise block's ``noise_row``, the fault counters (``injected_*``,
+#: ``detected_*``, ``undetected``) and the ``first``/``last`` faulty cycle.
+SENSOR_STATE = DECLARATION.state_dtype
 #: One scheduled fault: ``kind`` (index into :data:`FAULT_TYPES`), its cycles
 #: ``[first, stop)`` and whether a freeze has ``captured`` its value.
 FAULT = np.dtype([("kind", np.int64), ("first", np.int64), ("stop", np.int64),
@@ -217,8 +227,9 @@ def _inject_faults(s, schedule, faults, joints, c):
 
 
 @kernel
-def _detect_faults(s, joints, c):
-    """Which samples are faulty (missing, not finite or frozen); the counters."""
+def _detect_faults(p, s, joints, c):
+    """Which samples are faulty (missing, not finite or frozen); the counters (``p``:
+    the sensor's settings, ``s`` its state)."""
     qs, dqs, out_q, out_dq = joints["q"], joints["dq"], joints["out_q"], joints["out_dq"]
     missing, injected, valid = joints["missing"], joints["injected"], joints["valid"]
     valid_dq, repeats, held = joints["valid_dq"], joints["repeats"], joints["held"]
@@ -228,7 +239,7 @@ def _detect_faults(s, joints, c):
         same = (s["started"] and qs[i] == out_q[i] and dqs[i] == out_dq[i]
                 and not missing[i] and not nonfinite)
         repeats[i] = repeats[i] + 1 if same else 0
-        frozen = same and repeats[i] * s["dt"] * abs(valid_dq[i]) > s["q_resolution"]
+        frozen = same and repeats[i] * p["dt"] * abs(valid_dq[i]) > p["q_resolution"]
         faulty = missing[i] or nonfinite or frozen
         if missing[i]:
             s["detected_drop"] += 1
@@ -251,12 +262,12 @@ def _detect_faults(s, joints, c):
         s["last"] = c
 
 
-#: A sensor model's arrays by name (:attr:`SensorModel.kernel_data`): ``record``
-#: (:data:`SENSOR`), ``delayed`` (delay, n) :data:`DELAYED`, the ``noise`` block,
-#: ``schedule`` (F,) :data:`FAULT`, ``faults`` (F, n) :data:`FAULT_JOINT`, ``joints``
-#: (n,) :data:`SENSOR_JOINT`.
-SensorArrays = named_struct("SensorArrays", ("record", "delayed", "noise", "schedule",
-                                             "faults", "joints"), __name__)
+#: A sensor model's arrays by name (:attr:`SensorModel.kernel_data`): ``settings``
+#: (:data:`SENSOR`), ``state`` (:data:`SENSOR_STATE`), ``delayed`` (delay, n)
+#: :data:`DELAYED`, the ``noise`` block, ``schedule`` (F,) :data:`FAULT`, ``faults``
+#: (F, n) :data:`FAULT_JOINT`, ``joints`` (n,) :data:`SENSOR_JOINT`.
+SensorArrays = named_struct("SensorArrays", ("settings", "state", "delayed", "noise",
+                                             "schedule", "faults", "joints"), __name__)
 
 
 @kernel
@@ -276,12 +287,12 @@ def sensor_measure(sensor, estimator, q, dq):
     ``estimator`` the estimator's
     :data:`~adaptive_rfpt.controllers.acceleration_estimate.EstimatorArrays`.
     """
-    rec, delayed, noise, joints = sensor.record, sensor.delayed, sensor.noise, sensor.joints
+    delayed, noise, joints = sensor.delayed, sensor.noise, sensor.joints
     ring_q, ring_dq = delayed["q"], delayed["dq"]
     qs, dqs, valid = joints["q"], joints["dq"], joints["valid"]
-    s = rec[0]
+    p, s = sensor.settings[0], sensor.state[0]
     n = q.shape[0]
-    delay = s["delay"]
+    delay = p["delay"]
     if delay > 0:  # the state of cycle n − delay
         k = s["ring_index"]
         for i in range(n):
@@ -294,37 +305,38 @@ def sensor_measure(sensor, estimator, q, dq):
         for i in range(n):
             qs[i] = q[i]
             dqs[i] = dq[i]
-    step = s["q_resolution"]
+    step = p["q_resolution"]
     if step != 0.0:
         for i in range(n):
             qs[i] = np.rint(qs[i] / step) * step
-    step = s["dq_resolution"]
+    step = p["dq_resolution"]
     if step != 0.0:
         for i in range(n):
             dqs[i] = np.rint(dqs[i] / step) * step
     status = 0
-    if s["q_noise"] != 0.0 or s["dq_noise"] != 0.0:
+    if p["q_noise"] != 0.0 or p["dq_noise"] != 0.0:
         row = s["noise_row"]
         col = 0
-        if s["q_noise"] != 0.0:
+        if p["q_noise"] != 0.0:
             for i in range(n):
-                qs[i] = qs[i] + s["q_noise"] * noise[row, i]
+                qs[i] = qs[i] + p["q_noise"] * noise[row, i]
             col = n
-        if s["dq_noise"] != 0.0:
+        if p["dq_noise"] != 0.0:
             for i in range(n):
-                dqs[i] = dqs[i] + s["dq_noise"] * noise[row, col + i]
+                dqs[i] = dqs[i] + p["dq_noise"] * noise[row, col + i]
         s["noise_row"] = row + 1
         if row + 1 == noise.shape[0]:
             status = NEEDS_NOISE
-    if s["has_faults"]:
+    if p["has_faults"]:
         c = s["cycle"]
         _inject_faults(s, sensor.schedule, sensor.faults, joints, c)
-        _detect_faults(s, joints, c)
+        _detect_faults(p, s, joints, c)
     else:
         for i in range(n):
             valid[i] = True
     s["cycle"] += 1
-    estimate_acceleration(estimator.record, estimator.joints, estimator.estimate, dqs, valid)
+    estimate_acceleration(estimator.settings, estimator.state, estimator.joints,
+                          estimator.estimate, dqs, valid)
     valid_q, valid_dq = joints["valid_q"], joints["valid_dq"]
     for i in range(n):
         if valid[i]:
@@ -346,9 +358,10 @@ class SensorModel:
     module docstring), e.g. ``[{"type": "nan", "start": 0.5, "cycles": 10,
     "joints": [0]}]``.
 
-    State after :meth:`reset`: ``record`` (:data:`SENSOR`), the estimator and
-    the arrays of :attr:`kernel_data` (the delivered values are
-    ``joints['valid_q'], joints['valid_dq']``).
+    After :meth:`reset`: the settings record ``settings`` (:data:`SENSOR`), the
+    state ``state`` (:data:`SENSOR_STATE`), the estimator and the arrays of
+    :attr:`kernel_data` (the delivered values are ``joints['valid_q'],
+    joints['valid_dq']``).
     """
 
     q_resolution: float = DECLARATION.default("q_resolution")
@@ -367,7 +380,10 @@ class SensorModel:
         self.faults = [_checked_fault(f, i) for i, f in enumerate(self.faults or [])]
         self.estimator = AccelerationEstimator(self.cutoff)
         self.cutoff = self.estimator.cutoff
-        self.record = record(SENSOR)
+        self.settings = record(SENSOR)
+        for key in DECLARATION.keys:
+            self.settings[0][key] = getattr(self, key)
+        self.state = DECLARATION.state_record()
         #: The arrays of the compiled measurement (a SensorArrays), built by reset().
         self.kernel_data = None
         self.dt = math.nan
@@ -379,16 +395,8 @@ class SensorModel:
         q0, dq0 = np.array(as_array(q0)), np.array(as_array(dq0))
         n = q0.size
         schedule, fault_joints = self._schedule(n)
-        s = self.record[0]
-        s["q_resolution"], s["dq_resolution"] = self.q_resolution, self.dq_resolution
-        s["q_noise"], s["dq_noise"] = self.q_noise, self.dq_noise
-        s["delay"], s["dt"], s["has_faults"] = self.delay, self.dt, bool(self.faults)
-        for key in ("ring_index", "noise_row", "cycle", "injected_drop", "injected_freeze",
-                    "injected_nan", "detected_drop", "detected_freeze", "detected_nan",
-                    "undetected"):
-            s[key] = 0
-        s["first"] = s["last"] = -1
-        s["started"] = False
+        self.settings[0]["dt"], self.settings[0]["has_faults"] = self.dt, bool(self.faults)
+        DECLARATION.reset(self.state)
         self._rng = np.random.default_rng(self.seed)
         width = n * ((self.q_noise != 0.0) + (self.dq_noise != 0.0))
         noise = np.zeros((NOISE_BLOCK if width else 0, width))
@@ -403,8 +411,8 @@ class SensorModel:
         self.joints = joints
         self._noise = noise  # the block the compiled measurement reads (draw_noise refills it)
         self.kernel_data = _new_arrays(*struct_values(SensorArrays, {
-            "record": self.record, "delayed": delayed, "noise": noise, "schedule": schedule,
-            "faults": fault_joints, "joints": joints}))
+            "settings": self.settings, "state": self.state, "delayed": delayed, "noise": noise,
+            "schedule": schedule, "faults": fault_joints, "joints": joints}))
 
     def _schedule(self, n: int) -> tuple[np.ndarray, np.ndarray]:
         schedule = np.zeros(len(self.faults), dtype=FAULT)
@@ -423,7 +431,7 @@ class SensorModel:
     def draw_noise(self) -> None:
         """The next block of noise (after :func:`sensor_measure` said :data:`NEEDS_NOISE`)."""
         self._rng.standard_normal(out=self._noise)
-        self.record[0]["noise_row"] = 0
+        self.state[0]["noise_row"] = 0
 
     def measure(self, q: np.ndarray, dq: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The measured ``(q, dq)`` of this cycle from the true state (copies); also
@@ -454,7 +462,7 @@ class SensorModel:
         the first and last detection [s] and the ``policy``."""
         if not self.faults or self.kernel_data is None:
             return None
-        s = self.record[0]
+        s = self.state[0]
         first, last = int(s["first"]), int(s["last"])
         return {
             "policy": FAULT_POLICY,

@@ -100,7 +100,7 @@ CASES = {
                                 "duration = 0.05\n[model]\ntheta = [1.0, 2.0]\n",
                                 "model.theta: has 2 values, the 'paper' space needs 5"),
     "toml saturation wrong type": (["run", "{tmp}/s.toml"], 'saturation = "yes"\n',
-                                   "saturation: must be true, false or \"auto\""),
+                                   "saturation: is 'yes': choose one of true, false, \"auto\""),
     "toml unknown event": (["run", "{tmp}/s.toml"],
                            '[[events]]\ntype = "explosion"\ntime = 1.0\nmass = 1.0\n',
                            "events[0].type: is 'explosion'"),

@@ -219,7 +219,7 @@ def test_rfpt_monitor_flags_geometric_growth_only():
     w = rfpt.diagnostics(1e-4)["warnings"][0]
     assert w["growth"] >= 1e3 and w["rising_cycles"] >= 15 and w["time"] > 40e-4
     with pytest.raises(ValueError, match="fallback"):
-        rfpt.monitor(fallback="panic")
+        rfpt.with_monitor(fallback="panic")
 
 
 def test_rfpt_leaving_its_region_is_reported_and_the_fallback_rescues_the_run():
