@@ -39,3 +39,24 @@ def test_quick_mode_prints_the_tables_and_writes_the_figure(tmp_path, capsys):
     assert 0 < first["max_abs_error"] < 1e-3
     assert {r["seed"] for r in rows} == {None, 0, 1}
     assert imread(tmp_path / "convergence_ur5.png").shape[0] > 500
+
+
+def test_set_changes_every_run_and_the_friction_columns_are_reported(tmp_path, capsys):
+    """``--set`` reaches the scenario of each run: friction columns at the elbow appear
+    in the space, and their estimates at the end are printed and kept."""
+    bench = _benchmark()
+    code = bench.main(["--quick", "--controllers", "modified-slotine-li-rfpt", "--seeds", "0",
+                       "--duration", "0.1", "--times", "0.1", "--torque-times", "0.1",
+                       "--figure-dir", str(tmp_path), "--json", str(tmp_path / "rows.json"),
+                       "--set", 'parameter_space={kind="base", viscous=["elbow_joint"], '
+                       'coulomb=["elbow_joint"]}'])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "--set parameter_space=" in out
+    assert "friction columns at the end, ur5 modified-slotine-li-rfpt: elbow_joint.F_v" in out
+    rows = json.loads((tmp_path / "rows.json").read_text())
+    assert {r["status"] for r in rows} == {"completed"}
+    estimates = rows[0]["friction_estimates"]
+    assert set(estimates) == {"elbow_joint.F_v", "elbow_joint.F_c"}
+    # the plant has no friction: estimated from 0, they stay small in 0.1 s
+    assert all(abs(v) < 1.0 for v in estimates.values()), estimates
