@@ -25,8 +25,8 @@ note), it prints Markdown tables:
   ``--seed-duration`` s (default 5).
 
 ``--set PATH=VALUE`` (repeatable; the command line's ``--set``) changes every run's
-scenario, e.g. the sensor model (``--set 'sensor={q_resolution=1e-5,
-dq_noise=1e-3}'``: the controller sees quantised, noisy measurements and an
+scenario, e.g. the sensor model (``--set sensor.q_resolution=1e-5 --set
+sensor.dq_noise=1e-3``: the controller sees quantised, noisy measurements and an
 estimated acceleration) or friction columns (``--robots ur5-lugre --set
 'parameter_space={kind="base", viscous=["elbow_joint"], coulomb=["elbow_joint"]}'``);
 the tables then also give the estimates of the friction columns at the end.

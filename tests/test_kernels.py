@@ -2,7 +2,6 @@
 
 import os
 import signal
-import threading
 import time
 from pathlib import Path
 
@@ -87,9 +86,7 @@ def test_a_signal_during_compilation_arrives_when_it_ends():
             return type(value)
 
         def compile(self, signature):
-            # to the main thread: a process-wide kill may be delivered to a thread an
-            # earlier test left (in two full runs of the suite it never arrived)
-            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
             time.sleep(0.05)  # an unblocked SIGINT would interrupt here
             finished.append(signature)
             return "compiled"

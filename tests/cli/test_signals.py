@@ -2,7 +2,6 @@
 
 import os
 import signal
-import threading
 
 import numba
 import pytest
@@ -22,7 +21,7 @@ class _SignalOnCompile(event.Listener):
     def on_start(self, e):
         if not self.sent:
             self.sent = True
-            signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+            os.kill(os.getpid(), signal.SIGINT)
 
     def on_end(self, e):
         pass
@@ -58,6 +57,6 @@ def test_a_signal_while_numba_compiles_is_held_until_the_compile_ends():
 @posix
 def test_outside_a_compile_the_first_signal_raises_at_once():
     with stop_signals_raise(), pytest.raises(KeyboardInterrupt):
-        signal.pthread_kill(threading.main_thread().ident, signal.SIGINT)
+        os.kill(os.getpid(), signal.SIGINT)
         for _ in range(10**6):  # the handler runs at the next bytecode
             pass
