@@ -91,6 +91,12 @@ def test_a_signal_during_compilation_arrives_when_it_ends():
             finished.append(signature)
             return "compiled"
 
-    with pytest.raises(KeyboardInterrupt):
-        kernels.specialise(Compiling(), (1.0,))
+    # Python's own Ctrl-C handler for the test: a process started in the background
+    # inherits SIGINT ignored, and a held signal goes to the handler that was in place
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            kernels.specialise(Compiling(), (1.0,))
+    finally:
+        signal.signal(signal.SIGINT, previous)
     assert finished == [(float,)]
