@@ -6,8 +6,8 @@ arrays and scalar records in the subset of Python that numba compiles.
 law is typed and compiled once for the types it is called with, and a law
 called from another kernel is linked into it, where LLVM inlines the small
 ones. (numba's own inlining, ``inline="always"``, types a law anew inside each
-caller: it made the first compile of the cycle about 2.5 times longer, 188 s
-against 73 s for ``adaptive-rfpt run ur5``, for no gain per cycle that
+caller: it made the first compile of the cycle about 2.4 times longer, 188 s
+against 79 s for ``adaptive-rfpt run ur5``, for no gain per cycle that
 benchmarks/cycle.py could measure.) The machine code goes to numba's on-disk
 cache, so only the first run of an installation pays for compiling. With the environment
 variable ``ADAPTIVE_RFPT_NO_NUMBA=1`` (or numba's ``NUMBA_DISABLE_JIT=1``) numba
@@ -91,15 +91,23 @@ else:
 
     _CACHE_DIR = str(kernel_cache_dir())
 
-    class PackageCacheLocator(_caching._SourceFileBackedLocatorMixin, _caching._CacheLocator):
+    _LOCATOR_BASES = tuple(getattr(_caching, name, None)
+                           for name in ("_SourceFileBackedLocatorMixin", "_CacheLocator"))
+    _CACHE_IMPL = getattr(_caching, "CacheImpl", None)
+
+if _numba is not None and None not in _LOCATOR_BASES and _CACHE_IMPL is not None:
+
+    class PackageCacheLocator(*_LOCATOR_BASES):
         """numba's cache locator for the kernels of this package: the directory of a
         module's cache is named after the module's folder *within the package*
         (``controllers``, ``dynamics``, ``.`` for the top level), under
         :func:`kernel_cache_dir`. numba's own locators name it after a hash of the
         absolute path, so that two copies of the same sources compile twice.
 
-        numba still checks each file's contents (a SHA-256 of the source) before it
-        uses a cached entry, so a copy that differs is compiled anew."""
+        numba still checks each file's stamp before it uses a cached entry (numba
+        0.68: a SHA-256 of the source; 0.60: its size and time), so a copy that
+        differs is compiled anew. (numba's locator classes are internal: without
+        them, :func:`kernel` points numba's own locator at the same directory.)"""
 
         def __init__(self, py_func, py_file):
             self._py_file = py_file
@@ -120,8 +128,11 @@ else:
             folder = Path(py_file).resolve().parent.relative_to(PACKAGE_DIR)
             return "_".join(folder.parts) or "."
 
-    if PackageCacheLocator not in _caching.CacheImpl._locator_classes:
-        _caching.CacheImpl._locator_classes.insert(0, PackageCacheLocator)
+    if PackageCacheLocator not in _CACHE_IMPL._locator_classes:
+        _CACHE_IMPL._locator_classes.insert(0, PackageCacheLocator)
+    _OWN_LOCATOR = True
+else:
+    _OWN_LOCATOR = False
 
 #: Whether kernels are compiled (numba imported and not switched off).
 NUMBA_ENABLED = _numba is not None
@@ -132,7 +143,14 @@ def kernel(func: Callable) -> Callable:
     ``@kernel``."""
     if _numba is None:
         return func
-    return _numba.njit(cache=True)(func)
+    if _OWN_LOCATOR:
+        return _numba.njit(cache=True)(func)
+    config = _numba.config  # numba's locator, at our directory while the cache is made
+    previous, config.CACHE_DIR = config.CACHE_DIR, _CACHE_DIR
+    try:
+        return _numba.njit(cache=True)(func)
+    finally:
+        config.CACHE_DIR = previous
 
 
 def record(dtype: np.dtype) -> np.ndarray:

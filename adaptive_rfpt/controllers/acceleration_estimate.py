@@ -101,11 +101,13 @@ class AccelerationEstimator:
     """
 
     def __init__(self, cutoff: float = DEFAULT_CUTOFF):
-        self.cutoff = float(DECLARATION.check({"cutoff": cutoff})["cutoff"])
         self.settings = record(ESTIMATOR)
-        self.settings[0]["cutoff"] = self.cutoff
+        self.settings[0]["cutoff"] = float(DECLARATION.check({"cutoff": cutoff})["cutoff"])
         self.state = DECLARATION.state_record()
         self._allocate(0)
+
+    cutoff = property(lambda self: float(self.settings[0]["cutoff"]),
+                      doc="The low-pass's cut-off [Hz] (inf: no filter).")
 
     def _allocate(self, n: int) -> None:
         self.joints = np.zeros(n, dtype=ESTIMATOR_JOINT)

@@ -380,9 +380,7 @@ class SensorModel:
         self.faults = [_checked_fault(f, i) for i, f in enumerate(self.faults or [])]
         self.estimator = AccelerationEstimator(self.cutoff)
         self.cutoff = self.estimator.cutoff
-        self.settings = record(SENSOR)
-        for key in DECLARATION.keys:
-            self.settings[0][key] = getattr(self, key)
+        self.settings = record(SENSOR)  # filled by reset() from the fields above
         self.state = DECLARATION.state_record()
         #: The arrays of the compiled measurement (a SensorArrays), built by reset().
         self.kernel_data = None
@@ -395,7 +393,10 @@ class SensorModel:
         q0, dq0 = np.array(as_array(q0)), np.array(as_array(dq0))
         n = q0.size
         schedule, fault_joints = self._schedule(n)
-        self.settings[0]["dt"], self.settings[0]["has_faults"] = self.dt, bool(self.faults)
+        p = self.settings[0]
+        for key in DECLARATION.keys:
+            p[key] = getattr(self, key)
+        p["dt"], p["has_faults"] = self.dt, bool(self.faults)
         DECLARATION.reset(self.state)
         self._rng = np.random.default_rng(self.seed)
         width = n * ((self.q_noise != 0.0) + (self.dq_noise != 0.0))
