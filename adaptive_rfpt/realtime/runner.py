@@ -308,7 +308,9 @@ class RealtimeLoop:
                 del result.metadata["theta_true"]
             if limit is not None:
                 result.metadata["saturation"] = {"saturated_cycles": saturated.tolist()}
-            result.metadata["spin_us"] = None if math.isinf(pacer.spin) else 1e6 * pacer.spin
+            spin_only = math.isinf(pacer.spin)
+            result.metadata["pacing"] = {"spin_us": None if spin_only else 1e6 * pacer.spin,
+                                         "spin_only": spin_only}
             if applied is not None:
                 result.metadata["scheduling"] = applied
             if status == "completed":
