@@ -2,9 +2,13 @@
 the real clock: the timing numbers are checked for their structure, never for
 their values, which depend on the machine's load)."""
 
+import errno
 import json
+import os
+import socket
 
 import numpy as np
+import pytest
 
 from adaptive_rfpt.cli import main
 from adaptive_rfpt.realtime.mujoco_robot import MuJoCoRobot
@@ -68,3 +72,70 @@ def test_ctrl_c_keeps_the_result_so_far(tmp_path, monkeypatch, capsys):
 def test_bad_rate_is_a_usage_error(capsys):
     assert main(["realtime", "--rate", "0"]) == 2
     assert "--rate" in capsys.readouterr().err
+
+
+def test_scheduling_and_pacing_options_reach_the_summary(tmp_path):
+    allowed = os.sched_getaffinity(0)
+    cpu = min(allowed)
+    out = tmp_path / "pinned"
+    assert main(["realtime", "--duration", "0.1", "--cpu", str(cpu), "--spin", "150",
+                 "--out", str(out), "--no-figures", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["scheduling"] == {"policy": "SCHED_OTHER", "priority": None, "cpus": [cpu],
+                                     "memory_locked": False}
+    assert summary["pacing"] == {"spin_us": 150.0, "spin_only": False}
+    assert set(summary["parts_us"]) == {"read", "compute", "send"}
+    assert os.sched_getaffinity(0) == allowed  # undone after the cycles
+    out = tmp_path / "spinning"
+    assert main(["realtime", "--duration", "0.05", "--spin-only", "--out", str(out),
+                 "--no-figures", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["pacing"] == {"spin_us": None, "spin_only": True}
+    assert "scheduling" not in summary
+
+
+def test_a_refused_priority_is_a_usage_error_before_anything_is_written(tmp_path, monkeypatch,
+                                                                         capsys):
+    def refuse(pid, policy, param):
+        raise PermissionError(errno.EPERM, "Operation not permitted")
+
+    monkeypatch.setattr(os, "sched_setscheduler", refuse)
+    out = tmp_path / "refused"
+    assert main(["realtime", "--priority", "50", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "SCHED_FIFO priority 50 was refused" in err and "CAP_SYS_NICE" in err
+    assert len(err.strip().splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize("argv, option", [
+    (["--priority", "0"], "--priority"), (["--priority", "100"], "--priority"),
+    (["--spin", "-1"], "--spin"), (["--view-rate", "0"], "--view-rate"),
+    (["--spin", "10", "--spin-only"], "--spin-only")])
+def test_bad_scheduling_and_view_options_are_usage_errors(argv, option, capsys):
+    assert main(["realtime", *argv]) == 2
+    assert option in capsys.readouterr().err
+
+
+def test_the_help_names_the_library_defaults():
+    from adaptive_rfpt.cli.realtime import HELP_SPIN_US, HELP_VIEW_RATE
+    from adaptive_rfpt.realtime.pacing import SPIN
+    from adaptive_rfpt.realtime.view import VIEW_RATE
+
+    assert HELP_SPIN_US == SPIN * 1e6 and HELP_VIEW_RATE == VIEW_RATE
+
+
+@pytest.mark.slow  # the viewer process starts (imports Pinocchio, Meshcat) before it fails
+def test_a_view_that_cannot_start_is_reported_and_the_run_goes_on(tmp_path, capsys):
+    with socket.socket() as taken:  # the page's port is in use: the viewer cannot start
+        taken.bind(("127.0.0.1", 0))
+        taken.listen()
+        port = taken.getsockname()[1]
+        out = tmp_path / "no-view"
+        assert main(["realtime", "--duration", "0.1", "--view-port", str(port),
+                     "--out", str(out), "--no-figures", "--no-progress"]) == 0
+    err = capsys.readouterr().err
+    assert "the live view stopped after 0 frames" in err and "the run went on" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "completed" and summary["cycles"] == 100
+    assert summary["view"]["frames"] == 0 and str(port) in summary["view"]["error"]
