@@ -34,11 +34,37 @@ class Sink:
         self.closed += 1
 
 
+class Passing:
+    """A MuJoCo robot behind a double that calls ``hook(reads)`` before each read."""
+
+    def __init__(self, built, clock, hook):
+        self.inner, self.hook, self.reads = _mujoco(built, clock), hook, 0
+        self.joint_names = self.inner.joint_names
+
+    def start(self):
+        self.inner.start()
+
+    def read(self, q, dq):
+        self.reads += 1
+        self.hook(self.reads)
+        return self.inner.read(q, dq)
+
+    def send(self, tau):
+        self.inner.send(tau)
+
+    def stop(self):
+        self.inner.stop()
+
+
+def _mujoco(built, clock):
+    robot = MuJoCoRobot(built.robot, T, clock=clock)
+    qN, dqN, _ = built.trajectory(0.0)
+    robot.reset(qN, dqN)
+    return robot
+
+
 def _loop(built, clock, view, robot=None):
-    if robot is None:
-        robot = MuJoCoRobot(built.robot, T, clock=clock)
-        qN, dqN, _ = built.trajectory(0.0)
-        robot.reset(qN, dqN)
+    robot = _mujoco(built, clock) if robot is None else robot
     return RealtimeLoop(robot, built.controller, built.trajectory, period=T,
                         torque_limit=effort_limits(built.robot), clock=clock,
                         sleep=clock.sleep, view=view)
@@ -119,30 +145,13 @@ def test_a_viewer_that_cannot_start_is_reported(ur5_built, virtual_clock):
 def test_ctrl_c_stops_the_loop_and_the_viewer(ur5_built, virtual_clock):
     sink = Sink()
     view = LiveView(lambda: sink, 6, rate=2000.0, thread=True)
-    inner = MuJoCoRobot(ur5_built.robot, T, clock=virtual_clock)
-    qN, dqN, _ = ur5_built.trajectory(0.0)
-    inner.reset(qN, dqN)
 
-    class Interrupted:
-        joint_names = inner.joint_names
-        reads = 0
+    def interrupt(reads):
+        if reads == 152:
+            raise KeyboardInterrupt
 
-        def start(self):
-            inner.start()
-
-        def read(self, q, dq):
-            self.reads += 1
-            if self.reads == 152:
-                raise KeyboardInterrupt
-            return inner.read(q, dq)
-
-        def send(self, tau):
-            inner.send(tau)
-
-        def stop(self):
-            inner.stop()
-
-    run = _loop(ur5_built, virtual_clock, view, robot=Interrupted()).run(1.0)
+    robot = Passing(ur5_built, virtual_clock, interrupt)
+    run = _loop(ur5_built, virtual_clock, view, robot=robot).run(1.0)
     assert run.interrupted and len(run.result.t) == 148
     assert sink.closed == 1 and run.result.metadata["view"]["error"] is None
     assert _no_view_left()
@@ -169,30 +178,12 @@ def test_meshcat_view_process_frames_arrive_and_the_cycle_allocates_nothing(ur5_
     view = LiveView.meshcat(ur5_built.robot, framing, rate=200.0, on_url=urls.append)
     marks = [300, 500, 700, 900, 1100]
     current = np.zeros(len(marks), dtype=np.int64)
-    inner = MuJoCoRobot(ur5_built.robot, T, clock=virtual_clock)
-    qN, dqN, _ = ur5_built.trajectory(0.0)
-    inner.reset(qN, dqN)
 
-    class Probe:
-        joint_names = inner.joint_names
-        reads = 0
+    def probe(reads):
+        if reads in marks:
+            current[marks.index(reads)] = tracemalloc.get_traced_memory()[0]
 
-        def start(self):
-            inner.start()
-
-        def read(self, q, dq):
-            self.reads += 1
-            if self.reads in marks:
-                current[marks.index(self.reads)] = tracemalloc.get_traced_memory()[0]
-            return inner.read(q, dq)
-
-        def send(self, tau):
-            inner.send(tau)
-
-        def stop(self):
-            inner.stop()
-
-    loop = _loop(ur5_built, virtual_clock, view, robot=Probe())
+    loop = _loop(ur5_built, virtual_clock, view, robot=Passing(ur5_built, virtual_clock, probe))
     tracemalloc.start()
     try:
         run = loop.run(1.2)
