@@ -160,9 +160,13 @@ def _view(args, scenario, built):
                         for t in np.linspace(0.0, scenario.duration, 50)])
     say(args, "starting the live view ...")
     options = {} if args.view_rate is None else {"rate": args.view_rate}
-    return LiveView.meshcat(built.robot, framing, web_port=args.view_port,
-                            on_url=lambda url: say(args, f"live view: open {url} in a browser"),
-                            **options)
+    view = LiveView.meshcat(
+        built.robot, framing, web_port=args.view_port,
+        on_url=lambda url: say(args, f"live view: open {url} in a browser"),
+        on_error=lambda error: warn(f"the live view cannot start ({error}); the run goes on "
+                                    f"without it"), **options)
+    view.open()  # before the robot: its URL (or why not) is said before the run starts
+    return view
 
 
 def _run(args, scenario, built, scheduling):
@@ -210,7 +214,9 @@ def _report_settings(args, metadata: dict) -> None:
             warn(f"the memory was not locked: {applied['memory_lock_error']}")
     view = metadata.get("view")
     if view is not None:
-        if view["error"]:
+        if view["error"] and view["url"] is None:
+            pass  # it never started: said when it failed
+        elif view["error"]:
             warn(f"the live view stopped after {view['frames']} frames ({view['error']}); "
                  f"the run went on without it")
         else:

@@ -168,7 +168,8 @@ class LiveView:
     ``scene``: opens the sink (default: a :class:`MeshcatScene`, see
     :meth:`meshcat`); ``n``: the joints; ``rate`` [frames/s]; ``thread``: run
     the viewer in a thread of this process instead of a process of its own;
-    ``on_url``: called with the page's URL once the viewer is up.
+    ``on_url``: called with the page's URL once the viewer is up; ``on_error``:
+    called with the reason when it cannot start.
 
     State: ``buffer`` (the block the cycle writes) and, once closed, ``report``.
     """
@@ -178,6 +179,7 @@ class LiveView:
     rate: float = VIEW_RATE
     thread: bool = False
     on_url: Callable[[str], object] | None = None
+    on_error: Callable[[str], object] | None = None
     open_timeout: float = OPEN_TIMEOUT
     buffer: StateBuffer = field(init=False)
     report: ViewReport = field(init=False)
@@ -204,6 +206,11 @@ class LiveView:
         return cls(scene, robot.n, **options)
 
     @property
+    def pid(self) -> int | None:
+        """The viewer process's id (None: not started, closed, or a thread)."""
+        return None if self._process is None else self._process.pid
+
+    @property
     def running(self) -> bool:
         """Whether the viewer is up (opened, not failed at opening, not closed)."""
         return (self._process is not None or self._thread is not None) and \
@@ -212,7 +219,9 @@ class LiveView:
     def open(self) -> bool:
         """Start the viewer and wait until it shows the page (at most ``open_timeout``
         s). Returns whether it did; if not, ``report.error`` says why (the loop then
-        runs without it)."""
+        runs without it). A view already open (or failed) is left as it is."""
+        if self._process is not None or self._thread is not None or self.report.error:
+            return self.running
         try:
             if self.thread:
                 self._open_thread()
@@ -226,6 +235,8 @@ class LiveView:
             raise
         if self.report.error is None and self.on_url is not None and self.report.url:
             self.on_url(self.report.url)
+        if self.report.error is not None and self.on_error is not None:
+            self.on_error(self.report.error)
         return self.report.error is None
 
     def _open_thread(self) -> None:

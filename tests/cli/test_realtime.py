@@ -135,7 +135,8 @@ def test_a_view_that_cannot_start_is_reported_and_the_run_goes_on(tmp_path, caps
         assert main(["realtime", "--duration", "0.1", "--view-port", str(port),
                      "--out", str(out), "--no-figures", "--no-progress"]) == 0
     err = capsys.readouterr().err
-    assert "the live view stopped after 0 frames" in err and "the run went on" in err
+    assert "the live view cannot start" in err and "the run goes on without it" in err
+    assert err.count("live view") == 1  # said once, when it failed
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "completed" and summary["cycles"] == 100
     assert summary["view"]["frames"] == 0 and str(port) in summary["view"]["error"]

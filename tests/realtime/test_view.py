@@ -2,6 +2,8 @@
 viewer shows from it, its failures (the run goes on) and its shutdown."""
 
 import multiprocessing
+import os
+import signal
 import threading
 import tracemalloc
 
@@ -170,12 +172,19 @@ def test_bad_views_are_refused(ur5_built):
 def test_meshcat_view_process_frames_arrive_and_the_cycle_allocates_nothing(ur5_built,
                                                                             virtual_clock):
     """The viewer process on a Meshcat server of its own on 127.0.0.1: every frame
-    it counts was acknowledged by the server; the loop's process keeps no memory
-    per cycle with the view on (the viewer allocates in its own process); both
-    processes are gone after the run."""
+    it counts was acknowledged by the server; a Ctrl-C that reaches it does not
+    end it (the loop does); the loop's process keeps no memory per cycle with the
+    view on (the viewer allocates in its own process); both processes are gone
+    after the run."""
     framing = np.array([ur5_built.trajectory(t)[0] for t in np.linspace(0.0, 1.0, 5)])
     urls = []
-    view = LiveView.meshcat(ur5_built.robot, framing, rate=200.0, on_url=urls.append)
+
+    def ctrl_c_reaches_the_viewer(url):  # the terminal sends it to the process group
+        urls.append(url)
+        os.kill(view.pid, signal.SIGINT)
+
+    view = LiveView.meshcat(ur5_built.robot, framing, rate=200.0,
+                            on_url=ctrl_c_reaches_the_viewer)
     marks = [300, 500, 700, 900, 1100]
     current = np.zeros(len(marks), dtype=np.int64)
 
