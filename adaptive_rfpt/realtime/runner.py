@@ -166,8 +166,8 @@ class RealtimeLoop:
     clipped); ``cutoff`` [Hz]: the acceleration estimate's low-pass; ``spin`` [s]:
     the busy wait before each release (``math.inf``: spin through the whole wait,
     never sleep); ``clock``/``sleep``: the loop's time; ``view``: a
-    :class:`~.view.LiveView` shown during the run (opened and closed by
-    :meth:`run`); ``scheduling``: a :class:`~.scheduling.Scheduling` applied
+    :class:`~.view.LiveView` shown during the run (opened by :meth:`run`
+    unless already open, closed by it); ``scheduling``: a :class:`~.scheduling.Scheduling` applied
     during the paced cycles.
     """
 
