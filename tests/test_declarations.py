@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from adaptive_rfpt.controllers import CONTROLLERS, GainError, RFPTDeformation
-from adaptive_rfpt.controllers.adaptive import DECLARATIONS
+from adaptive_rfpt.controllers.adaptive import DECLARATIONS, TUNING_DECLARATIONS
 from adaptive_rfpt.controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from adaptive_rfpt.controllers.rfpt import RFPT, RFPT_STATE
 from adaptive_rfpt.declarations import Component, Setting, SettingError, StateField
@@ -81,10 +81,13 @@ def test_the_rfpt_records_are_its_declarations():
 def test_every_factory_default_is_its_declarations():
     defaults = {k: c.default(k) for c in DECLARATIONS for k in c.keys}
     seen = set()
-    for factory in CONTROLLERS.values():
+    for controller, factory in CONTROLLERS.items():
+        law = TUNING_DECLARATIONS.get(controller)  # a key two laws declare: its law's
         for name, p in inspect.signature(factory).parameters.items():
             if p.default is not inspect.Parameter.empty:
-                assert p.default == defaults[name], (factory.__name__, name)
+                expected = law.default(name) if law is not None and name in law.keys \
+                    else defaults[name]
+                assert p.default == expected, (factory.__name__, name)
                 seen.add(name)
     assert seen == {"Lambda", "K_D", "alpha", "epsilon", "scaling", "Gamma", "gamma", "K_c",
                     "B_c", "A_c", "bandwidth", "forgetting", "gain_start", "gain_bound",

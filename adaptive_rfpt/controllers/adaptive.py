@@ -68,6 +68,8 @@ from .tuning import (
     NaturalTuning,
     TuningLaw,
     composite_rate,
+    memory_offer,
+    memory_step,
     no_tuning,
     tuning_law_rate,
     tuning_rate,
@@ -249,7 +251,12 @@ def controller_tune(c, acceleration, tau_used):
         parametrized_regressor(param, R, theta)
         tuning_law_rate(settings, tuning, param.Rc, joints["S"])
     else:
+        # The geometric law's memory (docs/method.md §8): offered Z before the
+        # Gram-Schmidt overwrites it, projected after the cycle's rate.
+        due = memory_offer(settings, tuning, R, tau_used)
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
+        if due:
+            memory_step(settings, tuning, theta, s["dt"])
     dt = s["dt"]
     parametrized_step(param, tuning.parameters["rate"], dt, theta, theta_next)
     if s["has_safeguard"]:
@@ -495,6 +502,12 @@ class RobotController:
                 "the safeguard's backtracking would move Θ^ off them (free joint columns are "
                 "not kept physical; the H^ diagnostic reports them, docs/method.md §16); "
                 "remove the safeguard")
+        if kind == LOG_CHOLESKY and isinstance(tuning, GeometricTuning) and tuning.history:
+            raise GainError(
+                f"controller {self.name!r}: gains.history = {tuning.history}: the "
+                "Gram-Schmidt law's memory of data does not run in the log-cholesky "
+                "coordinates: set gains.history = 0, or use parameter_space = 'base' (or "
+                "'full', 'physical') for a memory (docs/method.md §8)")
         if kind == LOG_CHOLESKY and isinstance(tuning, GeometricTuning) and tuning.scaling:
             raise GainError(
                 f"controller {self.name!r}: scaling (s = |Θ^_0|) has no meaning in the "
@@ -670,17 +683,25 @@ def slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=LyapunovTuning(Gamma))
 
 
+#: The geometric law's memory defaults (the composite law declares the same keys with
+#: its own defaults, which :data:`_D` holds).
+_G = {key: GEOMETRIC_DECLARATION.default(key) for key in ("history", "select_every")}
+
+
 def modified_slotine_li(
     space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"], alpha=_D["alpha"],
-    epsilon=_D["epsilon"], scaling=_D["scaling"]
+    epsilon=_D["epsilon"], scaling=_D["scaling"], history=_G["history"],
+    select_every=_G["select_every"]
 ) -> RobotController:
-    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the Gram-Schmidt tuning."""
+    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the Gram-Schmidt tuning (with ``history >
+    0``: its memory of data, docs/method.md §8)."""
     return RobotController(
         space,
         theta0,
         Lambda=Lambda,
         K_D=K_D,
-        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling),
+        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling,
+                               history=history, select_every=select_every),
     )
 
 
@@ -693,18 +714,22 @@ def modified_slotine_li_rfpt(
     alpha=_D["alpha"],
     epsilon=_D["epsilon"],
     scaling=_D["scaling"],
+    history=_G["history"],
+    select_every=_G["select_every"],
     K_c=_D["K_c"],
     B_c=_D["B_c"],
     A_c=_D["A_c"],
 ) -> RobotController:
-    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning and the RFPT command ``r``."""
+    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning (with ``history > 0`` its
+    memory of data) and the RFPT command ``r``."""
     return RobotController(
         space,
         theta0,
         Lambda=Lambda,
         K_D=K_D,
         rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
-        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling),
+        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling,
+                               history=history, select_every=select_every),
     )
 
 
@@ -794,6 +819,17 @@ CONTROLLERS = {
     "natural-slotine-li-rfpt": natural_slotine_li_rfpt,
     "composite-slotine-li": composite_slotine_li,
     "composite-slotine-li-rfpt": composite_slotine_li_rfpt,
+}
+#: Controller name -> the declaration of its tuning law (where two laws declare the
+#: same key, ``history`` and ``select_every``, the controller's law says what it means).
+TUNING_DECLARATIONS = {
+    "slotine-li": LYAPUNOV_DECLARATION,
+    "modified-slotine-li": GEOMETRIC_DECLARATION,
+    "modified-slotine-li-rfpt": GEOMETRIC_DECLARATION,
+    "natural-slotine-li": NATURAL_DECLARATION,
+    "natural-slotine-li-rfpt": NATURAL_DECLARATION,
+    "composite-slotine-li": COMPOSITE_DECLARATION,
+    "composite-slotine-li-rfpt": COMPOSITE_DECLARATION,
 }
 
 

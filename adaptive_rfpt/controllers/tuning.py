@@ -30,7 +30,8 @@ from .row_projections import orthogonalise_rows, rows_times
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
 GEOMETRIC_DECLARATION = Component(
     "geometric tuning",
-    doc="The modified Slotine-Li tuning: Gram-Schmidt projections of b = Q − Z Θ^.",
+    doc="The modified Slotine-Li tuning: Gram-Schmidt projections of b = Q − Z Θ^ "
+        "(optionally also of a memory of data: history > 0).",
     section="§8",
     error=GainError,
     settings=(
@@ -40,6 +41,18 @@ GEOMETRIC_DECLARATION = Component(
                 "in their units (which depend on the space) [choice]", low=0.0, strict=True),
         Setting("scaling", np.bool_, False, "run in the coordinates Θ = diag(|Θ^_0|) p "
                 "[choice]"),
+        Setting("history", np.int64, 0, "samples (Z_j, Q_j) of the memory of data "
+                "(0: off)", low=0.0, high=4096.0),
+        Setting("select_every", np.int64, 200, "cycles between two offers of the current "
+                "sample to the memory (its projection's period)", low=1.0, high=1e6),
+    ),
+    state=(
+        StateField("cycle", np.int64, "cycles done (counted with a memory only)"),
+        StateField("count", np.int64, "samples in the memory"),
+        StateField("stack_min", np.float64, "λ_min(Σ Z_jᵀ Z_j) of the memory (0: not of "
+                   "full rank)"),
+        StateField("stack_kept", np.int64, "offered samples the memory kept"),
+        StateField("memory_steps", np.int64, "projections of the memory done"),
     ),
 )
 LYAPUNOV_DECLARATION = Component(
@@ -112,10 +125,14 @@ NO_TUNING, GEOMETRIC, LYAPUNOV, NATURAL, COMPOSITE = range(5)
 #: Settings of a tuning law: ``kind`` (:data:`NO_TUNING`, :data:`GEOMETRIC`,
 #: :data:`LYAPUNOV`, :data:`NATURAL`, :data:`COMPOSITE`), the geometric law's
 #: settings (the record of :data:`GEOMETRIC_DECLARATION`: ``alpha`` [1/s],
-#: ``epsilon``, ``scaling``) and the composite law's (:data:`COMPOSITE_DECLARATION`);
-#: the other laws' gains are arrays.
-TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.descr,
-                   *COMPOSITE_DECLARATION.settings_dtype.descr])
+#: ``epsilon``, ``scaling``, ``history``, ``select_every``) and the composite law's
+#: (:data:`COMPOSITE_DECLARATION`); a record holds one law's settings, so the
+#: memory's ``history`` and ``select_every``, which both laws declare, are one field
+#: each; the other laws' gains are arrays.
+TUNING = np.dtype([("kind", np.int64), *[
+    field for field in GEOMETRIC_DECLARATION.settings_dtype.descr
+    if field[0] not in COMPOSITE_DECLARATION.settings_dtype.names],
+    *COMPOSITE_DECLARATION.settings_dtype.descr])
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
@@ -134,6 +151,17 @@ CompositeArrays = named_struct("CompositeArrays", (
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "L", "T", "U",
 ), __name__)
+#: The geometric law's memory state record (:data:`GEOMETRIC_DECLARATION`'s state).
+GEOMETRIC_STATE = GEOMETRIC_DECLARATION.state_dtype
+#: The geometric law's memory of data, by name (:class:`GeometricTuning`; empty
+#: without one): ``state`` (:data:`GEOMETRIC_STATE`); the kept samples ``SZ`` (h, n,
+#: dim) (rows ``Z(q, dq, ddq_n)``) and ``SQ`` (h, n) (the torques the plant
+#: received), their sums ``A`` (dim, dim), ``b`` (dim,) (:func:`~.data_stack.stack_offer`);
+#: work ``trial``, ``L`` (dim, dim), ``x`` (dim,), the stacked rows ``rows`` (h n, dim)
+#: with their ``residual`` and ``norms2`` (h n,), the projection ``step`` (dim,).
+GeometricMemory = named_struct("GeometricMemory", (
+    "state", "SZ", "SQ", "A", "b", "trial", "L", "x", "rows", "residual", "norms2", "step",
+), __name__)
 #: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
 #: vector and the ``rate`` ``dΘ^/dt`` it computes.
 TUNING_PARAMETER = np.dtype([("scale", np.float64), ("work", np.float64), ("rate", np.float64)])
@@ -142,9 +170,10 @@ TUNING_JOINT = np.dtype([("b", np.float64), ("norms2", np.float64)])
 #: A law's arrays, by name (:attr:`TuningLaw.kernel_data`): ``parameters`` (dim,)
 #: :data:`TUNING_PARAMETER`, ``joints`` (n,) :data:`TUNING_JOINT`, ``Gamma_inv``
 #: (dim, dim) (the Lyapunov law's Γ⁻¹; empty for the others), ``composite`` (the
-#: composite law's :data:`CompositeArrays`).
+#: composite law's :data:`CompositeArrays`), ``memory`` (the geometric law's
+#: :data:`GeometricMemory`).
 TuningArrays = named_struct("TuningArrays", ("parameters", "joints", "Gamma_inv",
-                                             "composite"), __name__)
+                                             "composite", "memory"), __name__)
 
 
 @kernel
@@ -183,6 +212,22 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
 def composite_struct(values: dict[str, np.ndarray]) -> CompositeArrays:
     """The :data:`CompositeArrays` of the arrays ``values`` (:func:`composite_arrays`)."""
     return _new_composite(*struct_values(CompositeArrays, values))
+
+
+@kernel
+def _new_memory(*values):
+    return GeometricMemory(*values)
+
+
+def memory_arrays(n: int, dim: int, history: int) -> dict[str, np.ndarray]:
+    """The arrays of a :data:`GeometricMemory` by name, for ``n`` joints, ``dim``
+    parameters and ``history`` samples (0: no memory)."""
+    rows = history * n
+    return dict(state=GEOMETRIC_DECLARATION.state_record(), SZ=np.zeros((history, n, dim)),
+                SQ=np.zeros((history, n)), A=np.zeros((dim, dim)), b=np.zeros(dim),
+                trial=np.zeros((dim, dim)), L=np.zeros((dim, dim)), x=np.zeros(dim),
+                rows=np.zeros((rows, dim)), residual=np.zeros(rows), norms2=np.zeros(rows),
+                step=np.zeros(dim))
 
 
 @kernel
@@ -332,6 +377,68 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
 
 
 @kernel
+def memory_offer(settings, tuning, Z, Q):
+    """Every ``select_every`` cycles, offer the sample ``(Z, Q)`` (``Z(q, dq, ddq_n)``
+    (n, dim) and the torque the plant received (n,)) to the geometric law's memory
+    (:func:`~.data_stack.stack_offer`: kept when it raises ``λ_min(Σ Z_jᵀ Z_j)``),
+    before the Gram-Schmidt overwrites ``Z``. Returns whether the memory's
+    projection is due in this cycle (:func:`memory_step`); nothing (False) without a
+    memory (docs/method.md §8)."""
+    memory = tuning.memory
+    if memory.SZ.shape[0] == 0:
+        return False
+    st = memory.state[0]
+    cycle = st["cycle"]
+    st["cycle"] = cycle + 1
+    if cycle % settings[0]["select_every"] != 0:
+        return False
+    count, lam, kept = stack_offer(memory.SZ, memory.SQ, st["count"], memory.A, memory.b, Z,
+                                   Q, memory.trial, memory.L, memory.x, st["stack_min"])
+    st["count"] = count
+    st["stack_min"] = lam
+    if kept:
+        st["stack_kept"] += 1
+    return True
+
+
+@kernel
+def memory_step(settings, tuning, theta, dt):
+    """The memory's projection, added to ``parameters['rate']`` (docs/method.md §8):
+    :func:`gram_schmidt_projection` of the stacked rows of every kept sample with
+    ``b_j = Q_j − Z_j Θ^`` (with ``scaling``: the rows ``Z_j diag(s)``, the step times
+    ``s``), times ``(1 − exp(−α h)) / δt``, ``h = select_every · δt`` [s]: over ``h``
+    the exact step of ``dΘ^/dt = α GS(stack)``."""
+    memory = tuning.memory
+    st = memory.state[0]
+    count = st["count"]
+    if count == 0:
+        return
+    s = settings[0]
+    SZ, SQ, rows, residual = memory.SZ, memory.SQ, memory.rows, memory.residual
+    n, p = SZ.shape[1], SZ.shape[2]
+    scaling = s["scaling"]
+    scale = tuning.parameters["scale"]
+    for j in range(count):
+        for i in range(n):
+            r = j * n + i
+            acc = SQ[j, i]
+            for k in range(p):
+                z = SZ[j, i, k]
+                acc -= z * theta[k]
+                rows[r, k] = z * scale[k] if scaling else z
+            residual[r] = acc
+    m = count * n
+    step = memory.step
+    gram_schmidt_projection(rows[:m], residual[:m], s["epsilon"], memory.norms2[:m], step)
+    gain = -math.expm1(-s["alpha"] * (s["select_every"] * dt)) / dt
+    rate = tuning.parameters["rate"]
+    for k in range(p):
+        d = gain * step[k]
+        rate[k] += d * scale[k] if scaling else d
+    st["memory_steps"] += 1
+
+
+@kernel
 def tuning_residual(settings, tuning, R, tau, theta):
     """The geometric law's residual ``b = Q − Z Θ^`` into the law's ``joints['b']``
     (nothing for the other laws); ``R`` the regressor in the coordinates of ``theta``."""
@@ -379,6 +486,8 @@ class TuningLaw:
     #: True when the law needs ``Z(q, dq, ddq_n)`` (the realised acceleration).
     needs_response_regressor: bool = False
     kind = NO_TUNING
+    #: The key of the result's metadata that gets :meth:`summary` (None: no summary).
+    summary_key: str | None = None
 
     def __init__(self):
         self.settings = record(TUNING)
@@ -404,6 +513,8 @@ class TuningLaw:
         self.Gamma_inv = np.zeros((0, 0))
         #: The composite law's arrays by name (empty for the other laws).
         self.composite = composite_arrays(n, 0, 0)
+        #: The geometric law's memory by name (empty without one).
+        self.memory = memory_arrays(n, 0, 0)
 
     @property
     def kernel_data(self) -> TuningArrays:
@@ -411,13 +522,18 @@ class TuningLaw:
         :func:`tuning_rate`."""
         return _new_arrays(*struct_values(TuningArrays, {
             "parameters": self.parameters, "joints": self.joints, "Gamma_inv": self.Gamma_inv,
-            "composite": composite_struct(self.composite)}))
+            "composite": composite_struct(self.composite),
+            "memory": _new_memory(*struct_values(GeometricMemory, self.memory))}))
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         """The law's rate for this cycle, shape (dim,): ``dΘ^/dt`` of the geometric
         (``Z`` and ``tau``, the torque the plant received) and the Lyapunov law
         (``Y`` and ``S``); for the natural law the gradient ``Yᵀ S``, not a rate
         (its step is :func:`~.parametrization.natural_step`)."""
+        if self.memory["SZ"].shape[0]:
+            raise TypeError("the geometric law's memory of data (history > 0) needs the "
+                            "control period of every cycle: run it in a RobotController "
+                            "(modified-slotine-li), not through TuningLaw.step")
         theta = as_array(theta)
         R = np.array(Z if self.needs_response_regressor else Y, dtype=float)  # overwritten
         n = R.shape[0]
@@ -475,6 +591,13 @@ class GeometricTuning(TuningLaw):
     ``diag(s)``; ``s = |Θ^_0|`` (entries that are zero count as 1) unless
     ``scale`` gives ``s``. A controller in the log-cholesky coordinates refuses
     ``scaling`` (``|η^_0|`` is no scale of them, docs/method.md §16).
+
+    With ``history > 0`` it keeps a memory of data (docs/method.md §8): every
+    ``select_every`` cycles the current sample ``(Z, Q)`` is offered to a stack of
+    ``history`` samples (:func:`memory_offer`, the composite law's selection) and
+    the stack is projected (:func:`memory_step`). It runs inside a
+    :class:`~.adaptive.RobotController` (the step needs the control period), in
+    every space but log-cholesky.
     """
 
     needs_response_regressor = True
@@ -486,17 +609,40 @@ class GeometricTuning(TuningLaw):
         epsilon: float = EPSILON,
         scaling: bool = GEOMETRIC_DECLARATION.defaults["scaling"],
         scale: np.ndarray | None = None,
+        history: int = GEOMETRIC_DECLARATION.defaults["history"],
+        select_every: int = GEOMETRIC_DECLARATION.defaults["select_every"],
     ):
         self.scale: np.ndarray | None = None
+        self.history = 0
         super().__init__()
         values = GEOMETRIC_DECLARATION.check({"alpha": alpha, "epsilon": epsilon,
-                                              "scaling": bool(scaling) or scale is not None})
+                                              "scaling": bool(scaling) or scale is not None,
+                                              "history": history,
+                                              "select_every": select_every})
         self.alpha = float(values["alpha"])
         self.epsilon = float(values["epsilon"])
         self.scaling = values["scaling"]
+        self.history = int(values["history"])
+        self.select_every = int(values["select_every"])
         self._given_scale = None if scale is None else np.asarray(scale, dtype=float)
         s = self.settings[0]
         s["alpha"], s["epsilon"], s["scaling"] = self.alpha, self.epsilon, self.scaling
+        s["history"], s["select_every"] = self.history, self.select_every
+
+    @property
+    def summary_key(self) -> str | None:
+        """``"geometric_memory"`` with a memory (None without: nothing to report)."""
+        return "geometric_memory" if self.history else None
+
+    def summary(self) -> dict:
+        """What the run did to the memory (for the result's metadata): the state
+        record's values, ``history`` and ``stack_full_rank`` (False: the memory never
+        reached full rank)."""
+        state = self.memory["state"][0]
+        out = {f.name: state[f.name].item() for f in GEOMETRIC_DECLARATION.state}
+        out["history"] = self.history
+        out["stack_full_rank"] = bool(out["stack_min"] > 0.0)
+        return out
 
     def _start(self, theta0: np.ndarray) -> None:
         if not self.scaling:
@@ -511,6 +657,8 @@ class GeometricTuning(TuningLaw):
         super()._allocate(n, dim)
         if self.scale is not None and self.scale.size == dim:
             self.parameters["scale"] = self.scale
+        if dim and self.history:
+            self.memory = memory_arrays(n, dim, self.history)
 
 
 class NaturalTuning(TuningLaw):
@@ -588,6 +736,7 @@ class CompositeTuning(TuningLaw):
     """
 
     kind = COMPOSITE
+    summary_key = "composite"
 
     def __init__(self, **settings):
         values = COMPOSITE_DECLARATION.check(settings)

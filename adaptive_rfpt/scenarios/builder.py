@@ -483,8 +483,9 @@ class BuiltScenario:
         if safeguard is not None:
             result.metadata["safeguard"] = safeguard.diagnostics()
         tuning = getattr(self.controller, "tuning", None)
-        if hasattr(tuning, "summary"):  # the composite law: its gain and memory (§18)
-            result.metadata["composite"] = tuning.summary()
+        key = getattr(tuning, "summary_key", None)
+        if key is not None:  # the composite law's gain and memory (§18), the geometric
+            result.metadata[key] = tuning.summary()  # law's memory (§8)
         # λ_min of H^ and of each link's J^ at up to 200 logged rows (docs/method.md §16).
         result.metadata["physical_consistency"] = physical_consistency(
             result, self.controller.space, self.controller)

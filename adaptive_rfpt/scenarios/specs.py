@@ -24,6 +24,7 @@ import numpy as np
 from ..controllers import CONTROLLERS
 from ..controllers.acceleration_estimate import DECLARATION as ESTIMATE_DECLARATION
 from ..controllers.adaptive import DECLARATIONS as CONTROLLER_DECLARATIONS
+from ..controllers.adaptive import TUNING_DECLARATIONS
 from ..controllers.rfpt import DECLARATION as RFPT_DECLARATION
 from ..controllers.rfpt import GAIN_SETTINGS as RFPT_GAIN_SETTINGS
 from ..controllers.rfpt import MONITOR_SETTINGS
@@ -68,6 +69,15 @@ GAIN_NAMES = tuple(sorted(
 #: The declared setting of each gain (docs/settings.md): its checks and default.
 GAIN_SETTINGS = {key: c[key] for c in CONTROLLER_DECLARATIONS for key in c.keys
                  if key in GAIN_NAMES}
+
+
+def controller_gain_settings(controller: str) -> dict:
+    """:data:`GAIN_SETTINGS` as ``controller`` reads them: a key that two tuning laws
+    declare (``history``) with the meaning and default of the controller's own law."""
+    law = TUNING_DECLARATIONS.get(controller)
+    own = {} if law is None else {key: law[key] for key in law.keys if key in GAIN_NAMES}
+    return {**GAIN_SETTINGS, **own}
+
 #: Settings of the inertia safeguard (``safeguard``).
 SAFEGUARD_KEYS = SAFEGUARD_DECLARATION.keys
 #: Settings of the sensor (``sensor``: its own, the acceleration estimate's, its faults).

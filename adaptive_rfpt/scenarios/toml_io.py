@@ -85,7 +85,7 @@ from ..simulation.loop_settings import LOG, LOOP
 from ..simulation.sensors import DECLARATION as SENSOR_DECLARATION
 from ..simulation.sensors import FAULT_DECLARATION
 from .scenario import Scenario, safe_name
-from .specs import GAIN_SETTINGS, MONITOR_KEYS
+from .specs import GAIN_SETTINGS, MONITOR_KEYS, controller_gain_settings
 from .value_checks import ScenarioError, Where
 
 __all__ = ["MAX_DEPTH", "MAX_TOML_BYTES", "dumps_toml", "load_scenario", "loads_scenario",
@@ -239,15 +239,18 @@ SETTING_TABLES = {
 }
 
 
-def setting_comments(text: str) -> str:
+def setting_comments(text: str, controller: str | None = None) -> str:
     """``text`` (TOML of a scenario) with a comment after each declared setting
     (:data:`SETTING_TABLES`): its meaning, unit and default, from the component's
-    declaration (docs/settings.md)."""
-    settings: dict = SETTING_TABLES[""]
+    declaration (docs/settings.md); the gains as ``controller`` reads them."""
+    tables = dict(SETTING_TABLES)
+    if controller is not None:
+        tables["gains"] = controller_gain_settings(controller)
+    settings: dict = tables[""]
     lines = text.split("\n")
     for i, line in enumerate(lines):
         if line.startswith("["):
-            settings = SETTING_TABLES.get(line.strip("[] "), {})
+            settings = tables.get(line.strip("[] "), {})
             continue
         key = line.split("=", 1)[0].strip()
         if "=" in line and key in settings:
@@ -262,7 +265,7 @@ def scenario_to_toml(scenario: Scenario, *, header: bool = True) -> str:
     """TOML text of ``scenario``; :func:`loads_scenario` reads it back identically.
     A table ``initial_state`` gets a comment naming the joints in model order, each
     gain and monitor setting one with its meaning (:func:`setting_comments`)."""
-    text = setting_comments(dumps_toml(scenario.to_dict()))
+    text = setting_comments(dumps_toml(scenario.to_dict()), scenario.controller)
     if isinstance(scenario.initial_state, Mapping):
         names = _joint_names(scenario)
         comment = ("# the plant's state at t = 0: q [rad or m], dq [rad/s or m/s]"
