@@ -1,8 +1,8 @@
 """Cost of one control cycle next to the Pinocchio calls it cannot avoid.
 
 Run:  python benchmarks/cycle.py [--repeats 7] [--cycles 3000] [--long]
-      [--skip-features] [--skip-physical] [--skip-cli] [--skip-memory] [--skip-scaling]
-      [--skip-compile]
+      [--skip-features] [--skip-physical] [--skip-composite] [--skip-gs-memory]
+      [--skip-cli] [--skip-memory] [--skip-scaling] [--skip-compile]
 
 Prints, as Markdown tables:
 
@@ -32,6 +32,10 @@ Prints, as Markdown tables:
    + RFPT, alternating in the same repeats, base space: ur5, panda and
    (``--composite-robots``) bigger robots such as tiago (dim 310), with its
    default memory and without (``history = 0``).
+9. (docs/method.md §8) The modified Slotine-Li + RFPT with the Gram-Schmidt law's
+   memory of data (``history`` 16 and 4) next to the same law without it,
+   alternating in the same repeats of at least 10000 cycles, base space, the
+   robots of ``--composite-robots``.
 
 Times are medians over ``--repeats`` repeats of ``--cycles`` cycles (each
 repeat a fresh start), best repeat in brackets; each repeat times the loop
@@ -60,6 +64,7 @@ import pinocchio as pin
 from adaptive_rfpt.controllers import (
     CONTROLLERS,
     CompositeTuning,
+    GeometricTuning,
     InertiaSafeguard,
     RFPTDeformation,
     make_controller,
@@ -361,6 +366,27 @@ def composite_table(repeats, cycles, robots) -> list[dict]:
     return rows
 
 
+def memory_table(repeats, cycles, robots, histories=(16, 4)) -> list[dict]:
+    """The modified Slotine-Li + RFPT with the Gram-Schmidt law's memory of data
+    (docs/method.md §8) against the same law without it, base space, alternating in
+    the same repeats; at least 10000 cycles a repeat, so that the stack fills (an
+    offer every 200 cycles) and the offers that follow weigh every place."""
+    rows = []
+    cycles = max(cycles, 10000)
+    for robot in robots:
+        base = arm_setup(robot, PAPER_CONTROLLER)
+        for history in histories:
+            setup = arm_setup(robot, PAPER_CONTROLLER)
+            setup[1].tuning = GeometricTuning(history=history)
+            with_us, without_us, ratio, worst = paired_times(setup, base, repeats, cycles)
+            rows.append({"robot": robot, "n": base[0].n, "dim": base[1].space.dim,
+                         "history": history, "cycles": cycles, "without": without_us,
+                         "with": with_us, "ratio": ratio, "ratio_worst": worst})
+            print(f"  {robot:17s} history {history:3d} {with_us:8.1f} µs vs "
+                  f"{without_us:8.1f} µs ({ratio:.2f}×)", file=sys.stderr)
+    return rows
+
+
 def _physical_setup(robot: str, controller: str, space_name: str):
     if controller == "slotine-li + rfpt":
         setup = arm_setup(robot, "slotine-li", space_name=space_name)
@@ -540,8 +566,8 @@ def main(argv=None) -> None:
     parser.add_argument("--repeats", type=int, default=7)
     parser.add_argument("--cycles", type=int, default=3000)
     parser.add_argument("--long", action="store_true", help="also the 600 s memory run")
-    for part in ("controllers", "features", "physical", "composite", "cli", "memory",
-                 "scaling", "compile"):
+    for part in ("controllers", "features", "physical", "composite", "gs-memory", "cli",
+                 "memory", "scaling", "compile"):
         parser.add_argument(f"--skip-{part}", action="store_true")
     parser.add_argument("--robots", default=",".join(SCALING_ROBOTS))
     parser.add_argument("--table-robots", default="cart_beam_hamper,ur5,panda")
@@ -586,6 +612,17 @@ def main(argv=None) -> None:
         for r in rows:
             print(f"| {r['robot']} ({r['n']}, {r['dim']}) | {r['history']} "
                   f"| {r['modified']:.1f} | {r['composite']:.1f} | {r['ratio']:.2f} "
+                  f"| {r['ratio_worst']:.2f} |")
+        print()
+    if not args.skip_gs_memory:
+        robots = [r for r in args.composite_robots.split(",") if r]
+        report["gs_memory"] = rows = memory_table(args.repeats, args.cycles, robots)
+        print("| robot (n, base dim) | memory (history) | cycles | modified Slotine-Li + RFPT "
+              "µs | with its memory µs | ratio (paired median) | worst repeat |\n"
+              "|---|---:|---:|---:|---:|---:|---:|")
+        for r in rows:
+            print(f"| {r['robot']} ({r['n']}, {r['dim']}) | {r['history']} | {r['cycles']} "
+                  f"| {r['without']:.1f} | {r['with']:.1f} | {r['ratio']:.2f} "
                   f"| {r['ratio_worst']:.2f} |")
         print()
     if not args.skip_cli:
