@@ -52,6 +52,7 @@ GEOMETRIC_DECLARATION = Component(
         StateField("stack_min", np.float64, "λ_min(Σ Z_jᵀ Z_j) of the memory (0: not of "
                    "full rank)"),
         StateField("stack_kept", np.int64, "offered samples the memory kept"),
+        StateField("refused", np.int64, "samples not offered (not finite)"),
         StateField("memory_steps", np.int64, "projections of the memory done"),
     ),
 )
@@ -117,6 +118,10 @@ COMPOSITE_DECLARATION = Component(
                    "definite)"),
     ),
 )
+#: The memory has full rank when ``λ_min(A) > FULL_RANK · tr A`` (and it has at least
+#: ``dim`` rows): below, ``λ_min`` is the eigenvalue routine's rounding (measured
+#: 1e-11 against ``tr A`` = 9e3 for 30 rows in 36 parameters) [choice].
+FULL_RANK = 1e-12
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = GEOMETRIC_DECLARATION.default("epsilon")
 #: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16, COMPOSITE: §18).
@@ -383,7 +388,8 @@ def memory_offer(settings, tuning, Z, Q):
     (:func:`~.data_stack.stack_offer`: kept when it raises ``λ_min(Σ Z_jᵀ Z_j)``),
     before the Gram-Schmidt overwrites ``Z``. Returns whether the memory's
     projection is due in this cycle (:func:`memory_step`); nothing (False) without a
-    memory (docs/method.md §8)."""
+    memory (docs/method.md §8). A sample with a non-finite entry is not offered
+    (counted in ``refused``)."""
     memory = tuning.memory
     if memory.SZ.shape[0] == 0:
         return False
@@ -392,6 +398,14 @@ def memory_offer(settings, tuning, Z, Q):
     st["cycle"] = cycle + 1
     if cycle % settings[0]["select_every"] != 0:
         return False
+    n, p = Z.shape
+    for i in range(n):  # a non-finite sample would stay in the sums A, b for good
+        finite = math.isfinite(Q[i])
+        for k in range(p):
+            finite = finite and math.isfinite(Z[i, k])
+        if not finite:
+            st["refused"] += 1
+            return True
     count, lam, kept = stack_offer(memory.SZ, memory.SQ, st["count"], memory.A, memory.b, Z,
                                    Q, memory.trial, memory.L, memory.x, st["stack_min"])
     st["count"] = count
@@ -636,12 +650,15 @@ class GeometricTuning(TuningLaw):
 
     def summary(self) -> dict:
         """What the run did to the memory (for the result's metadata): the state
-        record's values, ``history`` and ``stack_full_rank`` (False: the memory never
-        reached full rank)."""
+        record's values, ``history`` and ``stack_full_rank`` (False: the memory has not
+        reached full rank, :data:`FULL_RANK`)."""
         state = self.memory["state"][0]
         out = {f.name: state[f.name].item() for f in GEOMETRIC_DECLARATION.state}
         out["history"] = self.history
-        out["stack_full_rank"] = bool(out["stack_min"] > 0.0)
+        A = self.memory["A"]
+        rows = out["count"] * self.memory["SZ"].shape[1]
+        out["stack_full_rank"] = bool(A.size and rows >= A.shape[0] and np.all(np.isfinite(A))
+                                      and out["stack_min"] > FULL_RANK * np.trace(A))
         return out
 
     def _start(self, theta0: np.ndarray) -> None:

@@ -60,6 +60,20 @@ def test_a_stack_short_of_full_rank_projects_on_its_span(rng):
     assert not law.summary()["stack_full_rank"]
 
 
+def test_a_sample_that_is_not_finite_is_not_kept(rng):
+    law, theta_true, theta, _ = _law_with_samples(rng, 3, alpha=1.0)
+    A = law.memory["A"].copy()
+    Z = rng.standard_normal((2, 5))
+    Z[1, 3] = np.nan
+    assert memory_offer(law.settings, law.kernel_data, Z, Z[:, 0])  # due: the step runs
+    np.testing.assert_array_equal(law.memory["A"], A)
+    summary = law.summary()
+    assert summary["refused"] == 1 and summary["count"] == 3 and summary["stack_full_rank"]
+    law.parameters["rate"] = 0.0
+    memory_step(law.settings, law.kernel_data, theta, 1e-3)
+    assert np.all(np.isfinite(law.parameters["rate"]))
+
+
 def test_without_a_memory_nothing_is_offered_or_counted(rng):
     law = GeometricTuning()
     law.reset(np.ones(5), 2)
