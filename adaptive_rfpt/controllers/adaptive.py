@@ -69,6 +69,7 @@ from .tuning import (
     TuningLaw,
     composite_rate,
     memory_offer,
+    memory_rows,
     memory_step,
     no_tuning,
     tuning_law_rate,
@@ -214,6 +215,19 @@ def controller_torque(c):
 
 
 @kernel
+def _pulled_back_memory(param, memory, theta):
+    """The memory's ``rows``: each kept ``Z_j ∂π/∂η`` at the current η (after the
+    cycle's own law has used ``param.Rc``, which this overwrites)."""
+    SZ, rows, Rc = memory.SZ, memory.rows, param.Rc
+    n, width = SZ.shape[1], Rc.shape[1]
+    for j in range(memory.state[0]["count"]):
+        parametrized_regressor(param, SZ[j], theta)
+        for i in range(n):
+            for k in range(width):
+                rows[j * n + i, k] = Rc[i, k]
+
+
+@kernel
 def controller_tune(c, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
     law (docs/method.md §8) into ``theta_next``, in the parametrization's
@@ -246,16 +260,22 @@ def controller_tune(c, acceleration, tau_used):
         composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
                        R, joints["S"], s["dt"])
     elif param.record[0]["kind"] == LOG_CHOLESKY:
-        # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
+        # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16); the
+        # memory keeps R in Θ and projects its rows pulled back at this η (§8).
+        due = memory_offer(settings, tuning, R, tau_used)
         tuning_residual(settings, tuning, R, tau_used, theta)
         parametrized_regressor(param, R, theta)
         tuning_law_rate(settings, tuning, param.Rc, joints["S"])
+        if due:
+            _pulled_back_memory(param, tuning.memory, theta)
+            memory_step(settings, tuning, theta, s["dt"])
     else:
         # The geometric law's memory (docs/method.md §8): offered Z before the
         # Gram-Schmidt overwrites it, projected after the cycle's rate.
         due = memory_offer(settings, tuning, R, tau_used)
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
         if due:
+            memory_rows(settings, tuning)
             memory_step(settings, tuning, theta, s["dt"])
     dt = s["dt"]
     parametrized_step(param, tuning.parameters["rate"], dt, theta, theta_next)
@@ -427,6 +447,8 @@ class RobotController:
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
             tuning.attach((*terms.prediction_arrays(), terms.GT_zero))
+        if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
+            tuning.set_sample_width(dim)
         if tuning is not None:
             tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
@@ -502,12 +524,6 @@ class RobotController:
                 "the safeguard's backtracking would move Θ^ off them (free joint columns are "
                 "not kept physical; the H^ diagnostic reports them, docs/method.md §16); "
                 "remove the safeguard")
-        if kind == LOG_CHOLESKY and isinstance(tuning, GeometricTuning) and tuning.history:
-            raise GainError(
-                f"controller {self.name!r}: gains.history = {tuning.history}: the "
-                "Gram-Schmidt law's memory of data does not run in the log-cholesky "
-                "coordinates: set gains.history = 0, or use parameter_space = 'base' (or "
-                "'full', 'physical') for a memory (docs/method.md §8)")
         if kind == LOG_CHOLESKY and isinstance(tuning, GeometricTuning) and tuning.scaling:
             raise GainError(
                 f"controller {self.name!r}: scaling (s = |Θ^_0|) has no meaning in the "

@@ -224,15 +224,19 @@ def _new_memory(*values):
     return GeometricMemory(*values)
 
 
-def memory_arrays(n: int, dim: int, history: int) -> dict[str, np.ndarray]:
+def memory_arrays(n: int, dim: int, history: int,
+                  coordinates: int | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`GeometricMemory` by name, for ``n`` joints, ``dim``
-    parameters and ``history`` samples (0: no memory)."""
+    parameters (the kept rows' width), ``history`` samples (0: no memory) and the
+    law's ``coordinates`` (the width of the projected rows and the step; default
+    ``dim``; the log-cholesky coordinates differ)."""
     rows = history * n
+    width = dim if coordinates is None else coordinates
     return dict(state=GEOMETRIC_DECLARATION.state_record(), SZ=np.zeros((history, n, dim)),
                 SQ=np.zeros((history, n)), A=np.zeros((dim, dim)), b=np.zeros(dim),
                 trial=np.zeros((dim, dim)), L=np.zeros((dim, dim)), x=np.zeros(dim),
-                rows=np.zeros((rows, dim)), residual=np.zeros(rows), norms2=np.zeros(rows),
-                step=np.zeros(dim))
+                rows=np.zeros((rows, width)), residual=np.zeros(rows),
+                norms2=np.zeros(rows), step=np.zeros(width))
 
 
 @kernel
@@ -416,37 +420,53 @@ def memory_offer(settings, tuning, Z, Q):
 
 
 @kernel
+def memory_rows(settings, tuning):
+    """The rows the memory's projection takes, in the law's coordinates Θ: the kept
+    ``Z_j`` stacked into ``rows`` (with ``scaling``: ``Z_j diag(s)``). (In the
+    log-cholesky coordinates the controller pulls them back instead, ``Z_j ∂π/∂η``.)"""
+    memory = tuning.memory
+    SZ, rows = memory.SZ, memory.rows
+    n, p = SZ.shape[1], SZ.shape[2]
+    scaling = settings[0]["scaling"]
+    scale = tuning.parameters["scale"]
+    for j in range(memory.state[0]["count"]):
+        for i in range(n):
+            r = j * n + i
+            for k in range(p):
+                z = SZ[j, i, k]
+                rows[r, k] = z * scale[k] if scaling else z
+
+
+@kernel
 def memory_step(settings, tuning, theta, dt):
     """The memory's projection, added to ``parameters['rate']`` (docs/method.md §8):
-    :func:`gram_schmidt_projection` of the stacked rows of every kept sample with
-    ``b_j = Q_j − Z_j Θ^`` (with ``scaling``: the rows ``Z_j diag(s)``, the step times
-    ``s``), times ``(1 − exp(−α h)) / δt``, ``h = select_every · δt`` [s]: over ``h``
-    the exact step of ``dΘ^/dt = α GS(stack)``."""
+    :func:`gram_schmidt_projection` of the stacked ``rows`` of every kept sample
+    (:func:`memory_rows`) with ``b_j = Q_j − Z_j Θ^`` (in Θ; with ``scaling`` the
+    step times ``s``), times ``(1 − exp(−α h)) / δt``, ``h = select_every · δt`` [s]:
+    over ``h`` the exact step of ``dΘ^/dt = α GS(stack)``."""
     memory = tuning.memory
     st = memory.state[0]
     count = st["count"]
     if count == 0:
         return
     s = settings[0]
-    SZ, SQ, rows, residual = memory.SZ, memory.SQ, memory.rows, memory.residual
+    SZ, SQ, residual = memory.SZ, memory.SQ, memory.residual
     n, p = SZ.shape[1], SZ.shape[2]
-    scaling = s["scaling"]
-    scale = tuning.parameters["scale"]
     for j in range(count):
         for i in range(n):
-            r = j * n + i
             acc = SQ[j, i]
             for k in range(p):
-                z = SZ[j, i, k]
-                acc -= z * theta[k]
-                rows[r, k] = z * scale[k] if scaling else z
-            residual[r] = acc
+                acc -= SZ[j, i, k] * theta[k]
+            residual[j * n + i] = acc
     m = count * n
     step = memory.step
-    gram_schmidt_projection(rows[:m], residual[:m], s["epsilon"], memory.norms2[:m], step)
+    gram_schmidt_projection(memory.rows[:m], residual[:m], s["epsilon"], memory.norms2[:m],
+                            step)
     gain = -math.expm1(-s["alpha"] * (s["select_every"] * dt)) / dt
     rate = tuning.parameters["rate"]
-    for k in range(p):
+    scaling = s["scaling"]
+    scale = tuning.parameters["scale"]
+    for k in range(step.shape[0]):
         d = gain * step[k]
         rate[k] += d * scale[k] if scaling else d
     st["memory_steps"] += 1
@@ -611,7 +631,8 @@ class GeometricTuning(TuningLaw):
     ``history`` samples (:func:`memory_offer`, the composite law's selection) and
     the stack is projected (:func:`memory_step`). It runs inside a
     :class:`~.adaptive.RobotController` (the step needs the control period), in
-    every space but log-cholesky.
+    every space (in the log-cholesky coordinates the kept rows are pulled back
+    at the current estimate, :meth:`set_sample_width`).
     """
 
     needs_response_regressor = True
@@ -628,6 +649,7 @@ class GeometricTuning(TuningLaw):
     ):
         self.scale: np.ndarray | None = None
         self.history = 0
+        self._sample_width: int | None = None
         super().__init__()
         values = GEOMETRIC_DECLARATION.check({"alpha": alpha, "epsilon": epsilon,
                                               "scaling": bool(scaling) or scale is not None,
@@ -675,7 +697,14 @@ class GeometricTuning(TuningLaw):
         if self.scale is not None and self.scale.size == dim:
             self.parameters["scale"] = self.scale
         if dim and self.history:
-            self.memory = memory_arrays(n, dim, self.history)
+            width = dim if self._sample_width is None else self._sample_width
+            self.memory = memory_arrays(n, width, self.history, dim)
+
+    def set_sample_width(self, width: int | None) -> None:
+        """The width of the memory's kept rows ``Z`` (the space's dim) for the next
+        :meth:`reset`, when the law's coordinates are others (log-cholesky: ``Z ∂π/∂η``
+        is pulled back from the kept ``Z``); None: the coordinates' own."""
+        self._sample_width = width
 
 
 class NaturalTuning(TuningLaw):

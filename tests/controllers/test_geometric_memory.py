@@ -8,9 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from adaptive_rfpt.controllers import GainError, GeometricTuning, make_controller
-from adaptive_rfpt.controllers.tuning import memory_offer, memory_step
-from adaptive_rfpt.dynamics import make_parameter_space
+from adaptive_rfpt.controllers import GainError, GeometricTuning
+from adaptive_rfpt.controllers.tuning import memory_offer, memory_rows, memory_step
 from adaptive_rfpt.scenarios import Scenario, ScenarioError, get_scenario
 from adaptive_rfpt.scenarios.toml_io import scenario_to_toml
 
@@ -32,6 +31,13 @@ def _law_with_samples(rng, samples, *, n=2, dim=5, **settings):
     return law, theta_true, theta, np.vstack(rows)
 
 
+def _project(law, theta, dt):
+    """The memory's projection of the law's rows into ``parameters['rate']`` (from 0)."""
+    law.parameters["rate"] = 0.0
+    memory_rows(law.settings, law.kernel_data)
+    memory_step(law.settings, law.kernel_data, theta, dt)
+
+
 @pytest.mark.parametrize("scaling", [False, True])
 def test_a_full_stack_is_projected_exactly_at_the_step_of_its_period(rng, scaling):
     """Three samples of two rows in five parameters: the projection of the stack is
@@ -39,8 +45,7 @@ def test_a_full_stack_is_projected_exactly_at_the_step_of_its_period(rng, scalin
     an exact solution does not depend on the coordinates)."""
     law, theta_true, theta, _ = _law_with_samples(rng, 3, alpha=20.0, scaling=scaling)
     dt = 1e-3
-    law.parameters["rate"] = 0.0
-    memory_step(law.settings, law.kernel_data, theta, dt)
+    _project(law, theta, dt)
     factor = -math.expm1(-20.0 * dt) / dt
     np.testing.assert_allclose(law.parameters["rate"], factor * (theta_true - theta),
                                rtol=1e-8, atol=1e-10)
@@ -51,9 +56,8 @@ def test_a_full_stack_is_projected_exactly_at_the_step_of_its_period(rng, scalin
 
 def test_a_stack_short_of_full_rank_projects_on_its_span(rng):
     law, theta_true, theta, rows = _law_with_samples(rng, 2, alpha=1e6)
-    law.parameters["rate"] = 0.0
     dt = 1e-4
-    memory_step(law.settings, law.kernel_data, theta, dt)  # α h = 100: the full step
+    _project(law, theta, dt)  # α h = 100: the full step
     projector = np.linalg.pinv(rows) @ rows
     np.testing.assert_allclose(dt * law.parameters["rate"], projector @ (theta_true - theta),
                                rtol=1e-8, atol=1e-10)
@@ -69,8 +73,7 @@ def test_a_sample_that_is_not_finite_is_not_kept(rng):
     np.testing.assert_array_equal(law.memory["A"], A)
     summary = law.summary()
     assert summary["refused"] == 1 and summary["count"] == 3 and summary["stack_full_rank"]
-    law.parameters["rate"] = 0.0
-    memory_step(law.settings, law.kernel_data, theta, 1e-3)
+    _project(law, theta, 1e-3)
     assert np.all(np.isfinite(law.parameters["rate"]))
 
 
@@ -97,13 +100,25 @@ def test_bad_memory_settings_are_scenario_errors_naming_the_key_and_the_range(ga
         Scenario.from_dict({"name": "x", "controller": MODIFIED, "gains": gains})
 
 
-def test_bad_memory_settings_of_the_law_and_the_log_cholesky_space(ur5_dyn):
+def test_bad_memory_settings_of_the_law():
     with pytest.raises(GainError, match=r"geometric tuning\.select_every: must be >= 1"):
         GeometricTuning(select_every=0)
-    space = make_parameter_space("log-cholesky", ur5_dyn)
-    controller = make_controller(MODIFIED, space, space.true_parameters(), history=8)
-    with pytest.raises(GainError, match=r"gains\.history = 8.*gains\.history = 0.*'base'"):
-        controller.reset(1e-4)
+    with pytest.raises(GainError, match=r"geometric tuning\.history: must be >= 0"):
+        GeometricTuning(history=-1)
+
+
+def test_in_the_log_cholesky_coordinates_the_kept_rows_are_pulled_back():
+    """ur5, log-cholesky space, 0.5 s: the torque predicted on 200 random states is
+    18.6 % off with history = 16 (pulled back at the current η), 30.6 % without, and
+    every link's estimate stays a physical body."""
+    sc = get_scenario("ur5").replace(duration=0.5, parameter_space="log-cholesky")
+    results = {h: sc.replace(gains={**sc.gains, "history": h}).build().run() for h in (16, 0)}
+    torque = {h: r.metadata["torque_prediction"]["error"][-1] for h, r in results.items()}
+    assert torque[16] <= 0.23 and torque[0] >= 0.27
+    assert results[16].metadata["physical_consistency"]["links_consistent"]
+    memory = results[16].metadata["geometric_memory"]
+    assert memory["count"] == 16 and memory["memory_steps"] == 25
+    assert not memory["stack_full_rank"]  # 10 parameters per link: never identifiable
 
 
 def test_a_written_scenario_comments_the_memory_of_its_own_law():

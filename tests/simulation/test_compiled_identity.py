@@ -9,7 +9,8 @@ the physically consistent adaptation (docs/method.md §16): the ur5 in
 log-Cholesky coordinates and with the natural law, the paper plant in the
 log-cholesky space (a fixed link, a start moved inside the cone), and the
 ur5 with free joint columns (armature, viscous) under both laws; the ur5 with
-the Gram-Schmidt law's memory of data (docs/method.md §8).
+the Gram-Schmidt law's memory of data (docs/method.md §8), in the base space and
+in log-Cholesky coordinates.
 Every logged array must be equal, and so must the reports in the metadata.
 """
 
@@ -62,6 +63,7 @@ RUNS["paper-log-cholesky"] = get_scenario("paper-nominal").replace(
 UR5 = get_scenario("ur5")
 RUNS["ur5-memory"] = UR5.replace(duration=0.02,
                                  gains={**UR5.gains, "history": 3, "select_every": 20})
+RUNS["ur5-memory-log-cholesky"] = RUNS["ur5-memory"].replace(parameter_space="log-cholesky")
 REPORTS = ("rfpt_monitor", "rfpt_warnings", "saturation", "sensor_faults", "safeguard",
            "physical_consistency", "geometric_memory", "compiled")
 arrays, reports = {}, {}
@@ -96,15 +98,16 @@ def test_compiled_and_plain_python_runs_are_identical(tmp_path):
         assert plain[name].pop("compiled") is False, name
     assert compiled == plain
     assert compiled["ur5"]["safeguard"]["checks"] > 0
-    memory = compiled["ur5-memory"]["geometric_memory"]
-    assert memory["count"] == 3 and memory["memory_steps"] == 10
+    for name in ("ur5-memory", "ur5-memory-log-cholesky"):
+        memory = compiled[name]["geometric_memory"]
+        assert memory["count"] == 3 and memory["memory_steps"] == 10, name
     assert sum(compiled["sensor"]["sensor_faults"]["injected"].values()) > 0
     with np.load(tmp_path / "compiled.npz") as a:
         for controller in ("natural-slotine-li", "modified-slotine-li"):
             theta = a[f"ur5-free-{controller}/theta_hat"]
             assert np.ptp(theta[:, 60:], axis=0).max() > 0.0, controller  # free columns moved
     with np.load(tmp_path / "compiled.npz") as a, np.load(tmp_path / "plain.npz") as b:
-        assert sorted(a.files) == sorted(b.files) and len(a.files) == 12 * len(ARRAYS)
+        assert sorted(a.files) == sorted(b.files) and len(a.files) == 13 * len(ARRAYS)
         for key in a.files:
             assert a[key].size > 0, key
             np.testing.assert_array_equal(a[key], b[key], err_msg=key)
