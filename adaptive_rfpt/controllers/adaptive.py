@@ -230,8 +230,9 @@ def _pulled_back_memory(param, memory, theta):
 @kernel
 def controller_tune(c, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
-    law (docs/method.md §8) into ``theta_next``, in the parametrization's
-    coordinates (docs/method.md §16); counts the safeguard's cycles.
+    law (docs/method.md §8; with the Gram-Schmidt law's memory of data when it keeps
+    one) into ``theta_next``, in the parametrization's coordinates (docs/method.md
+    §16); counts the safeguard's cycles.
 
     ``acceleration``: the plant's response ``ddq_n`` (or its estimate), ``tau_used``
     the torque the plant received. Returns :data:`CHECK_DUE` when the safeguard
