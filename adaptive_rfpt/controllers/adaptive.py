@@ -68,6 +68,9 @@ from .tuning import (
     NaturalTuning,
     TuningLaw,
     composite_rate,
+    memory_offer,
+    memory_rows,
+    memory_step,
     no_tuning,
     tuning_law_rate,
     tuning_rate,
@@ -212,10 +215,24 @@ def controller_torque(c):
 
 
 @kernel
+def _pulled_back_memory(param, memory, theta):
+    """The memory's ``rows``: each kept ``Z_j ∂π/∂η`` at the current η (after the
+    cycle's own law has used ``param.Rc``, which this overwrites)."""
+    SZ, rows, Rc = memory.SZ, memory.rows, param.Rc
+    n, width = SZ.shape[1], Rc.shape[1]
+    for j in range(memory.state[0]["count"]):
+        parametrized_regressor(param, SZ[j], theta)
+        for i in range(n):
+            for k in range(width):
+                rows[j * n + i, k] = Rc[i, k]
+
+
+@kernel
 def controller_tune(c, acceleration, tau_used):
     """Phase 3 (after the tuning regressor's raw blocks): ``Θ^_{n+1}`` of the tuning
-    law (docs/method.md §8) into ``theta_next``, in the parametrization's
-    coordinates (docs/method.md §16); counts the safeguard's cycles.
+    law (docs/method.md §8; with the Gram-Schmidt law's memory of data when it keeps
+    one) into ``theta_next``, in the parametrization's coordinates (docs/method.md
+    §16); counts the safeguard's cycles.
 
     ``acceleration``: the plant's response ``ddq_n`` (or its estimate), ``tau_used``
     the torque the plant received. Returns :data:`CHECK_DUE` when the safeguard
@@ -244,12 +261,23 @@ def controller_tune(c, acceleration, tau_used):
         composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
                        R, joints["S"], s["dt"])
     elif param.record[0]["kind"] == LOG_CHOLESKY:
-        # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
+        # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16); the
+        # memory keeps R in Θ and projects its rows pulled back at this η (§8).
+        due = memory_offer(settings, tuning, R, tau_used)
         tuning_residual(settings, tuning, R, tau_used, theta)
         parametrized_regressor(param, R, theta)
         tuning_law_rate(settings, tuning, param.Rc, joints["S"])
+        if due:
+            _pulled_back_memory(param, tuning.memory, theta)
+            memory_step(settings, tuning, theta, s["dt"])
     else:
+        # The geometric law's memory (docs/method.md §8): offered Z before the
+        # Gram-Schmidt overwrites it, projected after the cycle's rate.
+        due = memory_offer(settings, tuning, R, tau_used)
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
+        if due:
+            memory_rows(settings, tuning)
+            memory_step(settings, tuning, theta, s["dt"])
     dt = s["dt"]
     parametrized_step(param, tuning.parameters["rate"], dt, theta, theta_next)
     if s["has_safeguard"]:
@@ -420,6 +448,8 @@ class RobotController:
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
             tuning.attach((*terms.prediction_arrays(), terms.GT_zero))
+        if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
+            tuning.set_sample_width(dim)
         if tuning is not None:
             tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
@@ -670,17 +700,25 @@ def slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=LyapunovTuning(Gamma))
 
 
+#: The geometric law's memory defaults (the composite law declares the same keys with
+#: its own defaults, which :data:`_D` holds).
+_G = {key: GEOMETRIC_DECLARATION.default(key) for key in ("history", "select_every")}
+
+
 def modified_slotine_li(
     space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"], alpha=_D["alpha"],
-    epsilon=_D["epsilon"], scaling=_D["scaling"]
+    epsilon=_D["epsilon"], scaling=_D["scaling"], history=_G["history"],
+    select_every=_G["select_every"]
 ) -> RobotController:
-    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the Gram-Schmidt tuning."""
+    """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the Gram-Schmidt tuning (with ``history >
+    0``: its memory of data, docs/method.md §8)."""
     return RobotController(
         space,
         theta0,
         Lambda=Lambda,
         K_D=K_D,
-        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling),
+        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling,
+                               history=history, select_every=select_every),
     )
 
 
@@ -693,18 +731,22 @@ def modified_slotine_li_rfpt(
     alpha=_D["alpha"],
     epsilon=_D["epsilon"],
     scaling=_D["scaling"],
+    history=_G["history"],
+    select_every=_G["select_every"],
     K_c=_D["K_c"],
     B_c=_D["B_c"],
     A_c=_D["A_c"],
 ) -> RobotController:
-    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning and the RFPT command ``r``."""
+    """``Q = Y(q, dq, v, r) Θ^ + K_D S``: Gram-Schmidt tuning (with ``history > 0`` its
+    memory of data) and the RFPT command ``r``."""
     return RobotController(
         space,
         theta0,
         Lambda=Lambda,
         K_D=K_D,
         rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
-        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling),
+        tuning=GeometricTuning(alpha=alpha, epsilon=epsilon, scaling=scaling,
+                               history=history, select_every=select_every),
     )
 
 
@@ -794,6 +836,17 @@ CONTROLLERS = {
     "natural-slotine-li-rfpt": natural_slotine_li_rfpt,
     "composite-slotine-li": composite_slotine_li,
     "composite-slotine-li-rfpt": composite_slotine_li_rfpt,
+}
+#: Controller name -> the declaration of its tuning law (where two laws declare the
+#: same key, ``history`` and ``select_every``, the controller's law says what it means).
+TUNING_DECLARATIONS = {
+    "slotine-li": LYAPUNOV_DECLARATION,
+    "modified-slotine-li": GEOMETRIC_DECLARATION,
+    "modified-slotine-li-rfpt": GEOMETRIC_DECLARATION,
+    "natural-slotine-li": NATURAL_DECLARATION,
+    "natural-slotine-li-rfpt": NATURAL_DECLARATION,
+    "composite-slotine-li": COMPOSITE_DECLARATION,
+    "composite-slotine-li-rfpt": COMPOSITE_DECLARATION,
 }
 
 
