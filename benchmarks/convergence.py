@@ -12,10 +12,14 @@ the arms, 0.1 ms Euler, logged every 10 cycles) and each controller of
 has it, ``composite-slotine-li-rfpt``; a name it does not know is skipped with a
 note), it prints Markdown tables:
 
-- **targets**: the base-parameter error ``‖Θ^ − Θ‖ / ‖Θ‖`` at ``--times`` [s],
+- **targets**: the base-parameter error ``‖Θ^ − Θ‖ / ‖Θ‖`` at ``--times`` [s] (in a
+  space that is not a base space, e.g. ``--set parameter_space=log-cholesky``, of the
+  base parameters ``K Θ^`` against ``K Θ``: :func:`base_parameter_error`),
   the torque-prediction error (``simulation/diagnostics.py``: ``Z Θ^`` against
   ``Z Θ`` on 200 seeded random states, q uniform in the limits, dq and ddq
-  standard normal) at ``--torque-times`` and max |e| over the joints after 1 s;
+  standard normal) at ``--torque-times``, max |e| over the joints after 1 s, the
+  smallest eigenvalue of the links' pseudo-inertias ``J(φ^_i)`` over the run (spaces
+  with links: the result's ``physical_consistency``) and the wall time per cycle;
 - **interval excitation** (``--hold-after T``): the same with
   ``trajectory.hold_after = T`` over ``--hold-duration`` s (default 10);
 - **seeded model errors** (``--seeds N``): medians (and the worst) over N
@@ -86,7 +90,7 @@ def run_one(task: dict) -> dict:
     wall = time.perf_counter() - t0
     row = {k: task.get(k) for k in ("robot", "controller", "hold_after", "seed")}
     row.update(status=result.status, wall_s=wall, simulated=float(result.duration))
-    perr = result.parameter_error()
+    perr = base_parameter_error(result, built.controller.space)
     # the last logged row stands for the end (a row every log_every cycles)
     end = float(result.t[-1]) + (float(result.t[1] - result.t[0]) if len(result.t) > 1
                                  else 0.0) if len(result.t) else -1.0
@@ -107,9 +111,27 @@ def run_one(task: dict) -> dict:
     friction = [i for i, name in enumerate(names) if ".F_v" in name or ".F_c" in name]
     row["friction_estimates"] = {names[i]: float(result.theta_hat[-1, i]) for i in friction} \
         if friction and len(result.t) else None
+    links = result.metadata.get("physical_consistency", {}).get("min_eig_J_hat") or {}
+    row["min_eig_J_hat"] = min(links.values()) if links else None
+    row["us_per_cycle"] = 1e6 * wall / max(1, round(float(result.duration) / scenario.dt))
     if task.get("keep"):
         row["result"] = result
     return row
+
+
+def base_parameter_error(result, space) -> np.ndarray | None:
+    """``‖K (Θ^ − Θ)‖ / ‖K Θ‖`` over the logged rows: in a base space ``K = 1`` (the
+    result's own error); in another space (full, log-cholesky: Θ^ has unidentifiable
+    directions) ``K`` is the map of the base space over it (``BaseSpace(space)``: the
+    same seeded states as a scenario's base space, so the figures compare)."""
+    from adaptive_rfpt.dynamics import BaseSpace
+
+    if isinstance(space, BaseSpace) or result.theta_true is None:
+        return result.parameter_error()
+    K = BaseSpace(space).K
+    true = K @ result.theta_true
+    return np.linalg.norm((result.theta_hat - result.theta_true) @ K.T, axis=1) \
+        / np.linalg.norm(true)
 
 
 def _percent(x) -> str:
@@ -131,13 +153,14 @@ def targets_table(rows: list[dict], times, torque_times, title: str,
     lines = [f"### {title}", "",
              f"| robot | controller | base-parameter error at {_times(times)} | torque "
              f"predicted on 200 random states, error at {_times(torque_times)} | max abs e "
-             f"after {after:g} s [rad] | status |",
-             "|---|---|---|---|---|---|"]
+             f"after {after:g} s [rad] | min λ_min(J^) of the links | µs per cycle | status |",
+             "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         perr = " / ".join(_percent(x) for x in r["parameter_error"] or [None] * len(times))
         terr = " / ".join(_percent(x) for x in r["torque_error"])
         lines.append(f"| {r['robot']} | {r['controller']} | {perr} | {terr} | "
-                     f"{_number(r['max_abs_error'])} | {r['status']} |")
+                     f"{_number(r['max_abs_error'])} | {_number(r.get('min_eig_J_hat'))} | "
+                     f"{_number(r.get('us_per_cycle'))} | {r['status']} |")
     return "\n".join(lines)
 
 

@@ -241,12 +241,12 @@ def controller_tune(c, acceleration, tau_used):
     param = c.param
     if s["tuning_kind"] == COMPOSITE:
         # The prediction's blocks are this cycle's (docs/method.md §18).
-        composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
-                       R, joints["S"], s["dt"])
+        composite_rate(settings, tuning, param, c.nonzeros, c.extras, c.GT, q, dq, tau_used,
+                       theta, R, joints["S"], s["dt"])
     elif param.record[0]["kind"] == LOG_CHOLESKY:
         # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16).
         tuning_residual(settings, tuning, R, tau_used, theta)
-        parametrized_regressor(param, R, theta)
+        parametrized_regressor(param, R, theta, param.Rc)
         tuning_law_rate(settings, tuning, param.Rc, joints["S"])
     else:
         tuning_rate(settings, tuning, R, joints["S"], tau_used, theta)
@@ -419,7 +419,8 @@ class RobotController:
         self.parameters["theta_next"] = start
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
-            tuning.attach((*terms.prediction_arrays(), terms.GT_zero))
+            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim,
+                          self.parametrization.kind == KINDS[LOG_CHOLESKY])
         if tuning is not None:
             tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
@@ -479,11 +480,6 @@ class RobotController:
             if not physical:
                 raise ValueError(natural_space_message(self.space))
             kind = NATURAL_STEP
-        elif isinstance(tuning, CompositeTuning) and physical:
-            raise ValueError(
-                f"controller {self.name!r}: the composite law does not run in the "
-                "log-cholesky coordinates yet: use parameter_space = 'base' (or 'full', "
-                "'physical')")
         elif tuning is not None and physical:
             kind = LOG_CHOLESKY
         else:

@@ -8,7 +8,11 @@ the largest ``λ_min(A)`` if that is larger than the stack's own (the
 singular-value-maximising selection of Chowdhary and Johnson 2011). The
 stack's step (:func:`stack_step`) is the implicit Euler step over the
 selection period ``h`` of ``dΘ^/dt = P (b − A Θ^)``: with ``P = L Lᵀ``,
-``Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ (b − A Θ^)``, stable for every ``h``.
+``Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ (b − A Θ^)``, stable for every ``h``: the residual
+:func:`stack_residual`, the step :func:`stack_implicit_step` given ``(A, r)``. A
+law in other coordinates ``Θ = π(η)`` (the log-Cholesky ones) runs the same step
+on the stack's linearisation at the current ``η``, ``A_η = Jᵀ A J``,
+``r_η = Jᵀ (b − A Θ^)``, ``J = ∂π/∂η`` (a Gauss-Newton step, docs/method.md §18).
 """
 
 from __future__ import annotations
@@ -77,19 +81,26 @@ def stack_offer(SW, Stau, count, A, b, W, tau, trial, L, x, lam):
 
 
 @kernel
-def stack_step(P, A, b, theta, h, L, T, M, r, out):
-    """``out += Δ`` of the implicit step (see the module): ``P`` (dim, dim) the gain,
-    ``A``, ``b`` the stack's sums, ``h`` [s] the period; work ``L``, ``T``, ``M``
-    (dim, dim), ``r`` (dim,). Returns False (nothing added) when ``P`` is not
-    positive definite."""
-    dim = P.shape[0]
-    if not cholesky(P, 0.0, L):
-        return False
-    for a in range(dim):  # r = b − A Θ^
+def stack_residual(A, b, theta, r):
+    """``r = b − A Θ^`` (dim,): the stack's gradient at ``theta`` (its sums ``A``, ``b``)."""
+    dim = A.shape[0]
+    for a in range(dim):
         acc = b[a]
         for c in range(dim):
             acc -= A[a, c] * theta[c]
         r[a] = acc
+
+
+@kernel
+def stack_implicit_step(P, A, r, h, L, T, M, out):
+    """``out += Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ r`` (see the module) for a gain ``P``
+    (m, m) and the stack's ``A`` (m, m), ``r`` (m,) in the same coordinates (the
+    stack's own, or its linearisation in other coordinates); ``h`` [s] the
+    period; ``r`` is overwritten; work ``L``, ``T``, ``M`` (m, m). Returns False
+    (nothing added) when ``P`` is not positive definite."""
+    dim = P.shape[0]
+    if not cholesky(P, 0.0, L):
+        return False
     for a in range(dim):  # T = A L
         for c in range(dim):
             acc = 0.0
@@ -104,7 +115,7 @@ def stack_step(P, A, b, theta, h, L, T, M, r, out):
             M[a, c] = h * acc
             M[c, a] = M[a, c]
         M[a, a] += 1.0
-    for a in range(dim):  # x = h Lᵀ r (into T's first column is not free: use out-free r)
+    for a in range(dim):  # x = h Lᵀ r, kept in T's first column, then back into r
         acc = 0.0
         for k in range(a, dim):
             acc += L[k, a] * r[k]
@@ -122,4 +133,15 @@ def stack_step(P, A, b, theta, h, L, T, M, r, out):
     return True
 
 
-__all__ = ["stack_offer", "stack_step"]
+@kernel
+def stack_step(P, A, b, theta, h, L, T, M, r, out):
+    """``out += Δ`` of the implicit step in the stack's own coordinates:
+    :func:`stack_residual` then :func:`stack_implicit_step`. ``P`` (dim, dim) the
+    gain, ``A``, ``b`` the stack's sums, ``h`` [s] the period; work ``L``, ``T``,
+    ``M`` (dim, dim), ``r`` (dim,). Returns False (nothing added) when ``P`` is
+    not positive definite."""
+    stack_residual(A, b, theta, r)
+    return stack_implicit_step(P, A, r, h, L, T, M, out)
+
+
+__all__ = ["stack_implicit_step", "stack_offer", "stack_residual", "stack_step"]

@@ -74,13 +74,15 @@ def _new_arrays(*values):
 
 
 @kernel
-def parametrized_regressor(param, R, theta):
-    """``Rc = R ∂π/∂η`` (n, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
+def parametrized_regressor(param, R, theta, Rc):
+    """``Rc = R ∂π/∂η`` (m, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
     to ``η`` (:func:`~adaptive_rfpt.dynamics.log_cholesky.log_cholesky_pullback`,
-    row by row), free columns copied. ``R`` (n, dim) and ``theta = π(η)`` (dim,)
-    in the space's coordinates. ``param``: :attr:`Parametrization.kernel_data`."""
-    link_columns, free_columns, eta, Rc, work = (param.link_columns, param.free_columns,
-                                                 param.eta, param.Rc, param.work)
+    row by row), free columns copied. ``R`` (m, dim) (any number of rows: a
+    regressor, or a gradient as one row) and ``theta = π(η)`` (dim,) in the
+    space's coordinates. ``param``: :attr:`Parametrization.kernel_data`; ``Rc``
+    e.g. its own ``param.Rc`` (n rows)."""
+    link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
+                                             param.eta, param.work)
     n = R.shape[0]
     links = link_columns.shape[0]
     U, W = work[0], work[1]

@@ -21,9 +21,10 @@ import numpy as np
 
 from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
-from .data_stack import stack_offer, stack_step
+from .data_stack import stack_implicit_step, stack_offer, stack_residual, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
 from .least_squares_gain import gain_floor, gain_norm, gain_update
+from .parametrization import LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
 
@@ -119,20 +120,24 @@ TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.des
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
-#: laws): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (dim, dim); the
-#: prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,),
-#: the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
-#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
-#: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
-#: memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A`` (dim, dim), ``b``
-#: (dim,); work ``K`` (dim, n), ``M``, ``Ln`` (n, n), ``X`` (n, dim), ``residual``
-#: (n,), ``g``, ``x``, ``r``, ``delta`` (dim,), ``trial``, ``L``, ``T``, ``U``
-#: (dim, dim).
+#: laws), ``dim`` the space's parameters, ``c`` the law's coordinates (``dim`` but in
+#: the log-Cholesky ones, docs/method.md §16): ``state`` (:data:`COMPOSITE_STATE`); the
+#: gain ``P`` (c, c); the prediction's filters ``WH``, ``WN``, the sample ``W`` (n,
+#: dim), ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and
+#: ``tau_prev``, ``q_prev`` (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the
+#: space's prediction blocks ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width,
+#: n) and ``GT_zero``; the memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A``
+#: (dim, dim), ``b`` (dim,); work ``K`` (c, n), ``M``, ``Ln`` (n, n), ``X`` (n, c),
+#: ``residual`` (n,), ``g``, ``x``, ``r`` (dim,), ``delta`` (c,), ``trial``, ``V`` (dim,
+#: dim), ``L``, ``T``, ``U`` (c, c); the pull-back to the law's coordinates (empty in
+#: Θ itself): ``Wc`` (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``AJ`` (dim, c), ``JA``
+#: (c, dim), ``Ac`` (c, c) ``= Jᵀ A J``.
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
-    "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "L", "T", "U",
+    "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
+    "Wc", "gc", "rc", "AJ", "JA", "Ac",
 ), __name__)
 #: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
 #: vector and the ``rate`` ``dΘ^/dt`` it computes.
@@ -158,25 +163,34 @@ def _new_composite(*values):
 
 
 def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
-                     gain_start: float = 1.0) -> dict[str, np.ndarray]:
+                     gain_start: float = 1.0,
+                     coordinates: int | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
     parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
     the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
-    stand-ins). :func:`composite_struct` makes the struct."""
+    stand-ins); ``coordinates``: the size ``c`` of the law's coordinates when they
+    are not Θ (the log-Cholesky ones: the pull-back arrays), None: Θ itself.
+    :func:`composite_struct` makes the struct."""
     if blocks is None:
         empty = np.zeros((0, n))
         blocks = (empty, empty, empty, np.zeros((0, n)))
     state = COMPOSITE_DECLARATION.state_record()
+    c = dim if coordinates is None else int(coordinates)
+    pull = 0 if coordinates is None else 1  # the pull-back arrays, empty in Θ itself
     nd = lambda: np.zeros((n, dim))  # noqa: E731
     dd = lambda: np.zeros((dim, dim))  # noqa: E731
+    cc = lambda: np.zeros((c, c))  # noqa: E731
     values = dict(
-        state=state, P=gain_start * np.eye(dim), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
+        state=state, P=gain_start * np.eye(c), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
         SW=np.zeros((history, n, dim)), Stau=np.zeros((history, n)), A=dd(), b=np.zeros(dim),
-        K=np.zeros((dim, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=nd(),
+        K=np.zeros((c, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(dim), r=np.zeros(dim),
-        delta=np.zeros(dim), trial=dd(), L=dd(), T=dd(), U=dd())
+        delta=np.zeros(c), trial=dd(), V=dd(), L=cc(), T=cc(), U=cc(),
+        Wc=np.zeros((pull * n, pull * c)), gc=np.zeros(pull * c), rc=np.zeros(pull * c),
+        AJ=np.zeros((pull * dim, pull * c)), JA=np.zeros((pull * c, pull * dim)),
+        Ac=np.zeros((pull * c, pull * c)))
     return values
 
 
@@ -261,8 +275,38 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 
 @kernel
-def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y, S, dt):
-    """``dΘ^/dt`` of the composite law (docs/method.md §18) into ``parameters['rate']``:
+def _pull_back_vector(param, v, theta, out):
+    """``out = (∂π/∂η)ᵀ v`` (c,) of a gradient ``v`` (dim,) over Θ: one row of
+    :func:`~.parametrization.parametrized_regressor`."""
+    parametrized_regressor(param, v.reshape((1, v.shape[0])), theta,
+                           out.reshape((1, out.shape[0])))
+
+
+@kernel
+def linearised_stack(param, comp, theta):
+    """The memory's linearisation at the current ``η`` (docs/method.md §18):
+    ``comp.Ac = Jᵀ A J`` (symmetrised) and ``comp.rc = Jᵀ (b − A Θ^)``, ``J = ∂π/∂η``;
+    ``A J`` from the rows of ``A`` (symmetric), ``Jᵀ A J`` from the rows of ``(A J)ᵀ``."""
+    A, AJ, JA, Ac = comp.A, comp.AJ, comp.JA, comp.Ac
+    stack_residual(A, comp.b, theta, comp.r)
+    _pull_back_vector(param, comp.r, theta, comp.rc)
+    parametrized_regressor(param, A, theta, AJ)
+    dim, c = AJ.shape
+    for a in range(dim):
+        for k in range(c):
+            JA[k, a] = AJ[a, k]
+    parametrized_regressor(param, JA, theta, Ac)
+    for a in range(c):
+        for k in range(a + 1, c):
+            x = 0.5 * (Ac[a, k] + Ac[k, a])
+            Ac[a, k] = x
+            Ac[k, a] = x
+
+
+@kernel
+def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, theta, Y, S,
+                   dt):
+    """The rate of the composite law (docs/method.md §18) into ``parameters['rate']``:
 
         P ← the gain's step with this cycle's sample W (:func:`gain_update`),
         rate = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^)) + Δ / δt,
@@ -271,10 +315,16 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
     sample). ``Y`` (n, dim) the Slotine-Li regressor ``Y(q, dq, v, dv)``; ``q, dq``
     (n,) the measured state, ``tau`` the torque the plant received in this cycle; the
     space's prediction blocks hold this cycle's (after the tuning blocks).
-    ``nonzeros, extras, GT``: the space's column map and G-block."""
+    ``nonzeros, extras, GT``: the space's column map and G-block. In the
+    log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
+    the sample, the residuals and the memory stay in Θ and the law works on
+    their pull-back to ``η``: ``P`` steps with ``W ∂π/∂η``, the rate is
+    ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step
+    runs on ``Jᵀ A J``, ``Jᵀ (b − A Θ^)`` (a Gauss-Newton step)."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
+    pulled = param.record[0]["kind"] == LOG_CHOLESKY
     started = st["started"]
     prediction_sample(comp, nonzeros, extras, GT, dq, tau, math.exp(-s["bandwidth"] * dt),
                       dt, started)
@@ -287,7 +337,11 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
     cycle = st["cycle"]
     st["cycle"] = cycle + 1
     if started:
-        if not gain_update(P, W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
+        law_W = W
+        if pulled:
+            parametrized_regressor(param, W, theta, comp.Wc)
+            law_W = comp.Wc
+        if not gain_update(P, law_W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
                            comp.Ln, comp.X):
             st["gain_failures"] += 1
     if cycle % s["gain_check"] == 0:
@@ -306,26 +360,37 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
         for i in range(n):
             acc += W[i, k] * residual[i] + tracking * (Y[i, k] * S[i])
         g[k] = acc
+    law_g = g
+    if pulled:
+        _pull_back_vector(param, g, theta, comp.gc)
+        law_g = comp.gc
     rate = tuning.parameters["rate"]
-    for k in range(dim):
+    c = P.shape[0]
+    for k in range(c):
         acc = 0.0
-        for j in range(dim):
-            acc += P[k, j] * g[j]
+        for j in range(c):
+            acc += P[k, j] * law_g[j]
         rate[k] = acc
     every = s["select_every"]
     if comp.SW.shape[0] > 0 and started and cycle % every == 0:
         count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b, W,
-                                       tau_f, comp.trial, comp.L, comp.x, st["stack_min"])
+                                       tau_f, comp.trial, comp.V, comp.x, st["stack_min"])
         st["count"] = count
         st["stack_min"] = lam
         if kept:
             st["stack_kept"] += 1
         delta = comp.delta
-        for k in range(dim):
+        for k in range(c):
             delta[k] = 0.0
-        if stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
-                      comp.r, delta):
-            for k in range(dim):
+        if pulled:
+            linearised_stack(param, comp, theta)
+            ok = stack_implicit_step(P, comp.Ac, comp.rc, every * dt, comp.L, comp.T, comp.U,
+                                     delta)
+        else:
+            ok = stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
+                            comp.r, delta)
+        if ok:
+            for k in range(c):
                 rate[k] += delta[k] / dt
         else:
             st["step_failures"] += 1
@@ -600,22 +665,32 @@ class CompositeTuning(TuningLaw):
                             f"be < gain_start ({values['gain_start']:g})")
         self.values = values
         self._blocks = None
+        self._space_dim: int | None = None
+        self._pulled_back = False
         super().__init__()
         s = self.settings[0]
         for key in COMPOSITE_DECLARATION.keys:
             s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
 
-    def attach(self, blocks: tuple) -> None:
+    def attach(self, blocks: tuple, space_dim: int | None = None,
+               pulled_back: bool = False) -> None:
         """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
         GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
-        for the next :meth:`reset`."""
+        for the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
+        of :meth:`reset`'s start); ``pulled_back``: the start is in other coordinates
+        than Θ (the log-Cholesky ones, docs/method.md §16), so ``P`` is sized by them
+        and the pull-back arrays are allocated."""
         self._blocks = blocks
+        self._space_dim = None if space_dim is None else int(space_dim)
+        self._pulled_back = bool(pulled_back)
 
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
         if dim:
-            self.composite = composite_arrays(n, dim, int(self.values["history"]),
-                                              self._blocks, float(self.values["gain_start"]))
+            space_dim = dim if self._space_dim is None else self._space_dim
+            self.composite = composite_arrays(
+                n, space_dim, int(self.values["history"]), self._blocks,
+                float(self.values["gain_start"]), dim if self._pulled_back else None)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         raise TypeError("the composite law needs the space's prediction blocks of every "

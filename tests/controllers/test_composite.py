@@ -214,8 +214,9 @@ def test_the_memory_keeps_learning_when_the_motion_stops():
     ({"gain_floor": 10.0, "gain_start": 1.0}, r"gain_floor .* must be < gain_start"),
     ({"select_every": 0}, r"composite tuning\.select_every: must be >= 1"),
 ])
-def test_bad_settings_are_refused(settings, match, ur5_dyn):
-    space = make_parameter_space("base", ur5_dyn)
+@pytest.mark.parametrize("space_name", ["base", "log-cholesky"])
+def test_bad_settings_are_refused(settings, match, space_name, ur5_dyn):
+    space = make_parameter_space(space_name, ur5_dyn)
     with pytest.raises(GainError, match=match):
         make_controller("composite-slotine-li", space, space.true_parameters(), **settings)
     with pytest.raises(GainError, match=match):
@@ -241,10 +242,91 @@ def test_without_memory_the_summary_says_it_never_had_full_rank():
     assert np.all(np.isfinite(result.theta_hat))
 
 
-def test_the_log_cholesky_space_is_refused_with_the_fix(ur5_dyn):
+def test_the_memory_is_linearised_at_the_current_log_cholesky_coordinates(ur5_dyn):
+    """In the log-Cholesky coordinates the memory's step runs on ``Jᵀ A J`` and
+    ``Jᵀ (b − A Θ^)``, ``J = ∂π/∂η`` (checked against the Jacobian), and the implicit
+    step is the same solve as in Θ."""
+    from adaptive_rfpt.controllers.data_stack import stack_implicit_step
+    from adaptive_rfpt.controllers.tuning import (
+        composite_arrays,
+        composite_struct,
+        linearised_stack,
+    )
+    from adaptive_rfpt.dynamics.log_cholesky import log_cholesky_jacobian
+
+    rng = np.random.default_rng(7)
+    space = make_parameter_space("log-cholesky", ur5_dyn)
+    controller = make_controller("composite-slotine-li", space, 1.3 * space.true_parameters())
+    controller.reset(1e-3)
+    param = controller.parametrization
+    theta = controller.theta.copy()
+    dim, c = space.dim, param.eta.size
+    values = composite_arrays(6, dim, 0, coordinates=c)
+    G = rng.normal(size=(2 * dim, dim))
+    values["A"][:] = G.T @ G
+    values["b"][:] = rng.normal(size=dim)
+    linearised_stack(param.kernel_data, composite_struct(values), theta)
+    jac = np.empty((param.eta.shape[0], 10, 10))
+    log_cholesky_jacobian(param.eta, jac)
+    J = np.zeros((dim, c))
+    for m, column in enumerate(param.link_columns):
+        J[column:column + 10, 10 * m:10 * m + 10] = jac[m]
+    A, b = values["A"], values["b"]
+    expected = J.T @ A @ J
+    np.testing.assert_allclose(values["Ac"], expected, rtol=1e-9,
+                               atol=1e-10 * np.abs(expected).max())
+    np.testing.assert_array_equal(values["Ac"], values["Ac"].T)
+    r = J.T @ (b - A @ theta)
+    np.testing.assert_allclose(values["rc"], r, rtol=1e-9, atol=1e-10 * np.abs(r).max())
+    P = np.diag(rng.uniform(0.5, 2.0, size=c))
+    out = np.zeros(c)
+    work = [np.zeros((c, c)) for _ in range(3)]
+    assert stack_implicit_step(P, values["Ac"], values["rc"].copy(), 0.1, *work, out)
+    np.testing.assert_allclose(out, np.linalg.solve(np.eye(c) + 0.1 * P @ expected, 0.1 * P @ r),
+                               rtol=1e-7, atol=1e-9 * np.abs(out).max())
+
+
+def test_the_log_cholesky_run_keeps_every_link_physical_and_learns():
+    """ur5 built-in in the log-cholesky space: every link's J(φ^_i) ≻ 0 at every logged
+    row and the base-parameter error falls from 50 % (1.5x model) to below 2 % in
+    0.5 s (measured 0.86 %); the law's gain, the memory and η are sized by the
+    coordinates (60) and the space (60)."""
+    from adaptive_rfpt.dynamics import BaseSpace
+    from adaptive_rfpt.dynamics.pseudo_inertia import pseudo_inertia_of_link
+
+    sc = _scenario("ur5").replace(duration=0.5, parameter_space="log-cholesky")
+    built = sc.build()
+    result = built.run()
+    assert result.status == "completed"
+    assert built.controller.space_kind() == "log-cholesky"
+    blocks = built.controller.space.physical_blocks()
+    J = np.zeros((4, 4))
+    smallest = np.inf
+    for row in result.theta_hat:
+        for column in blocks.link_columns:
+            pseudo_inertia_of_link(row[column:column + 10], J)
+            smallest = min(smallest, np.linalg.eigvalsh(J)[0])
+    assert smallest > 0.0
+    assert result.metadata["physical_consistency"]["links_consistent"] is True
+    K = BaseSpace(built.controller.space).K
+    true = K @ result.theta_true
+    error = np.linalg.norm((result.theta_hat - result.theta_true) @ K.T, axis=1) / \
+        np.linalg.norm(true)
+    assert error[0] > 0.45
+    assert error[-1] <= 2e-2
+    composite = result.metadata["composite"]
+    assert composite["gain_failures"] == 0 and composite["step_failures"] == 0
+    assert composite["count"] == 16 and composite["gain_finite"]
+    assert np.abs(result.e[result.t >= 0.25]).max() <= 4.95e-4
+
+
+def test_the_log_cholesky_space_refuses_a_safeguard(ur5_dyn):
+    from adaptive_rfpt.controllers import InertiaSafeguard
+
     space = make_parameter_space("log-cholesky", ur5_dyn)
     controller = make_controller("composite-slotine-li", space, space.true_parameters())
-    with pytest.raises(ValueError, match="parameter_space = 'base'"):
+    controller.safeguard = InertiaSafeguard()
+    with pytest.raises(ValueError, match="no inertia safeguard in the log-cholesky"):
         controller.reset(1e-3)
 
 
@@ -254,8 +336,9 @@ import numpy as np
 from adaptive_rfpt import kernels
 from adaptive_rfpt.scenarios import get_scenario
 sc = get_scenario("ur5")
-sc = sc.replace(controller="composite-slotine-li-rfpt", duration=0.006,
-                gains={**sc.gains, "select_every": 5, "gain_check": 7})
+sc = sc.replace(controller="composite-slotine-li-rfpt", duration=float(sys.argv[3]),
+                parameter_space=sys.argv[2],
+                gains={**sc.gains, "select_every": int(sys.argv[4]), "gain_check": 7})
 result = sc.build().run()
 np.savez(sys.argv[1], theta=result.theta_hat, tau=result.tau,
          numba=np.array([kernels.NUMBA_ENABLED]))
@@ -263,9 +346,12 @@ np.savez(sys.argv[1], theta=result.theta_hat, tau=result.tau,
 
 
 @pytest.mark.skipif(not NUMBA_ENABLED, reason="numba is not installed or switched off")
-def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path):
+@pytest.mark.parametrize("space, duration, every", [("base", 0.006, 5),
+                                                    ("log-cholesky", 0.003, 10)])
+def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path, space, duration, every):
     """The one implementation: the compiled cycle and the plain-Python run of the same
-    kernels (the memory offered every 5 cycles, the floor checked every 7)."""
+    kernels (the memory offered every 5 cycles (base) or 10 (log-cholesky, its
+    linearised step), the floor checked every 7)."""
     import os
     import subprocess
     import sys
@@ -280,7 +366,8 @@ def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path):
     for label, extra in (("plain", {NO_NUMBA_ENV: "1"}), ("compiled", {})):
         env = dict(os.environ, **extra)
         env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
-        subprocess.run([sys.executable, str(script), str(tmp_path / f"{label}.npz")],
+        subprocess.run([sys.executable, str(script), str(tmp_path / f"{label}.npz"), space,
+                        str(duration), str(every)],
                        env=env, check=True, capture_output=True, text=True)
         runs[label] = dict(np.load(tmp_path / f"{label}.npz"))
     assert runs["compiled"]["numba"][0] and not runs["plain"]["numba"][0]

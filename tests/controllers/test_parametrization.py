@@ -96,7 +96,7 @@ def test_the_log_cholesky_rows_and_step(ur5_space, rng):
     np.testing.assert_allclose(theta, ur5_space.true_parameters(), rtol=1e-12, atol=1e-14)
     np.testing.assert_array_equal(start, p.eta.reshape(-1))
     R = rng.standard_normal((n, dim))
-    parametrized_regressor(p.kernel_data, R, theta)
+    parametrized_regressor(p.kernel_data, R, theta, p.Rc)
     jac = np.empty((p.eta.shape[0], 10, 10))
     log_cholesky_jacobian(p.eta, jac)
     for m, c in enumerate(p.link_columns):
@@ -270,7 +270,7 @@ def test_the_free_columns_of_the_log_cholesky_step_are_euler(ur5_dyn, rng):
     assert start.size == 60 + free.size
     np.testing.assert_array_equal(start[60:], theta0[free])
     R = rng.standard_normal((6, space.dim))
-    parametrized_regressor(p.kernel_data, R, theta)
+    parametrized_regressor(p.kernel_data, R, theta, p.Rc)
     np.testing.assert_array_equal(p.Rc[:, 60:], R[:, free])
     rate = rng.standard_normal(start.size)
     out = np.empty(space.dim)

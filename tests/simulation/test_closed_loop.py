@@ -124,10 +124,10 @@ def test_simulate_equals_the_controllers_own_per_cycle_api(name, ur5_dyn, user_l
 
 
 @pytest.mark.parametrize("name", ["modified-slotine-li-rfpt", "slotine-li",
-                                  "natural-slotine-li-rfpt"])
+                                  "natural-slotine-li-rfpt", "composite-slotine-li-rfpt"])
 def test_physical_coordinates_equal_the_per_cycle_api(name, ur5_dyn, user_loop):
-    """The log-Cholesky coordinates (Gram-Schmidt, Lyapunov) and the natural step in the
-    compiled cycle: simulate == a user's loop around step/update."""
+    """The log-Cholesky coordinates (Gram-Schmidt, Lyapunov, composite) and the natural
+    step in the compiled cycle: simulate == a user's loop around step/update."""
     plant, controller, traj = _arm(ur5_dyn, name, space_name="log-cholesky")
     result = simulate(plant, controller, traj, duration=0.01)
     thetas, taus = user_loop(plant, controller, traj, cycles=100, dt=DT)
@@ -214,10 +214,6 @@ def test_every_controller_runs_a_one_joint_robot(name, space_name, pendulum_urdf
         if name.startswith("natural") and space_name != "log-cholesky":
             with pytest.raises(ValueError, match="log-cholesky"):
                 make_controller(name, space, theta, **_gains(name))
-            continue
-        if name.startswith("composite") and space_name == "log-cholesky":
-            with pytest.raises(ValueError, match="parameter_space = 'base'"):
-                make_controller(name, space, theta, **_gains(name)).reset(1e-3)
             continue
         controller = make_controller(name, space, theta * 1.2, **_gains(name))
         traj = SumOfSines([[0.2, 0.05]], [[1.0, 3.0]])
