@@ -30,7 +30,7 @@ from ..dynamics.column_maps import (
     assemble_slotine_li,
     polarization_velocities,
 )
-from ..dynamics.parameter_spaces import has_physical_blocks
+from ..dynamics.parameter_spaces import BaseSpace, has_physical_blocks
 from ..kernels import kernel, named_struct, record, struct_values
 from .boundary import JointArrayError, joint_vector
 from .error_metric import DECLARATION as METRIC_DECLARATION
@@ -363,6 +363,7 @@ class RobotController:
         self.kernels = None
         self._torque_blocks: Callable[[], None] | None = None
         self._tuning_blocks: Callable[[], None] | None = None
+        self._base: tuple[np.ndarray, np.ndarray] | None = None  # _base_map(), once
 
     def _checked_theta(self, theta0) -> np.ndarray:
         try:
@@ -419,8 +420,10 @@ class RobotController:
         self.parameters["theta_next"] = start
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
-            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim,
-                          self.parametrization.kind == KINDS[LOG_CHOLESKY])
+            base = None
+            if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
+                base = self._base_map()
+            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim, base)
         if tuning is not None:
             tuning.reset(coordinates, n)
         law = tuning if tuning is not None else no_tuning(n, dim)
@@ -503,6 +506,15 @@ class RobotController:
             gains = {"link_gain": tuning.link_gains(blocks.links),
                      "free_gain": tuning.free_gains(blocks.free_columns.size)}
         return self.parametrization.reset(kind, n, self.theta0, blocks, **gains)
+
+    def _base_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, independent)`` of the space's base space (``Θ_b = K Θ``, its columns
+        ``Z[:, independent]``): the coordinates of the composite law's memory in the
+        log-Cholesky space (docs/method.md §18); computed once per controller."""
+        if self._base is None:
+            base = BaseSpace(self.space)
+            self._base = (base.K, np.asarray(base.independent, dtype=np.int64))
+        return self._base
 
     def space_kind(self) -> str:
         """The kind of the tuning's coordinates (``identity``, ``log-cholesky``,

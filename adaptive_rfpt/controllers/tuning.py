@@ -120,24 +120,27 @@ TUNING = np.dtype([("kind", np.int64), *GEOMETRIC_DECLARATION.settings_dtype.des
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
-#: laws), ``dim`` the space's parameters, ``c`` the law's coordinates (``dim`` but in
-#: the log-Cholesky ones, docs/method.md §16): ``state`` (:data:`COMPOSITE_STATE`); the
-#: gain ``P`` (c, c); the prediction's filters ``WH``, ``WN``, the sample ``W`` (n,
-#: dim), ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and
-#: ``tau_prev``, ``q_prev`` (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the
-#: space's prediction blocks ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width,
-#: n) and ``GT_zero``; the memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A``
-#: (dim, dim), ``b`` (dim,); work ``K`` (c, n), ``M``, ``Ln`` (n, n), ``X`` (n, c),
-#: ``residual`` (n,), ``g``, ``x``, ``r`` (dim,), ``delta`` (c,), ``trial``, ``V`` (dim,
-#: dim), ``L``, ``T``, ``U`` (c, c); the pull-back to the law's coordinates (empty in
-#: Θ itself): ``Wc`` (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``AJ`` (dim, c), ``JA``
-#: (c, dim), ``Ac`` (c, c) ``= Jᵀ A J``.
+#: laws), ``dim`` the space's parameters, ``c`` the law's coordinates and ``m`` the
+#: memory's (``c = m = dim`` but in the log-Cholesky coordinates, docs/method.md §16,
+#: §18): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (c, c); the prediction's
+#: filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,), the kept ``E``
+#: (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev`` (n,), work
+#: ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
+#: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
+#: memory ``SW`` (h, n, m), ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work
+#: ``K`` (c, n), ``M``, ``Ln`` (n, n), ``X`` (n, c), ``residual`` (n,), ``g`` (dim,),
+#: ``x``, ``r`` (m,), ``delta`` (c,), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c,
+#: c); in other coordinates than Θ (empty in Θ itself): the base map ``Kb`` (m, dim)
+#: and its ``independent`` columns (m,) (the memory keeps base-parameter samples
+#: ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc`` (n, c)
+#: ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac``
+#: (c, c).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
-    "Wc", "gc", "rc", "AJ", "JA", "Ac",
+    "Kb", "independent", "Wm", "Wc", "gc", "rc", "Kr", "KJ", "AKJ", "Ac",
 ), __name__)
 #: Per-parameter arrays of a law: the geometric law's ``scale``, a ``work``
 #: vector and the ``rate`` ``dΘ^/dt`` it computes.
@@ -163,34 +166,43 @@ def _new_composite(*values):
 
 
 def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
-                     gain_start: float = 1.0,
-                     coordinates: int | None = None) -> dict[str, np.ndarray]:
+                     gain_start: float = 1.0, coordinates: int | None = None,
+                     base: tuple | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
     parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
     the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
     stand-ins); ``coordinates``: the size ``c`` of the law's coordinates when they
-    are not Θ (the log-Cholesky ones: the pull-back arrays), None: Θ itself.
-    :func:`composite_struct` makes the struct."""
+    are not Θ (the log-Cholesky ones), with ``base = (K, independent)`` the base map
+    of the space (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the memory's
+    coordinates); None: Θ itself. :func:`composite_struct` makes the struct."""
     if blocks is None:
         empty = np.zeros((0, n))
         blocks = (empty, empty, empty, np.zeros((0, n)))
     state = COMPOSITE_DECLARATION.state_record()
-    c = dim if coordinates is None else int(coordinates)
-    pull = 0 if coordinates is None else 1  # the pull-back arrays, empty in Θ itself
+    pulled = coordinates is not None
+    c = int(coordinates) if pulled else dim
+    if pulled:
+        Kb = np.ascontiguousarray(base[0], dtype=float)
+        independent = np.ascontiguousarray(base[1], dtype=np.int64)
+    else:
+        Kb, independent = np.zeros((0, 0)), np.zeros(0, dtype=np.int64)
+    m = Kb.shape[0] if pulled else dim
+    pull = 1 if pulled else 0  # the pull-back arrays, empty in Θ itself
     nd = lambda: np.zeros((n, dim))  # noqa: E731
-    dd = lambda: np.zeros((dim, dim))  # noqa: E731
+    mm = lambda: np.zeros((m, m))  # noqa: E731
     cc = lambda: np.zeros((c, c))  # noqa: E731
     values = dict(
         state=state, P=gain_start * np.eye(c), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
-        SW=np.zeros((history, n, dim)), Stau=np.zeros((history, n)), A=dd(), b=np.zeros(dim),
+        SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
         K=np.zeros((c, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
-        residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(dim), r=np.zeros(dim),
-        delta=np.zeros(c), trial=dd(), V=dd(), L=cc(), T=cc(), U=cc(),
+        residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
+        delta=np.zeros(c), trial=mm(), V=mm(), L=cc(), T=cc(), U=cc(),
+        Kb=Kb, independent=independent, Wm=np.zeros((pull * n, pull * m)),
         Wc=np.zeros((pull * n, pull * c)), gc=np.zeros(pull * c), rc=np.zeros(pull * c),
-        AJ=np.zeros((pull * dim, pull * c)), JA=np.zeros((pull * c, pull * dim)),
-        Ac=np.zeros((pull * c, pull * c)))
+        Kr=np.zeros(pull * dim), KJ=np.zeros((pull * m, pull * c)),
+        AKJ=np.zeros((pull * m, pull * c)), Ac=np.zeros((pull * c, pull * c)))
     return values
 
 
@@ -284,23 +296,34 @@ def _pull_back_vector(param, v, theta, out):
 
 @kernel
 def linearised_stack(param, comp, theta):
-    """The memory's linearisation at the current ``η`` (docs/method.md §18):
-    ``comp.Ac = Jᵀ A J`` (symmetrised) and ``comp.rc = Jᵀ (b − A Θ^)``, ``J = ∂π/∂η``;
-    ``A J`` from the rows of ``A`` (symmetric), ``Jᵀ A J`` from the rows of ``(A J)ᵀ``."""
-    A, AJ, JA, Ac = comp.A, comp.AJ, comp.JA, comp.Ac
-    stack_residual(A, comp.b, theta, comp.r)
-    _pull_back_vector(param, comp.r, theta, comp.rc)
-    parametrized_regressor(param, A, theta, AJ)
-    dim, c = AJ.shape
-    for a in range(dim):
+    """The memory's linearisation at the current ``η`` (docs/method.md §18), its sums
+    ``A``, ``b`` in the base coordinates ``Θ_b = Kb Θ``: with ``G = Kb ∂π/∂η``,
+    ``comp.Ac = Gᵀ A G`` (symmetrised) and ``comp.rc = Gᵀ (b − A Kb Θ^)``; ``G`` from
+    the rows of ``Kb`` pulled back."""
+    Kb, A, KJ, AKJ, Ac, x, r, Kr = (comp.Kb, comp.A, comp.KJ, comp.AKJ, comp.Ac, comp.x,
+                                     comp.r, comp.Kr)
+    m, dim = Kb.shape
+    c = KJ.shape[1]
+    rows_times(Kb, theta, x)  # Θ^_b = Kb Θ^
+    stack_residual(A, comp.b, x, r)
+    transposed_times(Kb, r, Kr)  # Kbᵀ (b − A Θ^_b): the gradient over Θ
+    _pull_back_vector(param, Kr, theta, comp.rc)
+    parametrized_regressor(param, Kb, theta, KJ)
+    for a in range(m):  # AKJ = A G
         for k in range(c):
-            JA[k, a] = AJ[a, k]
-    parametrized_regressor(param, JA, theta, Ac)
+            acc = 0.0
+            for j in range(m):
+                acc += A[a, j] * KJ[j, k]
+            AKJ[a, k] = acc
+    for a in range(c):  # Ac = Gᵀ A G
+        for k in range(a + 1):
+            acc = 0.0
+            for j in range(m):
+                acc += KJ[j, a] * AKJ[j, k]
+            Ac[a, k] = acc
     for a in range(c):
         for k in range(a + 1, c):
-            x = 0.5 * (Ac[a, k] + Ac[k, a])
-            Ac[a, k] = x
-            Ac[k, a] = x
+            Ac[a, k] = Ac[k, a]
 
 
 @kernel
@@ -373,8 +396,16 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
         rate[k] = acc
     every = s["select_every"]
     if comp.SW.shape[0] > 0 and started and cycle % every == 0:
-        count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b, W,
-                                       tau_f, comp.trial, comp.V, comp.x, st["stack_min"])
+        sample = W
+        if pulled:  # the memory keeps base-parameter samples W_b = W[:, independent]
+            Wm, independent = comp.Wm, comp.independent
+            for i in range(n):
+                for a in range(independent.shape[0]):
+                    Wm[i, a] = W[i, independent[a]]
+            sample = Wm
+        count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b,
+                                       sample, tau_f, comp.trial, comp.V, comp.x,
+                                       st["stack_min"])
         st["count"] = count
         st["stack_min"] = lam
         if kept:
@@ -666,31 +697,33 @@ class CompositeTuning(TuningLaw):
         self.values = values
         self._blocks = None
         self._space_dim: int | None = None
-        self._pulled_back = False
+        self._base: tuple | None = None
         super().__init__()
         s = self.settings[0]
         for key in COMPOSITE_DECLARATION.keys:
             s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
 
     def attach(self, blocks: tuple, space_dim: int | None = None,
-               pulled_back: bool = False) -> None:
+               base: tuple | None = None) -> None:
         """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
         GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
         for the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
-        of :meth:`reset`'s start); ``pulled_back``: the start is in other coordinates
-        than Θ (the log-Cholesky ones, docs/method.md §16), so ``P`` is sized by them
-        and the pull-back arrays are allocated."""
+        of :meth:`reset`'s start); ``base``: ``(K, independent)`` of the space's
+        :class:`~adaptive_rfpt.dynamics.BaseSpace` when the start is in other
+        coordinates than Θ (the log-Cholesky ones, docs/method.md §16): ``P`` is then
+        sized by them and the memory keeps base-parameter samples (§18)."""
         self._blocks = blocks
         self._space_dim = None if space_dim is None else int(space_dim)
-        self._pulled_back = bool(pulled_back)
+        self._base = base
 
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
         if dim:
             space_dim = dim if self._space_dim is None else self._space_dim
+            pulled = self._base is not None
             self.composite = composite_arrays(
                 n, space_dim, int(self.values["history"]), self._blocks,
-                float(self.values["gain_start"]), dim if self._pulled_back else None)
+                float(self.values["gain_start"]), dim if pulled else None, self._base)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         raise TypeError("the composite law needs the space's prediction blocks of every "

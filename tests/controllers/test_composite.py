@@ -243,15 +243,17 @@ def test_without_memory_the_summary_says_it_never_had_full_rank():
 
 
 def test_the_memory_is_linearised_at_the_current_log_cholesky_coordinates(ur5_dyn):
-    """In the log-Cholesky coordinates the memory's step runs on ``Jᵀ A J`` and
-    ``Jᵀ (b − A Θ^)``, ``J = ∂π/∂η`` (checked against the Jacobian), and the implicit
-    step is the same solve as in Θ."""
+    """In the log-Cholesky coordinates the memory keeps base-parameter sums ``A``, ``b``
+    (``Θ_b = K Θ``) and its step runs on ``Gᵀ A G`` and ``Gᵀ (b − A K Θ^)``,
+    ``G = K ∂π/∂η`` (checked against the Jacobian); the implicit step is the same
+    solve as in Θ."""
     from adaptive_rfpt.controllers.data_stack import stack_implicit_step
     from adaptive_rfpt.controllers.tuning import (
         composite_arrays,
         composite_struct,
         linearised_stack,
     )
+    from adaptive_rfpt.dynamics import BaseSpace
     from adaptive_rfpt.dynamics.log_cholesky import log_cholesky_jacobian
 
     rng = np.random.default_rng(7)
@@ -260,23 +262,25 @@ def test_the_memory_is_linearised_at_the_current_log_cholesky_coordinates(ur5_dy
     controller.reset(1e-3)
     param = controller.parametrization
     theta = controller.theta.copy()
-    dim, c = space.dim, param.eta.size
-    values = composite_arrays(6, dim, 0, coordinates=c)
-    G = rng.normal(size=(2 * dim, dim))
+    base = BaseSpace(space)
+    K = base.K
+    dim, c, m = space.dim, param.eta.size, K.shape[0]
+    values = composite_arrays(6, dim, 0, coordinates=c, base=(K, base.independent))
+    G = rng.normal(size=(2 * m, m))
     values["A"][:] = G.T @ G
-    values["b"][:] = rng.normal(size=dim)
+    values["b"][:] = rng.normal(size=m)
     linearised_stack(param.kernel_data, composite_struct(values), theta)
     jac = np.empty((param.eta.shape[0], 10, 10))
     log_cholesky_jacobian(param.eta, jac)
     J = np.zeros((dim, c))
-    for m, column in enumerate(param.link_columns):
-        J[column:column + 10, 10 * m:10 * m + 10] = jac[m]
+    for i, column in enumerate(param.link_columns):
+        J[column:column + 10, 10 * i:10 * i + 10] = jac[i]
     A, b = values["A"], values["b"]
-    expected = J.T @ A @ J
+    expected = (K @ J).T @ A @ (K @ J)
     np.testing.assert_allclose(values["Ac"], expected, rtol=1e-9,
                                atol=1e-10 * np.abs(expected).max())
     np.testing.assert_array_equal(values["Ac"], values["Ac"].T)
-    r = J.T @ (b - A @ theta)
+    r = (K @ J).T @ (b - A @ K @ theta)
     np.testing.assert_allclose(values["rc"], r, rtol=1e-9, atol=1e-10 * np.abs(r).max())
     P = np.diag(rng.uniform(0.5, 2.0, size=c))
     out = np.zeros(c)
@@ -317,6 +321,15 @@ def test_the_log_cholesky_run_keeps_every_link_physical_and_learns():
     composite = result.metadata["composite"]
     assert composite["gain_failures"] == 0 and composite["step_failures"] == 0
     assert composite["count"] == 16 and composite["gain_finite"]
+    # the memory's sums are in the base coordinates (K.shape[0] < 60), where λ_min(A)
+    # says whether the memory determines Θ_b (measured 2.7e-10 at 0.5 s, 6.7e-5 at 2 s)
+    arrays = built.controller.tuning.composite
+    assert K.shape[0] < 60 and arrays["A"].shape == (K.shape[0], K.shape[0])
+    assert composite["stack_full_rank"]
+    eig = np.linalg.eigvalsh(arrays["A"])  # the bisection resolves λ_min to ~1e-14 λ_max
+    np.testing.assert_allclose(composite["stack_min"], eig[0], rtol=1e-3, atol=1e-13 * eig[-1])
+    np.testing.assert_allclose(arrays["A"], sum(w.T @ w for w in arrays["SW"]), rtol=1e-9,
+                               atol=1e-12 * np.abs(arrays["A"]).max())
     assert np.abs(result.e[result.t >= 0.25]).max() <= 4.95e-4
 
 
