@@ -25,7 +25,8 @@ Prints, as Markdown tables:
 6. Compilation: a fresh process with an empty numba cache, then with the
    filled one.
 7. (docs/method.md §16) ur5 and panda: each law in the log-cholesky space (the
-   modified Slotine-Li with and without RFPT, the natural law with and without)
+   modified Slotine-Li with and without RFPT, the natural law with and without, the
+   composite law + RFPT, docs/method.md §18)
    next to the same law unguarded in the base space (for the natural law: the
    Lyapunov law it preconditions), alternating in the same repeats.
 8. (docs/method.md §18) The composite law + RFPT next to the modified Slotine-Li
@@ -335,6 +336,7 @@ PHYSICAL_PAIRS = (
     ("modified-slotine-li-rfpt", "modified-slotine-li-rfpt"),
     ("slotine-li", "natural-slotine-li"),
     ("slotine-li + rfpt", "natural-slotine-li-rfpt"),
+    ("composite-slotine-li-rfpt", "composite-slotine-li-rfpt"),
 )
 
 

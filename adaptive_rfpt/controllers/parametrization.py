@@ -7,10 +7,11 @@ turns it into ``Θ^_{n+1}``:
 
 - ``IDENTITY`` (every space but log-cholesky): the law works on ``Θ`` itself,
   ``Θ^_{n+1} = Θ^_n + δt · rate``.
-- ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt or the
-  Lyapunov law): each link with a mass is ``φ = π(η)``; the law gets the
-  rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, :func:`parametrized_regressor`; the
-  Gram-Schmidt residual ``b = Q − Z Θ^`` stays in ``Θ``), steps
+- ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt, the
+  Lyapunov or the composite law): each link with a mass is ``φ = π(η)``; the
+  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, the composite law's ``W ∂π/∂η``
+  and its gradients pulled back, :func:`parametrized_regressor`; the residuals
+  ``b = Q − Z Θ^``, ``τ_f − W Θ^`` stay in ``Θ``, docs/method.md §18), steps
   ``η_{n+1} = η_n + δt · rate``, and ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a
   physical body.
 - ``NATURAL`` (the natural law): the rate is the gradient ``g = Yᵀ S``; each

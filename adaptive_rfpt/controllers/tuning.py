@@ -75,9 +75,9 @@ COMPOSITE_DECLARATION = Component(
                 unit="1/s", low=0.0, strict=True),
         Setting("forgetting", np.float64, 1.0, "β0 of the bounded-gain forgetting "
                 "β = β0 (1 − ‖P‖/k0), ‖P‖ = tr P / dim", unit="1/s", low=0.0),
-        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s: "
-                "the prior's weight 1/gain_start against the data's [choice]", low=0.0,
-                strict=True),
+        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s "
+                "(in the log-cholesky space: of its coordinates η, §18): the prior's "
+                "weight 1/gain_start against the data's [choice]", low=0.0, strict=True),
         Setting("gain_bound", np.float64, 1e8, "k0: the bound of ‖P‖ = tr P / dim "
                 "(≥ gain_start)", low=0.0, strict=True),
         Setting("gain_floor", np.float64, 1e-9, "the floor of λ_min(P), lifted to every "
