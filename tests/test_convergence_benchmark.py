@@ -60,3 +60,28 @@ def test_set_changes_every_run_and_the_friction_columns_are_reported(tmp_path, c
     assert set(estimates) == {"elbow_joint.F_v", "elbow_joint.F_c"}
     # the plant has no friction: estimated from 0, they stay small in 0.1 s
     assert all(abs(v) < 1.0 for v in estimates.values()), estimates
+
+
+def test_a_non_base_space_is_measured_by_its_base_parameters(ur5_dyn):
+    """In the log-cholesky space (the full parameters) the error is ``‖K (Θ^ − Θ)‖ /
+    ‖K Θ‖``: a move along an unidentifiable direction is no error, 1.1 Θ is 10 % off."""
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    from adaptive_rfpt.dynamics import BaseSpace, make_parameter_space
+
+    bench = _benchmark()
+    space = make_parameter_space("log-cholesky", ur5_dyn)
+    theta = space.true_parameters()
+    K = BaseSpace(space).K
+    unseen = np.linalg.svd(K)[2][-1]  # a direction K does not see
+    np.testing.assert_allclose(K @ unseen, 0.0, atol=1e-9)
+    result = SimpleNamespace(theta_true=theta,
+                             theta_hat=np.array([theta + unseen, 1.1 * theta]),
+                             parameter_error=lambda: None)
+    error = bench.base_parameter_error(result, space)
+    np.testing.assert_allclose(error, [0.0, 0.1], atol=1e-9)
+    base = make_parameter_space("base", ur5_dyn)
+    own = SimpleNamespace(parameter_error=lambda: np.array([0.25]), theta_true=None)
+    np.testing.assert_array_equal(bench.base_parameter_error(own, base), [0.25])
