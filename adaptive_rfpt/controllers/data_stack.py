@@ -10,9 +10,10 @@ stack's step (:func:`stack_step`) is the implicit Euler step over the
 selection period ``h`` of ``dΘ^/dt = P (b − A Θ^)``: with ``P = L Lᵀ``,
 ``Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ (b − A Θ^)``, stable for every ``h``: the residual
 :func:`stack_residual`, the step :func:`stack_implicit_step` given ``(A, r)``. A
-law in other coordinates ``Θ = π(η)`` (the log-Cholesky ones) runs the same step
-on the stack's linearisation at the current ``η``, ``A_η = Jᵀ A J``,
-``r_η = Jᵀ (b − A Θ^)``, ``J = ∂π/∂η`` (a Gauss-Newton step, docs/method.md §18).
+law in other coordinates ``Θ = π(η)`` (the log-Cholesky ones, whose memory keeps
+base-parameter samples, ``Θ_b = K Θ``) runs the same step on the stack's
+linearisation at the current ``η``, ``A_η = Gᵀ A G``, ``r_η = Gᵀ (b − A K Θ^)``,
+``G = K ∂π/∂η`` (a Gauss-Newton step, docs/method.md §18).
 """
 
 from __future__ import annotations

@@ -5,7 +5,8 @@ The laws are :func:`gram_schmidt_projection` (with
 law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
 composite law :func:`composite_rate` (docs/method.md §18: the prediction of
 :mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
-:mod:`.data_stack`);
+:mod:`.data_stack`; in the log-Cholesky coordinates on their pull-back to
+``η``, :func:`linearised_stack`);
 :func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
@@ -340,10 +341,11 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     space's prediction blocks hold this cycle's (after the tuning blocks).
     ``nonzeros, extras, GT``: the space's column map and G-block. In the
     log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
-    the sample, the residuals and the memory stay in Θ and the law works on
-    their pull-back to ``η``: ``P`` steps with ``W ∂π/∂η``, the rate is
-    ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step
-    runs on ``Jᵀ A J``, ``Jᵀ (b − A Θ^)`` (a Gauss-Newton step)."""
+    the sample and the residuals stay in Θ, the memory keeps base-parameter
+    samples ``W[:, independent]``, and the law works on their pull-back to ``η``:
+    ``P`` steps with ``W ∂π/∂η``, the rate is
+    ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step runs
+    on its linearisation :func:`linearised_stack` (a Gauss-Newton step)."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
