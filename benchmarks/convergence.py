@@ -19,7 +19,9 @@ note), it prints Markdown tables:
   ``Z Θ`` on 200 seeded random states, q uniform in the limits, dq and ddq
   standard normal) at ``--torque-times``, max |e| over the joints after 1 s, the
   smallest eigenvalue of the links' pseudo-inertias ``J(φ^_i)`` over the run (spaces
-  with links: the result's ``physical_consistency``) and the wall time per cycle;
+  with links: the result's ``physical_consistency``) and the run's wall time per
+  cycle (with the compilation a fresh process does in its first run, and the
+  machine's load: the cost side by side is ``benchmarks/cycle.py``'s);
 - **interval excitation** (``--hold-after T``): the same with
   ``trajectory.hold_after = T`` over ``--hold-duration`` s (default 10);
 - **seeded model errors** (``--seeds N``): medians (and the worst) over N
