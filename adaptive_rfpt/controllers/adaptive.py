@@ -30,7 +30,7 @@ from ..dynamics.column_maps import (
     assemble_slotine_li,
     polarization_velocities,
 )
-from ..dynamics.parameter_spaces import has_physical_blocks
+from ..dynamics.parameter_spaces import BaseSpace, has_physical_blocks
 from ..kernels import kernel, named_struct, record, struct_values
 from .boundary import JointArrayError, joint_vector
 from .error_metric import DECLARATION as METRIC_DECLARATION
@@ -221,7 +221,7 @@ def _pulled_back_memory(param, memory, theta):
     SZ, rows, Rc = memory.SZ, memory.rows, param.Rc
     n, width = SZ.shape[1], Rc.shape[1]
     for j in range(memory.state[0]["count"]):
-        parametrized_regressor(param, SZ[j], theta)
+        parametrized_regressor(param, SZ[j], theta, Rc)
         for i in range(n):
             for k in range(width):
                 rows[j * n + i, k] = Rc[i, k]
@@ -258,14 +258,14 @@ def controller_tune(c, acceleration, tau_used):
     param = c.param
     if s["tuning_kind"] == COMPOSITE:
         # The prediction's blocks are this cycle's (docs/method.md §18).
-        composite_rate(settings, tuning, c.nonzeros, c.extras, c.GT, q, dq, tau_used, theta,
-                       R, joints["S"], s["dt"])
+        composite_rate(settings, tuning, param, c.nonzeros, c.extras, c.GT, q, dq, tau_used,
+                       theta, R, joints["S"], s["dt"])
     elif param.record[0]["kind"] == LOG_CHOLESKY:
         # The residual in Θ, the law on the rows R ∂π/∂η (docs/method.md §16); the
         # memory keeps R in Θ and projects its rows pulled back at this η (§8).
         due = memory_offer(settings, tuning, R, tau_used)
         tuning_residual(settings, tuning, R, tau_used, theta)
-        parametrized_regressor(param, R, theta)
+        parametrized_regressor(param, R, theta, param.Rc)
         tuning_law_rate(settings, tuning, param.Rc, joints["S"])
         if due:
             _pulled_back_memory(param, tuning.memory, theta)
@@ -391,6 +391,7 @@ class RobotController:
         self.kernels = None
         self._torque_blocks: Callable[[], None] | None = None
         self._tuning_blocks: Callable[[], None] | None = None
+        self._base: tuple[np.ndarray, np.ndarray] | None = None  # _base_map(), once
 
     def _checked_theta(self, theta0) -> np.ndarray:
         try:
@@ -447,7 +448,10 @@ class RobotController:
         self.parameters["theta_next"] = start
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
-            tuning.attach((*terms.prediction_arrays(), terms.GT_zero))
+            base = None
+            if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
+                base = self._base_map()
+            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim, base)
         if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
             tuning.set_sample_width(dim)
         if tuning is not None:
@@ -509,11 +513,6 @@ class RobotController:
             if not physical:
                 raise ValueError(natural_space_message(self.space))
             kind = NATURAL_STEP
-        elif isinstance(tuning, CompositeTuning) and physical:
-            raise ValueError(
-                f"controller {self.name!r}: the composite law does not run in the "
-                "log-cholesky coordinates yet: use parameter_space = 'base' (or 'full', "
-                "'physical')")
         elif tuning is not None and physical:
             kind = LOG_CHOLESKY
         else:
@@ -537,6 +536,15 @@ class RobotController:
             gains = {"link_gain": tuning.link_gains(blocks.links),
                      "free_gain": tuning.free_gains(blocks.free_columns.size)}
         return self.parametrization.reset(kind, n, self.theta0, blocks, **gains)
+
+    def _base_map(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, independent)`` of the space's base space (``Θ_b = K Θ``, its columns
+        ``Z[:, independent]``): the coordinates of the composite law's memory in the
+        log-Cholesky space (docs/method.md §18); computed once per controller."""
+        if self._base is None:
+            base = BaseSpace(self.space)
+            self._base = (base.K, np.asarray(base.independent, dtype=np.int64))
+        return self._base
 
     def space_kind(self) -> str:
         """The kind of the tuning's coordinates (``identity``, ``log-cholesky``,

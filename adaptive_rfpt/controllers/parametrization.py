@@ -7,10 +7,11 @@ turns it into ``Θ^_{n+1}``:
 
 - ``IDENTITY`` (every space but log-cholesky): the law works on ``Θ`` itself,
   ``Θ^_{n+1} = Θ^_n + δt · rate``.
-- ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt or the
-  Lyapunov law): each link with a mass is ``φ = π(η)``; the law gets the
-  rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, :func:`parametrized_regressor`; the
-  Gram-Schmidt residual ``b = Q − Z Θ^`` stays in ``Θ``), steps
+- ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt, the
+  Lyapunov or the composite law): each link with a mass is ``φ = π(η)``; the
+  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, the composite law's ``W ∂π/∂η``
+  and its gradients pulled back, :func:`parametrized_regressor`; the residuals
+  ``b = Q − Z Θ^``, ``τ_f − W Θ^`` stay in ``Θ``, docs/method.md §18), steps
   ``η_{n+1} = η_n + δt · rate``, and ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a
   physical body.
 - ``NATURAL`` (the natural law): the rate is the gradient ``g = Yᵀ S``; each
@@ -74,13 +75,15 @@ def _new_arrays(*values):
 
 
 @kernel
-def parametrized_regressor(param, R, theta):
-    """``Rc = R ∂π/∂η`` (n, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
+def parametrized_regressor(param, R, theta, Rc):
+    """``Rc = R ∂π/∂η`` (m, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
     to ``η`` (:func:`~adaptive_rfpt.dynamics.log_cholesky.log_cholesky_pullback`,
-    row by row), free columns copied. ``R`` (n, dim) and ``theta = π(η)`` (dim,)
-    in the space's coordinates. ``param``: :attr:`Parametrization.kernel_data`."""
-    link_columns, free_columns, eta, Rc, work = (param.link_columns, param.free_columns,
-                                                 param.eta, param.Rc, param.work)
+    row by row), free columns copied. ``R`` (m, dim) (any number of rows: a
+    regressor, or a gradient as one row) and ``theta = π(η)`` (dim,) in the
+    space's coordinates. ``param``: :attr:`Parametrization.kernel_data`; ``Rc``
+    e.g. its own ``param.Rc`` (n rows)."""
+    link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
+                                             param.eta, param.work)
     n = R.shape[0]
     links = link_columns.shape[0]
     U, W = work[0], work[1]

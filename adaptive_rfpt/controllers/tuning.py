@@ -5,7 +5,8 @@ The laws are :func:`gram_schmidt_projection` (with
 law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
 composite law :func:`composite_rate` (docs/method.md §18: the prediction of
 :mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
-:mod:`.data_stack`);
+:mod:`.data_stack`; in the log-Cholesky coordinates on their pull-back to
+``η``, :func:`linearised_stack`);
 :func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
@@ -21,9 +22,10 @@ import numpy as np
 
 from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
-from .data_stack import stack_offer, stack_step
+from .data_stack import stack_implicit_step, stack_offer, stack_residual, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
 from .least_squares_gain import gain_floor, gain_norm, gain_update
+from .parametrization import LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
 
@@ -88,9 +90,9 @@ COMPOSITE_DECLARATION = Component(
                 unit="1/s", low=0.0, strict=True),
         Setting("forgetting", np.float64, 1.0, "β0 of the bounded-gain forgetting "
                 "β = β0 (1 − ‖P‖/k0), ‖P‖ = tr P / dim", unit="1/s", low=0.0),
-        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s: "
-                "the prior's weight 1/gain_start against the data's [choice]", low=0.0,
-                strict=True),
+        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s "
+                "(in the log-cholesky space: of its coordinates η, §18): the prior's "
+                "weight 1/gain_start against the data's [choice]", low=0.0, strict=True),
         Setting("gain_bound", np.float64, 1e8, "k0: the bound of ‖P‖ = tr P / dim "
                 "(≥ gain_start)", low=0.0, strict=True),
         Setting("gain_floor", np.float64, 1e-9, "the floor of λ_min(P), lifted to every "
@@ -141,20 +143,27 @@ TUNING = np.dtype([("kind", np.int64), *[
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
-#: laws): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (dim, dim); the
-#: prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,),
-#: the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
-#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
+#: laws), ``dim`` the space's parameters, ``c`` the law's coordinates and ``m`` the
+#: memory's (``c = m = dim`` but in the log-Cholesky coordinates, docs/method.md §16,
+#: §18): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (c, c); the prediction's
+#: filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,), the kept ``E``
+#: (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev`` (n,), work
+#: ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
 #: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
-#: memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A`` (dim, dim), ``b``
-#: (dim,); work ``K`` (dim, n), ``M``, ``Ln`` (n, n), ``X`` (n, dim), ``residual``
-#: (n,), ``g``, ``x``, ``r``, ``delta`` (dim,), ``trial``, ``L``, ``T``, ``U``
-#: (dim, dim).
+#: memory ``SW`` (h, n, m), ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work
+#: ``K`` (c, n), ``M``, ``Ln`` (n, n), ``X`` (n, c), ``residual`` (n,), ``g`` (dim,),
+#: ``x``, ``r`` (m,), ``delta`` (c,), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c,
+#: c); in other coordinates than Θ (empty in Θ itself): the base map ``Kb`` (m, dim)
+#: and its ``independent`` columns (m,) (the memory keeps base-parameter samples
+#: ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc`` (n, c)
+#: ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac``
+#: (c, c).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
-    "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "L", "T", "U",
+    "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
+    "Kb", "independent", "Wm", "Wc", "gc", "rc", "Kr", "KJ", "AKJ", "Ac",
 ), __name__)
 #: The geometric law's memory state record (:data:`GEOMETRIC_DECLARATION`'s state).
 GEOMETRIC_STATE = GEOMETRIC_DECLARATION.state_dtype
@@ -192,25 +201,43 @@ def _new_composite(*values):
 
 
 def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
-                     gain_start: float = 1.0) -> dict[str, np.ndarray]:
+                     gain_start: float = 1.0, coordinates: int | None = None,
+                     base: tuple | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
     parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
     the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
-    stand-ins). :func:`composite_struct` makes the struct."""
+    stand-ins); ``coordinates``: the size ``c`` of the law's coordinates when they
+    are not Θ (the log-Cholesky ones), with ``base = (K, independent)`` the base map
+    of the space (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the memory's
+    coordinates); None: Θ itself. :func:`composite_struct` makes the struct."""
     if blocks is None:
         empty = np.zeros((0, n))
         blocks = (empty, empty, empty, np.zeros((0, n)))
     state = COMPOSITE_DECLARATION.state_record()
+    pulled = coordinates is not None
+    c = int(coordinates) if pulled else dim
+    if pulled:
+        Kb = np.ascontiguousarray(base[0], dtype=float)
+        independent = np.ascontiguousarray(base[1], dtype=np.int64)
+    else:
+        Kb, independent = np.zeros((0, 0)), np.zeros(0, dtype=np.int64)
+    m = Kb.shape[0] if pulled else dim
+    pull = 1 if pulled else 0  # the pull-back arrays, empty in Θ itself
     nd = lambda: np.zeros((n, dim))  # noqa: E731
-    dd = lambda: np.zeros((dim, dim))  # noqa: E731
+    mm = lambda: np.zeros((m, m))  # noqa: E731
+    cc = lambda: np.zeros((c, c))  # noqa: E731
     values = dict(
-        state=state, P=gain_start * np.eye(dim), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
+        state=state, P=gain_start * np.eye(c), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
-        SW=np.zeros((history, n, dim)), Stau=np.zeros((history, n)), A=dd(), b=np.zeros(dim),
-        K=np.zeros((dim, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=nd(),
-        residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(dim), r=np.zeros(dim),
-        delta=np.zeros(dim), trial=dd(), L=dd(), T=dd(), U=dd())
+        SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
+        K=np.zeros((c, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
+        residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
+        delta=np.zeros(c), trial=mm(), V=mm(), L=cc(), T=cc(), U=cc(),
+        Kb=Kb, independent=independent, Wm=np.zeros((pull * n, pull * m)),
+        Wc=np.zeros((pull * n, pull * c)), gc=np.zeros(pull * c), rc=np.zeros(pull * c),
+        Kr=np.zeros(pull * dim), KJ=np.zeros((pull * m, pull * c)),
+        AKJ=np.zeros((pull * m, pull * c)), Ac=np.zeros((pull * c, pull * c)))
     return values
 
 
@@ -315,8 +342,49 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
 
 
 @kernel
-def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y, S, dt):
-    """``dΘ^/dt`` of the composite law (docs/method.md §18) into ``parameters['rate']``:
+def _pull_back_vector(param, v, theta, out):
+    """``out = (∂π/∂η)ᵀ v`` (c,) of a gradient ``v`` (dim,) over Θ: one row of
+    :func:`~.parametrization.parametrized_regressor`."""
+    parametrized_regressor(param, v.reshape((1, v.shape[0])), theta,
+                           out.reshape((1, out.shape[0])))
+
+
+@kernel
+def linearised_stack(param, comp, theta):
+    """The memory's linearisation at the current ``η`` (docs/method.md §18), its sums
+    ``A``, ``b`` in the base coordinates ``Θ_b = Kb Θ``: with ``G = Kb ∂π/∂η``,
+    ``comp.Ac = Gᵀ A G`` (symmetrised) and ``comp.rc = Gᵀ (b − A Kb Θ^)``; ``G`` from
+    the rows of ``Kb`` pulled back."""
+    Kb, A, KJ, AKJ, Ac, x, r, Kr = (comp.Kb, comp.A, comp.KJ, comp.AKJ, comp.Ac, comp.x,
+                                     comp.r, comp.Kr)
+    m, dim = Kb.shape
+    c = KJ.shape[1]
+    rows_times(Kb, theta, x)  # Θ^_b = Kb Θ^
+    stack_residual(A, comp.b, x, r)
+    transposed_times(Kb, r, Kr)  # Kbᵀ (b − A Θ^_b): the gradient over Θ
+    _pull_back_vector(param, Kr, theta, comp.rc)
+    parametrized_regressor(param, Kb, theta, KJ)
+    for a in range(m):  # AKJ = A G
+        for k in range(c):
+            acc = 0.0
+            for j in range(m):
+                acc += A[a, j] * KJ[j, k]
+            AKJ[a, k] = acc
+    for a in range(c):  # Ac = Gᵀ A G
+        for k in range(a + 1):
+            acc = 0.0
+            for j in range(m):
+                acc += KJ[j, a] * AKJ[j, k]
+            Ac[a, k] = acc
+    for a in range(c):
+        for k in range(a + 1, c):
+            Ac[a, k] = Ac[k, a]
+
+
+@kernel
+def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, theta, Y, S,
+                   dt):
+    """The rate of the composite law (docs/method.md §18) into ``parameters['rate']``:
 
         P ← the gain's step with this cycle's sample W (:func:`gain_update`),
         rate = P (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^)) + Δ / δt,
@@ -325,10 +393,17 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
     sample). ``Y`` (n, dim) the Slotine-Li regressor ``Y(q, dq, v, dv)``; ``q, dq``
     (n,) the measured state, ``tau`` the torque the plant received in this cycle; the
     space's prediction blocks hold this cycle's (after the tuning blocks).
-    ``nonzeros, extras, GT``: the space's column map and G-block."""
+    ``nonzeros, extras, GT``: the space's column map and G-block. In the
+    log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
+    the sample and the residuals stay in Θ, the memory keeps base-parameter
+    samples ``W[:, independent]``, and the law works on their pull-back to ``η``:
+    ``P`` steps with ``W ∂π/∂η``, the rate is
+    ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step runs
+    on its linearisation :func:`linearised_stack` (a Gauss-Newton step)."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
+    pulled = param.record[0]["kind"] == LOG_CHOLESKY
     started = st["started"]
     prediction_sample(comp, nonzeros, extras, GT, dq, tau, math.exp(-s["bandwidth"] * dt),
                       dt, started)
@@ -341,7 +416,11 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
     cycle = st["cycle"]
     st["cycle"] = cycle + 1
     if started:
-        if not gain_update(P, W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
+        law_W = W
+        if pulled:
+            parametrized_regressor(param, W, theta, comp.Wc)
+            law_W = comp.Wc
+        if not gain_update(P, law_W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
                            comp.Ln, comp.X):
             st["gain_failures"] += 1
     if cycle % s["gain_check"] == 0:
@@ -360,26 +439,45 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
         for i in range(n):
             acc += W[i, k] * residual[i] + tracking * (Y[i, k] * S[i])
         g[k] = acc
+    law_g = g
+    if pulled:
+        _pull_back_vector(param, g, theta, comp.gc)
+        law_g = comp.gc
     rate = tuning.parameters["rate"]
-    for k in range(dim):
+    c = P.shape[0]
+    for k in range(c):
         acc = 0.0
-        for j in range(dim):
-            acc += P[k, j] * g[j]
+        for j in range(c):
+            acc += P[k, j] * law_g[j]
         rate[k] = acc
     every = s["select_every"]
     if comp.SW.shape[0] > 0 and started and cycle % every == 0:
-        count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b, W,
-                                       tau_f, comp.trial, comp.L, comp.x, st["stack_min"])
+        sample = W
+        if pulled:  # the memory keeps base-parameter samples W_b = W[:, independent]
+            Wm, independent = comp.Wm, comp.independent
+            for i in range(n):
+                for a in range(independent.shape[0]):
+                    Wm[i, a] = W[i, independent[a]]
+            sample = Wm
+        count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b,
+                                       sample, tau_f, comp.trial, comp.V, comp.x,
+                                       st["stack_min"])
         st["count"] = count
         st["stack_min"] = lam
         if kept:
             st["stack_kept"] += 1
         delta = comp.delta
-        for k in range(dim):
+        for k in range(c):
             delta[k] = 0.0
-        if stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
-                      comp.r, delta):
-            for k in range(dim):
+        if pulled:
+            linearised_stack(param, comp, theta)
+            ok = stack_implicit_step(P, comp.Ac, comp.rc, every * dt, comp.L, comp.T, comp.U,
+                                     delta)
+        else:
+            ok = stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
+                            comp.r, delta)
+        if ok:
+            for k in range(c):
                 rate[k] += delta[k] / dt
         else:
             st["step_failures"] += 1
@@ -795,22 +893,34 @@ class CompositeTuning(TuningLaw):
                             f"be < gain_start ({values['gain_start']:g})")
         self.values = values
         self._blocks = None
+        self._space_dim: int | None = None
+        self._base: tuple | None = None
         super().__init__()
         s = self.settings[0]
         for key in COMPOSITE_DECLARATION.keys:
             s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
 
-    def attach(self, blocks: tuple) -> None:
+    def attach(self, blocks: tuple, space_dim: int | None = None,
+               base: tuple | None = None) -> None:
         """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
         GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
-        for the next :meth:`reset`."""
+        for the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
+        of :meth:`reset`'s start); ``base``: ``(K, independent)`` of the space's
+        :class:`~adaptive_rfpt.dynamics.BaseSpace` when the start is in other
+        coordinates than Θ (the log-Cholesky ones, docs/method.md §16): ``P`` is then
+        sized by them and the memory keeps base-parameter samples (§18)."""
         self._blocks = blocks
+        self._space_dim = None if space_dim is None else int(space_dim)
+        self._base = base
 
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
         if dim:
-            self.composite = composite_arrays(n, dim, int(self.values["history"]),
-                                              self._blocks, float(self.values["gain_start"]))
+            space_dim = dim if self._space_dim is None else self._space_dim
+            pulled = self._base is not None
+            self.composite = composite_arrays(
+                n, space_dim, int(self.values["history"]), self._blocks,
+                float(self.values["gain_start"]), dim if pulled else None, self._base)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         raise TypeError("the composite law needs the space's prediction blocks of every "
