@@ -43,56 +43,78 @@ def gain_norm(P):
 
 
 @kernel
-def gain_update(P, W, dt, forgetting, bound, K, M, L, X):
+def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
     """One step of the least-squares gain (docs/method.md §18): with
     ``β = forgetting · max(0, 1 − ‖P‖ / bound)`` and ``Q = P / (1 − β δt)``,
 
         P ← Q − Q Wᵀ (1/δt + W Q Wᵀ)⁻¹ W Q    (= ((1 − β δt) P⁻¹ + δt WᵀW)⁻¹),
 
-    then symmetrised. ``W`` (n, dim); work ``K`` (dim, n), ``M``, ``L`` (n, n),
-    ``X`` (n, dim). Returns False (``P`` unchanged) when ``1/δt + W Q Wᵀ`` is not
-    positive definite (a non-finite ``W``)."""
+    then symmetrised. ``P`` (dim, dim) symmetric, ``W`` (n, dim); work ``K`` (n, dim)
+    (``W Q``), ``M``, ``L`` (n, n), ``X`` (n, dim), ``work`` (dim,). Returns False
+    (``P`` unchanged) when ``1/δt + W Q Wᵀ`` is not positive definite (a non-finite
+    ``W``).
+
+    Each product runs with its innermost loop over independent entries of one
+    contiguous row (``y += a x``), so that the compiler vectorises it; every entry
+    is still the sum of its terms in the order of the plain formula, so the numbers
+    are those of the entry-by-entry dot products."""
     dim = P.shape[0]
     n = W.shape[0]
     beta = forgetting * max(0.0, 1.0 - gain_norm(P) / bound)
     scale = 1.0 / (1.0 - beta * dt)
-    for a in range(dim):  # K = Q Wᵀ
-        for i in range(n):
-            acc = 0.0
-            for b in range(dim):
-                acc += P[a, b] * W[i, b]
-            K[a, i] = scale * acc
-    for i in range(n):  # M = 1/δt + W K
+    for i in range(n):  # K = W P (= (P Wᵀ)ᵀ, P symmetric), each entry summed over b
+        Ki = K[i]
+        for a in range(dim):
+            Ki[a] = 0.0
+        for b in range(dim):
+            w = W[i, b]
+            Pb = P[b]
+            for a in range(dim):
+                Ki[a] += w * Pb[a]
+        for a in range(dim):
+            Ki[a] = scale * Ki[a]
+    for i in range(n):  # M = 1/δt + W Kᵀ
         for j in range(i + 1):
             acc = 0.0
             for b in range(dim):
-                acc += W[i, b] * K[b, j]
+                acc += W[i, b] * K[j, b]
             M[i, j] = acc
             M[j, i] = acc
         M[i, i] += 1.0 / dt
     if not cholesky(M, 0.0, L):
         return False
-    for b in range(dim):  # X = M⁻¹ Kᵀ, column by column
-        for i in range(n):
-            X[i, b] = K[b, i]
-    for i in range(n):  # forward
+    for i in range(n):  # X = M⁻¹ K: forward, then backward, row by row
+        Xi = X[i]
         for b in range(dim):
-            acc = X[i, b]
-            for k in range(i):
-                acc -= L[i, k] * X[k, b]
-            X[i, b] = acc / L[i, i]
-    for i in range(n - 1, -1, -1):  # backward
+            Xi[b] = K[i, b]
+        for k in range(i):
+            l = L[i, k]  # noqa: E741
+            Xk = X[k]
+            for b in range(dim):
+                Xi[b] -= l * Xk[b]
+        d = L[i, i]
         for b in range(dim):
-            acc = X[i, b]
-            for k in range(i + 1, n):
-                acc -= L[k, i] * X[k, b]
-            X[i, b] = acc / L[i, i]
-    for a in range(dim):
+            Xi[b] = Xi[b] / d
+    for i in range(n - 1, -1, -1):
+        Xi = X[i]
+        for k in range(i + 1, n):
+            l = L[k, i]  # noqa: E741
+            Xk = X[k]
+            for b in range(dim):
+                Xi[b] -= l * Xk[b]
+        d = L[i, i]
+        for b in range(dim):
+            Xi[b] = Xi[b] / d
+    for a in range(dim):  # P ← sym(Q) − Kᵀ X, the upper triangle row by row, mirrored
         for b in range(a, dim):
-            acc = 0.0
-            for i in range(n):
-                acc += K[a, i] * X[i, b]
-            x = 0.5 * scale * (P[a, b] + P[b, a]) - acc
+            work[b] = 0.0
+        for i in range(n):
+            k = K[i, a]
+            Xi = X[i]
+            for b in range(a, dim):
+                work[b] += k * Xi[b]
+        for b in range(a, dim):
+            x = 0.5 * scale * (P[a, b] + P[b, a]) - work[b]
             P[a, b] = x
             P[b, a] = x
     return True

@@ -125,9 +125,9 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
 #: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
 #: memory ``SW`` (h, n, dim), ``Stau`` (h, n), its sums ``A`` (dim, dim), ``b``
-#: (dim,); work ``K`` (dim, n), ``M``, ``Ln`` (n, n), ``X`` (n, dim), ``residual``
-#: (n,), ``g``, ``x``, ``r``, ``delta`` (dim,), ``trial``, ``L``, ``T``, ``U``
-#: (dim, dim).
+#: (dim,); work ``K``, ``X`` (n, dim), ``M``, ``Ln`` (n, n), ``residual`` (n,),
+#: ``g``, ``x``, ``r``, ``delta`` (dim,; ``delta`` is also the gain step's work),
+#: ``trial``, ``L``, ``T``, ``U`` (dim, dim).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
@@ -174,7 +174,7 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
         SW=np.zeros((history, n, dim)), Stau=np.zeros((history, n)), A=dd(), b=np.zeros(dim),
-        K=np.zeros((dim, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=nd(),
+        K=nd(), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=nd(),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(dim), r=np.zeros(dim),
         delta=np.zeros(dim), trial=dd(), L=dd(), T=dd(), U=dd())
     return values
@@ -288,7 +288,7 @@ def composite_rate(settings, tuning, nonzeros, extras, GT, q, dq, tau, theta, Y,
     st["cycle"] = cycle + 1
     if started:
         if not gain_update(P, W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
-                           comp.Ln, comp.X):
+                           comp.Ln, comp.X, comp.delta):
             st["gain_failures"] += 1
     if cycle % s["gain_check"] == 0:
         lam = gain_floor(P, s["gain_floor"], comp.L, comp.x)

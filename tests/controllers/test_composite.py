@@ -56,19 +56,20 @@ def test_the_gain_step_is_the_information_form_and_stays_symmetric_positive_defi
     dim, n, dt = 9, 3, 1e-3
     A = rng.normal(size=(dim, dim))
     P = A @ A.T + 0.1 * np.eye(dim)
-    K, M, L, X = np.zeros((dim, n)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, dim))
+    K, M, L, X = np.zeros((n, dim)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, dim))
+    work = np.zeros(dim)
     forgetting, bound = 2.0, 50.0
     for _ in range(200):
         W = rng.normal(size=(n, dim)) * 5.0
         beta = forgetting * max(0.0, 1.0 - np.trace(P) / dim / bound)
         expected = np.linalg.inv((1.0 - beta * dt) * np.linalg.inv(P) + dt * W.T @ W)
-        assert gain_update(P, W, dt, forgetting, bound, K, M, L, X)
+        assert gain_update(P, W, dt, forgetting, bound, K, M, L, X, work)
         np.testing.assert_allclose(P, expected, rtol=1e-7, atol=1e-9 * np.abs(P).max())
         np.testing.assert_array_equal(P, P.T)
         assert np.linalg.eigvalsh(P).min() > 0.0
     W[0, 0] = np.nan
     before = P.copy()
-    assert not gain_update(P, W, dt, forgetting, bound, K, M, L, X)
+    assert not gain_update(P, W, dt, forgetting, bound, K, M, L, X, work)
     np.testing.assert_array_equal(P, before)
 
 
