@@ -142,22 +142,19 @@ TUNING = np.dtype([("kind", np.int64), *[
     *COMPOSITE_DECLARATION.settings_dtype.descr])
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
-#: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other
-#: laws), ``dim`` the space's parameters, ``c`` the law's coordinates and ``m`` the
-#: memory's (``c = m = dim`` but in the log-Cholesky coordinates, docs/method.md §16,
-#: §18): ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (c, c); the prediction's
-#: filters ``WH``, ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,), the kept ``E``
-#: (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev`` (n,), work
-#: ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks
-#: ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the
-#: memory ``SW`` (h, n, m), ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work
-#: ``K`` (c, n), ``M``, ``Ln`` (n, n), ``X`` (n, c), ``residual`` (n,), ``g`` (dim,),
-#: ``x``, ``r`` (m,), ``delta`` (c,), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c,
-#: c); in other coordinates than Θ (empty in Θ itself): the base map ``Kb`` (m, dim)
-#: and its ``independent`` columns (m,) (the memory keeps base-parameter samples
-#: ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc`` (n, c)
-#: ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac``
-#: (c, c).
+#: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other laws), ``dim``
+#: the space's parameters, ``c`` the law's coordinates and ``m`` the memory's (``c = m = dim`` but
+#: in the log-Cholesky coordinates, docs/method.md §16, §18): ``state`` (:data:`COMPOSITE_STATE`);
+#: the gain ``P`` (c, c); the prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim),
+#: ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
+#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks ``MomentumT``,
+#: ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the memory ``SW`` (h, n, m),
+#: ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work ``K``, ``X`` (n, c), ``M``, ``Ln`` (n,
+#: n), ``residual`` (n,), ``g`` (dim,), ``x``, ``r`` (m,), ``delta`` (c,; also the gain step's
+#: work), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c, c); in other coordinates than Θ (empty in
+#: Θ itself): the base map ``Kb`` (m, dim) and its ``independent`` columns (m,) (the memory keeps
+#: base-parameter samples ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc``
+#: (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac`` (c, c).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
@@ -231,7 +228,7 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
         SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
-        K=np.zeros((c, n)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
+        K=np.zeros((n, c)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
         delta=np.zeros(c), trial=mm(), V=mm(), L=cc(), T=cc(), U=cc(),
         Kb=Kb, independent=independent, Wm=np.zeros((pull * n, pull * m)),
@@ -421,7 +418,7 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
             parametrized_regressor(param, W, theta, comp.Wc)
             law_W = comp.Wc
         if not gain_update(P, law_W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
-                           comp.Ln, comp.X):
+                           comp.Ln, comp.X, comp.delta):
             st["gain_failures"] += 1
     if cycle % s["gain_check"] == 0:
         lam = gain_floor(P, s["gain_floor"], comp.L, comp.x)
