@@ -432,10 +432,11 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
         residual[i] = acc
     tracking = s["tracking"]
     for k in range(dim):
-        acc = 0.0
-        for i in range(n):
-            acc += W[i, k] * residual[i] + tracking * (Y[i, k] * S[i])
-        g[k] = acc
+        g[k] = 0.0
+    for i in range(n):  # g = Wᵀ r + w_t Yᵀ S, row by row (each g[k] summed over i in order)
+        ri, si = residual[i], S[i]
+        for k in range(dim):
+            g[k] += W[i, k] * ri + tracking * (Y[i, k] * si)
     law_g = g
     if pulled:
         _pull_back_vector(param, g, theta, comp.gc)
@@ -443,10 +444,11 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     rate = tuning.parameters["rate"]
     c = P.shape[0]
     for k in range(c):
-        acc = 0.0
-        for j in range(c):
-            acc += P[k, j] * law_g[j]
-        rate[k] = acc
+        rate[k] = 0.0
+    for j in range(c):  # rate = P g by the rows of the symmetric P (each summed over j in order)
+        gj = law_g[j]
+        for k in range(c):
+            rate[k] += P[j, k] * gj
     every = s["select_every"]
     if comp.SW.shape[0] > 0 and started and cycle % every == 0:
         sample = W
