@@ -155,7 +155,8 @@ def targets_table(rows: list[dict], times, torque_times, title: str,
     lines = [f"### {title}", "",
              f"| robot | controller | base-parameter error at {_times(times)} | torque "
              f"predicted on 200 random states, error at {_times(torque_times)} | max abs e "
-             f"after {after:g} s [rad] | min λ_min(J^) of the links | µs per cycle | status |",
+             f"after {after:g} s [rad] | min λ_min(J^) of the links | wall µs per cycle "
+             "(the run's, kernels' loading included; the cost: cycle.py) | status |",
              "|---|---|---|---|---|---|---|---|"]
     for r in rows:
         perr = " / ".join(_percent(x) for x in r["parameter_error"] or [None] * len(times))
