@@ -56,6 +56,39 @@ SEED_PERTURBATION = {"mass_scale": 1.5, "sigma": 0.1, "com_sigma": 0.01}
 TRACKING_AFTER = 1.0
 
 
+def with_settings(scenario, settings):
+    """The scenario with ``(path, value)`` settings applied (the command line's ``--set``)."""
+    if not settings:
+        return scenario
+    from adaptive_rfpt.scenarios import scenario_from_dict
+    from adaptive_rfpt.scenarios.paths import set_path
+
+    data = scenario.to_dict()
+    for path, value in settings:
+        set_path(data, path, value)
+    return scenario_from_dict(data, source="--set")
+
+
+def logged_end(result) -> float:
+    """The time the last logged row stands for [s] (a row every ``log_every`` cycles);
+    -1 for an empty log."""
+    if not len(result.t):
+        return -1.0
+    return float(result.t[-1]) + (float(result.t[1] - result.t[0]) if len(result.t) > 1
+                                  else 0.0)
+
+
+def parameter_error_at(result, times) -> list[float | None] | None:
+    """The relative parameter error ``‖Θ^ − Θ‖ / ‖Θ‖`` at the logged row nearest each
+    of ``times`` [s] (None for a time the run did not reach); None when Θ is unknown."""
+    perr = result.parameter_error()
+    if perr is None:
+        return None
+    end = logged_end(result)
+    return [float(perr[int(np.abs(result.t - t).argmin())]) if t <= end + 1e-9 else None
+            for t in times]
+
+
 def run_one(task: dict) -> dict:
     """One run: its row (plain data) and, when ``task["keep"]``, the result."""
     from adaptive_rfpt.scenarios import get_scenario
@@ -68,15 +101,7 @@ def run_one(task: dict) -> dict:
         changes["trajectory"] = dict(scenario.trajectory, hold_after=task["hold_after"])
     if task.get("seed") is not None:
         changes["model"] = {"perturbation": dict(SEED_PERTURBATION, seed=task["seed"])}
-    scenario = scenario.replace(**changes)
-    if task.get("settings"):
-        from adaptive_rfpt.scenarios import scenario_from_dict
-        from adaptive_rfpt.scenarios.paths import set_path
-
-        data = scenario.to_dict()
-        for path, value in task["settings"]:
-            set_path(data, path, value)
-        scenario = scenario_from_dict(data, source="--set")
+    scenario = with_settings(scenario.replace(**changes), task.get("settings"))
     built = scenario.build()
     t0 = time.perf_counter()
     try:
@@ -86,16 +111,8 @@ def run_one(task: dict) -> dict:
     wall = time.perf_counter() - t0
     row = {k: task.get(k) for k in ("robot", "controller", "hold_after", "seed")}
     row.update(status=result.status, wall_s=wall, simulated=float(result.duration))
-    perr = result.parameter_error()
-    # the last logged row stands for the end (a row every log_every cycles)
-    end = float(result.t[-1]) + (float(result.t[1] - result.t[0]) if len(result.t) > 1
-                                 else 0.0) if len(result.t) else -1.0
-
-    def at(times, values):
-        return [float(values[int(np.abs(result.t - t).argmin())]) if t <= end + 1e-9
-                else None for t in times]
-
-    row["parameter_error"] = at(task["times"], perr) if perr is not None else None
+    row["parameter_error"] = parameter_error_at(result, task["times"])
+    end = logged_end(result)
     reached = [t for t in task["torque_times"] if t <= end + 1e-9]
     report = torque_prediction_error(result, built.controller.space, times=reached) \
         if reached else None
