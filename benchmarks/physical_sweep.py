@@ -7,13 +7,18 @@ For each robot and each of ``--samples`` seeded model errors (every link's
 mass times a log-uniform factor in [0.3, 3] with its second moments, each
 principal second moment also times ``1 + N(0, 0.3)``, the centre of mass
 shifted by ``N(0, (3 cm)²)`` per axis: ``robots/perturbation.py``, always a
-physical model), four controllers run 5 s of the robot's built-in scenario
+physical model), five controllers run 5 s of the robot's built-in scenario
 (excitation trajectory, ``K_D = 200/s · H^_0``, effort limits):
 
 - ``unguarded``: modified Slotine-Li in the base space, no safeguard;
 - ``safeguard``: the same with the inertia safeguard (relative 0.1, every 10);
 - ``log-cholesky``: modified Slotine-Li in the log-cholesky space;
-- ``natural``: the natural law (``gamma = 1``) in the log-cholesky space.
+- ``natural``: the natural law (``gamma = 1``) in the log-cholesky space;
+- ``composite``: the composite law (docs/method.md §18, its default gains and
+  memory) in the base space, no safeguard.
+
+``--configs`` runs some of them (a config added later runs alone into the
+same CSV: the runs already there are skipped).
 
 Per run (one CSV row, appended as runs finish; a second call resumes):
 
@@ -35,7 +40,7 @@ Per run (one CSV row, appended as runs finish; a second call resumes):
   consistent, else the index of the first row that no physical body explains;
   0 for the other runs.
 
-Needs ``pip install cvxpy`` (the base-space consistency check only).
+Needs ``pip install cvxpy clarabel`` (the base-space consistency check only).
 """
 
 from __future__ import annotations
@@ -60,6 +65,8 @@ CONFIGS = {
                      "safeguard": False},
     "natural": {"controller": "natural-slotine-li", "parameter_space": "log-cholesky",
                 "safeguard": False},
+    "composite": {"controller": "composite-slotine-li", "parameter_space": "base",
+                  "safeguard": False},
 }
 PERTURBATION = {"mass_range": [0.3, 3.0], "sigma": 0.3, "com_sigma": 0.03}
 DURATION = 5.0

@@ -24,11 +24,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-CONFIGS = ("unguarded", "safeguard", "log-cholesky", "natural")
+CONFIGS = ("unguarded", "safeguard", "log-cholesky", "natural", "composite")
 LABELS = {"unguarded": "modified S-L,\nbase, unguarded",
           "safeguard": "modified S-L,\nbase, safeguard",
           "log-cholesky": "modified S-L,\nlog-cholesky",
-          "natural": "natural law,\nlog-cholesky"}
+          "natural": "natural law,\nlog-cholesky",
+          "composite": "composite S-L,\nbase, unguarded"}
 COLORS = {"panda": "tab:blue", "ur5": "tab:orange"}
 
 
