@@ -63,6 +63,11 @@ def pct(x, q):
     return float(np.nanpercentile(x, q))
 
 
+def fixed(x: float, digits: int) -> str:
+    """``x`` with ``digits`` decimals, or two significant digits when that shows 0."""
+    return f"{x:.{digits}f}" if abs(x) >= 10.0 ** -digits or x == 0 else f"{x:.2g}"
+
+
 def table(rows: list[dict]) -> str:
     lines = ["| robot | controller (space) | runs | a link leaves physical consistency | "
              "H^ loses definiteness | either | diverged | max abs(e) after 2 s [mrad], "
@@ -77,9 +82,10 @@ def table(rows: list[dict]) -> str:
             lines.append(
                 f"| {robot} | {label} | {s['runs']} | {100 * s['links']:.1f} % | "
                 f"{100 * s['H']:.1f} % | {100 * s['either']:.1f} % | "
-                f"{100 * s['diverged']:.1f} % | {1e3 * pct(s['err'], 50):.2f} "
-                f"({1e3 * pct(s['err'], 90):.2f}) | {100 * pct(s['base'], 50):.1f} % "
-                f"({100 * pct(s['base'], 90):.1f} %) | {pct(s['us'], 50):.1f} |")
+                f"{100 * s['diverged']:.1f} % | {fixed(1e3 * pct(s['err'], 50), 2)} "
+                f"({fixed(1e3 * pct(s['err'], 90), 2)}) | "
+                f"{fixed(100 * pct(s['base'], 50), 1)} % "
+                f"({fixed(100 * pct(s['base'], 90), 1)} %) | {pct(s['us'], 50):.1f} |")
     return "\n".join(lines)
 
 
