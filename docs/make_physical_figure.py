@@ -107,7 +107,7 @@ def figure(rows: list[dict], out: Path) -> None:
     ax.set_ylabel("runs [%]")
     ax.set_ylim(0, 110)
     ax.set_title("estimate leaves physical consistency (any checked row)")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="center")
     panels = ((axes[0, 1], "err", 1e3, "max |e| after 2 s [mrad]", True),
               (axes[1, 0], "base", 100.0, "final base-parameter error [%]", True),
               (axes[1, 1], "us", 1.0, "µs per cycle (2 workers busy)", False))
@@ -128,10 +128,12 @@ def figure(rows: list[dict], out: Path) -> None:
         ax.set_xticks(x)
         ax.set_xticklabels([LABELS[c] for c in CONFIGS], fontsize=8)
         ax.grid(axis="y", alpha=0.3)
-    n = max(summary(rows, "panda", "unguarded")["runs"], 1)
-    fig.suptitle(f"{n} seeded model errors per robot (link masses 0.3–3×, second moments "
-                 "±30 %, centres of mass ±3 cm), 5 s each; blue: panda, orange: ur5",
-                 fontsize=10)
+    runs = {c: summary(rows, "panda", c).get("runs", 0) for c in CONFIGS}
+    fewer = "".join(f", {LABELS[c].split(',')[0]} {k}" for c, k in runs.items()
+                    if k != runs["unguarded"])
+    fig.suptitle(f"{runs['unguarded']} seeded model errors per robot{fewer} (link masses "
+                 "0.3–3×, second moments ±30 %, centres of mass ±3 cm), 5 s each; blue: "
+                 "panda, orange: ur5", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 
