@@ -24,11 +24,12 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
-CONFIGS = ("unguarded", "safeguard", "log-cholesky", "natural")
+CONFIGS = ("unguarded", "safeguard", "log-cholesky", "natural", "composite")
 LABELS = {"unguarded": "modified S-L,\nbase, unguarded",
           "safeguard": "modified S-L,\nbase, safeguard",
           "log-cholesky": "modified S-L,\nlog-cholesky",
-          "natural": "natural law,\nlog-cholesky"}
+          "natural": "natural law,\nlog-cholesky",
+          "composite": "composite S-L,\nbase, unguarded"}
 COLORS = {"panda": "tab:blue", "ur5": "tab:orange"}
 
 
@@ -62,6 +63,11 @@ def pct(x, q):
     return float(np.nanpercentile(x, q))
 
 
+def fixed(x: float, digits: int) -> str:
+    """``x`` with ``digits`` decimals, or two significant digits when that shows 0."""
+    return f"{x:.{digits}f}" if abs(x) >= 10.0 ** -digits or x == 0 else f"{x:.2g}"
+
+
 def table(rows: list[dict]) -> str:
     lines = ["| robot | controller (space) | runs | a link leaves physical consistency | "
              "H^ loses definiteness | either | diverged | max abs(e) after 2 s [mrad], "
@@ -76,9 +82,10 @@ def table(rows: list[dict]) -> str:
             lines.append(
                 f"| {robot} | {label} | {s['runs']} | {100 * s['links']:.1f} % | "
                 f"{100 * s['H']:.1f} % | {100 * s['either']:.1f} % | "
-                f"{100 * s['diverged']:.1f} % | {1e3 * pct(s['err'], 50):.2f} "
-                f"({1e3 * pct(s['err'], 90):.2f}) | {100 * pct(s['base'], 50):.1f} % "
-                f"({100 * pct(s['base'], 90):.1f} %) | {pct(s['us'], 50):.1f} |")
+                f"{100 * s['diverged']:.1f} % | {fixed(1e3 * pct(s['err'], 50), 2)} "
+                f"({fixed(1e3 * pct(s['err'], 90), 2)}) | "
+                f"{fixed(100 * pct(s['base'], 50), 1)} % "
+                f"({fixed(100 * pct(s['base'], 90), 1)} %) | {pct(s['us'], 50):.1f} |")
     return "\n".join(lines)
 
 
@@ -100,7 +107,7 @@ def figure(rows: list[dict], out: Path) -> None:
     ax.set_ylabel("runs [%]")
     ax.set_ylim(0, 110)
     ax.set_title("estimate leaves physical consistency (any checked row)")
-    ax.legend(fontsize=8, loc="upper right")
+    ax.legend(fontsize=8, loc="center")
     panels = ((axes[0, 1], "err", 1e3, "max |e| after 2 s [mrad]", True),
               (axes[1, 0], "base", 100.0, "final base-parameter error [%]", True),
               (axes[1, 1], "us", 1.0, "µs per cycle (2 workers busy)", False))
@@ -121,10 +128,12 @@ def figure(rows: list[dict], out: Path) -> None:
         ax.set_xticks(x)
         ax.set_xticklabels([LABELS[c] for c in CONFIGS], fontsize=8)
         ax.grid(axis="y", alpha=0.3)
-    n = max(summary(rows, "panda", "unguarded")["runs"], 1)
-    fig.suptitle(f"{n} seeded model errors per robot (link masses 0.3–3×, second moments "
-                 "±30 %, centres of mass ±3 cm), 5 s each; blue: panda, orange: ur5",
-                 fontsize=10)
+    runs = {c: summary(rows, "panda", c).get("runs", 0) for c in CONFIGS}
+    fewer = "".join(f", {LABELS[c].split(',')[0]} {k}" for c, k in runs.items()
+                    if k != runs["unguarded"])
+    fig.suptitle(f"{runs['unguarded']} seeded model errors per robot{fewer} (link masses "
+                 "0.3–3×, second moments ±30 %, centres of mass ±3 cm), 5 s each; blue: "
+                 "panda, orange: ur5", fontsize=10)
     fig.tight_layout()
     fig.savefig(out, dpi=110)
 
