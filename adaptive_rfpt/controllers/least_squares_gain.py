@@ -43,6 +43,25 @@ def gain_norm(P):
 
 
 @kernel
+def _solve_row(X, L, i, forward):
+    """Row ``i`` of a triangular solve with the factor ``L`` (n, n), in place on ``X``
+    (n, dim): ``X_i ← (X_i − Σ_k l_k X_k) / L_ii`` over the rows already solved, ``k
+    < i`` with ``l_k = L[i, k]`` (forward, ``L``) or ``k > i`` with ``L[k, i]`` (backward,
+    ``Lᵀ``), the ``k`` in increasing order."""
+    Xi = X[i]
+    dim = X.shape[1]
+    start, stop = (0, i) if forward else (i + 1, X.shape[0])
+    for k in range(start, stop):
+        l = L[i, k] if forward else L[k, i]  # noqa: E741
+        Xk = X[k]
+        for b in range(dim):
+            Xi[b] -= l * Xk[b]
+    d = L[i, i]
+    for b in range(dim):
+        Xi[b] = Xi[b] / d
+
+
+@kernel
 def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
     """One step of the least-squares gain (docs/method.md §18): with
     ``β = forgetting · max(0, 1 − ‖P‖ / bound)`` and ``Q = P / (1 − β δt)``,
@@ -84,27 +103,11 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
     if not cholesky(M, 0.0, L):
         return False
     for i in range(n):  # X = M⁻¹ K: forward, then backward, row by row
-        Xi = X[i]
         for b in range(dim):
-            Xi[b] = K[i, b]
-        for k in range(i):
-            l = L[i, k]  # noqa: E741
-            Xk = X[k]
-            for b in range(dim):
-                Xi[b] -= l * Xk[b]
-        d = L[i, i]
-        for b in range(dim):
-            Xi[b] = Xi[b] / d
+            X[i, b] = K[i, b]
+        _solve_row(X, L, i, True)
     for i in range(n - 1, -1, -1):
-        Xi = X[i]
-        for k in range(i + 1, n):
-            l = L[k, i]  # noqa: E741
-            Xk = X[k]
-            for b in range(dim):
-                Xi[b] -= l * Xk[b]
-        d = L[i, i]
-        for b in range(dim):
-            Xi[b] = Xi[b] / d
+        _solve_row(X, L, i, False)
     for a in range(dim):  # P ← sym(Q) − Kᵀ X, the upper triangle row by row, mirrored
         for b in range(a, dim):
             work[b] = 0.0

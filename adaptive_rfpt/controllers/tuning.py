@@ -29,6 +29,18 @@ from .parametrization import LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
 
+
+def memory_state(rows: str) -> tuple[StateField, ...]:
+    """The state of a memory of data (:mod:`.data_stack`) whose samples are the rows
+    ``rows`` (``Z`` of the geometric law, ``W`` of the composite law)."""
+    return (
+        StateField("count", np.int64, "samples in the memory"),
+        StateField("stack_min", np.float64, f"λ_min(Σ {rows}_jᵀ {rows}_j) of the memory "
+                   "(0: not of full rank)"),
+        StateField("stack_kept", np.int64, "offered samples the memory kept"),
+    )
+
+
 #: The laws' declarations (their scenario keys are gains: ``gains.alpha``).
 GEOMETRIC_DECLARATION = Component(
     "geometric tuning",
@@ -50,10 +62,7 @@ GEOMETRIC_DECLARATION = Component(
     ),
     state=(
         StateField("cycle", np.int64, "cycles done (counted with a memory only)"),
-        StateField("count", np.int64, "samples in the memory"),
-        StateField("stack_min", np.float64, "λ_min(Σ Z_jᵀ Z_j) of the memory (0: not of "
-                   "full rank)"),
-        StateField("stack_kept", np.int64, "offered samples the memory kept"),
+        *memory_state("Z"),
         StateField("refused", np.int64, "samples not offered (not finite)"),
         StateField("memory_steps", np.int64, "projections of the memory done"),
     ),
@@ -109,10 +118,7 @@ COMPOSITE_DECLARATION = Component(
     state=(
         StateField("started", np.bool_, "the prediction's filters have started"),
         StateField("cycle", np.int64, "cycles done"),
-        StateField("count", np.int64, "samples in the memory"),
-        StateField("stack_min", np.float64, "λ_min(Σ W_jᵀ W_j) of the memory (0: not of "
-                   "full rank)"),
-        StateField("stack_kept", np.int64, "offered samples the memory kept"),
+        *memory_state("W"),
         StateField("gain_min", np.float64, "λ_min(P) at the last check"),
         StateField("floor_lifts", np.int64, "checks that lifted P to its floor"),
         StateField("gain_failures", np.int64, "steps of P refused (a non-finite sample)"),
