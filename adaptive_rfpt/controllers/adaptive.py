@@ -216,15 +216,11 @@ def controller_torque(c):
 
 @kernel
 def _pulled_back_memory(param, memory, theta):
-    """The memory's ``rows``: each kept ``Z_j ∂π/∂η`` at the current η (after the
-    cycle's own law has used ``param.Rc``, which this overwrites)."""
-    SZ, rows, Rc = memory.SZ, memory.rows, param.Rc
-    n, width = SZ.shape[1], Rc.shape[1]
+    """The memory's ``rows``: each kept ``Z_j ∂π/∂η`` at the current η."""
+    SZ, rows = memory.SZ, memory.rows
+    n = SZ.shape[1]
     for j in range(memory.state[0]["count"]):
-        parametrized_regressor(param, SZ[j], theta, Rc)
-        for i in range(n):
-            for k in range(width):
-                rows[j * n + i, k] = Rc[i, k]
+        parametrized_regressor(param, SZ[j], theta, rows[j * n:(j + 1) * n])
 
 
 @kernel

@@ -130,6 +130,16 @@ COMPOSITE_DECLARATION = Component(
 #: ``dim`` rows): below, ``λ_min`` is the eigenvalue routine's rounding (measured
 #: 1e-11 against ``tr A`` = 9e3 for 30 rows in 36 parameters) [choice].
 FULL_RANK = 1e-12
+
+
+def memory_full_rank(A: np.ndarray, rows: int, stack_min: float) -> bool:
+    """Whether a memory of data with sums ``A`` (m, m), ``rows`` kept rows and
+    ``λ_min(A) = stack_min`` has full rank: at least ``m`` rows, a finite ``A`` and
+    ``λ_min > FULL_RANK · tr A``."""
+    return bool(A.size and rows >= A.shape[0] and np.all(np.isfinite(A))
+                and stack_min > FULL_RANK * np.trace(A))
+
+
 #: Regulariser of the Gram-Schmidt tuning (docs/method.md §8 [choice]).
 EPSILON = GEOMETRIC_DECLARATION.default("epsilon")
 #: Tuning kinds of the :data:`TUNING` record (NATURAL: docs/method.md §16, COMPOSITE: §18).
@@ -780,10 +790,8 @@ class GeometricTuning(TuningLaw):
         state = self.memory["state"][0]
         out = {f.name: state[f.name].item() for f in GEOMETRIC_DECLARATION.state}
         out["history"] = self.history
-        A = self.memory["A"]
-        rows = out["count"] * self.memory["SZ"].shape[1]
-        out["stack_full_rank"] = bool(A.size and rows >= A.shape[0] and np.all(np.isfinite(A))
-                                      and out["stack_min"] > FULL_RANK * np.trace(A))
+        out["stack_full_rank"] = memory_full_rank(
+            self.memory["A"], out["count"] * self.memory["SZ"].shape[1], out["stack_min"])
         return out
 
     def _start(self, theta0: np.ndarray) -> None:
