@@ -46,6 +46,7 @@ from .parametrization import (
     parametrized_regressor,
     parametrized_step,
 )
+from .prediction import forward_difference
 from .rfpt import DECLARATION as RFPT_DECLARATION
 from .rfpt import RFPT, RFPT_STATE, RFPTDeformation, rfpt_command, rfpt_observe
 from .safeguard import SAFEGUARD, InertiaSafeguard, safeguard_limit
@@ -447,7 +448,7 @@ class RobotController:
             base = None
             if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
                 base = self._base_map()
-            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim, base)
+            tuning.attach((*terms.prediction_arrays(), terms.GT), dim, base)
         if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
             tuning.set_sample_width(dim)
         if tuning is not None:
@@ -570,8 +571,15 @@ class RobotController:
         if isinstance(self.tuning, CompositeTuning):
             # Y(q, dq, v, dv) when the torque's regressor is not it and its term counts
             # (tracking > 0: with 0 the term is 0 · Y, whatever Y holds), and the
-            # prediction's blocks at q, the previous q and dq (docs/method.md §18).
-            predict = terms.prediction_call(self.q, self.tuning.composite["q_prev"], self.dq)
+            # prediction's block at the previous state with the velocity's forward
+            # difference as acceleration (docs/method.md §18).
+            comp, dq, dt = self.tuning.composite, self.dq, self.dt
+            dq_prev, ddq_prev = comp["dq_prev"], comp["ddq_prev"]
+            previous = terms.prediction_call(comp["q_prev"], dq_prev, ddq_prev)
+
+            def predict():
+                forward_difference(dq, dq_prev, dt, ddq_prev)
+                previous()
             if mode != TUNE_SLOTINE_LI or self.tuning.values["tracking"] == 0.0:
                 return predict
             slotine_li = terms.slotine_li_call(self.q, self.dq, self.v, self.dv, self.plus,

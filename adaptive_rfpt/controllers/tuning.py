@@ -161,10 +161,11 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other laws), ``dim``
 #: the space's parameters, ``c`` the law's coordinates and ``m`` the memory's (``c = m = dim`` but
 #: in the log-Cholesky coordinates, docs/method.md §16, §18): ``state`` (:data:`COMPOSITE_STATE`);
-#: the gain ``P`` (c, c); the prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim),
-#: ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
-#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks ``MomentumT``,
-#: ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the memory ``SW`` (h, n, m),
+#: the gain ``P`` (c, c); the prediction's filtered sample ``W`` (n, dim) and ``tau_f`` (n,), the
+#: previous cycle's ``q_prev``, ``dq_prev``, ``tau_prev`` (n,) and the torque's G-block ``GT_prev``
+#: (g_width, n) there, ``ddq_prev`` (n,) the velocity's forward difference, work ``Z`` (n, dim); the
+#: space's prediction block ``PreviousT`` (r_width, n; ``Z(q_prev, dq_prev, ddq_prev)``'s R-block,
+#: :mod:`.prediction`); the memory ``SW`` (h, n, m),
 #: ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work ``K``, ``X`` (n, c), ``M``, ``Ln`` (n,
 #: n), ``residual`` (n,), ``g`` (dim,), ``x``, ``r`` (m,), ``delta`` (c,; also the gain step's
 #: work), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c, c); in other coordinates than Θ (empty in
@@ -172,8 +173,8 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: base-parameter samples ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc``
 #: (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac`` (c, c).
 CompositeArrays = named_struct("CompositeArrays", (
-    "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
-    "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
+    "state", "P", "W", "tau_f", "q_prev", "dq_prev", "tau_prev", "GT_prev", "ddq_prev", "Z",
+    "PreviousT",
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
     "Kb", "independent", "Wm", "Wc", "gc", "rc", "Kr", "KJ", "AKJ", "Ac",
@@ -218,14 +219,14 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
                      base: tuple | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
     parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
-    the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
-    stand-ins); ``coordinates``: the size ``c`` of the law's coordinates when they
-    are not Θ (the log-Cholesky ones), with ``base = (K, independent)`` the base map
-    of the space (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the memory's
-    coordinates); None: Θ itself. :func:`composite_struct` makes the struct."""
+    the space's prediction block ``PreviousT`` and its torque's G-block ``GT`` (the
+    shape of ``GT_prev``) (None: empty stand-ins); ``coordinates``: the size ``c`` of
+    the law's coordinates when they are not Θ (the log-Cholesky ones), with
+    ``base = (K, independent)`` the base map of the space
+    (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the memory's coordinates); None: Θ
+    itself. :func:`composite_struct` makes the struct."""
     if blocks is None:
-        empty = np.zeros((0, n))
-        blocks = (empty, empty, empty, np.zeros((0, n)))
+        blocks = (np.zeros((0, n)), np.zeros((0, n)))
     state = COMPOSITE_DECLARATION.state_record()
     pulled = coordinates is not None
     c = int(coordinates) if pulled else dim
@@ -240,9 +241,9 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
     mm = lambda: np.zeros((m, m))  # noqa: E731
     cc = lambda: np.zeros((c, c))  # noqa: E731
     values = dict(
-        state=state, P=gain_start * np.eye(c), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
-        E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
-        MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
+        state=state, P=gain_start * np.eye(c), W=nd(), tau_f=np.zeros(n), q_prev=np.zeros(n),
+        dq_prev=np.zeros(n), tau_prev=np.zeros(n), GT_prev=np.zeros(blocks[1].shape),
+        ddq_prev=np.zeros(n), Z=nd(), PreviousT=blocks[0],
         SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
         K=np.zeros((n, c)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
@@ -405,7 +406,8 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     ``Δ`` the memory's implicit step (every ``select_every`` cycles, once it holds a
     sample). ``Y`` (n, dim) the Slotine-Li regressor ``Y(q, dq, v, dv)``; ``q, dq``
     (n,) the measured state, ``tau`` the torque the plant received in this cycle; the
-    space's prediction blocks hold this cycle's (after the tuning blocks).
+    space's prediction block holds ``Z(q_prev, dq_prev, ddq_prev)``'s R-block (after
+    the tuning blocks, :mod:`.prediction`).
     ``nonzeros, extras, GT``: the space's column map and G-block. In the
     log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
     the sample and the residuals stay in Θ, the memory keeps base-parameter
@@ -418,14 +420,11 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     st = comp.state[0]
     pulled = param.record[0]["kind"] == LOG_CHOLESKY
     started = st["started"]
-    prediction_sample(comp, nonzeros, extras, GT, dq, tau, math.exp(-s["bandwidth"] * dt),
-                      dt, started)
+    prediction_sample(comp, nonzeros, extras, GT, q, dq, tau, math.exp(-s["bandwidth"] * dt),
+                      started)
     st["started"] = True
-    n = q.shape[0]
-    for i in range(n):
-        comp.q_prev[i] = q[i]
     P, W, tau_f, residual, g = comp.P, comp.W, comp.tau_f, comp.residual, comp.g
-    dim = theta.shape[0]
+    n, dim = W.shape[0], theta.shape[0]
     cycle = st["cycle"]
     st["cycle"] = cycle + 1
     if started:
@@ -915,9 +914,9 @@ class CompositeTuning(TuningLaw):
 
     def attach(self, blocks: tuple, space_dim: int | None = None,
                base: tuple | None = None) -> None:
-        """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
-        GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
-        for the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
+        """The space's prediction block and G-block ``(PreviousT, GT)``
+        (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`, ``GT``) for
+        the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
         of :meth:`reset`'s start); ``base``: ``(K, independent)`` of the space's
         :class:`~adaptive_rfpt.dynamics.BaseSpace` when the start is in other
         coordinates than Θ (the log-Cholesky ones, docs/method.md §16): ``P`` is then

@@ -15,10 +15,10 @@ float64 arrays, so one compilation of the assembly serves every space.
 - :class:`DirectTerms`: a space with a closed-form regressor; the R-block is
   that regressor (``M`` the identity, the ``M`` block zero).
 
-The composite law's momentum prediction (docs/method.md §18) has blocks of its
-own (:meth:`RegressorTerms.prediction_blocks`): the gravity-free R-blocks of
-``H(q) dq`` at the cycle's ``q`` and at the previous cycle's, and the R-block of
-``Z(q, dq, 0)``.
+The composite law's prediction (docs/method.md §18) has a block of its own
+(:meth:`RegressorTerms.prediction_blocks`): the R-block of ``Z`` at the previous
+cycle's state with the velocity's forward difference as acceleration (its
+G-block is the previous cycle's torque G-block, which the law keeps).
 """
 
 from __future__ import annotations
@@ -55,18 +55,17 @@ class RegressorTerms:
         cmap = self.column_map
         self.PT, self.MT, self.GT = self.P.T, self.M.T, self.G.T
         self.extras = cmap.extras.copy()
-        self.GT_zero = np.zeros((cmap.g_width, cmap.n))  # a G-block of zeros (§18)
         self.plus = np.zeros(cmap.n)
         self.minus = np.zeros(cmap.n)
         self.column_start = column_starts(cmap)
 
     def prediction_arrays(self) -> tuple:
-        """``(MomentumT, MomentumPrevT, VelocityT)`` (r_width, n): the transposed
-        prediction blocks the composite law assembles (allocated by the first call)."""
-        if not hasattr(self, "Momentum"):
-            self.prediction_call(np.zeros(self.column_map.n), np.zeros(self.column_map.n),
-                                 np.zeros(self.column_map.n))
-        return (self.MomentumT, self.MomentumPrevT, self.VelocityT)
+        """``(PreviousT,)`` (r_width, n): the transposed prediction block the composite
+        law assembles (allocated by the first call)."""
+        if not hasattr(self, "Previous"):
+            zero = np.zeros(self.column_map.n)
+            self.prediction_blocks(zero, zero, zero)
+        return (self.PreviousT,)
 
     @property
     def arrays(self) -> tuple:
@@ -110,27 +109,16 @@ class RegressorTerms:
                             basis.position, cmap.nonzeros, self.column_start, cmap.extras,
                             cmap.r_width, cmap.g_width, rawT, j)
 
-    def _allocate_prediction(self) -> None:
-        """The prediction blocks (n, r_width) and their transposes ``MomentumT``
-        (``R0(q, 0, dq)``), ``MomentumPrevT`` (``R0(q_prev, 0, dq)``), ``VelocityT``
-        (the R-block of ``Z(q, dq, 0)``; its G-block is the torque's ``G``)."""
-        n, width = self.column_map.n, self.column_map.r_width
-        self.Momentum = np.zeros((n, width), order="F")
-        self.MomentumPrev = np.zeros((n, width), order="F")
-        self.Velocity = np.zeros((n, width), order="F")
-        self.MomentumT, self.MomentumPrevT = self.Momentum.T, self.MomentumPrev.T
-        self.VelocityT = self.Velocity.T
-
-    def prediction_blocks(self, q, q_prev, dq) -> None:
-        """Fill the prediction blocks (docs/method.md §18): the R-blocks of the momentum
-        ``H(q) dq`` and ``H(q_prev) dq`` (gravity-free ``R0(·, 0, dq)``) and of
-        ``Z(q, dq, 0)`` (for a split-gravity map without gravity: its G-block is the
-        torque's ``G`` at the same ``q``)."""
+    def prediction_blocks(self, q, dq, ddq) -> None:
+        """Fill the prediction block ``Previous`` (n, r_width; ``PreviousT`` its
+        transpose, docs/method.md §18): the R-block of ``Z(q, dq, ddq)`` at the previous
+        cycle's state, on the gravity-free model for a split-gravity map (whose G-block
+        is the previous cycle's torque G-block)."""
         raise NotImplementedError
 
-    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
+    def prediction_call(self, q, dq, ddq) -> Callable[[], None]:
         """:meth:`prediction_blocks` bound to these arrays (read at each call)."""
-        return partial(self.prediction_blocks, q, q_prev, dq)
+        return partial(self.prediction_blocks, q, dq, ddq)
 
     # Bound forms for a loop that calls them every cycle with the same arrays.
     def slotine_li_call(self, q, dq, v, a, plus, minus) -> Callable[[], None]:
@@ -166,40 +154,21 @@ class PinocchioTerms(RegressorTerms):
         self._zero = np.zeros(n)
         self._unit = np.eye(n)
         self._allocate_work()
-        self._prediction = None  # the Data of the prediction blocks, made when first used
+        self._prediction = None  # the Data of the prediction block, made when first used
 
     def _prediction_data(self) -> tuple:
         if self._prediction is None:
-            p_model = self.model_no_gravity if self.split else self.model
-            parts = ((self.model_no_gravity, self.model_no_gravity.createData()),
-                     (self.model_no_gravity, self.model_no_gravity.createData()),
-                     (p_model, p_model.createData()))
-            self._prediction = parts
-            n = self.column_map.n
-            # The blocks are views of each Data's regressor buffer.
-            self.Momentum = _regressor_buffer(parts[0][1], n)
-            self.MomentumPrev = _regressor_buffer(parts[1][1], n)
-            self.Velocity = _regressor_buffer(parts[2][1], n)
-            self.MomentumT, self.MomentumPrevT = self.Momentum.T, self.MomentumPrev.T
-            self.VelocityT = self.Velocity.T
+            self._prediction = (self._p[0], self._p[0].createData())
+            # The block is a view of its Data's regressor buffer.
+            self.Previous = _regressor_buffer(self._prediction[1], self.column_map.n)
+            self.PreviousT = self.Previous.T
         return self._prediction
 
-    def prediction_blocks(self, q, q_prev, dq) -> None:
-        self.prediction_call(q, q_prev, dq)()
+    def prediction_blocks(self, q, dq, ddq) -> None:
+        self.prediction_call(q, dq, ddq)()
 
-    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
-        R = pin.computeJointTorqueRegressor
-        now, before, velocity = self._prediction_data()
-        zero = self._zero
-        m = partial(R, *now, q, zero, dq)
-        b = partial(R, *before, q_prev, zero, dq)
-        e = partial(R, *velocity, q, dq, zero)
-
-        def call():
-            m()
-            b()
-            e()
-        return call
+    def prediction_call(self, q, dq, ddq) -> Callable[[], None]:
+        return partial(pin.computeJointTorqueRegressor, *self._prediction_data(), q, dq, ddq)
 
     def slotine_li_blocks(self, q, dq, v, a, plus, minus) -> None:
         regressor = pin.computeJointTorqueRegressor
@@ -302,19 +271,11 @@ class DirectTerms(RegressorTerms):
             rawT = np.ascontiguousarray((space.regressor(q, zero, self._unit[j]) - z0).T)
             self._inertia_column(basis, rawT, j)
 
-    def prediction_blocks(self, q, q_prev, dq) -> None:
-        if not hasattr(self, "Momentum"):
-            self._allocate_prediction()
-        space, zero = self.space, self._zero
-        self.Momentum[:] = space.regressor(q, zero, dq) - space.regressor(q, zero, zero)
-        self.MomentumPrev[:] = (space.regressor(q_prev, zero, dq)
-                                - space.regressor(q_prev, zero, zero))
-        self.Velocity[:] = space.regressor(q, dq, zero)
-
-    def prediction_call(self, q, q_prev, dq) -> Callable[[], None]:
-        if not hasattr(self, "Momentum"):
-            self._allocate_prediction()
-        return partial(self.prediction_blocks, q, q_prev, dq)
+    def prediction_blocks(self, q, dq, ddq) -> None:
+        if not hasattr(self, "Previous"):
+            self.Previous = np.zeros((self.column_map.n, self.column_map.r_width), order="F")
+            self.PreviousT = self.Previous.T
+        self.Previous[:] = self.space.regressor(q, dq, ddq)
 
 
 __all__ = ["DirectTerms", "PinocchioTerms", "RegressorTerms"]

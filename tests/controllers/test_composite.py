@@ -51,6 +51,37 @@ def test_the_filtered_torque_is_the_prediction_of_the_true_parameters(name, inte
     assert worst <= 1e-9 * largest
 
 
+def test_the_sample_is_the_filtered_discrete_momentum_form():
+    """The one regressor call at the previous state with the velocity's forward difference
+    gives the momentum form's sample, ((1 − a)/δt)(Y_H,k − F[Y_H]_{k−1}) + F[N_{k−1} − D_k],
+    computed here from the space's regressor (docs/method.md §18), to rounding."""
+    built = _scenario("ur5").replace(duration=0.05).build()
+    loop = _loop(built)
+    arrays, space = built.controller.tuning.composite, built.controller.space
+    a = np.exp(-built.controller.tuning.values["bandwidth"] * built.scenario.dt)
+    b, dt, zero = 1.0 - a, built.scenario.dt, np.zeros(6)
+
+    def momentum(q, dq):
+        return space.regressor(q, zero, dq) - space.regressor(q, zero, zero)
+
+    worst, largest = 0.0, 0.0
+    for k in range(200):
+        loop.step()
+        q, dq = arrays["q_prev"].copy(), arrays["dq_prev"].copy()  # this cycle's, kept
+        if k == 0:
+            WH, WN, W = momentum(q, dq), np.zeros((6, space.dim)), np.zeros((6, space.dim))
+        else:
+            D = momentum(q, dq) - momentum(q_prev, dq)
+            WN = a * WN + b * (N_prev - D / dt)
+            W = (b / dt) * (momentum(q, dq) - WH) + WN
+            WH = a * WH + b * momentum(q, dq)
+        N_prev, q_prev = space.regressor(q, dq, zero), q
+        worst = max(worst, float(np.abs(W - arrays["W"]).max()))
+        largest = max(largest, float(np.abs(W).max()))
+    assert largest > 1.0
+    assert worst <= 1e-11 * largest  # measured 2.4e-13 over 400 cycles
+
+
 def test_the_gain_step_is_the_information_form_and_stays_symmetric_positive_definite():
     rng = np.random.default_rng(3)
     dim, n, dt = 9, 3, 1e-3

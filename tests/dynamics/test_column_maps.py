@@ -218,3 +218,20 @@ def test_terms_have_blocks_of_their_own(ur5_dyn, rng):
     b.response_blocks(q, dq + 2.0, ddq)
     pin.aba(ur5_dyn.model, ur5_dyn.data, q, dq, ddq)
     np.testing.assert_array_equal(a.P, kept)
+
+
+def test_the_prediction_block_is_the_regressor_at_the_previous_state(cbh_dyn, ur5_dyn, rng):
+    """The composite law's block (docs/method.md §18): with the torque's G-block at the
+    same ``q``, it assembles to ``Z(q, dq, ddq)``, in a buffer of its own."""
+    for name, space in _spaces(cbh_dyn, ur5_dyn):
+        terms, n = space.regressor_terms(), space.dynamics.n
+        (PreviousT,) = terms.prediction_arrays()
+        q, dq, ddq = (rng.standard_normal(n) for _ in range(3))
+        terms.response_blocks(q, np.zeros(n), np.zeros(n))  # the G-block at q
+        terms.prediction_blocks(q, dq, ddq)
+        assert not np.shares_memory(PreviousT, terms.P), name
+        nonzeros, extras, _, _, GT = terms.arrays
+        out = np.empty((n, space.dim))
+        assemble_regressor(nonzeros, extras, PreviousT, GT, dq, ddq, out)
+        np.testing.assert_allclose(out, space.regressor(q, dq, ddq), rtol=1e-12,
+                                   atol=1e-12, err_msg=name)
