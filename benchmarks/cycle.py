@@ -184,8 +184,8 @@ def floor_calls(ctrl) -> dict[str, float]:
     ``Z(q, dq, ddq)`` (one R'), the Lyapunov law reuses Y or (with the RFPT)
     needs its own; R' is R, or R0 for split gravity. The safeguard's inertia
     basis is n R0 calls every ``every`` cycles. The composite law's prediction
-    (docs/method.md §18) adds two R0 (the momentum at ``q`` and at the previous
-    ``q``) and one R' (``Z(q, dq, 0)``).
+    (docs/method.md §18) adds one R' (``Z`` at the previous state, the velocity's
+    forward difference as acceleration).
     """
     split = ctrl.terms.column_map.g_width > 0
     prime = "R0" if split else "R"
@@ -203,7 +203,6 @@ def floor_calls(ctrl) -> dict[str, float]:
         calls[prime] += 1
         calls["R0"] += 1
     if isinstance(ctrl.tuning, CompositeTuning):
-        calls["R0"] += 2
         calls[prime] += 1
     if split:
         calls["Rg"] = 1.0
