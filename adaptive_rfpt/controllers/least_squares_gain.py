@@ -76,7 +76,10 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
     Each product runs with its innermost loop over independent entries of one
     contiguous row (``y += a x``), so that the compiler vectorises it; every entry
     is still the sum of its terms in the order of the plain formula, so the numbers
-    are those of the entry-by-entry dot products."""
+    are those of the entry-by-entry dot products. The zero entries of ``W`` (a row of
+    a tree's regressor is zero for the links off its joint's subtree: 80-90 % of the
+    entries on the big robots) are skipped, which changes no sum but the sign of a
+    zero."""
     dim = P.shape[0]
     n = W.shape[0]
     beta = forgetting * max(0.0, 1.0 - gain_norm(P) / bound)
@@ -87,6 +90,8 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
             Ki[a] = 0.0
         for b in range(dim):
             w = W[i, b]
+            if w == 0.0:  # a regressor row is zero off its joint's subtree: skip
+                continue
             Pb = P[b]
             for a in range(dim):
                 Ki[a] += w * Pb[a]
@@ -96,7 +101,9 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
         for j in range(i + 1):
             acc = 0.0
             for b in range(dim):
-                acc += W[i, b] * K[j, b]
+                w = W[i, b]
+                if w != 0.0:
+                    acc += w * K[j, b]
             M[i, j] = acc
             M[j, i] = acc
         M[i, i] += 1.0 / dt
@@ -109,17 +116,22 @@ def gain_update(P, W, dt, forgetting, bound, K, M, L, X, work):
     for i in range(n - 1, -1, -1):
         _solve_row(X, L, i, False)
     for a in range(dim):  # P ← sym(Q) − Kᵀ X, the upper triangle row by row, mirrored
-        for b in range(a, dim):
-            work[b] = 0.0
+        # Views that start at column a: their indices count from 0, so the compiler
+        # needs no negative-index wraparound and vectorises (3× at 48 × 310).
+        m = dim - a
+        wa = work[a:]
+        for c in range(m):
+            wa[c] = 0.0
         for i in range(n):
             k = K[i, a]
-            Xi = X[i]
-            for b in range(a, dim):
-                work[b] += k * Xi[b]
-        for b in range(a, dim):
-            x = 0.5 * scale * (P[a, b] + P[b, a]) - work[b]
-            P[a, b] = x
-            P[b, a] = x
+            Xa = X[i, a:]
+            for c in range(m):
+                wa[c] += k * Xa[c]
+        Pa = P[a, a:]
+        for c in range(m):
+            x = 0.5 * scale * (Pa[c] + P[a + c, a]) - wa[c]
+            Pa[c] = x
+            P[a + c, a] = x
     return True
 
 

@@ -65,6 +65,7 @@ def test_the_sample_is_the_filtered_discrete_momentum_form():
         return space.regressor(q, zero, dq) - space.regressor(q, zero, zero)
 
     worst, largest = 0.0, 0.0
+    q_prev = N_prev = WH = WN = None  # the previous cycle's, kept by the loop
     for k in range(200):
         loop.step()
         q, dq = arrays["q_prev"].copy(), arrays["dq_prev"].copy()  # this cycle's, kept
