@@ -91,8 +91,10 @@ def test_the_gain_step_is_the_information_form_and_stays_symmetric_positive_defi
     K, M, L, X = np.zeros((n, dim)), np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, dim))
     work = np.zeros(dim)
     forgetting, bound = 2.0, 50.0
-    for _ in range(200):
+    for step in range(200):
         W = rng.normal(size=(n, dim)) * 5.0
+        if step % 2:  # a regressor's zeros off a joint's subtree (skipped by the kernel)
+            W *= rng.random((n, dim)) < 0.3
         beta = forgetting * max(0.0, 1.0 - np.trace(P) / dim / bound)
         expected = np.linalg.inv((1.0 - beta * dt) * np.linalg.inv(P) + dt * W.T @ W)
         assert gain_update(P, W, dt, forgetting, bound, K, M, L, X, work)
