@@ -795,15 +795,17 @@ def composite_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
                          gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
                          gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
                          history=_D["history"], select_every=_D["select_every"],
-                         tracking=_D["tracking"]) -> RobotController:
+                         tracking=_D["tracking"],
+                         friction_min_speed=_D["friction_min_speed"]) -> RobotController:
     """``Q = Y(q, dq, v, dv) Θ^ + K_D S`` with the composite law (docs/method.md §18):
     ``dΘ^/dt = P (tracking · Yᵀ S + Wᵀ(τ_f − W Θ^) + Σ_j W_jᵀ(τ_f,j − W_j Θ^))``, the
     least-squares gain ``P`` with bounded-gain forgetting and the memory of
-    ``history`` samples (0: off)."""
+    ``history`` samples (0: off); ``friction_min_speed`` > 0 leaves out the rows of slow
+    joints with friction columns (:mod:`.slow_rows`)."""
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=CompositeTuning(
         bandwidth=bandwidth, forgetting=forgetting, gain_start=gain_start,
         gain_bound=gain_bound, gain_floor=gain_floor, gain_check=gain_check, history=history,
-        select_every=select_every, tracking=tracking))
+        select_every=select_every, tracking=tracking, friction_min_speed=friction_min_speed))
 
 
 def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
@@ -811,8 +813,9 @@ def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D
                               gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
                               gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
                               history=_D["history"], select_every=_D["select_every"],
-                              tracking=_D["tracking"], K_c=_D["K_c"], B_c=_D["B_c"],
-                              A_c=_D["A_c"]) -> RobotController:
+                              tracking=_D["tracking"],
+                              friction_min_speed=_D["friction_min_speed"], K_c=_D["K_c"],
+                              B_c=_D["B_c"], A_c=_D["A_c"]) -> RobotController:
     """``Q = Y(q, dq, v, r) Θ^ + K_D S``: the composite law (:func:`composite_slotine_li`,
     its tracking term from ``Y(q, dq, v, dv)``) and the RFPT command ``r``."""
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D,
@@ -821,7 +824,8 @@ def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D
                                bandwidth=bandwidth, forgetting=forgetting,
                                gain_start=gain_start, gain_bound=gain_bound,
                                gain_floor=gain_floor, gain_check=gain_check, history=history,
-                               select_every=select_every, tracking=tracking))
+                               select_every=select_every, tracking=tracking,
+                               friction_min_speed=friction_min_speed))
 
 
 def _require_link_blocks(space) -> None:

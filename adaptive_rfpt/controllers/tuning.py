@@ -28,6 +28,7 @@ from .least_squares_gain import gain_floor, gain_norm, gain_update
 from .parametrization import LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
+from .slow_rows import kept_sample, slow_rows
 
 
 def memory_state(rows: str) -> tuple[StateField, ...]:
@@ -114,6 +115,10 @@ COMPOSITE_DECLARATION = Component(
                 "sample to the memory (its step's period)", low=1.0, high=1e6),
         Setting("tracking", np.float64, 0.0, "the weight of the tracking term Yᵀ S "
                 "(with P up to gain_bound, 1 would be a gain of 1e7 on it) [choice]", low=0.0),
+        Setting("friction_min_speed", np.float64, 0.0, "v_min: the row of a joint with "
+                "friction columns is left out of the law while over 1 % of its filtered "
+                "sample comes from cycles with |dq_j| < v_min (and at the start; 0: off)",
+                unit="rad/s or m/s", low=0.0),
     ),
     state=(
         StateField("started", np.bool_, "the prediction's filters have started"),
@@ -124,6 +129,8 @@ COMPOSITE_DECLARATION = Component(
         StateField("gain_failures", np.int64, "steps of P refused (a non-finite sample)"),
         StateField("step_failures", np.int64, "memory steps refused (P not positive "
                    "definite)"),
+        StateField("rows_left_out", np.int64, "rows of slow friction joints left out "
+                   "(summed over the cycles; friction_min_speed)"),
     ),
 )
 #: The memory has full rank when ``λ_min(A) > FULL_RANK · tr A`` (and it has at least
@@ -170,13 +177,17 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: work), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c, c); in other coordinates than Θ (empty in
 #: Θ itself): the base map ``Kb`` (m, dim) and its ``independent`` columns (m,) (the memory keeps
 #: base-parameter samples ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc``
-#: (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac`` (c, c).
+#: (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac`` (c, c);
+#: the slow friction rows (:mod:`.slow_rows`): ``keep`` (n,) this cycle's kept rows (1.0) and
+#: left-out ones (0.0), state ``slow_share``, ``slow_last`` (n,), work ``friction`` (n,) int and
+#: the sample with the left-out rows zeroed, ``W_kept`` (n, dim), ``tau_kept`` (n,).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
     "Kb", "independent", "Wm", "Wc", "gc", "rc", "Kr", "KJ", "AKJ", "Ac",
+    "keep", "slow_share", "slow_last", "friction", "W_kept", "tau_kept",
 ), __name__)
 #: The geometric law's memory state record (:data:`GEOMETRIC_DECLARATION`'s state).
 GEOMETRIC_STATE = GEOMETRIC_DECLARATION.state_dtype
@@ -250,7 +261,9 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
         Kb=Kb, independent=independent, Wm=np.zeros((pull * n, pull * m)),
         Wc=np.zeros((pull * n, pull * c)), gc=np.zeros(pull * c), rc=np.zeros(pull * c),
         Kr=np.zeros(pull * dim), KJ=np.zeros((pull * m, pull * c)),
-        AKJ=np.zeros((pull * m, pull * c)), Ac=np.zeros((pull * c, pull * c)))
+        AKJ=np.zeros((pull * m, pull * c)), Ac=np.zeros((pull * c, pull * c)),
+        keep=np.ones(n), slow_share=np.zeros(n), slow_last=np.zeros(n),
+        friction=np.zeros(n, dtype=np.int64), W_kept=nd(), tau_kept=np.zeros(n))
     return values
 
 
@@ -412,19 +425,27 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     samples ``W[:, independent]``, and the law works on their pull-back to ``η``:
     ``P`` steps with ``W ∂π/∂η``, the rate is
     ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step runs
-    on its linearisation :func:`linearised_stack` (a Gauss-Newton step)."""
+    on its linearisation :func:`linearised_stack` (a Gauss-Newton step). With
+    ``friction_min_speed > 0`` the rows of slow friction joints are zeroed in the
+    sample the law uses (:mod:`.slow_rows`); with 0 the sample is ``W``, ``τ_f`` itself."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
     pulled = param.record[0]["kind"] == LOG_CHOLESKY
     started = st["started"]
-    prediction_sample(comp, nonzeros, extras, GT, dq, tau, math.exp(-s["bandwidth"] * dt),
-                      dt, started)
+    decay = math.exp(-s["bandwidth"] * dt)
+    prediction_sample(comp, nonzeros, extras, GT, dq, tau, decay, dt, started)
     st["started"] = True
     n = q.shape[0]
     for i in range(n):
         comp.q_prev[i] = q[i]
     P, W, tau_f, residual, g = comp.P, comp.W, comp.tau_f, comp.residual, comp.g
+    min_speed = s["friction_min_speed"]
+    if min_speed > 0.0:  # the law's sample: W, τ_f without the slow friction rows
+        slow_rows(extras, dq, min_speed, decay, started, comp.slow_share, comp.slow_last,
+                  comp.friction, comp.keep)
+        st["rows_left_out"] += kept_sample(W, tau_f, comp.keep, comp.W_kept, comp.tau_kept)
+        W, tau_f = comp.W_kept, comp.tau_kept
     dim = theta.shape[0]
     cycle = st["cycle"]
     st["cycle"] = cycle + 1
