@@ -17,7 +17,7 @@ long slow stretch) holds slow cycles. The time before the run counts as slow
 (``s_0 = 1``): the friction's state at the start is unknown (a LuGre bristle that
 starts unloaded on a moving joint gives a presliding spike, ``σ1 dz`` with
 ``dz ≈ dq``), so a friction row enters only once the joint has slid for
-``ln(1/SLOW_SHARE)/λ`` (0.23 s at λ = 20/s). Rows of joints without friction columns
+``ln(1/SLOW_SHARE)/λ`` (0.35 s at λ = 20/s). Rows of joints without friction columns
 are always kept. :func:`slow_rows` advances the shares and marks the rows;
 :func:`kept_sample` writes the sample with the left-out rows zeroed (a zero row adds
 nothing to ``WᵀW``, ``Wᵀ(τ_f − W Θ^)`` or the memory's sums).
@@ -28,10 +28,11 @@ from __future__ import annotations
 from ..dynamics.column_maps import COULOMB, VISCOUS
 from ..kernels import kernel
 
-#: A friction joint's row is left out while its slow share is above this: 1 % of the
-#: filtered sample's weight from slow cycles (measured on ``ur5-lugre``, a batch fit
-#: of the filtered samples: 1 % leaves a 0.02 % bias, 5 % 0.08 %) [choice].
-SLOW_SHARE = 0.01
+#: A friction joint's row is left out while its slow share is above this: 0.1 % of the
+#: filtered sample's weight from slow cycles [choice, measured on ``ur5-lugre`` with
+#: ``friction_min_speed = 0.1``, composite + RFPT, the memory on: 0.017 % off at 5 s
+#: against 0.32 % with 1 %].
+SLOW_SHARE = 0.001
 
 
 @kernel

@@ -107,16 +107,17 @@ def test_a_bad_value_is_refused_naming_the_key_and_the_range(value, match):
 def test_under_lugre_friction_the_rule_learns_the_steady_sliding_equivalents():
     """2 s of ur5-lugre (one reversal of the elbow at 1.1 s) with viscous and Coulomb
     columns at the elbow, the memory on: without the rule the estimate is 17.7 % off (the
-    start's presliding spike and the reversal in the memory), with v_min = 0.1 rad/s 0.83 %
-    (measured), F_v and F_c at LuGre's σ2 = 0.4 and Fc = 3 within 1.3 %."""
+    start's presliding spike and the reversal in the memory), with v_min = 0.1 rad/s 0.17 %
+    (measured), F_v and F_c at LuGre's σ2 = 0.4 and Fc = 3 within 0.3 %; max |e| after 1 s
+    1.6e-4 rad against 1.6e-3."""
     runs = {v: _lugre(2.0, friction_min_speed=v).build().run() for v in (0.0, 0.1)}
     error = {v: float(r.parameter_error()[-1]) for v, r in runs.items()}
     assert error[0.0] > 0.1
-    assert error[0.1] < 0.015
+    assert error[0.1] < 0.005
     names = runs[0.1].parameter_names
     estimate = runs[0.1].theta_hat[-1]
-    np.testing.assert_allclose(estimate[names.index("elbow_joint.F_v")], 0.4, rtol=0.05)
-    np.testing.assert_allclose(estimate[names.index("elbow_joint.F_c")], 3.0, rtol=0.02)
+    np.testing.assert_allclose(estimate[names.index("elbow_joint.F_v")], 0.4, rtol=0.01)
+    np.testing.assert_allclose(estimate[names.index("elbow_joint.F_c")], 3.0, rtol=0.002)
     after = runs[0.1].t >= 1.0
     assert np.abs(runs[0.1].e[after]).max() <= np.abs(runs[0.0].e[after]).max()
     assert runs[0.1].metadata["composite"]["rows_left_out"] > 0
