@@ -72,11 +72,15 @@ def fit(Z: np.ndarray, tau: np.ndarray, keep: np.ndarray) -> np.ndarray:
 def since_reversal(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     """The time since the last sign change of ``v`` at each row [s] (inf before the first)."""
     flips = np.flatnonzero(np.diff(np.sign(v)) != 0) + 1
+    if not flips.size:
+        return np.full(len(t), np.inf)
     last = np.searchsorted(flips, np.arange(len(t)), side="right") - 1
     return np.where(last >= 0, t - t[flips[np.maximum(last, 0)]], np.inf)
 
 
-def main(argv=None) -> int:
+def main(argv=None) -> list[dict]:
+    """Print the table; returns its rows (``samples``, ``selection``, ``left_out``,
+    ``error``, ``F_v``, ``F_c``)."""
     from adaptive_rfpt.controllers.slow_rows import SLOW_SHARE
 
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
@@ -100,12 +104,16 @@ def main(argv=None) -> int:
     print("| samples | selection (elbow rows left out) | left out | error | F_v | F_c |")
     print("|---|---|---:|---:|---:|---:|")
 
+    rows = []
+
     def row(kind, label, Zs, taus, slow, start):
         keep = np.ones((K, n), bool)
         keep[:, elbow] = ~slow
         keep &= (t >= start)[:, None]
         x = fit(Zs, taus, keep)
         out = 100 * slow[t >= start].mean()
+        rows.append(dict(samples=kind, selection=label, left_out=out / 100, F_v=x[iv], F_c=x[ic],
+                         error=np.linalg.norm(x - theta) / norm))
         print(f"| {kind} | {label} | {out:.0f} % | {100 * np.linalg.norm(x - theta) / norm:.3g} %"
               f" | {x[iv]:.3f} | {x[ic]:.3f} |", flush=True)
 
@@ -134,8 +142,8 @@ def main(argv=None) -> int:
                 "from 0", Zf, tf, share > SLOW_SHARE, 0.0)
     print(f"\nreversals of the elbow's velocity: {int((np.diff(np.sign(v)) != 0).sum())}; "
           f"total wall time {time.perf_counter() - t0:.0f} s")
-    return 0
+    return rows
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    main()
