@@ -349,10 +349,14 @@ import sys
 import numpy as np
 from adaptive_rfpt import kernels
 from adaptive_rfpt.scenarios import get_scenario
-sc = get_scenario("ur5")
+robot, min_speed = sys.argv[5], float(sys.argv[6])
+space = sys.argv[2] if min_speed == 0.0 else {"kind": sys.argv[2], "viscous": ["elbow_joint"],
+                                              "coulomb": ["elbow_joint"]}
+sc = get_scenario(robot)
 sc = sc.replace(controller="composite-slotine-li-rfpt", duration=float(sys.argv[3]),
-                parameter_space=sys.argv[2],
-                gains={**sc.gains, "select_every": int(sys.argv[4]), "gain_check": 7})
+                parameter_space=space,
+                gains={**sc.gains, "select_every": int(sys.argv[4]), "gain_check": 7,
+                       "friction_min_speed": min_speed})
 result = sc.build().run()
 np.savez(sys.argv[1], theta=result.theta_hat, tau=result.tau,
          numba=np.array([kernels.NUMBA_ENABLED]))
@@ -360,12 +364,15 @@ np.savez(sys.argv[1], theta=result.theta_hat, tau=result.tau,
 
 
 @pytest.mark.skipif(not NUMBA_ENABLED, reason="numba is not installed or switched off")
-@pytest.mark.parametrize("space, duration, every", [("base", 0.006, 5),
-                                                    ("log-cholesky", 0.003, 10)])
-def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path, space, duration, every):
+@pytest.mark.parametrize("space, duration, every, robot, min_speed", [
+    ("base", 0.006, 5, "ur5", 0.0), ("log-cholesky", 0.003, 10, "ur5", 0.0),
+    ("base", 0.004, 5, "ur5-lugre", 0.1)])
+def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path, space, duration, every,
+                                                          robot, min_speed):
     """The one implementation: the compiled cycle and the plain-Python run of the same
     kernels (the memory offered every 5 cycles (base) or 10 (log-cholesky, its
-    linearised step), the floor checked every 7)."""
+    linearised step), the floor checked every 7; on ur5-lugre with friction columns at
+    the elbow, its slow rows left out, docs/method.md §18)."""
     import os
     import subprocess
     import sys
@@ -381,7 +388,7 @@ def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path, space, durat
         env = dict(os.environ, **extra)
         env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
         subprocess.run([sys.executable, str(script), str(tmp_path / f"{label}.npz"), space,
-                        str(duration), str(every)],
+                        str(duration), str(every), robot, str(min_speed)],
                        env=env, check=True, capture_output=True, text=True)
         runs[label] = dict(np.load(tmp_path / f"{label}.npz"))
     assert runs["compiled"]["numba"][0] and not runs["plain"]["numba"][0]
