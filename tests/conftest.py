@@ -104,6 +104,24 @@ def _child_pids(pid: int) -> set[int]:
     return out
 
 
+def _load_benchmark(name: str):
+    """The script ``benchmarks/<name>.py`` as a module."""
+    import importlib.util
+    from pathlib import Path
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
+    spec = importlib.util.spec_from_file_location(f"{name}_benchmark", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+@pytest.fixture
+def load_benchmark():
+    """``load_benchmark(name)``: the script ``benchmarks/<name>.py`` as a module."""
+    return _load_benchmark
+
+
 @pytest.fixture
 def child_pids():
     """``child_pids(pid)``: the running child processes of ``pid`` (needs /proc)."""

@@ -2,23 +2,11 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
-
 import numpy as np
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "friction_rows.py"
 
-
-def _benchmark():
-    spec = importlib.util.spec_from_file_location("friction_rows_benchmark", SCRIPT)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
-
-
-def test_the_filter_and_the_reversals():
-    bench = _benchmark()
+def test_the_filter_and_the_reversals(load_benchmark):
+    bench = load_benchmark("friction_rows")
     u = np.arange(1.0, 5.0)
     np.testing.assert_allclose(bench.first_order(u, 0.5, start=2.0),
                                [1.5, 1.75, 2.375, 3.1875], rtol=1e-15)
@@ -28,10 +16,11 @@ def test_the_filter_and_the_reversals():
     assert np.all(np.isinf(bench.since_reversal(t, np.ones(6))))
 
 
-def test_a_short_run_is_fitted_exactly_after_the_bristles_start(capsys):
+def test_a_short_run_is_fitted_exactly_after_the_bristles_start(load_benchmark, capsys):
     """0.4 s: the elbow slides without a reversal, so from 0.2 s the columns hold LuGre
     exactly (steady sliding); from 0 the bristle's start (z = 0 on a moving joint) is in."""
-    rows = _benchmark().main(["--duration", "0.4", "--speeds", "0.1", "--guards", "0.05"])
+    rows = load_benchmark("friction_rows").main(["--duration", "0.4", "--speeds", "0.1",
+                                                 "--guards", "0.05"])
     out = capsys.readouterr().out
     assert "| samples | selection (elbow rows left out) |" in out
     by = {(r["samples"], r["selection"]): r for r in rows}
