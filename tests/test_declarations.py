@@ -90,8 +90,9 @@ def test_every_factory_default_is_its_declarations():
                 assert p.default == expected, (factory.__name__, name)
                 seen.add(name)
     assert seen == {"Lambda", "K_D", "alpha", "epsilon", "scaling", "Gamma", "gamma", "K_c",
-                    "B_c", "A_c", "bandwidth", "forgetting", "gain_start", "gain_bound",
-                    "gain_floor", "gain_check", "history", "select_every", "tracking"}
+                    "B_c", "A_c", "bandwidth", "forgetting", "gain_start", "gain_shape",
+                    "gain_bound", "gain_floor", "gain_check", "history", "select_every",
+                    "tracking"}
     for key in ("K_c", "B_c", "A_c"):
         assert PAPER_GAINS[key] == RFPT_DECLARATION.default(key)
 

@@ -30,6 +30,7 @@ from ..dynamics.column_maps import (
     assemble_slotine_li,
     polarization_velocities,
 )
+from ..dynamics.parameter_scales import parameter_scales
 from ..dynamics.parameter_spaces import BaseSpace, has_physical_blocks
 from ..kernels import kernel, named_struct, record, struct_values
 from .boundary import JointArrayError, joint_vector
@@ -448,7 +449,8 @@ class RobotController:
             base = None
             if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
                 base = self._base_map()
-            tuning.attach((*terms.prediction_arrays(), terms.GT), dim, base)
+            tuning.attach((*terms.prediction_arrays(), terms.GT), dim, base,
+                          parameter_scales(self.space))
         if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
             tuning.set_sample_width(dim)
         if tuning is not None:
@@ -800,7 +802,8 @@ def natural_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"]
 
 def composite_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
                          bandwidth=_D["bandwidth"], forgetting=_D["forgetting"],
-                         gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
+                         gain_start=_D["gain_start"], gain_shape=_D["gain_shape"],
+                         gain_bound=_D["gain_bound"],
                          gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
                          history=_D["history"], select_every=_D["select_every"],
                          tracking=_D["tracking"]) -> RobotController:
@@ -810,13 +813,14 @@ def composite_slotine_li(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
     ``history`` samples (0: off)."""
     return RobotController(space, theta0, Lambda=Lambda, K_D=K_D, tuning=CompositeTuning(
         bandwidth=bandwidth, forgetting=forgetting, gain_start=gain_start,
-        gain_bound=gain_bound, gain_floor=gain_floor, gain_check=gain_check, history=history,
-        select_every=select_every, tracking=tracking))
+        gain_shape=gain_shape, gain_bound=gain_bound, gain_floor=gain_floor,
+        gain_check=gain_check, history=history, select_every=select_every, tracking=tracking))
 
 
 def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D"],
                               bandwidth=_D["bandwidth"], forgetting=_D["forgetting"],
-                              gain_start=_D["gain_start"], gain_bound=_D["gain_bound"],
+                              gain_start=_D["gain_start"], gain_shape=_D["gain_shape"],
+                              gain_bound=_D["gain_bound"],
                               gain_floor=_D["gain_floor"], gain_check=_D["gain_check"],
                               history=_D["history"], select_every=_D["select_every"],
                               tracking=_D["tracking"], K_c=_D["K_c"], B_c=_D["B_c"],
@@ -827,8 +831,9 @@ def composite_slotine_li_rfpt(space, theta0, *, Lambda=_D["Lambda"], K_D=_D["K_D
                            rfpt=RFPTDeformation(K_c=K_c, B_c=B_c, A_c=A_c),
                            tuning=CompositeTuning(
                                bandwidth=bandwidth, forgetting=forgetting,
-                               gain_start=gain_start, gain_bound=gain_bound,
-                               gain_floor=gain_floor, gain_check=gain_check, history=history,
+                               gain_start=gain_start, gain_shape=gain_shape,
+                               gain_bound=gain_bound, gain_floor=gain_floor,
+                               gain_check=gain_check, history=history,
                                select_every=select_every, tracking=tracking))
 
 

@@ -12,6 +12,8 @@ kernels); :func:`cholesky_solve` solves with that factor.
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..dynamics.symmetric_matrices import cholesky, smallest_eigenvalue
 from ..kernels import kernel
 
@@ -147,4 +149,21 @@ def gain_floor(P, floor, L, x):
     return lam
 
 
-__all__ = ["cholesky_solve", "gain_floor", "gain_norm", "gain_update"]
+def gain_shape(scales: np.ndarray | None, dim: int, floor: float = 1e-6) -> np.ndarray:
+    """The diagonal of the composite law's ``P(0) / gain_start`` (dim,): ``s_i²``
+    normalised to a mean of 1 over the parameters with a scale, each at least
+    ``floor²`` times the largest; 1 for the others (and all of them when ``scales``
+    is None). So ``tr P(0) / dim = gain_start`` where every parameter has a scale."""
+    shape = np.ones(dim)
+    if scales is None:
+        return shape
+    s = np.asarray(scales, dtype=float)
+    known = np.isfinite(s)
+    if not known.any() or not np.any(s[known] > 0.0):
+        return shape
+    s2 = np.maximum(s[known], floor * s[known].max()) ** 2
+    shape[known] = s2 / s2.mean()
+    return shape
+
+
+__all__ = ["cholesky_solve", "gain_floor", "gain_norm", "gain_shape", "gain_update"]

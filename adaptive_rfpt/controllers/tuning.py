@@ -24,7 +24,7 @@ from ..declarations import Component, Setting, StateField
 from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .data_stack import stack_implicit_step, stack_offer, stack_residual, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
-from .least_squares_gain import gain_floor, gain_norm, gain_update
+from .least_squares_gain import gain_floor, gain_norm, gain_shape, gain_update
 from .parametrization import LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
@@ -99,9 +99,15 @@ COMPOSITE_DECLARATION = Component(
                 unit="1/s", low=0.0, strict=True),
         Setting("forgetting", np.float64, 1.0, "β0 of the bounded-gain forgetting "
                 "β = β0 (1 − ‖P‖/k0), ‖P‖ = tr P / dim", unit="1/s", low=0.0),
-        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s "
-                "(in the log-cholesky space: of its coordinates η, §18): the prior's "
-                "weight 1/gain_start against the data's [choice]", low=0.0, strict=True),
+        Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · diag(shape), tr P(0) / "
+                "dim = gain_start, in Θ² / (N m)² s (in the log-cholesky space: of its "
+                "coordinates η, §18): the prior's weight 1/gain_start against the data's "
+                "[choice]", low=0.0, strict=True),
+        Setting("gain_shape", np.int64, "physical", "the diagonal of P(0): each parameter's "
+                "physical scale squared, from the links of the space's model (physical; "
+                "joint columns and spaces without links: 1), or 1 for every parameter "
+                "(identity; also in the log-cholesky coordinates) [choice]",
+                choices=("physical", "identity")),
         Setting("gain_bound", np.float64, 1e8, "k0: the bound of ‖P‖ = tr P / dim "
                 "(≥ gain_start)", low=0.0, strict=True),
         Setting("gain_floor", np.float64, 1e-9, "the floor of λ_min(P), lifted to every "
@@ -216,9 +222,11 @@ def _new_composite(*values):
 
 def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
                      gain_start: float = 1.0, coordinates: int | None = None,
-                     base: tuple | None = None) -> dict[str, np.ndarray]:
+                     base: tuple | None = None,
+                     shape: np.ndarray | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
-    parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
+    parameters and a memory of ``history`` samples, ``P = gain_start · diag(shape)``
+    (``shape`` (c,), None: ones); ``blocks``:
     the space's prediction block ``PreviousT`` and its torque's G-block ``GT`` (the
     shape of ``GT_prev``) (None: empty stand-ins); ``coordinates``: the size ``c`` of
     the law's coordinates when they are not Θ (the log-Cholesky ones), with
@@ -241,9 +249,10 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
     mm = lambda: np.zeros((m, m))  # noqa: E731
     cc = lambda: np.zeros((c, c))  # noqa: E731
     values = dict(
-        state=state, P=gain_start * np.eye(c), W=nd(), tau_f=np.zeros(n), q_prev=np.zeros(n),
-        dq_prev=np.zeros(n), tau_prev=np.zeros(n), GT_prev=np.zeros(blocks[1].shape),
-        ddq_prev=np.zeros(n), Z=nd(), PreviousT=blocks[0],
+        state=state, P=gain_start * np.diag(np.ones(c) if shape is None else shape),
+        W=nd(), tau_f=np.zeros(n), q_prev=np.zeros(n), dq_prev=np.zeros(n),
+        tau_prev=np.zeros(n), GT_prev=np.zeros(blocks[1].shape), ddq_prev=np.zeros(n),
+        Z=nd(), PreviousT=blocks[0],
         SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
         K=np.zeros((n, c)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
@@ -907,32 +916,40 @@ class CompositeTuning(TuningLaw):
         self._blocks = None
         self._space_dim: int | None = None
         self._base: tuple | None = None
+        self._scales: np.ndarray | None = None
         super().__init__()
         s = self.settings[0]
         for key in COMPOSITE_DECLARATION.keys:
             s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
 
     def attach(self, blocks: tuple, space_dim: int | None = None,
-               base: tuple | None = None) -> None:
+               base: tuple | None = None, scales: np.ndarray | None = None) -> None:
         """The space's prediction block and G-block ``(PreviousT, GT)``
         (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`, ``GT``) for
         the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
         of :meth:`reset`'s start); ``base``: ``(K, independent)`` of the space's
         :class:`~adaptive_rfpt.dynamics.BaseSpace` when the start is in other
         coordinates than Θ (the log-Cholesky ones, docs/method.md §16): ``P`` is then
-        sized by them and the memory keeps base-parameter samples (§18)."""
+        sized by them and the memory keeps base-parameter samples (§18); ``scales``:
+        the physical scale of each parameter (:func:`~adaptive_rfpt.dynamics.
+        parameter_scales.parameter_scales`; None: no link structure), the shape of
+        ``P(0)`` with ``gain_shape = "physical"`` in Θ's coordinates."""
         self._blocks = blocks
         self._space_dim = None if space_dim is None else int(space_dim)
         self._base = base
+        self._scales = None if scales is None else np.asarray(scales, dtype=float)
 
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
         if dim:
             space_dim = dim if self._space_dim is None else self._space_dim
             pulled = self._base is not None
+            shape = None
+            if self.values["gain_shape"] == "physical" and not pulled:
+                shape = gain_shape(self._scales, dim)
             self.composite = composite_arrays(
                 n, space_dim, int(self.values["history"]), self._blocks,
-                float(self.values["gain_start"]), dim if pulled else None, self._base)
+                float(self.values["gain_start"]), dim if pulled else None, self._base, shape)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         raise TypeError("the composite law needs the space's prediction blocks of every "

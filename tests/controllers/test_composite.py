@@ -248,6 +248,8 @@ def test_the_memory_keeps_learning_when_the_motion_stops():
     ({"gain_bound": 1.0, "gain_start": 10.0}, r"gain_bound .* must be >= gain_start"),
     ({"gain_floor": 10.0, "gain_start": 1.0}, r"gain_floor .* must be < gain_start"),
     ({"select_every": 0}, r"composite tuning\.select_every: must be >= 1"),
+    ({"gain_shape": "uniform"}, r"composite tuning\.gain_shape: is 'uniform': choose one "
+                                r"of .*physical.*identity"),
 ])
 @pytest.mark.parametrize("space_name", ["base", "log-cholesky"])
 def test_bad_settings_are_refused(settings, match, space_name, ur5_dyn):
@@ -266,6 +268,45 @@ def test_bad_settings_are_refused(settings, match, space_name, ur5_dyn):
 def test_scenario_keys_are_checked(gains, match):
     with pytest.raises(ScenarioError, match=match):
         Scenario.from_dict({"name": "x", "controller": COMPOSITE, "gains": gains})
+
+
+@pytest.mark.parametrize("space_name", ["base", "full", "log-cholesky"])
+def test_the_initial_gain_has_the_parameters_physical_scales(space_name, ur5_dyn):
+    """P(0) = gain_start · diag(shape) with the physical scales (mean eigenvalue
+    gain_start); 'identity' and the log-cholesky coordinates: gain_start · I."""
+    from adaptive_rfpt.controllers.least_squares_gain import gain_shape
+    from adaptive_rfpt.dynamics.parameter_scales import parameter_scales
+
+    space = make_parameter_space(space_name, ur5_dyn)
+    for shape in ("physical", "identity"):
+        controller = make_controller(COMPOSITE, space, space.true_parameters(),
+                                     gain_start=1e5, gain_shape=shape)
+        controller.reset(1e-3)
+        P = controller.tuning.composite["P"]
+        expected = np.ones(len(P))
+        if shape == "physical" and space_name != "log-cholesky":
+            expected = gain_shape(parameter_scales(space), space.dim)
+            assert expected.max() / expected.min() > 1e4  # the ur5's shoulder against its wrist
+        np.testing.assert_allclose(P, 1e5 * np.diag(expected), rtol=1e-15)
+        np.testing.assert_allclose(np.trace(P) / len(P), 1e5, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_light_fingers_keep_tracking_with_the_physical_initial_gain():
+    """alex_psyonic_hands (39 joints, fingers of grams) with the 1.5× model: with
+    P(0) = gain_start · I the first samples move the fingers' parameters by 100× their
+    size and a ring finger runs off by 4.6 rad within 0.05 s (measured); with the
+    physical shape it stays within 4e-3 rad (measured 3.8e-3)."""
+    from adaptive_rfpt.scenarios import robot_scenario
+
+    errors = {}
+    for shape in ("identity", "physical"):
+        sc = robot_scenario("alex_psyonic_hands", duration=0.05, controller=COMPOSITE,
+                            model={"mass_scale": 1.5})
+        result = sc.replace(gains={**sc.gains, "gain_shape": shape}).build().run()
+        errors[shape] = float(np.abs(result.e).max())
+    assert errors["identity"] > 1.0
+    assert errors["physical"] < 1e-2
 
 
 def test_without_memory_the_summary_says_it_never_had_full_rank():
