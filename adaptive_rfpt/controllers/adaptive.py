@@ -444,10 +444,12 @@ class RobotController:
         self.parameters["theta_next"] = start
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
-            base = None
+            base = columns = None
             if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
                 base = self._base_map()
-            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim, base)
+                columns = (self.parametrization.link_columns,
+                           self.parametrization.free_columns)
+            tuning.attach((*terms.prediction_arrays(), terms.GT_zero), dim, base, columns)
         if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
             tuning.set_sample_width(dim)
         if tuning is not None:

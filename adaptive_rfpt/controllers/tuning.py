@@ -6,7 +6,7 @@ law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
 composite law :func:`composite_rate` (docs/method.md §18: the prediction of
 :mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
 :mod:`.data_stack`; in the log-Cholesky coordinates on their pull-back to
-``η``, :func:`linearised_stack`);
+``η``, :func:`base_step_in_coordinates`);
 :func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
@@ -21,11 +21,13 @@ import math
 import numpy as np
 
 from ..declarations import Component, Setting, StateField
+from ..dynamics.log_cholesky import log_cholesky_parameters_into
+from ..dynamics.symmetric_matrices import cholesky
 from ..kernels import as_array, kernel, named_struct, record, struct_values
-from .data_stack import stack_implicit_step, stack_offer, stack_residual, stack_step
+from .data_stack import stack_offer, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
-from .least_squares_gain import gain_floor, gain_norm, gain_update
-from .parametrization import LOG_CHOLESKY, parametrized_regressor
+from .least_squares_gain import cholesky_solve, gain_floor, gain_norm, gain_update
+from .parametrization import LINK, LOG_CHOLESKY, parametrized_regressor
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
 
@@ -124,6 +126,12 @@ COMPOSITE_DECLARATION = Component(
         StateField("gain_failures", np.int64, "steps of P refused (a non-finite sample)"),
         StateField("step_failures", np.int64, "memory steps refused (P not positive "
                    "definite)"),
+        StateField("map_failures", np.int64, "log-cholesky coordinates: steps of η not "
+                   "made (G Gᵀ not positive definite)"),
+        StateField("map_refused", np.int64, "log-cholesky coordinates: steps of η refused "
+                   "(they did not bring Kb π(η) closer to Θ^_b)"),
+        StateField("map_damping", np.float64, "log-cholesky coordinates: the damping μ of "
+                   "the steps of η"),
     ),
 )
 #: The memory has full rank when ``λ_min(A) > FULL_RANK · tr A`` (and it has at least
@@ -159,24 +167,29 @@ TUNING = np.dtype([("kind", np.int64), *[
 #: The composite law's state record (:data:`COMPOSITE_DECLARATION`'s state).
 COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: The composite law's arrays, by name (:class:`CompositeTuning`; empty for the other laws), ``dim``
-#: the space's parameters, ``c`` the law's coordinates and ``m`` the memory's (``c = m = dim`` but
-#: in the log-Cholesky coordinates, docs/method.md §16, §18): ``state`` (:data:`COMPOSITE_STATE`);
-#: the gain ``P`` (c, c); the prediction's filters ``WH``, ``WN``, the sample ``W`` (n, dim),
-#: ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last cycle) and ``tau_prev``, ``q_prev``
-#: (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the space's prediction blocks ``MomentumT``,
-#: ``MomentumPrevT``, ``VelocityT`` (r_width, n) and ``GT_zero``; the memory ``SW`` (h, n, m),
-#: ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,); work ``K``, ``X`` (n, c), ``M``, ``Ln`` (n,
-#: n), ``residual`` (n,), ``g`` (dim,), ``x``, ``r`` (m,), ``delta`` (c,; also the gain step's
-#: work), ``trial``, ``V`` (m, m), ``L``, ``T``, ``U`` (c, c); in other coordinates than Θ (empty in
-#: Θ itself): the base map ``Kb`` (m, dim) and its ``independent`` columns (m,) (the memory keeps
-#: base-parameter samples ``W_b = W[:, independent]``, ``W = W_b Kb``), work ``Wm`` (n, m), ``Wc``
-#: (n, c) ``= W ∂π/∂η``, ``gc``, ``rc`` (c,), ``Kr`` (dim,), ``KJ``, ``AKJ`` (m, c), ``Ac`` (c, c).
+#: the space's parameters, ``m`` the coordinates of the gain and the memory (``m = dim`` but in the
+#: log-Cholesky coordinates, docs/method.md §16, §18, where they are the ``m`` base parameters
+#: ``Θ_b = Kb Θ``) and ``c`` the estimate's coordinates (``η`` and the free columns there):
+#: ``state`` (:data:`COMPOSITE_STATE`); the gain ``P`` (m, m); the prediction's filters ``WH``,
+#: ``WN``, the sample ``W`` (n, dim), ``tau_f`` (n,), the kept ``E`` (``Z(q, dq, 0)`` of the last
+#: cycle) and ``tau_prev``, ``q_prev`` (n,), work ``Y_H``, ``D`` (n, dim), ``zero`` (n,); the
+#: space's prediction blocks ``MomentumT``, ``MomentumPrevT``, ``VelocityT`` (r_width, n) and
+#: ``GT_zero``; the memory ``SW`` (h, n, m), ``Stau`` (h, n), its sums ``A`` (m, m), ``b`` (m,);
+#: work ``K``, ``X`` (n, m), ``M``, ``Ln`` (n, n), ``residual`` (n,), ``g`` (dim,), ``x``, ``r``
+#: (m,), ``delta`` (m,; also the gain step's work), ``trial``, ``V``, ``L``, ``T``, ``U`` (m, m);
+#: in the log-Cholesky coordinates (empty in Θ itself): the base map ``Kb`` (m, dim), its
+#: ``independent`` columns (m,) (``W_b = W[:, independent]``, ``W = W_b Kb``) and the
+#: ``blocks`` (m, L + 1) each of its rows touches (the links' blocks of 10 columns, then the
+#: free columns), work ``Wm`` (n, m), the base law's ``rate_b`` and its estimate ``theta_b`` (m,),
+#: the start ``eta0`` (c,) of the coordinates, the step of ``η`` towards ``theta_b``: ``G`` (m, c)
+#: ``= Kb ∂π/∂η``, ``GG``, ``LG`` (m, m), ``y`` (m,).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "WH", "WN", "W", "tau_f", "E", "tau_prev", "q_prev", "Y_H", "D", "zero",
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
-    "Kb", "independent", "Wm", "Wc", "gc", "rc", "Kr", "KJ", "AKJ", "Ac",
+    "Kb", "independent", "blocks", "Wm", "rate_b", "theta_b", "y", "row_scale", "eta0", "G",
+    "GG", "LG",
 ), __name__)
 #: The geometric law's memory state record (:data:`GEOMETRIC_DECLARATION`'s state).
 GEOMETRIC_STATE = GEOMETRIC_DECLARATION.state_dtype
@@ -215,14 +228,17 @@ def _new_composite(*values):
 
 def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None,
                      gain_start: float = 1.0, coordinates: int | None = None,
-                     base: tuple | None = None) -> dict[str, np.ndarray]:
+                     base: tuple | None = None,
+                     columns: tuple | None = None) -> dict[str, np.ndarray]:
     """The arrays of a :data:`CompositeArrays` by name, for ``n`` joints, ``dim``
     parameters and a memory of ``history`` samples, ``P = gain_start · I``; ``blocks``:
     the space's ``(MomentumT, MomentumPrevT, VelocityT, GT_zero)`` (None: empty
-    stand-ins); ``coordinates``: the size ``c`` of the law's coordinates when they
+    stand-ins); ``coordinates``: the size ``c`` of the estimate's coordinates when they
     are not Θ (the log-Cholesky ones), with ``base = (K, independent)`` the base map
-    of the space (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the memory's
-    coordinates); None: Θ itself. :func:`composite_struct` makes the struct."""
+    of the space (:class:`~adaptive_rfpt.dynamics.BaseSpace`: the coordinates of the
+    gain and the memory) and ``columns = (link_columns, free_columns)`` those of the
+    parametrization (:func:`base_row_blocks`); None: Θ itself. :func:`composite_struct`
+    makes the struct."""
     if blocks is None:
         empty = np.zeros((0, n))
         blocks = (empty, empty, empty, np.zeros((0, n)))
@@ -232,26 +248,42 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
     if pulled:
         Kb = np.ascontiguousarray(base[0], dtype=float)
         independent = np.ascontiguousarray(base[1], dtype=np.int64)
+        touched = base_row_blocks(Kb, *columns)
     else:
         Kb, independent = np.zeros((0, 0)), np.zeros(0, dtype=np.int64)
+        touched = np.zeros((0, 0), dtype=np.bool_)
     m = Kb.shape[0] if pulled else dim
-    pull = 1 if pulled else 0  # the pull-back arrays, empty in Θ itself
+    pull = 1 if pulled else 0  # the map's arrays, empty in Θ itself
     nd = lambda: np.zeros((n, dim))  # noqa: E731
     mm = lambda: np.zeros((m, m))  # noqa: E731
-    cc = lambda: np.zeros((c, c))  # noqa: E731
+    pm = lambda: np.zeros(pull * m)  # noqa: E731
     values = dict(
-        state=state, P=gain_start * np.eye(c), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
+        state=state, P=gain_start * np.eye(m), WH=nd(), WN=nd(), W=nd(), tau_f=np.zeros(n),
         E=nd(), tau_prev=np.zeros(n), q_prev=np.zeros(n), Y_H=nd(), D=nd(), zero=np.zeros(n),
         MomentumT=blocks[0], MomentumPrevT=blocks[1], VelocityT=blocks[2], GT_zero=blocks[3],
         SW=np.zeros((history, n, m)), Stau=np.zeros((history, n)), A=mm(), b=np.zeros(m),
-        K=np.zeros((n, c)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, c)),
+        K=np.zeros((n, m)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, m)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
-        delta=np.zeros(c), trial=mm(), V=mm(), L=cc(), T=cc(), U=cc(),
-        Kb=Kb, independent=independent, Wm=np.zeros((pull * n, pull * m)),
-        Wc=np.zeros((pull * n, pull * c)), gc=np.zeros(pull * c), rc=np.zeros(pull * c),
-        Kr=np.zeros(pull * dim), KJ=np.zeros((pull * m, pull * c)),
-        AKJ=np.zeros((pull * m, pull * c)), Ac=np.zeros((pull * c, pull * c)))
+        delta=np.zeros(m), trial=mm(), V=mm(), L=mm(), T=mm(), U=mm(),
+        Kb=Kb, independent=independent, blocks=touched, Wm=np.zeros((pull * n, pull * m)),
+        rate_b=pm(), theta_b=pm(), y=pm(), row_scale=pm(), eta0=np.zeros(pull * c),
+        G=np.zeros((pull * m, pull * c)),
+        GG=np.zeros((pull * m, pull * m)), LG=np.zeros((pull * m, pull * m)))
     return values
+
+
+def base_row_blocks(Kb: np.ndarray, link_columns: np.ndarray,
+                    free_columns: np.ndarray) -> np.ndarray:
+    """Which blocks of the log-Cholesky coordinates each row of the base map ``Kb``
+    (m, dim) touches, (m, L + 1): column ``l < L`` the link whose 10 parameters start
+    at ``link_columns[l]``, column ``L`` the ``free_columns``."""
+    links = len(link_columns)
+    touched = np.zeros((Kb.shape[0], links + 1), dtype=np.bool_)
+    nonzero = Kb != 0.0
+    for l, column in enumerate(link_columns):  # noqa: E741
+        touched[:, l] = nonzero[:, column:column + 10].any(axis=1)
+    touched[:, links] = nonzero[:, np.asarray(free_columns, dtype=np.int64)].any(axis=1)
+    return touched
 
 
 def composite_struct(values: dict[str, np.ndarray]) -> CompositeArrays:
@@ -354,44 +386,150 @@ def lyapunov_rate(Gamma_inv, Y, S, work, rate):
         rate[k] = acc
 
 
-@kernel
-def _pull_back_vector(param, v, theta, out):
-    """``out = (∂π/∂η)ᵀ v`` (c,) of a gradient ``v`` (dim,) over Θ: one row of
-    :func:`~.parametrization.parametrized_regressor`."""
-    parametrized_regressor(param, v.reshape((1, v.shape[0])), theta,
-                           out.reshape((1, out.shape[0])))
+#: The smallest damping of the steps of ``η`` towards the base law's estimate
+#: (docs/method.md §18), relative to each row's scale: ``G Gᵀ + μ D``; ``μ`` grows ×10
+#: after a refused step (up to :data:`MAP_DAMPING_MAX`) and shrinks ÷3 after an accepted
+#: one (Levenberg-Marquardt) [choice].
+MAP_DAMPING = 1e-10
+MAP_DAMPING_MAX = 1e12
+#: The trust region of that step: no link coordinate of ``η`` moves by more than this
+#: in one cycle (the whole step is scaled down when one would) [choice].
+MAP_RADIUS = 0.5
+#: The log entries of each link's ``η`` (``α``, ``d_1..d_3``) stay above their start
+#: minus this: a link's mass shrinks at most ``e^(2·2)`` ≈ 55 times, the diagonal of its
+#: factor ``U`` ``e^2`` times (no underflow to a singular body) [choice].
+MAP_LOG_RANGE = 2.0
+#: Solves of that step at most: each holds the log entries the last one would take
+#: below their bound [choice].
+MAP_HOLD_PASSES = 4
 
 
 @kernel
-def linearised_stack(param, comp, theta):
-    """The memory's linearisation at the current ``η`` (docs/method.md §18), its sums
-    ``A``, ``b`` in the base coordinates ``Θ_b = Kb Θ``: with ``G = Kb ∂π/∂η``,
-    ``comp.Ac = Gᵀ A G`` (symmetrised) and ``comp.rc = Gᵀ (b − A Kb Θ^)``; ``G`` from
-    the rows of ``Kb`` pulled back."""
-    Kb, A, KJ, AKJ, Ac, x, r, Kr = (comp.Kb, comp.A, comp.KJ, comp.AKJ, comp.Ac, comp.x,
-                                     comp.r, comp.Kr)
-    m, dim = Kb.shape
-    c = KJ.shape[1]
-    rows_times(Kb, theta, x)  # Θ^_b = Kb Θ^
-    stack_residual(A, comp.b, x, r)
-    transposed_times(Kb, r, Kr)  # Kbᵀ (b − A Θ^_b): the gradient over Θ
-    _pull_back_vector(param, Kr, theta, comp.rc)
-    parametrized_regressor(param, Kb, theta, KJ)
-    for a in range(m):  # AKJ = A G
-        for k in range(c):
+def _weighted_gap(Kb, target, theta, D, gap):
+    """``Σ_a (target_a − (Kb θ)_a)² / D_a``; ``gap`` (m,) gets ``target − Kb θ``."""
+    rows_times(Kb, theta, gap)
+    total = 0.0
+    for a in range(gap.shape[0]):
+        e = target[a] - gap[a]
+        gap[a] = e
+        total += e * e / D[a]
+    return total
+
+
+@kernel
+def _damped_step(G, blocks, links, mu, target, Kb, theta, D, GG, LG, gap, y, rate):
+    """``rate = Gᵀ (G Gᵀ + μ D)⁻¹ e`` (c,) with ``D = diag(G Gᵀ)`` into ``D`` (m,)
+    and the gap ``e = target − Kb θ`` into ``gap``; returns ``Σ e_a² / D_a``, or -1
+    when ``G Gᵀ + μ D`` is not positive definite (``rate`` zero)."""
+    m, c = G.shape
+    for a in range(m):  # G Gᵀ over the blocks both rows touch
+        for b in range(a + 1):
             acc = 0.0
-            for j in range(m):
-                acc += A[a, j] * KJ[j, k]
-            AKJ[a, k] = acc
-    for a in range(c):  # Ac = Gᵀ A G
-        for k in range(a + 1):
-            acc = 0.0
-            for j in range(m):
-                acc += KJ[j, a] * AKJ[j, k]
-            Ac[a, k] = acc
-    for a in range(c):
-        for k in range(a + 1, c):
-            Ac[a, k] = Ac[k, a]
+            for l in range(links + 1):  # noqa: E741
+                if blocks[a, l] and blocks[b, l]:
+                    stop = LINK * (l + 1) if l < links else c
+                    for k in range(LINK * l, stop):
+                        acc += G[a, k] * G[b, k]
+            GG[a, b] = acc
+            GG[b, a] = acc
+        d = GG[a, a]
+        if not d > 0.0:  # a row of fixed links only: no step along it
+            d = 1.0
+        D[a] = d
+        GG[a, a] = d + mu * d
+    before = _weighted_gap(Kb, target, theta, D, gap)
+    for k in range(c):
+        rate[k] = 0.0
+    if not cholesky(GG, 0.0, LG):
+        return -1.0
+    for a in range(m):
+        y[a] = gap[a]
+    cholesky_solve(LG, y)
+    transposed_times(G, y, rate)
+    return before
+
+
+@kernel
+def base_step_in_coordinates(param, comp, theta, dt, rate):
+    """The step of the log-Cholesky coordinates towards the base law's estimate
+    ``comp.theta_b`` (m,) into ``rate`` (c,) (docs/method.md §18): with the gap
+    ``e = Θ^_b − Kb π(η)`` (``theta = π(η)``), ``G = Kb ∂π/∂η`` and each row's scale
+    ``D = diag(G Gᵀ)``, the Levenberg-Marquardt step of ``min Σ_a e_a² / D_a``
+
+        δη = Gᵀ (G Gᵀ + μ D)⁻¹ e
+
+    (the smallest ``δη`` with ``G δη = e`` as ``μ → 0``). The log entries stay above
+    their start minus :data:`MAP_LOG_RANGE`: those the step would take below are held
+    this cycle (their columns of ``G`` left out, the step solved again, up to
+    :data:`MAP_HOLD_PASSES` times; what still passes is cut at the bound). The step,
+    scaled so that no link coordinate moves by more than :data:`MAP_RADIUS`, is taken
+    (``rate = δη / δt``) when it reduces the gap (``μ`` then shrinks ÷3, down to
+    :data:`MAP_DAMPING`), else refused (``rate = 0``, ``μ`` ×10, up to
+    :data:`MAP_DAMPING_MAX`; counted in the state's ``map_refused``; ``μ`` is the
+    state's ``map_damping``). ``G`` is assembled by the blocks each row of ``Kb``
+    touches (``comp.blocks``), ``G Gᵀ`` over the shared ones. Returns False (``rate``
+    zero) when ``G Gᵀ + μ D`` is not positive definite (a non-finite ``G``)."""
+    Kb, G, GG, LG, y, blocks = comp.Kb, comp.G, comp.GG, comp.LG, comp.y, comp.blocks
+    D, gap, trial, eta0 = comp.row_scale, comp.x, comp.g, comp.eta0
+    st = comp.state[0]
+    m, c = G.shape
+    link_columns, free_columns = param.link_columns, param.free_columns
+    links = link_columns.shape[0]
+    mu = max(st["map_damping"], MAP_DAMPING)
+    eta = param.eta
+    parametrized_regressor(param, Kb, theta, G)
+    before = _damped_step(G, blocks, links, mu, comp.theta_b, Kb, theta, D, GG, LG, gap, y,
+                          rate)
+    if before < 0.0:
+        return False
+    for _ in range(MAP_HOLD_PASSES):
+        held = False
+        for l in range(links):  # noqa: E741  α, d_1..d_3 that would pass their bound: held
+            for k in range(4):
+                j = LINK * l + k
+                if eta[l, k] + rate[j] < eta0[j] - MAP_LOG_RANGE:
+                    held = True
+                    for a in range(m):
+                        G[a, j] = 0.0
+        if not held:
+            break
+        before = _damped_step(G, blocks, links, mu, comp.theta_b, Kb, theta, D, GG, LG, gap,
+                              y, rate)
+        if before < 0.0:
+            return False
+    largest = 0.0
+    for k in range(LINK * links):
+        largest = max(largest, abs(rate[k]))
+    scale = 1.0 if largest <= MAP_RADIUS else MAP_RADIUS / largest
+    eta_trial, phi_trial, cell = param.eta_next, param.phi_next, param.work
+    for k in range(c):
+        rate[k] = scale * rate[k]
+    for l in range(links):  # noqa: E741  the trial θ = π(η + δη), free columns θ + δη
+        for k in range(LINK):
+            j = LINK * l + k
+            x = eta[l, k] + rate[j]
+            if k < 4 and x < eta0[j] - MAP_LOG_RANGE:  # (after the second solve)
+                x = eta0[j] - MAP_LOG_RANGE
+                rate[j] = x - eta[l, k]
+            eta_trial[l, k] = x
+    log_cholesky_parameters_into(eta_trial, phi_trial, cell[0], cell[1])
+    for k in range(theta.shape[0]):
+        trial[k] = theta[k]
+    for l in range(links):  # noqa: E741
+        for k in range(LINK):
+            trial[link_columns[l] + k] = phi_trial[l, k]
+    for f in range(free_columns.shape[0]):
+        trial[free_columns[f]] += rate[LINK * links + f]
+    after = _weighted_gap(Kb, comp.theta_b, trial, D, gap)
+    accepted = after < before
+    if accepted:
+        st["map_damping"] = max(mu / 3.0, MAP_DAMPING)
+    else:
+        st["map_damping"] = min(10.0 * mu, MAP_DAMPING_MAX)
+        st["map_refused"] += 1
+    for k in range(c):
+        rate[k] = rate[k] / dt if accepted else 0.0
+    return True
 
 
 @kernel
@@ -408,11 +546,10 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     space's prediction blocks hold this cycle's (after the tuning blocks).
     ``nonzeros, extras, GT``: the space's column map and G-block. In the
     log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
-    the sample and the residuals stay in Θ, the memory keeps base-parameter
-    samples ``W[:, independent]``, and the law works on their pull-back to ``η``:
-    ``P`` steps with ``W ∂π/∂η``, the rate is
-    ``P (∂π/∂η)ᵀ (tracking · Yᵀ S + Wᵀ (τ_f − W Θ^))`` and the memory's step runs
-    on its linearisation :func:`linearised_stack` (a Gauss-Newton step)."""
+    the same law runs over the base parameters ``Θ_b = Kb Θ`` (its sample
+    ``W_b = W[:, independent]``, its gradient ``g[independent]``, the residuals at
+    ``Θ^ = π(η^)``; ``P`` and the memory in ``Θ_b``, as in the base space) and its
+    rate is mapped to ``η`` by :func:`base_step_in_coordinates`."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
@@ -428,12 +565,15 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     dim = theta.shape[0]
     cycle = st["cycle"]
     st["cycle"] = cycle + 1
+    sample = W
+    if pulled:  # the base law's sample W_b = W[:, independent]
+        Wm, independent = comp.Wm, comp.independent
+        for i in range(n):
+            for a in range(independent.shape[0]):
+                Wm[i, a] = W[i, independent[a]]
+        sample = Wm
     if started:
-        law_W = W
-        if pulled:
-            parametrized_regressor(param, W, theta, comp.Wc)
-            law_W = comp.Wc
-        if not gain_update(P, law_W, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
+        if not gain_update(P, sample, dt, s["forgetting"], s["gain_bound"], comp.K, comp.M,
                            comp.Ln, comp.X, comp.delta):
             st["gain_failures"] += 1
     if cycle % s["gain_check"] == 0:
@@ -441,10 +581,20 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
         st["gain_min"] = lam
         if lam < s["gain_floor"]:
             st["floor_lifts"] += 1
+    law_theta = theta
+    if pulled:  # the base law's own estimate Θ^_b, from Kb Θ^_0
+        law_theta = comp.theta_b
+        if not started:
+            rows_times(comp.Kb, theta, law_theta)
+            eta = param.eta
+            for l in range(eta.shape[0]):  # noqa: E741
+                for k in range(LINK):
+                    comp.eta0[LINK * l + k] = eta[l, k]
+    law_dim = law_theta.shape[0]
     for i in range(n):
         acc = tau_f[i]
-        for k in range(dim):
-            acc -= W[i, k] * theta[k]
+        for k in range(law_dim):
+            acc -= sample[i, k] * law_theta[k]
         residual[i] = acc
     tracking = s["tracking"]
     for k in range(dim):
@@ -454,26 +604,23 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
         for k in range(dim):
             g[k] += W[i, k] * ri + tracking * (Y[i, k] * si)
     law_g = g
-    if pulled:
-        _pull_back_vector(param, g, theta, comp.gc)
-        law_g = comp.gc
     rate = tuning.parameters["rate"]
+    law_rate = rate
+    if pulled:  # over Θ_b: g_b = g[independent] (Kb[:, independent] = 1)
+        independent = comp.independent
+        for a in range(independent.shape[0]):
+            comp.x[a] = g[independent[a]]
+        law_g = comp.x
+        law_rate = comp.rate_b
     c = P.shape[0]
     for k in range(c):
-        rate[k] = 0.0
+        law_rate[k] = 0.0
     for j in range(c):  # rate = P g by the rows of the symmetric P (each summed over j in order)
         gj = law_g[j]
         for k in range(c):
-            rate[k] += P[j, k] * gj
+            law_rate[k] += P[j, k] * gj
     every = s["select_every"]
     if comp.SW.shape[0] > 0 and started and cycle % every == 0:
-        sample = W
-        if pulled:  # the memory keeps base-parameter samples W_b = W[:, independent]
-            Wm, independent = comp.Wm, comp.independent
-            for i in range(n):
-                for a in range(independent.shape[0]):
-                    Wm[i, a] = W[i, independent[a]]
-            sample = Wm
         count, lam, kept = stack_offer(comp.SW, comp.Stau, st["count"], comp.A, comp.b,
                                        sample, tau_f, comp.trial, comp.V, comp.x,
                                        st["stack_min"])
@@ -484,18 +631,17 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
         delta = comp.delta
         for k in range(c):
             delta[k] = 0.0
-        if pulled:
-            linearised_stack(param, comp, theta)
-            ok = stack_implicit_step(P, comp.Ac, comp.rc, every * dt, comp.L, comp.T, comp.U,
-                                     delta)
-        else:
-            ok = stack_step(P, comp.A, comp.b, theta, every * dt, comp.L, comp.T, comp.U,
-                            comp.r, delta)
-        if ok:
+        if stack_step(P, comp.A, comp.b, law_theta, every * dt, comp.L, comp.T, comp.U,
+                      comp.r, delta):
             for k in range(c):
-                rate[k] += delta[k] / dt
+                law_rate[k] += delta[k] / dt
         else:
             st["step_failures"] += 1
+    if pulled:  # Θ^_b's step, then η towards it
+        for k in range(c):
+            law_theta[k] += dt * law_rate[k]
+        if not base_step_in_coordinates(param, comp, theta, dt, rate):
+            st["map_failures"] += 1
 
 
 @kernel
@@ -908,23 +1054,27 @@ class CompositeTuning(TuningLaw):
         self._blocks = None
         self._space_dim: int | None = None
         self._base: tuple | None = None
+        self._columns: tuple | None = None
         super().__init__()
         s = self.settings[0]
         for key in COMPOSITE_DECLARATION.keys:
             s[key] = COMPOSITE_DECLARATION[key].stored(values[key])
 
     def attach(self, blocks: tuple, space_dim: int | None = None,
-               base: tuple | None = None) -> None:
+               base: tuple | None = None, columns: tuple | None = None) -> None:
         """The space's prediction blocks ``(MomentumT, MomentumPrevT, VelocityT,
         GT_zero)`` (:meth:`~adaptive_rfpt.dynamics.RegressorTerms.prediction_arrays`)
         for the next :meth:`reset`; ``space_dim``: the space's parameters (None: those
         of :meth:`reset`'s start); ``base``: ``(K, independent)`` of the space's
         :class:`~adaptive_rfpt.dynamics.BaseSpace` when the start is in other
-        coordinates than Θ (the log-Cholesky ones, docs/method.md §16): ``P`` is then
-        sized by them and the memory keeps base-parameter samples (§18)."""
+        coordinates than Θ (the log-Cholesky ones, docs/method.md §16), with
+        ``columns = (link_columns, free_columns)`` of the parametrization: ``P`` and
+        the memory are then over the base parameters and the rate is mapped to the
+        coordinates (§18)."""
         self._blocks = blocks
         self._space_dim = None if space_dim is None else int(space_dim)
         self._base = base
+        self._columns = columns
 
     def _allocate(self, n: int, dim: int) -> None:
         super()._allocate(n, dim)
@@ -933,7 +1083,8 @@ class CompositeTuning(TuningLaw):
             pulled = self._base is not None
             self.composite = composite_arrays(
                 n, space_dim, int(self.values["history"]), self._blocks,
-                float(self.values["gain_start"]), dim if pulled else None, self._base)
+                float(self.values["gain_start"]), dim if pulled else None, self._base,
+                self._columns)
 
     def step(self, theta, *, Y, S, Z, tau) -> np.ndarray:
         raise TypeError("the composite law needs the space's prediction blocks of every "

@@ -243,21 +243,14 @@ def test_without_memory_the_summary_says_it_never_had_full_rank():
     assert np.all(np.isfinite(result.theta_hat))
 
 
-def test_the_memory_is_linearised_at_the_current_log_cholesky_coordinates(ur5_dyn):
-    """In the log-Cholesky coordinates the memory keeps base-parameter sums ``A``, ``b``
-    (``Θ_b = K Θ``) and its step runs on ``Gᵀ A G`` and ``Gᵀ (b − A K Θ^)``,
-    ``G = K ∂π/∂η`` (checked against the Jacobian); the implicit step is the same
-    solve as in Θ."""
-    from adaptive_rfpt.controllers.data_stack import stack_implicit_step
-    from adaptive_rfpt.controllers.tuning import (
-        composite_arrays,
-        composite_struct,
-        linearised_stack,
-    )
+def _log_cholesky_step_case(ur5_dyn, shift: float):
+    """A log-Cholesky composite controller on the ur5 (start 1.3x the plant), its
+    arrays with the base law's estimate ``theta_b = K Θ^ + shift · K Θ``, and the
+    Jacobian of ``Θ`` over the coordinates, (dim, c)."""
+    from adaptive_rfpt.controllers.tuning import composite_arrays
     from adaptive_rfpt.dynamics import BaseSpace
     from adaptive_rfpt.dynamics.log_cholesky import log_cholesky_jacobian
 
-    rng = np.random.default_rng(7)
     space = make_parameter_space("log-cholesky", ur5_dyn)
     controller = make_controller("composite-slotine-li", space, 1.3 * space.true_parameters())
     controller.reset(1e-3)
@@ -265,45 +258,91 @@ def test_the_memory_is_linearised_at_the_current_log_cholesky_coordinates(ur5_dy
     theta = controller.theta.copy()
     base = BaseSpace(space)
     K = base.K
-    dim, c, m = space.dim, param.eta.size, K.shape[0]
-    values = composite_arrays(6, dim, 0, coordinates=c, base=(K, base.independent))
-    G = rng.normal(size=(2 * m, m))
-    values["A"][:] = G.T @ G
-    values["b"][:] = rng.normal(size=m)
-    linearised_stack(param.kernel_data, composite_struct(values), theta)
+    columns = (param.link_columns, param.free_columns)
+    values = composite_arrays(6, space.dim, 0, coordinates=param.eta.size,
+                              base=(K, base.independent), columns=columns)
+    values["theta_b"][:] = K @ theta + shift * (K @ space.true_parameters())
+    values["eta0"][:] = param.eta.reshape(-1)
     jac = np.empty((param.eta.shape[0], 10, 10))
     log_cholesky_jacobian(param.eta, jac)
-    J = np.zeros((dim, c))
+    J = np.zeros((space.dim, param.eta.size))
     for i, column in enumerate(param.link_columns):
         J[column:column + 10, 10 * i:10 * i + 10] = jac[i]
-    A, b = values["A"], values["b"]
-    expected = (K @ J).T @ A @ (K @ J)
-    np.testing.assert_allclose(values["Ac"], expected, rtol=1e-9,
-                               atol=1e-10 * np.abs(expected).max())
-    np.testing.assert_array_equal(values["Ac"], values["Ac"].T)
-    r = (K @ J).T @ (b - A @ K @ theta)
-    np.testing.assert_allclose(values["rc"], r, rtol=1e-9, atol=1e-10 * np.abs(r).max())
-    P = np.diag(rng.uniform(0.5, 2.0, size=c))
-    out = np.zeros(c)
-    work = [np.zeros((c, c)) for _ in range(3)]
-    assert stack_implicit_step(P, values["Ac"], values["rc"].copy(), 0.1, *work, out)
-    np.testing.assert_allclose(out, np.linalg.solve(np.eye(c) + 0.1 * P @ expected, 0.1 * P @ r),
-                               rtol=1e-7, atol=1e-9 * np.abs(out).max())
+    return param, theta, K, values, J
+
+
+def test_the_log_cholesky_step_is_the_damped_least_squares_step_towards_the_base_law(ur5_dyn):
+    """In the log-Cholesky coordinates ``η`` steps towards the base law's estimate
+    ``Θ^_b``: ``δη = Gᵀ (G Gᵀ + μ D)⁻¹ (Θ^_b − K π(η))``, ``G = K ∂π/∂η`` (checked
+    against the Jacobian), ``D = diag(G Gᵀ)``; a small gap is closed to second order."""
+    from adaptive_rfpt.controllers.tuning import (
+        MAP_DAMPING,
+        base_step_in_coordinates,
+        composite_struct,
+    )
+    from adaptive_rfpt.dynamics.log_cholesky import log_cholesky_parameters
+
+    param, theta, K, values, J = _log_cholesky_step_case(ur5_dyn, 1e-6)
+    dt = 1e-3
+    rate = np.zeros(param.eta.size)
+    assert base_step_in_coordinates(param.kernel_data, composite_struct(values), theta, dt,
+                                    rate)
+    G = K @ J
+    gap = values["theta_b"] - K @ theta
+    GG = G @ G.T
+    expected = G.T @ np.linalg.solve(GG + MAP_DAMPING * np.diag(np.diag(GG)), gap)
+    np.testing.assert_allclose(dt * rate, expected, rtol=1e-6,
+                               atol=1e-9 * np.abs(expected).max())
+    state = values["state"][0]
+    assert state["map_refused"] == 0 and state["map_damping"] == MAP_DAMPING
+    phi = np.empty_like(param.eta)
+    log_cholesky_parameters(param.eta + dt * rate.reshape(param.eta.shape), phi)
+    stepped = theta.copy()
+    for i, column in enumerate(param.link_columns):
+        stepped[column:column + 10] = phi[i]
+    remaining = np.linalg.norm(values["theta_b"] - K @ stepped)
+    assert remaining <= 1e-5 * np.linalg.norm(gap)  # measured 3.9e-7
+
+
+def test_the_log_cholesky_step_holds_the_log_entries_above_their_bound(ur5_dyn):
+    """A base estimate that asks for lighter links (a gap of −50 %) moves no log entry
+    (α, d_1..d_3) below its start minus MAP_LOG_RANGE, nor any link coordinate by more
+    than MAP_RADIUS, and the step still reduces the gap."""
+    from adaptive_rfpt.controllers.tuning import (
+        MAP_LOG_RANGE,
+        MAP_RADIUS,
+        base_step_in_coordinates,
+        composite_struct,
+    )
+
+    param, theta, K, values, J = _log_cholesky_step_case(ur5_dyn, -0.5)
+    eta = param.eta.copy()
+    values["eta0"][:] = (eta + MAP_LOG_RANGE - 0.01).reshape(-1)  # bounds 0.01 below η
+    dt = 1e-3
+    rate = np.zeros(param.eta.size)
+    assert base_step_in_coordinates(param.kernel_data, composite_struct(values), theta, dt,
+                                    rate)
+    step = (dt * rate).reshape(eta.shape)
+    assert np.abs(step).max() > 1e-3  # it moved
+    assert np.abs(step).max() <= MAP_RADIUS * (1 + 1e-12)
+    assert np.all(step[:, :4] >= -0.01 - 1e-12)
+    assert values["state"][0]["map_refused"] == 0  # the gap fell
 
 
 def test_the_log_cholesky_run_keeps_every_link_physical_and_learns():
     """ur5 built-in in the log-cholesky space: every link's J(φ^_i) ≻ 0 at every logged
-    row and the base-parameter error falls from 50 % (1.5x model) to below 2 % in
-    0.5 s (measured 0.86 %); the law's gain, the memory and η are sized by the
-    coordinates (60) and the space (60)."""
+    row and the base-parameter error falls from 50 % (1.5x model) to below 0.2 % in
+    1 s (measured 0.069 %; the law of P in η reached 0.47 %); the gain and the memory
+    are over the base parameters (36), η has 60 coordinates."""
     from adaptive_rfpt.dynamics import BaseSpace
     from adaptive_rfpt.dynamics.pseudo_inertia import pseudo_inertia_of_link
 
-    sc = _scenario("ur5").replace(duration=0.5, parameter_space="log-cholesky")
+    sc = _scenario("ur5").replace(duration=1.0, parameter_space="log-cholesky")
     built = sc.build()
     result = built.run()
     assert result.status == "completed"
     assert built.controller.space_kind() == "log-cholesky"
+    assert built.controller.parametrization.eta.size == 60
     blocks = built.controller.space.physical_blocks()
     J = np.zeros((4, 4))
     smallest = np.inf
@@ -318,13 +357,15 @@ def test_the_log_cholesky_run_keeps_every_link_physical_and_learns():
     error = np.linalg.norm((result.theta_hat - result.theta_true) @ K.T, axis=1) / \
         np.linalg.norm(true)
     assert error[0] > 0.45
-    assert error[-1] <= 2e-2
+    assert error[-1] <= 2e-3
     composite = result.metadata["composite"]
     assert composite["gain_failures"] == 0 and composite["step_failures"] == 0
+    assert composite["map_failures"] == 0
+    arrays = built.controller.tuning.composite
+    assert arrays["P"].shape == (K.shape[0], K.shape[0])
     assert composite["count"] == 16 and composite["gain_finite"]
     # the memory's sums are in the base coordinates (K.shape[0] < 60), where λ_min(A)
-    # says whether the memory determines Θ_b (measured 2.7e-10 at 0.5 s, 6.7e-5 at 2 s)
-    arrays = built.controller.tuning.composite
+    # says whether the memory determines Θ_b
     assert K.shape[0] < 60 and arrays["A"].shape == (K.shape[0], K.shape[0])
     assert composite["stack_full_rank"]
     eig = np.linalg.eigvalsh(arrays["A"])  # the bisection resolves λ_min to ~1e-14 λ_max
@@ -388,3 +429,36 @@ def test_the_compiled_law_equals_plain_python_bit_for_bit(tmp_path, space, durat
     assert np.ptp(runs["compiled"]["theta"], axis=0).max() > 0.0  # the estimate moved
     for key in ("theta", "tau"):
         np.testing.assert_array_equal(runs["compiled"][key], runs["plain"][key], err_msg=key)
+
+
+@pytest.mark.parametrize("name, duration, bound", [("paper-nominal", 0.05, 0.3),
+                                                   ("tiago_no_hand", 1.2, 1e-2)])
+def test_the_log_cholesky_law_stays_finite_where_a_gain_in_eta_diverged(name, duration, bound):
+    """The log-cholesky space of the paper's plant (its hamper a flat disc moved inside
+    the cone by 1e-6; 0.05 s) and of tiago_no_hand with a 1.5x model (1.2 s): the law of
+    P in η diverged there within 0.6 ms and 1.3 ms; the steps of η towards the base
+    law's estimate stay finite, every link physical, and the base-parameter error falls
+    from 50 % (measured: 21.5 % at 0.05 s on the paper's plant, whose beam is fixed, and
+    2.4e-6 at 1.2 s on tiago, which tracks again after its first 0.5 s: max |e| over
+    the last 0.2 s measured 3.9e-3 rad)."""
+    from adaptive_rfpt.dynamics import BaseSpace
+    from adaptive_rfpt.scenarios import robot_scenario
+
+    changes = dict(controller=COMPOSITE, duration=duration, parameter_space="log-cholesky")
+    if name == "tiago_no_hand":
+        sc = robot_scenario(name, model={"mass_scale": 1.5}, **changes)
+    else:
+        sc = get_scenario(name).replace(**changes)
+    built = sc.build()
+    result = built.run()
+    assert result.status == "completed"
+    assert np.all(np.isfinite(result.theta_hat)) and np.all(np.isfinite(result.tau))
+    assert result.metadata["physical_consistency"]["links_consistent"] is True
+    composite = result.metadata["composite"]
+    assert composite["map_failures"] == 0 and composite["gain_failures"] == 0
+    K = BaseSpace(built.controller.space).K
+    true = K @ result.theta_true
+    error = np.linalg.norm(K @ (result.theta_hat[-1] - result.theta_true)) / np.linalg.norm(true)
+    assert error <= bound
+    if name == "tiago_no_hand":
+        assert np.abs(result.e[result.t >= duration - 0.2]).max() <= 1e-2
