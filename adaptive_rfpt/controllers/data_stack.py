@@ -9,11 +9,10 @@ singular-value-maximising selection of Chowdhary and Johnson 2011). The
 stack's step (:func:`stack_step`) is the implicit Euler step over the
 selection period ``h`` of ``dΘ^/dt = P (b − A Θ^)``: with ``P = L Lᵀ``,
 ``Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ (b − A Θ^)``, stable for every ``h``: the residual
-:func:`stack_residual`, the step :func:`stack_implicit_step` given ``(A, r)``. A
-law in other coordinates ``Θ = π(η)`` (the log-Cholesky ones, whose memory keeps
-base-parameter samples, ``Θ_b = K Θ``) runs the same step on the stack's
-linearisation at the current ``η``, ``A_η = Gᵀ A G``, ``r_η = Gᵀ (b − A K Θ^)``,
-``G = K ∂π/∂η`` (a Gauss-Newton step, docs/method.md §18).
+:func:`stack_residual`, the step :func:`stack_implicit_step` given ``(A, r)``. In
+the log-Cholesky coordinates the memory keeps base-parameter samples and steps the
+composite law's own estimate over the base parameters, as in the base space
+(docs/method.md §18).
 """
 
 from __future__ import annotations
@@ -95,8 +94,7 @@ def stack_residual(A, b, theta, r):
 @kernel
 def stack_implicit_step(P, A, r, h, L, T, M, out):
     """``out += Δ = L (1 + h Lᵀ A L)⁻¹ h Lᵀ r`` (see the module) for a gain ``P``
-    (m, m) and the stack's ``A`` (m, m), ``r`` (m,) in the same coordinates (the
-    stack's own, or its linearisation in other coordinates); ``h`` [s] the
+    (m, m) and the stack's ``A`` (m, m), ``r`` (m,) in the same coordinates; ``h`` [s] the
     period; ``r`` is overwritten; work ``L``, ``T``, ``M`` (m, m). Returns False
     (nothing added) when ``P`` is not positive definite."""
     dim = P.shape[0]

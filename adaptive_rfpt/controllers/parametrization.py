@@ -9,11 +9,11 @@ turns it into ``Θ^_{n+1}``:
   ``Θ^_{n+1} = Θ^_n + δt · rate``.
 - ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt, the
   Lyapunov or the composite law): each link with a mass is ``φ = π(η)``; the
-  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, the composite law's ``W ∂π/∂η``
-  and its gradients pulled back, :func:`parametrized_regressor`; the residuals
-  ``b = Q − Z Θ^``, ``τ_f − W Θ^`` stay in ``Θ``, docs/method.md §18), steps
-  ``η_{n+1} = η_n + δt · rate``, and ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a
-  physical body.
+  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, :func:`parametrized_regressor`;
+  the residual ``b = Q − Z Θ^`` stays in ``Θ``; the composite law runs over the
+  base parameters and its rate is that of ``η`` towards its estimate,
+  docs/method.md §18), steps ``η_{n+1} = η_n + δt · rate``, and
+  ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a physical body.
 - ``NATURAL`` (the natural law): the rate is the gradient ``g = Yᵀ S``; each
   link's pseudo-inertia moves by :func:`natural_step`, which keeps it
   positive definite (``Ĵ_{n+1} ⪰ ½ Ĵ_n``).
@@ -75,6 +75,17 @@ def _new_arrays(*values):
 
 
 @kernel
+def _pull_back_block(U, W, g, phi, out):
+    """``out = (∂π/∂η)ᵀ g`` (10,) of one link at ``U = U(η)``, ``phi = π(η)`` (10,):
+    ``W`` (4, 4) work for the adjoint of ``g`` (10,)."""
+    pseudo_inertia_adjoint(g, W)
+    g_phi = 0.0
+    for k in range(LINK):
+        g_phi += g[k] * phi[k]
+    log_cholesky_pullback(U, W, g_phi, out)
+
+
+@kernel
 def parametrized_regressor(param, R, theta, Rc):
     """``Rc = R ∂π/∂η`` (m, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
     to ``η`` (:func:`~adaptive_rfpt.dynamics.log_cholesky.log_cholesky_pullback`,
@@ -91,12 +102,35 @@ def parametrized_regressor(param, R, theta, Rc):
         c = link_columns[m]
         log_cholesky_factor(eta[m], U)
         for i in range(n):
-            g = R[i, c:c + LINK]
-            pseudo_inertia_adjoint(g, W)
-            g_phi = 0.0
-            for k in range(LINK):
-                g_phi += g[k] * theta[c + k]
-            log_cholesky_pullback(U, W, g_phi, Rc[i, LINK * m:LINK * m + LINK])
+            _pull_back_block(U, W, R[i, c:c + LINK], theta[c:c + LINK],
+                             Rc[i, LINK * m:LINK * m + LINK])
+    for f in range(free_columns.shape[0]):
+        column = free_columns[f]
+        for i in range(n):
+            Rc[i, LINK * links + f] = R[i, column]
+
+
+@kernel
+def parametrized_rows(param, R, theta, blocks, Rc):
+    """:func:`parametrized_regressor` of a sparse ``R`` (m, dim): ``blocks`` (m, L + 1)
+    says which link blocks (then the free columns) of each row are not zero; the
+    others are written 0 without a pull-back (the same numbers: a zero block pulls
+    back to zero)."""
+    link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
+                                             param.eta, param.work)
+    n = R.shape[0]
+    links = link_columns.shape[0]
+    U, W = work[0], work[1]
+    for m in range(links):
+        c = link_columns[m]
+        log_cholesky_factor(eta[m], U)
+        for i in range(n):
+            if blocks[i, m]:
+                _pull_back_block(U, W, R[i, c:c + LINK], theta[c:c + LINK],
+                                 Rc[i, LINK * m:LINK * m + LINK])
+            else:
+                for k in range(LINK):
+                    Rc[i, LINK * m + k] = 0.0
     for f in range(free_columns.shape[0]):
         column = free_columns[f]
         for i in range(n):
@@ -323,5 +357,6 @@ __all__ = [
     "natural_step",
     "parametrization_finish",
     "parametrized_regressor",
+    "parametrized_rows",
     "parametrized_step",
 ]

@@ -5,8 +5,8 @@ The laws are :func:`gram_schmidt_projection` (with
 law's gradient ``Yᵀ S`` (its step is in :mod:`.parametrization`) and the
 composite law :func:`composite_rate` (docs/method.md §18: the prediction of
 :mod:`.prediction`, the gain of :mod:`.least_squares_gain`, the stack of
-:mod:`.data_stack`; in the log-Cholesky coordinates on their pull-back to
-``η``, :func:`base_step_in_coordinates`);
+:mod:`.data_stack`; in the log-Cholesky coordinates over the base parameters,
+with ``η`` following the law's estimate, :func:`base_step_in_coordinates`);
 :func:`tuning_rate` applies the one a tuning
 record names, in two phases (:func:`tuning_residual` in the estimate's own
 coordinates, :func:`tuning_law_rate` in the law's, which differ in the
@@ -27,7 +27,7 @@ from ..kernels import as_array, kernel, named_struct, record, struct_values
 from .data_stack import stack_offer, stack_step
 from .gains import GainError, diagonal_or_none, gain_matrix
 from .least_squares_gain import cholesky_solve, gain_floor, gain_norm, gain_update
-from .parametrization import LINK, LOG_CHOLESKY, parametrized_regressor
+from .parametrization import LINK, LOG_CHOLESKY, parametrized_rows
 from .prediction import prediction_sample
 from .row_projections import orthogonalise_rows, rows_times
 
@@ -102,7 +102,7 @@ COMPOSITE_DECLARATION = Component(
         Setting("forgetting", np.float64, 1.0, "β0 of the bounded-gain forgetting "
                 "β = β0 (1 − ‖P‖/k0), ‖P‖ = tr P / dim", unit="1/s", low=0.0),
         Setting("gain_start", np.float64, 1e7, "P(0) = gain_start · I, in Θ² / (N m)² s "
-                "(in the log-cholesky space: of its coordinates η, §18): the prior's "
+                "(in the log-cholesky space: of its base parameters, §18): the prior's "
                 "weight 1/gain_start against the data's [choice]", low=0.0, strict=True),
         Setting("gain_bound", np.float64, 1e8, "k0: the bound of ‖P‖ = tr P / dim "
                 "(≥ gain_start)", low=0.0, strict=True),
@@ -180,7 +180,8 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: in the log-Cholesky coordinates (empty in Θ itself): the base map ``Kb`` (m, dim), its
 #: ``independent`` columns (m,) (``W_b = W[:, independent]``, ``W = W_b Kb``) and the
 #: ``blocks`` (m, L + 1) each of its rows touches (the links' blocks of 10 columns, then the
-#: free columns), work ``Wm`` (n, m), the base law's ``rate_b`` and its estimate ``theta_b`` (m,),
+#: free columns), the rows touching each block ``block_rows[block_start[l]:block_start[l + 1]]``
+#: (increasing), work ``Wm`` (n, m), the base law's ``rate_b`` and its estimate ``theta_b`` (m,),
 #: the start ``eta0`` (c,) of the coordinates, the step of ``η`` towards ``theta_b``: ``G`` (m, c)
 #: ``= Kb ∂π/∂η``, ``GG``, ``LG`` (m, m), ``y`` (m,).
 CompositeArrays = named_struct("CompositeArrays", (
@@ -188,8 +189,8 @@ CompositeArrays = named_struct("CompositeArrays", (
     "MomentumT", "MomentumPrevT", "VelocityT", "GT_zero",
     "SW", "Stau", "A", "b",
     "K", "M", "Ln", "X", "residual", "g", "x", "r", "delta", "trial", "V", "L", "T", "U",
-    "Kb", "independent", "blocks", "Wm", "rate_b", "theta_b", "y", "row_scale", "eta0", "G",
-    "GG", "LG",
+    "Kb", "independent", "blocks", "block_rows", "block_start", "Wm", "rate_b", "theta_b", "y",
+    "row_scale", "eta0", "G", "GG", "LG",
 ), __name__)
 #: The geometric law's memory state record (:data:`GEOMETRIC_DECLARATION`'s state).
 GEOMETRIC_STATE = GEOMETRIC_DECLARATION.state_dtype
@@ -252,6 +253,10 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
     else:
         Kb, independent = np.zeros((0, 0)), np.zeros(0, dtype=np.int64)
         touched = np.zeros((0, 0), dtype=np.bool_)
+    rows_of = [np.flatnonzero(touched[:, l]) for l in range(touched.shape[1])]  # noqa: E741
+    block_rows = np.concatenate(rows_of).astype(np.int64) if rows_of else \
+        np.zeros(0, dtype=np.int64)
+    block_start = np.cumsum([0] + [r.size for r in rows_of]).astype(np.int64)
     m = Kb.shape[0] if pulled else dim
     pull = 1 if pulled else 0  # the map's arrays, empty in Θ itself
     nd = lambda: np.zeros((n, dim))  # noqa: E731
@@ -265,7 +270,8 @@ def composite_arrays(n: int, dim: int, history: int, blocks: tuple | None = None
         K=np.zeros((n, m)), M=np.zeros((n, n)), Ln=np.zeros((n, n)), X=np.zeros((n, m)),
         residual=np.zeros(n), g=np.zeros(dim), x=np.zeros(m), r=np.zeros(m),
         delta=np.zeros(m), trial=mm(), V=mm(), L=mm(), T=mm(), U=mm(),
-        Kb=Kb, independent=independent, blocks=touched, Wm=np.zeros((pull * n, pull * m)),
+        Kb=Kb, independent=independent, blocks=touched, block_rows=block_rows,
+        block_start=block_start, Wm=np.zeros((pull * n, pull * m)),
         rate_b=pm(), theta_b=pm(), y=pm(), row_scale=pm(), eta0=np.zeros(pull * c),
         G=np.zeros((pull * m, pull * c)),
         GG=np.zeros((pull * m, pull * m)), LG=np.zeros((pull * m, pull * m)))
@@ -417,21 +423,31 @@ def _weighted_gap(Kb, target, theta, D, gap):
 
 
 @kernel
-def _damped_step(G, blocks, links, mu, target, Kb, theta, D, GG, LG, gap, y, rate):
+def _damped_step(G, block_rows, block_start, links, mu, target, Kb, theta, D, GG, LG, gap, y,
+                 rate):
     """``rate = Gᵀ (G Gᵀ + μ D)⁻¹ e`` (c,) with ``D = diag(G Gᵀ)`` into ``D`` (m,)
     and the gap ``e = target − Kb θ`` into ``gap``; returns ``Σ e_a² / D_a``, or -1
-    when ``G Gᵀ + μ D`` is not positive definite (``rate`` zero)."""
+    when ``G Gᵀ + μ D`` is not positive definite (``rate`` zero). ``G Gᵀ`` is summed
+    block by block over the rows that touch the block (``block_rows[block_start[l]:
+    block_start[l + 1]]``, increasing: the lower triangle)."""
     m, c = G.shape
-    for a in range(m):  # G Gᵀ over the blocks both rows touch
+    for a in range(m):
         for b in range(a + 1):
-            acc = 0.0
-            for l in range(links + 1):  # noqa: E741
-                if blocks[a, l] and blocks[b, l]:
-                    stop = LINK * (l + 1) if l < links else c
-                    for k in range(LINK * l, stop):
-                        acc += G[a, k] * G[b, k]
-            GG[a, b] = acc
-            GG[b, a] = acc
+            GG[a, b] = 0.0
+    for l in range(links + 1):  # noqa: E741  G Gᵀ block by block, over the rows touching it
+        stop = LINK * (l + 1) if l < links else c
+        rows = block_rows[block_start[l]:block_start[l + 1]]  # increasing
+        for i in range(rows.shape[0]):
+            a = rows[i]
+            for j in range(i + 1):
+                b = rows[j]
+                acc = 0.0
+                for k in range(LINK * l, stop):
+                    acc += G[a, k] * G[b, k]
+                GG[a, b] += acc
+    for a in range(m):
+        for b in range(a):
+            GG[b, a] = GG[a, b]
         d = GG[a, a]
         if not d > 0.0:  # a row of fixed links only: no step along it
             d = 1.0
@@ -477,9 +493,9 @@ def base_step_in_coordinates(param, comp, theta, dt, rate):
     links = link_columns.shape[0]
     mu = max(st["map_damping"], MAP_DAMPING)
     eta = param.eta
-    parametrized_regressor(param, Kb, theta, G)
-    before = _damped_step(G, blocks, links, mu, comp.theta_b, Kb, theta, D, GG, LG, gap, y,
-                          rate)
+    parametrized_rows(param, Kb, theta, blocks, G)
+    before = _damped_step(G, comp.block_rows, comp.block_start, links, mu, comp.theta_b, Kb,
+                          theta, D, GG, LG, gap, y, rate)
     if before < 0.0:
         return False
     for _ in range(MAP_HOLD_PASSES):
@@ -493,8 +509,8 @@ def base_step_in_coordinates(param, comp, theta, dt, rate):
                         G[a, j] = 0.0
         if not held:
             break
-        before = _damped_step(G, blocks, links, mu, comp.theta_b, Kb, theta, D, GG, LG, gap,
-                              y, rate)
+        before = _damped_step(G, comp.block_rows, comp.block_start, links, mu, comp.theta_b,
+                              Kb, theta, D, GG, LG, gap, y, rate)
         if before < 0.0:
             return False
     largest = 0.0
@@ -546,10 +562,11 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     space's prediction blocks hold this cycle's (after the tuning blocks).
     ``nonzeros, extras, GT``: the space's column map and G-block. In the
     log-Cholesky coordinates of ``param`` (:data:`~.parametrization.LOG_CHOLESKY`)
-    the same law runs over the base parameters ``Θ_b = Kb Θ`` (its sample
-    ``W_b = W[:, independent]``, its gradient ``g[independent]``, the residuals at
-    ``Θ^ = π(η^)``; ``P`` and the memory in ``Θ_b``, as in the base space) and its
-    rate is mapped to ``η`` by :func:`base_step_in_coordinates`."""
+    the same law runs over the base parameters ``Θ_b = Kb Θ``, as in the base space:
+    its sample ``W_b = W[:, independent]``, its gradient ``g[independent]``, ``P`` and
+    the memory in ``Θ_b`` and its own estimate ``comp.theta_b`` (from ``Kb Θ^_0``),
+    stepped by that rate; the rate written is that of ``η`` towards it
+    (:func:`base_step_in_coordinates`)."""
     s = settings[0]
     comp = tuning.composite
     st = comp.state[0]
