@@ -74,15 +74,8 @@ def _new_arrays(*values):
     return ParametrizationArrays(*values)
 
 
-@kernel
-def _pull_back_block(U, W, g, phi, out):
-    """``out = (∂π/∂η)ᵀ g`` (10,) of one link at ``U = U(η)``, ``phi = π(η)`` (10,):
-    ``W`` (4, 4) work for the adjoint of ``g`` (10,)."""
-    pseudo_inertia_adjoint(g, W)
-    g_phi = 0.0
-    for k in range(LINK):
-        g_phi += g[k] * phi[k]
-    log_cholesky_pullback(U, W, g_phi, out)
+#: ``blocks`` of :func:`parametrized_rows` that stands for every block.
+EVERY_BLOCK = np.zeros((0, 0), dtype=np.bool_)
 
 
 @kernel
@@ -93,21 +86,7 @@ def parametrized_regressor(param, R, theta, Rc):
     regressor, or a gradient as one row) and ``theta = π(η)`` (dim,) in the
     space's coordinates. ``param``: :attr:`Parametrization.kernel_data`; ``Rc``
     e.g. its own ``param.Rc`` (n rows)."""
-    link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
-                                             param.eta, param.work)
-    n = R.shape[0]
-    links = link_columns.shape[0]
-    U, W = work[0], work[1]
-    for m in range(links):
-        c = link_columns[m]
-        log_cholesky_factor(eta[m], U)
-        for i in range(n):
-            _pull_back_block(U, W, R[i, c:c + LINK], theta[c:c + LINK],
-                             Rc[i, LINK * m:LINK * m + LINK])
-    for f in range(free_columns.shape[0]):
-        column = free_columns[f]
-        for i in range(n):
-            Rc[i, LINK * links + f] = R[i, column]
+    parametrized_rows(param, R, theta, EVERY_BLOCK, Rc)
 
 
 @kernel
@@ -115,19 +94,24 @@ def parametrized_rows(param, R, theta, blocks, Rc):
     """:func:`parametrized_regressor` of a sparse ``R`` (m, dim): ``blocks`` (m, L + 1)
     says which link blocks (then the free columns) of each row are not zero; the
     others are written 0 without a pull-back (the same numbers: a zero block pulls
-    back to zero)."""
+    back to zero). :data:`EVERY_BLOCK` (empty): every block is pulled back."""
     link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
                                              param.eta, param.work)
     n = R.shape[0]
     links = link_columns.shape[0]
+    every = blocks.shape[0] == 0
     U, W = work[0], work[1]
     for m in range(links):
         c = link_columns[m]
         log_cholesky_factor(eta[m], U)
         for i in range(n):
-            if blocks[i, m]:
-                _pull_back_block(U, W, R[i, c:c + LINK], theta[c:c + LINK],
-                                 Rc[i, LINK * m:LINK * m + LINK])
+            if every or blocks[i, m]:
+                g = R[i, c:c + LINK]
+                pseudo_inertia_adjoint(g, W)
+                g_phi = 0.0
+                for k in range(LINK):
+                    g_phi += g[k] * theta[c + k]
+                log_cholesky_pullback(U, W, g_phi, Rc[i, LINK * m:LINK * m + LINK])
             else:
                 for k in range(LINK):
                     Rc[i, LINK * m + k] = 0.0
@@ -347,6 +331,7 @@ def interior_start(theta0: np.ndarray, blocks: PhysicalBlocks) -> tuple[np.ndarr
 
 __all__ = [
     "BOUNDARY_MARGIN",
+    "EVERY_BLOCK",
     "IDENTITY",
     "KINDS",
     "LOG_CHOLESKY",

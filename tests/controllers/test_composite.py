@@ -439,8 +439,8 @@ def test_the_log_cholesky_law_stays_finite_where_a_gain_in_eta_diverged(name, du
     P in η diverged there within 0.6 ms and 1.3 ms; the steps of η towards the base
     law's estimate stay finite, every link physical, and the base-parameter error falls
     from 50 % (measured: 21.5 % at 0.05 s on the paper's plant, whose beam is fixed, and
-    2.4e-6 at 1.2 s on tiago, which tracks again after its first 0.5 s: max |e| over
-    the last 0.2 s measured 3.9e-3 rad)."""
+    4.6e-6 at 1.2 s on tiago, which tracks again after its first 0.5 s: max |e| over
+    the last 0.2 s measured 2.4e-3 rad)."""
     from adaptive_rfpt.dynamics import BaseSpace
     from adaptive_rfpt.scenarios import robot_scenario
 
