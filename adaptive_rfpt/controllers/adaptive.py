@@ -30,7 +30,7 @@ from ..dynamics.column_maps import (
     assemble_slotine_li,
     polarization_velocities,
 )
-from ..dynamics.parameter_scales import parameter_scales
+from ..dynamics.parameter_scales import base_scales, parameter_scales
 from ..dynamics.parameter_spaces import BaseSpace, has_physical_blocks
 from ..kernels import kernel, named_struct, record, struct_values
 from .boundary import JointArrayError, joint_vector
@@ -446,11 +446,15 @@ class RobotController:
         self.parameters["theta_next"] = start
         if isinstance(tuning, CompositeTuning):
             terms = self.terms
-            base = None
+            base = columns = None
             if self.parametrization.kind == KINDS[LOG_CHOLESKY]:
                 base = self._base_map()
-            tuning.attach((*terms.prediction_arrays(), terms.GT), dim, base,
-                          parameter_scales(self.space))
+                columns = (self.parametrization.link_columns,
+                           self.parametrization.free_columns)
+            scales = parameter_scales(self.space)
+            if base is not None and scales is not None:  # the gain is over K Θ (§18)
+                scales = base_scales(base[0], scales)
+            tuning.attach((*terms.prediction_arrays(), terms.GT), dim, base, columns, scales)
         if isinstance(tuning, GeometricTuning):  # its memory keeps rows in Θ (§8)
             tuning.set_sample_width(dim)
         if tuning is not None:

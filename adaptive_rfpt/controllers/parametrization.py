@@ -9,11 +9,11 @@ turns it into ``Θ^_{n+1}``:
   ``Θ^_{n+1} = Θ^_n + δt · rate``.
 - ``LOG_CHOLESKY`` (the log-cholesky space with the Gram-Schmidt, the
   Lyapunov or the composite law): each link with a mass is ``φ = π(η)``; the
-  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, the composite law's ``W ∂π/∂η``
-  and its gradients pulled back, :func:`parametrized_regressor`; the residuals
-  ``b = Q − Z Θ^``, ``τ_f − W Θ^`` stay in ``Θ``, docs/method.md §18), steps
-  ``η_{n+1} = η_n + δt · rate``, and ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a
-  physical body.
+  law gets the rows ``Z ∂π/∂η`` (or ``Y ∂π/∂η``, :func:`parametrized_regressor`;
+  the residual ``b = Q − Z Θ^`` stays in ``Θ``; the composite law runs over the
+  base parameters and its rate is that of ``η`` towards its estimate,
+  docs/method.md §18), steps ``η_{n+1} = η_n + δt · rate``, and
+  ``Θ^_{n+1} = π(η_{n+1})``. Any ``η`` is a physical body.
 - ``NATURAL`` (the natural law): the rate is the gradient ``g = Yᵀ S``; each
   link's pseudo-inertia moves by :func:`natural_step`, which keeps it
   positive definite (``Ĵ_{n+1} ⪰ ½ Ĵ_n``).
@@ -74,6 +74,10 @@ def _new_arrays(*values):
     return ParametrizationArrays(*values)
 
 
+#: ``blocks`` of :func:`parametrized_rows` that stands for every block.
+EVERY_BLOCK = np.zeros((0, 0), dtype=np.bool_)
+
+
 @kernel
 def parametrized_regressor(param, R, theta, Rc):
     """``Rc = R ∂π/∂η`` (m, 10 L + F) of the LOG_CHOLESKY kind: link blocks pulled back
@@ -82,21 +86,35 @@ def parametrized_regressor(param, R, theta, Rc):
     regressor, or a gradient as one row) and ``theta = π(η)`` (dim,) in the
     space's coordinates. ``param``: :attr:`Parametrization.kernel_data`; ``Rc``
     e.g. its own ``param.Rc`` (n rows)."""
+    parametrized_rows(param, R, theta, EVERY_BLOCK, Rc)
+
+
+@kernel
+def parametrized_rows(param, R, theta, blocks, Rc):
+    """:func:`parametrized_regressor` of a sparse ``R`` (m, dim): ``blocks`` (m, L + 1)
+    says which link blocks (then the free columns) of each row are not zero; the
+    others are written 0 without a pull-back (the same numbers: a zero block pulls
+    back to zero). :data:`EVERY_BLOCK` (empty): every block is pulled back."""
     link_columns, free_columns, eta, work = (param.link_columns, param.free_columns,
                                              param.eta, param.work)
     n = R.shape[0]
     links = link_columns.shape[0]
+    every = blocks.shape[0] == 0
     U, W = work[0], work[1]
     for m in range(links):
         c = link_columns[m]
         log_cholesky_factor(eta[m], U)
         for i in range(n):
-            g = R[i, c:c + LINK]
-            pseudo_inertia_adjoint(g, W)
-            g_phi = 0.0
-            for k in range(LINK):
-                g_phi += g[k] * theta[c + k]
-            log_cholesky_pullback(U, W, g_phi, Rc[i, LINK * m:LINK * m + LINK])
+            if every or blocks[i, m]:
+                g = R[i, c:c + LINK]
+                pseudo_inertia_adjoint(g, W)
+                g_phi = 0.0
+                for k in range(LINK):
+                    g_phi += g[k] * theta[c + k]
+                log_cholesky_pullback(U, W, g_phi, Rc[i, LINK * m:LINK * m + LINK])
+            else:
+                for k in range(LINK):
+                    Rc[i, LINK * m + k] = 0.0
     for f in range(free_columns.shape[0]):
         column = free_columns[f]
         for i in range(n):
@@ -313,6 +331,7 @@ def interior_start(theta0: np.ndarray, blocks: PhysicalBlocks) -> tuple[np.ndarr
 
 __all__ = [
     "BOUNDARY_MARGIN",
+    "EVERY_BLOCK",
     "IDENTITY",
     "KINDS",
     "LOG_CHOLESKY",
@@ -323,5 +342,6 @@ __all__ = [
     "natural_step",
     "parametrization_finish",
     "parametrized_regressor",
+    "parametrized_rows",
     "parametrized_step",
 ]

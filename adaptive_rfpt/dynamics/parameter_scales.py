@@ -45,13 +45,7 @@ def parameter_scales(space) -> np.ndarray | None:
         return np.concatenate([s, s])
     if isinstance(space, BaseSpace):
         parent = parameter_scales(space.parent)
-        if parent is None:
-            return None
-        free = np.isnan(parent)
-        out = np.abs(space.K[:, ~free]) @ parent[~free]
-        # A base parameter that holds a joint column has no link scale.
-        out[np.abs(space.K[:, free]).sum(axis=1) > 0.0] = np.nan
-        return out
+        return None if parent is None else base_scales(space.K, parent)
     if isinstance(space, AugmentedSpace):
         parent = parameter_scales(space.parent)
         if parent is None:
@@ -60,4 +54,14 @@ def parameter_scales(space) -> np.ndarray | None:
     return None
 
 
-__all__ = ["link_scales", "parameter_scales"]
+def base_scales(K: np.ndarray, scales: np.ndarray) -> np.ndarray:
+    """The scales of the combinations ``K Θ`` (K (m, dim)) of parameters with the
+    scales ``scales`` (dim,): ``Σ_k |K_ik| s_k``, NaN for a combination that holds a
+    parameter without a scale (a joint column)."""
+    free = np.isnan(scales)
+    out = np.abs(K[:, ~free]) @ scales[~free]
+    out[np.abs(K[:, free]).sum(axis=1) > 0.0] = np.nan
+    return out
+
+
+__all__ = ["base_scales", "link_scales", "parameter_scales"]
