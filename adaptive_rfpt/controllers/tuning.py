@@ -124,9 +124,10 @@ COMPOSITE_DECLARATION = Component(
                 "sample to the memory (its step's period)", low=1.0, high=1e6),
         Setting("tracking", np.float64, 0.0, "the weight of the tracking term Yᵀ S "
                 "(with P up to gain_bound, 1 would be a gain of 1e7 on it) [choice]", low=0.0),
-        Setting("friction_min_speed", np.float64, 0.0, "v_min: the row of a joint with "
+        Setting("friction_min_speed", np.float64, 0.1, "v_min: the row of a joint with "
                 "friction columns is left out of the law while over 0.1 % of its filtered "
-                "sample comes from cycles with |dq_j| < v_min (and at the start; 0: off)",
+                "sample comes from cycles with |dq_j| < v_min (and at the start; 0: off; "
+                "without friction columns it changes nothing) [choice]",
                 unit="rad/s or m/s", low=0.0),
     ),
     state=(

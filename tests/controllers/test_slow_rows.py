@@ -71,7 +71,7 @@ def _lugre(duration: float, space=ELBOW_COLUMNS, robot: str = "ur5-lugre", **gai
 
 def test_off_and_a_space_without_friction_columns_run_the_law_bit_for_bit():
     """Without friction columns no row is ever left out: the rule's path (the sample copied)
-    gives the numbers of the law without it (friction_min_speed = 0, the default, whose
+    gives the numbers of the law without it (friction_min_speed = 0, off, whose
     path uses W, τ_f themselves)."""
     runs = [_lugre(0.05, space="base", select_every=20, friction_min_speed=v).build().run()
             for v in (0.0, 0.5)]
