@@ -54,8 +54,10 @@ def slow_rows(extras, dq, min_speed, a, started, share, last, friction, keep):
     ``min_speed`` ``v_min`` [rad/s or m/s], ``a = exp(−λ δt)``; without ``started``
     (the first cycle, whose sample is zero) the shares start at 1 (the time before the
     run counts as slow). State ``share``,
-    ``last`` (the previous cycle's flag) (n,); work ``friction`` (n,) int."""
+    ``last`` (the previous cycle's flag) (n,); work ``friction`` (n,) int. Returns the
+    number of rows left out in this cycle."""
     friction_joints(extras, friction)
+    out = 0
     for j in range(dq.shape[0]):
         if friction[j] == 0:
             keep[j] = 1.0
@@ -63,6 +65,9 @@ def slow_rows(extras, dq, min_speed, a, started, share, last, friction, keep):
         share[j] = a * share[j] + (1.0 - a) * last[j] if started else 1.0
         last[j] = 1.0 if abs(dq[j]) < min_speed else 0.0
         keep[j] = 0.0 if share[j] > SLOW_SHARE else 1.0
+        if keep[j] == 0.0:
+            out += 1
+    return out
 
 
 @kernel

@@ -605,9 +605,9 @@ def composite_rate(settings, tuning, param, nonzeros, extras, GT, q, dq, tau, th
     P, W, tau_f, residual, g = comp.P, comp.W, comp.tau_f, comp.residual, comp.g
     n = W.shape[0]
     min_speed = s["friction_min_speed"]
-    if min_speed > 0.0:  # the law's sample: W, τ_f without the slow friction rows
-        slow_rows(extras, dq, min_speed, decay, started, comp.slow_share, comp.slow_last,
-                  comp.friction, comp.keep)
+    if min_speed > 0.0 and slow_rows(extras, dq, min_speed, decay, started, comp.slow_share,
+                                     comp.slow_last, comp.friction, comp.keep) > 0:
+        # the law's sample: W, τ_f without the slow friction rows (all rows kept: W itself)
         st["rows_left_out"] += kept_sample(W, tau_f, comp.keep, comp.W_kept, comp.tau_kept)
         W, tau_f = comp.W_kept, comp.tau_kept
     dim = theta.shape[0]
