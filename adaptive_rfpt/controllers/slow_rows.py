@@ -54,9 +54,11 @@ def slow_rows(extras, dq, min_speed, a, started, share, last, friction, keep):
     ``min_speed`` ``v_min`` [rad/s or m/s], ``a = exp(−λ δt)``; without ``started``
     (the first cycle, whose sample is zero) the shares start at 1 (the time before the
     run counts as slow). State ``share``,
-    ``last`` (the previous cycle's flag) (n,); work ``friction`` (n,) int. Returns the
-    number of rows left out in this cycle."""
-    friction_joints(extras, friction)
+    ``last`` (the previous cycle's flag) (n,) and ``friction`` (n,) int (the joints with
+    friction columns, :func:`friction_joints`, found in the first cycle: the column map
+    does not change). Returns the number of rows left out in this cycle."""
+    if not started:
+        friction_joints(extras, friction)
     out = 0
     for j in range(dq.shape[0]):
         if friction[j] == 0:

@@ -201,7 +201,8 @@ COMPOSITE_STATE = COMPOSITE_DECLARATION.state_dtype
 #: the start ``eta0`` (c,) of the coordinates, the step of ``η`` towards ``theta_b``: ``G`` (m, c)
 #: ``= Kb ∂π/∂η``, ``GG``, ``LG`` (m, m), ``y`` (m,); the slow friction rows (:mod:`.slow_rows`):
 #: ``keep`` (n,) this cycle's kept rows (1.0) and left-out ones (0.0), state ``slow_share``,
-#: ``slow_last`` (n,), work ``friction`` (n,) int and the sample with the left-out rows zeroed,
+#: ``slow_last``, ``friction`` (n,) int (found in the first cycle) and the sample with the
+#: left-out rows zeroed,
 #: ``W_kept`` (n, dim), ``tau_kept`` (n,).
 CompositeArrays = named_struct("CompositeArrays", (
     "state", "P", "W", "tau_f", "q_prev", "dq_prev", "tau_prev", "GT_prev", "ddq_prev", "Z",
